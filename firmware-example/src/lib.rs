@@ -1,0 +1,1 @@
+//! Cortex-M flight-computer example (see issue 4).

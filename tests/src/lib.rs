@@ -1,0 +1,1 @@
+//! Host <-> runtime cross-checks live in tests/.
