@@ -1,2 +1,88 @@
+//! Flight-side runtime for compiled aerostat policies: the table wire format, its validation, and
+//! the per-observation decision.
+//!
+//! The host planner (`planner-host`) solves an MDP whose state is the grid cell, the altitude
+//! layer and the sector of the wind measured on board, and compiles the optimal action of every
+//! state into a compact table. This crate is what flies: it defines the table format **once**
+//! (the host encodes with these same types, so the two sides cannot drift), decodes and validates
+//! an image, and maps an observation to the thruster and ballonet [`Command`].
+//!
+//! # Why it looks like this
+//! - `#![no_std]`, no allocator: a flight computer (Cortex-M4F) has neither a heap we want to
+//!   trust nor an OS. All sizes are constants in [`limits`](crate#constants).
+//! - Zero copy: [`Policy`] borrows the image (typically `include_bytes!` in flash); the packed
+//!   entries are read in place.
+//! - Validate once, then never panic: [`Policy::from_bytes`] checks magic, version, CRC-32 and
+//!   every size and index ([`Table::check`]); after that [`Policy::decide`] only forms indices the
+//!   check proved in bounds, and still uses `get` instead of `[]`. No public function panics.
+//! - `f32` physics (the M4F has a single-precision FPU); lat/lon are `f64` until the grid centre is
+//!   subtracted.
+//! - Cheap decisions: no `atan2` ([`sector_of`] classifies by signs and comparisons), no `cos` or
+//!   `sqrt` per call (cached in [`Policy`]). See the crate README for the measured cost.
+//!
+//! # Use
+//! ```
+//! use policy_runtime::{Observation, Policy, Position, DecideError};
+//!
+//! fn command(image: &[u8]) -> Result<(), policy_runtime::TableError> {
+//!     let policy = Policy::from_bytes(image)?;
+//!     let obs = Observation {
+//!         position: Position::LatLon { lat_deg: 35.6, lon_deg: -96.3 },
+//!         alt_m: 19_400.0,
+//!         wind_east_mps: -3.0,
+//!         wind_north_mps: 1.0,
+//!     };
+//!     match policy.decide(&obs) {
+//!         Ok(cmd) => { let _ = (cmd.throttle, cmd.ballonet); }
+//!         Err(DecideError::CalmWind) => { /* the flight software's own fallback */ }
+//!         Err(_) => { /* outside the grid or band, or a sensor fault */ }
+//!     }
+//!     Ok(())
+//! }
+//! ```
+//!
+//! The byte layout is specified in `table-format.md` beside this crate.
+//!
+//! # Constants
+//! [`MAGIC`], [`FORMAT_VERSION`], [`SECTORS`], [`MDP_ACTIONS`], [`MAX_ALPHABET`], [`NO_ACTION`],
+//! [`MAX_BITS_PER_ENTRY`], [`EARTH_RADIUS_M`], [`MAX_CENTER_LAT_DEG`], [`MAX_CENTER_LON_DEG`].
+
 #![cfg_attr(not(test), no_std)]
-//! placeholder
+#![deny(missing_docs, unsafe_code)]
+// Outside tests, make any indexing, unwrap or explicit panic in the library a lint error under
+// `clippy -D warnings`: the "never panics" promise is checked by the linter, not only by review.
+#![cfg_attr(
+    not(test),
+    warn(
+        clippy::indexing_slicing,
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::arithmetic_side_effects
+    )
+)]
+
+mod command;
+mod error;
+mod grid;
+mod limits;
+mod pack;
+mod policy;
+mod sector;
+mod table;
+
+pub use command::{Ballonet, Command, DIAGONAL_THROTTLE, VERTICAL_RATES};
+pub use error::{DecideError, TableError};
+pub use grid::Grid;
+pub use limits::{
+    EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_BITS_PER_ENTRY, MAX_CENTER_LAT_DEG,
+    MAX_CENTER_LON_DEG, MDP_ACTIONS, NO_ACTION, SECTORS,
+};
+pub use pack::{bits_for, pack_entries, packed_len, unpack_entry};
+pub use policy::{Observation, Policy, Position, Quantised};
+pub use sector::sector_of;
+pub use table::{Table, CRC_LEN};
+
+/// Re-export of the `heapless` version used by [`Table::alphabet`], so the host builds the
+/// alphabet with the exact same type.
+pub use heapless;

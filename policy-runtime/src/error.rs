@@ -1,0 +1,111 @@
+//! The two error types: [`TableError`] when a table image is loaded, encoded or packed, and
+//! [`DecideError`] when one observation cannot be turned into a command.
+//!
+//! Both are flat, `Copy` and `#[non_exhaustive]` (new checks may add variants without breaking
+//! firmware that matches with a `_` arm), and both have a hand-written [`Display`] over
+//! `core::fmt`, so the flight software can log them without `std`.
+
+use core::fmt::{self, Display, Formatter};
+
+/// Why a table image (or a table about to be encoded) was rejected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum TableError {
+    /// The first four bytes are not [`MAGIC`](crate::MAGIC): this is not a policy table.
+    BadMagic,
+    /// The format version is not [`FORMAT_VERSION`](crate::FORMAT_VERSION); carries the version found.
+    BadVersion(u16),
+    /// The CRC-32 stored after the data does not match the data.
+    BadCrc,
+    /// The image ends before the table (or its CRC) is complete.
+    Truncated,
+    /// The bytes do not decode as a table (bad varint, enum discriminant, too long a sequence, ...).
+    Decode,
+    /// Encoding failed for another reason than a short buffer (should not happen on a checked table).
+    Encode,
+    /// The output buffer given to [`Table::encode`](crate::Table::encode) is too small.
+    BufferTooSmall,
+    /// Bytes follow the CRC: the image was extended or concatenated.
+    TrailingBytes,
+    /// Grid geometry is unusable: a zero size, a sector count other than 8, a state count that
+    /// overflows `usize`, or a cell size, layer spacing, altitude or centre that is not finite or
+    /// out of range.
+    BadGeometry,
+    /// The goal cell lies outside the grid.
+    BadGoal,
+    /// `min_wind_mps` is negative, not finite, or its square overflows `f32`.
+    BadMinWind,
+    /// The alphabet is empty or longer than [`MAX_ALPHABET`](crate::MAX_ALPHABET).
+    BadAlphabet,
+    /// A command's action is neither an MDP action index (< 45) nor [`NO_ACTION`](crate::NO_ACTION).
+    BadAction,
+    /// A command's throttles are not finite, outside [0, 1], more than two non-zero, or opposite.
+    BadThrottle,
+    /// `bits_per_entry` is not the canonical width [`bits_for`](crate::bits_for)`(alphabet.len())`,
+    /// or is outside 1..=8.
+    BadBits,
+    /// The packed entries (or a packing buffer) do not have the length the state count implies.
+    SizeMismatch,
+    /// The unused high bits of the last entry byte are not zero.
+    NonZeroPadding,
+    /// An entry is not a valid alphabet index (or a value to pack does not fit in `bits`).
+    EntryOutOfRange,
+}
+
+impl Display for TableError {
+    fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::BadMagic => f.write_str("not a policy table (bad magic)"),
+            Self::BadVersion(v) => write!(
+                f,
+                "table format version {v}, this runtime reads version {}",
+                crate::FORMAT_VERSION
+            ),
+            Self::BadCrc => f.write_str("table CRC-32 mismatch"),
+            Self::Truncated => f.write_str("table image is truncated"),
+            Self::Decode => f.write_str("table image does not decode"),
+            Self::Encode => f.write_str("table could not be encoded"),
+            Self::BufferTooSmall => f.write_str("output buffer too small for the table"),
+            Self::TrailingBytes => f.write_str("bytes follow the table's CRC"),
+            Self::BadGeometry => f.write_str("invalid grid geometry"),
+            Self::BadGoal => f.write_str("goal cell outside the grid"),
+            Self::BadMinWind => f.write_str("invalid minimum wind speed"),
+            Self::BadAlphabet => f.write_str("command alphabet empty or too long"),
+            Self::BadAction => f.write_str("command with an invalid action index"),
+            Self::BadThrottle => f.write_str("command with invalid throttles"),
+            Self::BadBits => f.write_str("bits per entry is not the canonical width"),
+            Self::SizeMismatch => f.write_str("packed entries have the wrong length"),
+            Self::NonZeroPadding => f.write_str("padding bits of the last entry byte are not zero"),
+            Self::EntryOutOfRange => f.write_str("entry outside the command alphabet"),
+        }
+    }
+}
+
+/// Why one observation could not be turned into a command. The flight software chooses its own
+/// fallback for each (hold the last command, station-keep, ...): the runtime never guesses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DecideError {
+    /// A position, altitude or wind component is NaN or infinite.
+    NotFinite,
+    /// The position lies outside the grid's `nx × ny` cells.
+    OutsideGrid,
+    /// The altitude lies outside the layer band `[lowest − Δz/2, highest + Δz/2)`.
+    OutsideBand,
+    /// The measured wind is slower than the table's `min_wind_mps`: its direction is not usable.
+    CalmWind,
+    /// A cell, layer, sector or state index passed in directly is out of range.
+    IndexOutOfRange,
+}
+
+impl Display for DecideError {
+    fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::NotFinite => "observation is not finite",
+            Self::OutsideGrid => "position outside the grid",
+            Self::OutsideBand => "altitude outside the layer band",
+            Self::CalmWind => "wind too slow to have a direction",
+            Self::IndexOutOfRange => "state index out of range",
+        })
+    }
+}

@@ -1,0 +1,474 @@
+//! Grid geometry: projection of GNSS latitude/longitude into the local frame, and quantisation of
+//! a local position and altitude into cell and layer indices (DESIGN.md §2).
+//!
+//! The host's simulators and the flight runtime must quantise identically, or the policy would be
+//! evaluated on different states than it is flown on. So the host calls these same methods, and
+//! [`Policy::decide`](crate::Policy::decide) uses them unchanged: one formula, one rounding, on
+//! both sides.
+//!
+//! Precision: latitude and longitude arrive as `f64` (a GNSS fix needs ~1e-7° resolution, more
+//! than `f32` holds at 100°). The grid centre is subtracted in `f64`; the small difference is then
+//! converted to `f32`, where the ~7 significant digits give centimetres over a few hundred
+//! kilometres. Everything after that is `f32`, which the Cortex-M4F FPU does in hardware.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{DecideError, TableError};
+use crate::limits::{EARTH_RADIUS_M, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, SECTORS};
+
+/// Grid geometry (DESIGN.md §2): `nx × ny` square cells of `cell_m` centred on
+/// (`center_lat_deg`, `center_lon_deg`), `ix` growing east and `iy` north; `nz` layers, layer `iz`
+/// at `lowest_layer_alt_m + iz · layer_spacing_m` (metres above sea level).
+///
+/// With `nz = 1` (the 2D mode) `layer_spacing_m` still matters: it is the width of the accepted
+/// altitude band around the single layer (see [`Grid::layer_of`]).
+///
+/// Field order is the wire order; see `table-format.md`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Grid {
+    /// Latitude of the grid centre, degrees north (|lat| ≤ 89).
+    pub center_lat_deg: f64,
+    /// Longitude of the grid centre, degrees east (|lon| ≤ 180).
+    pub center_lon_deg: f64,
+    /// Number of cells west → east (≥ 1).
+    pub nx: u16,
+    /// Number of cells south → north (≥ 1).
+    pub ny: u16,
+    /// Number of altitude layers (≥ 1).
+    pub nz: u16,
+    /// Side of one square cell, metres (finite, > 0).
+    pub cell_m: f32,
+    /// Altitude of layer 0, metres above sea level.
+    pub lowest_layer_alt_m: f32,
+    /// Altitude step between layers (Δz), metres (finite, > 0).
+    pub layer_spacing_m: f32,
+    /// Number of wind sectors; must be [`SECTORS`] (8).
+    pub sectors: u8,
+}
+
+impl Grid {
+    /// Local metres per degree of longitude and of latitude, `(east, north)`.
+    ///
+    /// `north = R·π/180`, `east = north · cos(lat0)`, computed in `f64` and rounded once to `f32`.
+    /// [`Policy`](crate::Policy) caches these two numbers, so the flight path never calls `cos`;
+    /// [`Grid::project`] computes them the same way, so both give bit-identical results.
+    pub fn metres_per_deg(&self) -> (f32, f32) {
+        let north = EARTH_RADIUS_M * (core::f64::consts::PI / 180.0);
+        let east = north * libm::cos(self.center_lat_deg.to_radians());
+        (east as f32, north as f32)
+    }
+
+    /// Projects a GNSS fix to local `(east_m, north_m)` about the grid centre (equirectangular:
+    /// `east = R·cos(lat0)·Δlon`, `north = R·Δlat`, R = 6 371 008.8 m, Δ in radians).
+    ///
+    /// Δlon is wrapped into [−180°, 180°] so a grid may straddle the antimeridian. The centre is
+    /// subtracted in `f64` before converting to `f32`. Non-finite input gives non-finite output
+    /// (which [`Grid::cell_of`] then reports as [`DecideError::NotFinite`]).
+    pub fn project(&self, lat_deg: f64, lon_deg: f64) -> (f32, f32) {
+        let (east_per_deg, north_per_deg) = self.metres_per_deg();
+        self.project_scaled(lat_deg, lon_deg, east_per_deg, north_per_deg)
+    }
+
+    /// [`Grid::project`] with the scale factors of [`Grid::metres_per_deg`] already computed.
+    #[inline]
+    pub(crate) fn project_scaled(
+        &self,
+        lat_deg: f64,
+        lon_deg: f64,
+        east_per_deg: f32,
+        north_per_deg: f32,
+    ) -> (f32, f32) {
+        let dlat_deg = (lat_deg - self.center_lat_deg) as f32;
+        let mut dlon_deg = lon_deg - self.center_lon_deg;
+        if dlon_deg > 180.0 {
+            dlon_deg -= 360.0;
+        } else if dlon_deg < -180.0 {
+            dlon_deg += 360.0;
+        }
+        (dlon_deg as f32 * east_per_deg, dlat_deg * north_per_deg)
+    }
+
+    /// Cell `(ix, iy)` holding the local point `(east_m, north_m)`:
+    /// `ix = floor((east + nx·cell/2) / cell)`, likewise `iy`.
+    ///
+    /// A point on a cell edge belongs to the cell east (north) of it; the grid covers
+    /// `[−nx·cell/2, +nx·cell/2)` east and likewise north, so the east and north outer edges are
+    /// outside. Edges are exact up to `f32` rounding (one ulp of the distance from the west or
+    /// south edge, ~2 cm across a 420 km grid). Errors: [`DecideError::NotFinite`] for NaN/inf, [`DecideError::OutsideGrid`]
+    /// otherwise out of range.
+    #[inline]
+    pub fn cell_of(&self, east_m: f32, north_m: f32) -> Result<(u16, u16), DecideError> {
+        if !(east_m.is_finite() && north_m.is_finite()) {
+            return Err(DecideError::NotFinite);
+        }
+        let ix = axis_index(east_m, self.nx, self.cell_m).ok_or(DecideError::OutsideGrid)?;
+        let iy = axis_index(north_m, self.ny, self.cell_m).ok_or(DecideError::OutsideGrid)?;
+        Ok((ix, iy))
+    }
+
+    /// Nearest layer to `alt_m`: `iz = floor((alt − lowest)/Δz + 1/2)`, so a point exactly half-way
+    /// between two layers belongs to the upper one.
+    ///
+    /// The accepted band is `[lowest − Δz/2, highest + Δz/2)` (for `nz = 1`: the single layer
+    /// ± Δz/2). Errors: [`DecideError::NotFinite`], [`DecideError::OutsideBand`].
+    #[inline]
+    pub fn layer_of(&self, alt_m: f32) -> Result<u16, DecideError> {
+        if !alt_m.is_finite() {
+            return Err(DecideError::NotFinite);
+        }
+        let t = (alt_m - self.lowest_layer_alt_m) / self.layer_spacing_m + 0.5;
+        if t >= 0.0 && t < f32::from(self.nz) {
+            // 0 ≤ t < nz ≤ 65535, so truncation is floor and the cast is exact.
+            Ok(t as u16)
+        } else {
+            Err(DecideError::OutsideBand)
+        }
+    }
+
+    /// Local `(east_m, north_m)` of the centre of cell `(ix, iy)`:
+    /// `east = (ix + 0.5 − nx/2)·cell_m`, likewise north.
+    pub fn cell_centre_m(&self, ix: u16, iy: u16) -> (f32, f32) {
+        let centre = |i: u16, n: u16| (f32::from(i) + 0.5 - f32::from(n) * 0.5) * self.cell_m;
+        (centre(ix, self.nx), centre(iy, self.ny))
+    }
+
+    /// Altitude of layer `iz`, metres above sea level: `lowest_layer_alt_m + iz·layer_spacing_m`.
+    pub fn layer_alt_m(&self, iz: u16) -> f32 {
+        self.lowest_layer_alt_m + f32::from(iz) * self.layer_spacing_m
+    }
+
+    /// Number of states `nx·ny·nz·sectors`, or `None` if it overflows `usize`.
+    pub fn checked_state_count(&self) -> Option<usize> {
+        usize::from(self.nx)
+            .checked_mul(usize::from(self.ny))?
+            .checked_mul(usize::from(self.nz))?
+            .checked_mul(usize::from(self.sectors))
+    }
+
+    /// Number of states `nx·ny·nz·sectors`, saturating at `usize::MAX` (never reached by a grid that
+    /// passed [`Grid::check`]).
+    pub fn state_count(&self) -> usize {
+        self.checked_state_count().unwrap_or(usize::MAX)
+    }
+
+    /// Index of state `(ix, iy, iz, sector)` in the table's entry order:
+    /// `((iz·ny + iy)·nx + ix)·8 + sector`.
+    ///
+    /// Saturating arithmetic, so it cannot panic; for in-range indices on a checked grid the result
+    /// is exact and `< state_count()`.
+    #[inline]
+    pub fn state_index(&self, ix: u16, iy: u16, iz: u16, sector: u8) -> usize {
+        let layer = usize::from(iz).saturating_mul(usize::from(self.ny));
+        let row = layer
+            .saturating_add(usize::from(iy))
+            .saturating_mul(usize::from(self.nx));
+        row.saturating_add(usize::from(ix))
+            .saturating_mul(usize::from(SECTORS))
+            .saturating_add(usize::from(sector))
+    }
+
+    /// Checks the geometry: sizes ≥ 1, `sectors == 8`, a state count that fits `usize`, cell size
+    /// and layer spacing finite, normal and > 0, grid extent and highest layer finite, centre
+    /// finite with |lat| ≤ 89° and |lon| ≤ 180°. Any failure is [`TableError::BadGeometry`].
+    pub fn check(&self) -> Result<(), TableError> {
+        let ok = self.nx >= 1
+            && self.ny >= 1
+            && self.nz >= 1
+            && self.sectors == SECTORS
+            && self.checked_state_count().is_some()
+            && positive_normal(self.cell_m)
+            && positive_normal(self.layer_spacing_m)
+            && (f32::from(self.nx.max(self.ny)) * self.cell_m).is_finite()
+            && self.lowest_layer_alt_m.is_finite()
+            && (self.layer_alt_m(self.nz.saturating_sub(1)) + self.layer_spacing_m).is_finite()
+            && self.lowest_layer_alt_m - self.layer_spacing_m > f32::NEG_INFINITY
+            && self.center_lat_deg.is_finite()
+            && self.center_lat_deg.abs() <= MAX_CENTER_LAT_DEG
+            && self.center_lon_deg.is_finite()
+            && self.center_lon_deg.abs() <= MAX_CENTER_LON_DEG;
+        if ok {
+            Ok(())
+        } else {
+            Err(TableError::BadGeometry)
+        }
+    }
+}
+
+/// `x` is finite, normal (not subnormal) and positive.
+fn positive_normal(x: f32) -> bool {
+    x.is_normal() && x > 0.0
+}
+
+/// Index along one axis of `n` cells of `cell` metres centred on 0, or `None` outside.
+#[inline]
+fn axis_index(x_m: f32, n: u16, cell_m: f32) -> Option<u16> {
+    let n_f = f32::from(n);
+    let t = (x_m + n_f * cell_m * 0.5) / cell_m;
+    if t >= 0.0 && t < n_f {
+        // 0 ≤ t < n ≤ 65535, so truncation is floor and the cast is exact.
+        Some(t as u16)
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The default scenario's grid (DESIGN.md §5).
+    fn grid() -> Grid {
+        Grid {
+            center_lat_deg: 35.6,
+            center_lon_deg: -96.3,
+            nx: 21,
+            ny: 21,
+            nz: 11,
+            cell_m: 20_000.0,
+            lowest_layer_alt_m: 18_400.0,
+            layer_spacing_m: 200.0,
+            sectors: 8,
+        }
+    }
+
+    /// Largest f32 below `x` (x finite, not the smallest value).
+    fn below(x: f32) -> f32 {
+        if x > 0.0 {
+            f32::from_bits(x.to_bits() - 1)
+        } else if x == 0.0 {
+            -f32::from_bits(1)
+        } else {
+            f32::from_bits(x.to_bits() + 1)
+        }
+    }
+
+    fn close(a: f32, b: f64, tol: f64) -> bool {
+        (f64::from(a) - b).abs() <= tol
+    }
+
+    #[test]
+    fn one_degree_of_latitude_is_r_pi_over_180_north() {
+        let g = grid();
+        let expected = EARTH_RADIUS_M * core::f64::consts::PI / 180.0; // 111 195.08 m
+        let (e, n) = g.project(g.center_lat_deg + 1.0, g.center_lon_deg);
+        assert_eq!(e, 0.0);
+        assert!(close(n, expected, 0.02), "{n} vs {expected}");
+        let (_, s) = g.project(g.center_lat_deg - 0.5, g.center_lon_deg);
+        assert!(close(s, -expected / 2.0, 0.01), "{s}");
+    }
+
+    #[test]
+    fn one_degree_of_longitude_is_scaled_by_cos_lat0() {
+        let g = grid();
+        let expected = EARTH_RADIUS_M * core::f64::consts::PI / 180.0 * 35.6f64.to_radians().cos();
+        let (e, n) = g.project(g.center_lat_deg, g.center_lon_deg + 1.0);
+        assert_eq!(n, 0.0);
+        assert!(close(e, expected, 0.02), "{e} vs {expected}");
+        let (w, _) = g.project(g.center_lat_deg, g.center_lon_deg - 2.0);
+        assert!(close(w, -2.0 * expected, 0.05), "{w}");
+    }
+
+    #[test]
+    fn centre_projects_to_origin_and_equator_has_full_scale() {
+        let g = grid();
+        assert_eq!(g.project(35.6, -96.3), (0.0, 0.0));
+        let eq = Grid {
+            center_lat_deg: 0.0,
+            center_lon_deg: 0.0,
+            ..g
+        };
+        let r_deg = EARTH_RADIUS_M * core::f64::consts::PI / 180.0;
+        let (e, n) = eq.project(0.0, 1.0);
+        assert!(close(e, r_deg, 0.02) && n == 0.0);
+    }
+
+    #[test]
+    fn longitude_wraps_across_the_antimeridian() {
+        let g = Grid {
+            center_lat_deg: 0.0,
+            center_lon_deg: 179.5,
+            ..grid()
+        };
+        let r_deg = EARTH_RADIUS_M * core::f64::consts::PI / 180.0;
+        let (e, _) = g.project(0.0, -179.5); // 1° east of the centre
+        assert!(close(e, r_deg, 0.05), "{e}");
+        let g = Grid {
+            center_lon_deg: -179.5,
+            ..g
+        };
+        let (w, _) = g.project(0.0, 179.5); // 1° west
+        assert!(close(w, -r_deg, 0.05), "{w}");
+    }
+
+    #[test]
+    fn non_finite_projects_to_non_finite() {
+        let g = grid();
+        assert!(g.project(f64::NAN, 0.0).1.is_nan());
+        assert!(!g.project(35.6, f64::INFINITY).0.is_finite());
+        assert_eq!(g.cell_of(f32::NAN, 0.0), Err(DecideError::NotFinite));
+        assert_eq!(
+            g.cell_of(0.0, f32::NEG_INFINITY),
+            Err(DecideError::NotFinite)
+        );
+    }
+
+    #[test]
+    fn cell_centres_quantise_to_their_cell() {
+        let g = grid();
+        for ix in 0..g.nx {
+            for iy in 0..g.ny {
+                let (e, n) = g.cell_centre_m(ix, iy);
+                assert_eq!(g.cell_of(e, n), Ok((ix, iy)));
+            }
+        }
+        assert_eq!(g.cell_centre_m(10, 10), (0.0, 0.0));
+        assert_eq!(g.cell_centre_m(0, 20), (-200_000.0, 200_000.0));
+    }
+
+    #[test]
+    fn cell_edges_belong_east_and_north() {
+        let g = grid();
+        let half = 210_000.0f32;
+        // Outer edges: west/south edge inside, east/north edge outside.
+        assert_eq!(g.cell_of(-half, -half), Ok((0, 0)));
+        assert_eq!(g.cell_of(below(-half), 0.0), Err(DecideError::OutsideGrid));
+        assert_eq!(g.cell_of(0.0, below(-half)), Err(DecideError::OutsideGrid));
+        // (The last f32 below +half itself rounds onto the edge when half is added: edges are
+        // exact only up to one ulp, ~1.6 cm at 210 km.)
+        assert_eq!(g.cell_of(half - 0.1, half - 0.1), Ok((20, 20)));
+        assert_eq!(g.cell_of(half, 0.0), Err(DecideError::OutsideGrid));
+        assert_eq!(g.cell_of(0.0, half), Err(DecideError::OutsideGrid));
+        // Just inside / outside by a centimetre.
+        assert_eq!(g.cell_of(half - 0.1, -half + 0.01), Ok((20, 0)));
+        assert_eq!(g.cell_of(half + 0.01, 0.0), Err(DecideError::OutsideGrid));
+        assert_eq!(g.cell_of(0.0, -half - 0.01), Err(DecideError::OutsideGrid));
+        // An inner edge: the cell 10 spans [−10 km, +10 km).
+        assert_eq!(g.cell_of(10_000.0, 0.0), Ok((11, 10)));
+        assert_eq!(g.cell_of(10_000.0 - 0.01, 0.0), Ok((10, 10)));
+        assert_eq!(g.cell_of(-10_000.0, -10_000.0), Ok((10, 10)));
+        assert_eq!(g.cell_of(-10_000.0 - 0.01, 0.0), Ok((9, 10)));
+        // Far away and huge.
+        assert_eq!(g.cell_of(f32::MAX, 0.0), Err(DecideError::OutsideGrid));
+        assert_eq!(g.cell_of(0.0, f32::MIN), Err(DecideError::OutsideGrid));
+    }
+
+    #[test]
+    fn layer_of_nearest_with_half_open_band() {
+        let g = grid(); // layers 18 400 .. 20 400 every 200 m
+        for iz in 0..g.nz {
+            assert_eq!(g.layer_of(g.layer_alt_m(iz)), Ok(iz));
+        }
+        assert_eq!(g.layer_alt_m(10), 20_400.0);
+        assert_eq!(g.layer_of(18_300.0), Ok(0));
+        assert_eq!(g.layer_of(below(18_300.0)), Err(DecideError::OutsideBand));
+        assert_eq!(g.layer_of(18_299.9), Err(DecideError::OutsideBand));
+        assert_eq!(g.layer_of(below(20_500.0)), Ok(10));
+        assert_eq!(g.layer_of(20_500.0), Err(DecideError::OutsideBand));
+        // Half-way between layers 0 and 1 goes up.
+        assert_eq!(g.layer_of(18_500.0), Ok(1));
+        assert_eq!(g.layer_of(below(18_500.0)), Ok(0));
+        assert_eq!(g.layer_of(f32::NAN), Err(DecideError::NotFinite));
+        assert_eq!(g.layer_of(f32::MAX), Err(DecideError::OutsideBand));
+        assert_eq!(g.layer_of(f32::MIN), Err(DecideError::OutsideBand));
+    }
+
+    #[test]
+    fn single_layer_band_is_plus_minus_half_spacing() {
+        let g = Grid {
+            nz: 1,
+            lowest_layer_alt_m: 19_400.0,
+            ..grid()
+        };
+        assert_eq!(g.layer_of(19_300.0), Ok(0));
+        assert_eq!(g.layer_of(19_499.99), Ok(0));
+        assert_eq!(g.layer_of(19_500.0), Err(DecideError::OutsideBand));
+        assert_eq!(g.layer_of(19_299.99), Err(DecideError::OutsideBand));
+    }
+
+    #[test]
+    fn state_index_order() {
+        let g = grid();
+        assert_eq!(g.state_count(), 21 * 21 * 11 * 8);
+        assert_eq!(g.state_index(0, 0, 0, 0), 0);
+        assert_eq!(g.state_index(0, 0, 0, 7), 7);
+        assert_eq!(g.state_index(1, 0, 0, 0), 8);
+        assert_eq!(g.state_index(0, 1, 0, 0), 21 * 8);
+        assert_eq!(g.state_index(0, 0, 1, 0), 21 * 21 * 8);
+        assert_eq!(g.state_index(20, 20, 10, 7), g.state_count() - 1);
+        // Saturates instead of panicking on nonsense.
+        let huge = Grid {
+            nx: u16::MAX,
+            ny: u16::MAX,
+            ..g
+        };
+        let _ = huge.state_index(u16::MAX, u16::MAX, u16::MAX, u8::MAX);
+    }
+
+    #[test]
+    fn check_accepts_default_and_rejects_bad_geometry() {
+        let g = grid();
+        assert_eq!(g.check(), Ok(()));
+        let bad = [
+            Grid { nx: 0, ..g },
+            Grid { ny: 0, ..g },
+            Grid { nz: 0, ..g },
+            Grid { sectors: 4, ..g },
+            Grid { cell_m: 0.0, ..g },
+            Grid { cell_m: -1.0, ..g },
+            Grid {
+                cell_m: f32::NAN,
+                ..g
+            },
+            Grid {
+                cell_m: f32::INFINITY,
+                ..g
+            },
+            Grid { cell_m: 1e-40, ..g },
+            Grid { cell_m: 1e38, ..g },
+            Grid {
+                layer_spacing_m: 0.0,
+                ..g
+            },
+            Grid {
+                layer_spacing_m: f32::NAN,
+                ..g
+            },
+            Grid {
+                layer_spacing_m: 1e35,
+                nz: 60_000,
+                ..g
+            },
+            Grid {
+                lowest_layer_alt_m: f32::INFINITY,
+                ..g
+            },
+            Grid {
+                lowest_layer_alt_m: f32::NAN,
+                ..g
+            },
+            Grid {
+                center_lat_deg: 89.5,
+                ..g
+            },
+            Grid {
+                center_lat_deg: -90.0,
+                ..g
+            },
+            Grid {
+                center_lat_deg: f64::NAN,
+                ..g
+            },
+            Grid {
+                center_lon_deg: 180.5,
+                ..g
+            },
+            Grid {
+                center_lon_deg: f64::INFINITY,
+                ..g
+            },
+        ];
+        for b in bad {
+            assert_eq!(b.check(), Err(TableError::BadGeometry), "{b:?}");
+        }
+    }
+}

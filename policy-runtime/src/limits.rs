@@ -1,0 +1,51 @@
+//! Every fixed number of the wire format and of the runtime, in one place.
+//!
+//! The flight side has no allocator, so every size is a compile-time constant: a table that
+//! would need more (a longer alphabet, another sector count) is rejected by
+//! [`Table::check`](crate::Table::check) instead of being truncated or overflowing a buffer.
+//! The `const` assertions at the bottom make an inconsistent edit of these numbers a compile
+//! error rather than a run-time surprise.
+
+/// First four bytes of every table image. Postcard is not self-describing, so the magic lets the
+/// loader say "this is not a policy table" before it tries to read anything else.
+pub const MAGIC: [u8; 4] = *b"AERO";
+
+/// Wire-format version, stored right after [`MAGIC`]. Bump it on any change of field order,
+/// field type or meaning; a runtime rejects every version but its own.
+pub const FORMAT_VERSION: u16 = 1;
+
+/// Number of wind / movement direction sectors (45° each, clockwise from north, DESIGN.md §2).
+pub const SECTORS: u8 = 8;
+
+/// Number of MDP actions: 9 horizontal choices (none + 8 sectors) × 5 vertical rates.
+pub const MDP_ACTIONS: u8 = 45;
+
+/// Largest command alphabet a table may carry: the 45 MDP actions plus the station-keeping
+/// command stored at the goal.
+pub const MAX_ALPHABET: usize = 46;
+
+/// [`Command::action`](crate::Command::action) of the station-keeping command at the goal (no
+/// MDP action applies there: the goal is absorbing).
+pub const NO_ACTION: u8 = 255;
+
+/// Largest `bits_per_entry`: an entry is an alphabet index stored in at most one byte's worth of
+/// bits.
+pub const MAX_BITS_PER_ENTRY: u8 = 8;
+
+/// Mean Earth radius (IUGG R1) used by the equirectangular projection, in metres.
+pub const EARTH_RADIUS_M: f64 = 6_371_008.8;
+
+/// Largest accepted |latitude| of the grid centre, in degrees. Near the poles cos(lat) → 0 and the
+/// equirectangular projection degenerates.
+pub const MAX_CENTER_LAT_DEG: f64 = 89.0;
+
+/// Largest accepted |longitude| of the grid centre, in degrees.
+pub const MAX_CENTER_LON_DEG: f64 = 180.0;
+
+// An entry is a `u8` alphabet index, so the alphabet must be indexable by one.
+const _: () = assert!(MAX_ALPHABET <= 256);
+// The packed entry width for the largest alphabet must fit the format's limit.
+const _: () = assert!(crate::pack::bits_for(MAX_ALPHABET) <= MAX_BITS_PER_ENTRY);
+// NO_ACTION must not collide with a real MDP action index.
+const _: () = assert!((MDP_ACTIONS as usize) < (NO_ACTION as usize));
+const _: () = assert!(MAX_ALPHABET == MDP_ACTIONS as usize + 1);

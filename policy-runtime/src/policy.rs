@@ -1,0 +1,256 @@
+//! Decoding a table image into a [`Policy`], and the per-observation decision.
+//!
+//! [`Policy::from_bytes`] is the only way to make a `Policy`, and it runs [`Table::check`], so
+//! every `Policy` holds a table whose indices are proven in bounds. The lookups below still use
+//! `get` rather than indexing: the proof lives in `check()`, and a second, local guard costs a
+//! compare and keeps the "never panics" promise independent of it.
+
+use crate::error::{DecideError, TableError};
+use crate::limits::{FORMAT_VERSION, MAGIC, SECTORS};
+use crate::pack::unpack_entry;
+use crate::sector::sector_of;
+use crate::table::{Table, CRC32, CRC_LEN};
+use crate::Command;
+
+/// Where the vehicle is: in the grid's local frame, or as a GNSS fix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Position {
+    /// Local frame about the grid centre, metres east and north (DESIGN.md §2).
+    Local {
+        /// Metres east of the grid centre.
+        east_m: f32,
+        /// Metres north of the grid centre.
+        north_m: f32,
+    },
+    /// GNSS fix, projected with [`Grid::project`](crate::Grid::project).
+    LatLon {
+        /// Latitude, degrees north.
+        lat_deg: f64,
+        /// Longitude, degrees east.
+        lon_deg: f64,
+    },
+}
+
+/// One observation: position, altitude and the wind measured on board.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Observation {
+    /// Horizontal position.
+    pub position: Position,
+    /// Altitude, metres above sea level.
+    pub alt_m: f32,
+    /// Measured wind toward east, m/s (the way the air moves, DESIGN.md §2).
+    pub wind_east_mps: f32,
+    /// Measured wind toward north, m/s.
+    pub wind_north_mps: f32,
+}
+
+/// An observation quantised to a state of the table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Quantised {
+    /// Cell index, west → east.
+    pub ix: u16,
+    /// Cell index, south → north.
+    pub iy: u16,
+    /// Layer index, bottom → top.
+    pub iz: u16,
+    /// Sector of the measured wind (the direction it blows toward).
+    pub sector: u8,
+    /// State index `((iz·ny + iy)·nx + ix)·8 + sector`.
+    pub state: usize,
+}
+
+/// A validated table, borrowing the caller's bytes (no copy of the entries).
+///
+/// Besides the table it caches what every decision would otherwise recompute: the projection's
+/// metres per degree (so a lat/lon decision calls no `cos`) and the squared calm-wind threshold
+/// (so the calm test needs no `sqrt`).
+#[derive(Clone, Debug)]
+pub struct Policy<'a> {
+    table: Table<'a>,
+    crc32: u32,
+    east_m_per_deg: f32,
+    north_m_per_deg: f32,
+    min_wind_sq_mps2: f32,
+    states: usize,
+}
+
+/// Maps a postcard decoding error onto the table's error.
+fn decode_error(e: postcard::Error) -> TableError {
+    match e {
+        postcard::Error::DeserializeUnexpectedEnd => TableError::Truncated,
+        postcard::Error::DeserializeBadCrc => TableError::BadCrc,
+        _ => TableError::Decode,
+    }
+}
+
+impl<'a> Policy<'a> {
+    /// Decodes and validates a table image.
+    ///
+    /// Steps, each with its error: the first four bytes must be [`MAGIC`]
+    /// ([`TableError::BadMagic`]; [`TableError::Truncated`] if fewer than four bytes match it so
+    /// far); the version varint must be [`FORMAT_VERSION`] ([`TableError::BadVersion`]) — both
+    /// read before the rest, since a different version may lay out the rest differently; then
+    /// postcard decodes the table, reading the CRC-32 (CRC-32/ISO-HDLC, 4 bytes little-endian)
+    /// that follows it ([`TableError::Truncated`], [`TableError::Decode`],
+    /// [`TableError::BadCrc`]); nothing may follow the CRC ([`TableError::TrailingBytes`]); and
+    /// finally [`Table::check`].
+    ///
+    /// Postcard checks the CRC after decoding, so damage can surface as `Decode` or `Truncated`
+    /// rather than `BadCrc`: all are rejections.
+    pub fn from_bytes(bytes: &'a [u8]) -> Result<Policy<'a>, TableError> {
+        let Some((magic, after_magic)) = bytes.split_first_chunk::<4>() else {
+            return Err(if MAGIC.starts_with(bytes) {
+                TableError::Truncated
+            } else {
+                TableError::BadMagic
+            });
+        };
+        if *magic != MAGIC {
+            return Err(TableError::BadMagic);
+        }
+        let (version, _) = postcard::take_from_bytes::<u16>(after_magic).map_err(decode_error)?;
+        if version != FORMAT_VERSION {
+            return Err(TableError::BadVersion(version));
+        }
+        let (table, rest) = postcard::take_from_bytes_crc32::<Table<'a>>(bytes, CRC32.digest())
+            .map_err(decode_error)?;
+        if !rest.is_empty() {
+            return Err(TableError::TrailingBytes);
+        }
+        table.check()?;
+        // Decoding succeeded with nothing left over, so the image ends with the CRC.
+        let crc32 = bytes
+            .split_last_chunk::<CRC_LEN>()
+            .map_or(0, |(_, crc)| u32::from_le_bytes(*crc));
+        let (east_m_per_deg, north_m_per_deg) = table.grid.metres_per_deg();
+        let min_wind_sq_mps2 = table.min_wind_mps * table.min_wind_mps;
+        let states = table.grid.state_count();
+        Ok(Policy {
+            table,
+            crc32,
+            east_m_per_deg,
+            north_m_per_deg,
+            min_wind_sq_mps2,
+            states,
+        })
+    }
+
+    /// The validated table.
+    pub fn table(&self) -> &Table<'a> {
+        &self.table
+    }
+
+    /// The CRC-32 stored in the image (its last four bytes, little-endian): a short identifier of
+    /// the exact image for logs and telemetry.
+    pub fn crc32(&self) -> u32 {
+        self.crc32
+    }
+
+    /// Number of states (`nx·ny·nz·8`).
+    pub fn state_count(&self) -> usize {
+        self.states
+    }
+
+    /// Whether cell `(ix, iy)` is the goal cell (at any layer the goal is reached).
+    pub fn is_goal(&self, ix: u16, iy: u16) -> bool {
+        (ix, iy) == self.table.goal
+    }
+
+    /// Alphabet index stored for `state`; [`DecideError::IndexOutOfRange`] if
+    /// `state ≥ state_count()`.
+    #[inline]
+    pub fn entry(&self, state: usize) -> Result<u8, DecideError> {
+        if state >= self.states {
+            return Err(DecideError::IndexOutOfRange);
+        }
+        unpack_entry(self.table.entries, self.table.bits_per_entry, state)
+            .ok_or(DecideError::IndexOutOfRange)
+    }
+
+    /// Command stored for `state`.
+    #[inline]
+    fn command_for_state(&self, state: usize) -> Result<Command, DecideError> {
+        let index = self.entry(state)?;
+        self.table
+            .alphabet
+            .get(usize::from(index))
+            .copied()
+            .ok_or(DecideError::IndexOutOfRange)
+    }
+
+    /// Command stored for state `(ix, iy, iz, sector)`; [`DecideError::IndexOutOfRange`] if any
+    /// index is out of range.
+    pub fn command_at(
+        &self,
+        ix: u16,
+        iy: u16,
+        iz: u16,
+        sector: u8,
+    ) -> Result<Command, DecideError> {
+        let grid = &self.table.grid;
+        if ix >= grid.nx || iy >= grid.ny || iz >= grid.nz || sector >= SECTORS {
+            return Err(DecideError::IndexOutOfRange);
+        }
+        self.command_for_state(grid.state_index(ix, iy, iz, sector))
+    }
+
+    /// Quantises an observation to a state. Outcomes, tested in this order:
+    ///
+    /// 1. [`DecideError::NotFinite`]: any position, altitude or wind component is NaN or ±inf.
+    /// 2. [`DecideError::OutsideGrid`]: the position is outside the `nx × ny` cells (a finite
+    ///    lat/lon so far away that its projection overflows `f32` is outside too).
+    /// 3. [`DecideError::OutsideBand`]: the altitude is outside `[lowest − Δz/2, highest + Δz/2)`.
+    /// 4. [`DecideError::CalmWind`]: `wind_east² + wind_north² < min_wind_mps²` (or the wind is
+    ///    exactly zero): the measured direction is not usable.
+    /// 5. `Ok`: the cell, the nearest layer, the wind sector and the state index.
+    #[inline]
+    pub fn quantise(&self, obs: &Observation) -> Result<Quantised, DecideError> {
+        let grid = &self.table.grid;
+        let (wind_e, wind_n) = (obs.wind_east_mps, obs.wind_north_mps);
+        if !(obs.alt_m.is_finite() && wind_e.is_finite() && wind_n.is_finite()) {
+            return Err(DecideError::NotFinite);
+        }
+        let (east_m, north_m) = match obs.position {
+            Position::Local { east_m, north_m } => (east_m, north_m),
+            Position::LatLon { lat_deg, lon_deg } => {
+                if !(lat_deg.is_finite() && lon_deg.is_finite()) {
+                    return Err(DecideError::NotFinite);
+                }
+                let (e, n) = grid.project_scaled(
+                    lat_deg,
+                    lon_deg,
+                    self.east_m_per_deg,
+                    self.north_m_per_deg,
+                );
+                if !(e.is_finite() && n.is_finite()) {
+                    return Err(DecideError::OutsideGrid);
+                }
+                (e, n)
+            }
+        };
+        let (ix, iy) = grid.cell_of(east_m, north_m)?;
+        let iz = grid.layer_of(obs.alt_m)?;
+        if wind_e * wind_e + wind_n * wind_n < self.min_wind_sq_mps2 {
+            return Err(DecideError::CalmWind);
+        }
+        let sector = sector_of(wind_e, wind_n).ok_or(DecideError::CalmWind)?;
+        Ok(Quantised {
+            ix,
+            iy,
+            iz,
+            sector,
+            state: grid.state_index(ix, iy, iz, sector),
+        })
+    }
+
+    /// The command for an observation: [`Policy::quantise`], then the table lookup. Errors are
+    /// those of `quantise` (the lookup itself cannot fail on a checked table).
+    ///
+    /// At the goal cell the stored entry is returned like any other: the host stores the
+    /// station-keeping command ([`Command::STATION_KEEPING`]) there, so no special case is needed.
+    #[inline]
+    pub fn decide(&self, obs: &Observation) -> Result<Command, DecideError> {
+        let q = self.quantise(obs)?;
+        self.command_for_state(q.state)
+    }
+}
