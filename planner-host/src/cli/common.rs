@@ -1,0 +1,50 @@
+//! Flags shared by the subcommands that plan.
+
+use planner_host::scenario::{Mode, Objective, Scenario};
+use std::path::PathBuf;
+
+/// `--scenario FILE`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ScenarioArg {
+    /// Scenario TOML (default: the embedded one, see `planner-host scenario`).
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+}
+
+impl ScenarioArg {
+    /// Loads and validates the scenario.
+    pub fn load(&self) -> Result<Scenario, super::CliError> {
+        Ok(match &self.scenario {
+            Some(path) => Scenario::from_file(path)?,
+            None => Scenario::default_scenario(),
+        })
+    }
+}
+
+/// `--scenario`, `--mode`, `--objective`, `--umax`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct PlanArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// 3d: layers across the band; 2d: one layer at the station altitude, no vertical actions.
+    #[arg(long, value_enum, default_value = "3d")]
+    pub mode: Mode,
+    /// Reward: paper (Eq. 16–22) or time (expected hours). Default: the scenario's solver.objective.
+    #[arg(long, value_enum)]
+    pub objective: Option<Objective>,
+    /// Override platform.umax_mps (m/s).
+    #[arg(long, value_name = "MPS")]
+    pub umax: Option<f64>,
+}
+
+impl PlanArgs {
+    /// The scenario with overrides applied, the mode and the objective.
+    pub fn resolve(&self) -> Result<(Scenario, Mode, Objective), super::CliError> {
+        let mut scenario = self.scenario.load()?;
+        if let Some(u) = self.umax {
+            scenario.set_umax(u).map_err(|e| format!("--umax: {}", e.message))?;
+        }
+        let objective = self.objective.unwrap_or(scenario.solver.objective);
+        Ok((scenario, self.mode, objective))
+    }
+}

@@ -1,0 +1,33 @@
+//! `planner-host export-mdp`: the MDP and our solution as a numpy `.npz` (format in `export::npz`).
+
+use super::common::PlanArgs;
+use planner_host::atomic::write_atomically;
+use planner_host::pipeline::{Plan, Progress};
+use std::path::PathBuf;
+
+/// Flags.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    plan: PlanArgs,
+    /// Output file (.npz).
+    #[arg(short = 'o', long = "output", value_name = "FILE.npz")]
+    output: PathBuf,
+}
+
+/// Builds, solves and writes the `.npz` atomically.
+pub fn run(args: Args) -> Result<(), super::CliError> {
+    let (scenario, mode, objective) = args.plan.resolve()?;
+    let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
+    let rule = scenario.solver.convergence(objective);
+    write_atomically(&args.output, |out| planner_host::export::npz::write(out, &plan.mdp, rule, &plan.solution))
+        .map_err(|e| format!("{}: {e}", args.output.display()))?;
+    println!(
+        "{}: {} states + 1 failure state, 45 actions, 64 slots; {} sweeps, converged: {}",
+        args.output.display(),
+        plan.mdp.states(),
+        plan.solution.sweeps,
+        plan.solution.converged
+    );
+    Ok(())
+}

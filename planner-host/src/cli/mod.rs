@@ -1,0 +1,45 @@
+//! The command line: one file per subcommand, each turning its flags into library settings and printing
+//! the library's results. No planning logic lives here.
+
+pub mod common;
+pub mod export_mdp;
+pub mod plan;
+pub mod scenario;
+pub mod wind;
+
+use clap::{Parser, Subcommand};
+
+/// Plans stratospheric aerostat flights through uncertain winds and compiles the flight policy.
+#[derive(Parser, Debug)]
+#[command(name = "planner-host", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Print the embedded default scenario (TOML) to edit and pass back with --scenario.
+    Scenario(scenario::Args),
+    /// Print the gridded mean wind and its sector masses that the plan uses.
+    Wind(wind::Args),
+    /// Build the MDP, solve it and print the most likely path from every start point.
+    Plan(plan::Args),
+    /// Write the MDP and our solution as a numpy .npz for independent checking.
+    ExportMdp(export_mdp::Args),
+}
+
+/// An error for the user: one line, exit code 1.
+pub type CliError = Box<dyn std::error::Error>;
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Scenario(a) => scenario::run(a),
+        Command::Wind(a) => wind::run(a),
+        Command::Plan(a) => plan::run(a),
+        Command::ExportMdp(a) => export_mdp::run(a),
+    }
+}

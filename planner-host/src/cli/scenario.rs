@@ -1,0 +1,11 @@
+//! `planner-host scenario`: prints the embedded default scenario.
+
+/// No flags.
+#[derive(clap::Args, Debug)]
+pub struct Args {}
+
+/// Prints the default scenario TOML, comments included.
+pub fn run(_: Args) -> Result<(), super::CliError> {
+    print!("{}", planner_host::scenario::DEFAULT_TOML);
+    Ok(())
+}

@@ -1,0 +1,94 @@
+//! `planner-host wind`: the gridded mean wind of every cell and layer, and its sector masses.
+
+use super::common::ScenarioArg;
+use planner_host::grid::Geometry;
+use planner_host::wind::{sounding::from_direction_deg, WindModel};
+use serde::Serialize;
+
+/// Flags.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// 3d (every layer) or 2d (the station altitude only).
+    #[arg(long, value_enum, default_value = "3d")]
+    mode: planner_host::scenario::Mode,
+    /// One JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct CellRow {
+    ix: u16,
+    iy: u16,
+    iz: usize,
+    alt_m: f64,
+    east_mps: f64,
+    north_mps: f64,
+    speed_mps: f64,
+    from_deg: f64,
+    sector_mass: [f64; 8],
+}
+
+/// Prints the wind.
+pub fn run(args: Args) -> Result<(), super::CliError> {
+    let scenario = args.scenario.load()?;
+    let geometry = Geometry::new(&scenario, args.mode);
+    let model = WindModel::build(&scenario, &geometry)?;
+    let rows: Vec<CellRow> = (0..geometry.cells())
+        .map(|cell| {
+            let (column, iz) = geometry.cell_parts(cell);
+            let (ix, iy) = geometry.column_xy(column);
+            let w = &model.cells[cell];
+            CellRow {
+                ix,
+                iy,
+                iz,
+                alt_m: geometry.layer_alt_m[iz],
+                east_mps: w.mean_mps.x,
+                north_mps: w.mean_mps.y,
+                speed_mps: w.speed_mps,
+                from_deg: from_direction_deg(w.mean_mps),
+                sector_mass: w.sector_mass,
+            }
+        })
+        .collect();
+    if args.json {
+        let out = serde_json::json!({
+            "soundings": model.soundings.origin,
+            "stations": model.soundings.stations.iter().map(|s| s.id.clone()).collect::<Vec<_>>(),
+            "kappa": scenario.wind.kappa,
+            "rho": scenario.wind.rho,
+            "sectors": ["N", "NE", "E", "SE", "S", "SW", "W", "NW"],
+            "cells": rows,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "# mean wind from {} ({} stations), κ = {}, ρ = {}; east/north = where the air moves, from = where it blows from",
+        model.soundings.origin,
+        model.soundings.stations.len(),
+        scenario.wind.kappa,
+        scenario.wind.rho
+    );
+    println!("# sector masses P(k|cell) of the direction the air moves toward: N NE E SE S SW W NW");
+    println!("  ix  iy  iz    alt_m  east_mps north_mps speed_mps from_deg  P(N)  P(NE)  P(E)  P(SE)  P(S)  P(SW)  P(W)  P(NW)");
+    for r in rows {
+        let masses: Vec<String> = r.sector_mass.iter().map(|m| format!("{m:.3}")).collect();
+        println!(
+            "{:4} {:3} {:3} {:8.0} {:9.3} {:9.3} {:9.3} {:8.1}  {}",
+            r.ix,
+            r.iy,
+            r.iz,
+            r.alt_m,
+            r.east_mps,
+            r.north_mps,
+            r.speed_mps,
+            r.from_deg,
+            masses.join(" ")
+        );
+    }
+    Ok(())
+}

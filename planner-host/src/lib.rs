@@ -1,0 +1,20 @@
+//! # planner-host
+//!
+//! Plans the flight of a stratospheric aerostat (weak thrusters, a ballonet for altitude) through an
+//! uncertain wind field, following Zhai et al., "Optimal Path Planning for High-Altitude Low-Speed
+//! Aerostats Under Complex Constraints", Drones 2026, §3–4, with the measured wind sector in the state.
+//!
+//! The modules follow the pipeline: [`scenario`] → [`wind`] → [`mdp`] → [`solve`] → [`analysis`] /
+//! [`export`]; [`pipeline`] runs them in order and times each stage. Units are in the names (`_m`, `_mps`,
+//! `_deg`, `_h`); wind inputs are meteorological (FROM), inside the code a wind is (east, north) in m/s,
+//! the way the air moves.
+
+pub mod analysis;
+pub mod atomic;
+pub mod export;
+pub mod grid;
+pub mod mdp;
+pub mod pipeline;
+pub mod scenario;
+pub mod solve;
+pub mod wind;

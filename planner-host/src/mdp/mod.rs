@@ -1,0 +1,129 @@
+//! The MDP of paper §4.3 with the observed wind sector in the state (DESIGN.md §3).
+//!
+//! A state is `(cell, k)`: column, layer and the sector `k` of the wind measured on board. The goal
+//! column (any layer, any sector) is absorbing with value 0; leaving the grid is absorbing failure, its
+//! −200 paid in the reward of the hop that leaves. For an action `a = (h, v)` the next column is the
+//! neighbour in the sector of the ground velocity (Monte Carlo, [`transitions`]); the layer moves
+//! deterministically by `round(rate_v·δt̂/Δz)`; the next observed sector `k'` follows `P(k' | j)` at the
+//! new cell. Hence
+//! `Q(s, a) = R(s, a) + γ Σ_d P(d | s, h) · W(j_d, layer_a)` with `W(j) = Σ_k' P(k' | j)·V(j, k')`.
+//!
+//! Storage is compact on purpose: per (state, h) the 8 movement probabilities and δt̂ (f32); per
+//! (state, a) the next layer (u8, [`INVALID`] when the action is not allowed) and the reward (f32).
+//! Neighbour columns are implicit in the geometry.
+
+pub mod actions;
+pub mod reward;
+pub mod transitions;
+
+#[cfg(test)]
+mod tests;
+
+use crate::grid::Geometry;
+use crate::scenario::{Objective, Scenario};
+use crate::wind::WindModel;
+use actions::{ACTIONS, HORIZONTAL};
+
+/// Marks an action that is not allowed in `next_layer`.
+pub const INVALID: u8 = u8::MAX;
+/// Largest layer count the compact layout supports.
+pub const MAX_LAYERS: usize = 250;
+
+/// The built MDP.
+#[derive(Clone, Debug)]
+pub struct Mdp {
+    /// The discretised space.
+    pub geometry: Geometry,
+    /// The reward used.
+    pub objective: Objective,
+    /// Per (state, h): probability of moving into each of the 8 neighbour sectors.
+    pub prob: Vec<[f32; 8]>,
+    /// Per (state, h): expected hop time δt̂, hours (Eq. 17).
+    pub hop_h: Vec<f32>,
+    /// Per (state, a): layer after the action, or [`INVALID`].
+    pub next_layer: Vec<u8>,
+    /// Per (state, a): expected immediate reward.
+    pub reward: Vec<f32>,
+    /// Per column: neighbour column in each sector, `u32::MAX` off the grid.
+    pub neighbour: Vec<[u32; 8]>,
+    /// Per cell: `P(k | cell)`.
+    pub sector_mass: Vec<[f64; 8]>,
+    /// Per column: whether it is the goal.
+    pub goal_column: Vec<bool>,
+}
+
+/// Off-grid marker in [`Mdp::neighbour`].
+pub const OFF_GRID: u32 = u32::MAX;
+
+impl Mdp {
+    /// Builds the MDP of `scenario` on `geometry` with the wind model (in parallel; see [`transitions`]).
+    pub fn build(
+        scenario: &Scenario,
+        geometry: &Geometry,
+        wind: &WindModel,
+        objective: Objective,
+        progress: Option<&indicatif::ProgressBar>,
+    ) -> Mdp {
+        transitions::build(scenario, geometry, wind, objective, progress)
+    }
+
+    /// Number of states.
+    pub fn states(&self) -> usize {
+        self.geometry.states()
+    }
+
+    /// Whether state `s` is terminal (its column is the goal).
+    pub fn is_terminal(&self, s: usize) -> bool {
+        let (column, _) = self.geometry.cell_parts(s / 8);
+        self.goal_column[column]
+    }
+
+    /// Whether action `a` is allowed in state `s`.
+    pub fn is_valid(&self, s: usize, a: usize) -> bool {
+        self.next_layer[s * ACTIONS + a] != INVALID
+    }
+
+    /// `W(j) = Σ_k P(k | j)·V(j, k)` for every cell.
+    pub fn cell_values(&self, value: &[f64], out: &mut [f64]) {
+        use rayon::prelude::*;
+        out.par_iter_mut().enumerate().with_min_len(256).for_each(|(cell, w)| {
+            let mass = &self.sector_mass[cell];
+            let v = &value[cell * 8..cell * 8 + 8];
+            *w = (0..8).map(|k| mass[k] * v[k]).sum();
+        });
+    }
+
+    /// `Q(s, a)` from the cell values `w` (see the module doc), or `None` if `a` is not allowed.
+    #[inline]
+    pub fn q(&self, s: usize, a: usize, w: &[f64], gamma: f64) -> Option<f64> {
+        let layer = self.next_layer[s * ACTIONS + a];
+        if layer == INVALID {
+            return None;
+        }
+        let h = a / actions::VERTICAL;
+        let prob = &self.prob[s * HORIZONTAL + h];
+        let column = (s / 8) % self.geometry.columns();
+        let base = usize::from(layer) * self.geometry.columns();
+        let mut future = 0.0;
+        for (d, &n) in self.neighbour[column].iter().enumerate() {
+            if n != OFF_GRID && prob[d] != 0.0 {
+                future += f64::from(prob[d]) * w[base + n as usize];
+            }
+        }
+        Some(f64::from(self.reward[s * ACTIONS + a]) + gamma * future)
+    }
+
+    /// The best allowed action of `s` and its value (ties go to the lowest action index).
+    #[inline]
+    pub fn best(&self, s: usize, w: &[f64], gamma: f64) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for a in 0..ACTIONS {
+            if let Some(q) = self.q(s, a, w, gamma) {
+                if best.is_none_or(|(_, b)| q > b) {
+                    best = Some((a, q));
+                }
+            }
+        }
+        best
+    }
+}

@@ -1,0 +1,193 @@
+//! Monte Carlo transitions and rewards (paper §4.3.3–4.3.4, Eq. 14–17 and 20–22).
+//!
+//! For every cell and observed sector `k`, N winds are drawn with the direction conditioned on `k` and
+//! the speed from the truncated Normal ([`CellWind::sample_in`]). The **same** N winds serve all nine
+//! horizontal actions (common random numbers: the actions are compared on the same draws, so their
+//! differences are not sampling noise). For action `h` each ground velocity `v_n = w_n + u_h` goes to the
+//! neighbour in its sector (`policy_runtime::sector_of`, the flight code's own rule); a sample with zero
+//! ground velocity counts in the sector of its drawn wind direction. `P(d | s, h)` is the share of samples
+//! in sector `d` (Eq. 15). The hop time (Eq. 17) uses the mean velocity `v̄ = (1/N)Σ v_n`:
+//! `δt_d = dist_d / max(|v̄|, min_ground_speed)` and `δt̂ = Σ_d P(d)·δt_d`.
+//!
+//! Reproducibility: the draws of `(cell, k)` come from the ChaCha8 stream number `cell·8 + k` of
+//! `solver.seed`, so the result is bit-identical whatever the number of rayon threads.
+
+use super::actions::{self, ACTIONS, HORIZONTAL, LEVEL, VERTICAL};
+use super::reward::{self, Outcome};
+use super::{Mdp, INVALID, OFF_GRID};
+use crate::grid::Geometry;
+use crate::scenario::{Mode, Objective, Scenario};
+use crate::wind::{CellWind, WindModel};
+use nalgebra::Vector2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+/// Everything computed for one state.
+struct Row {
+    prob: [[f32; 8]; HORIZONTAL],
+    hop_h: [f32; HORIZONTAL],
+    next_layer: [u8; ACTIONS],
+    reward: [f32; ACTIONS],
+}
+
+/// The random stream of `(cell, k)`.
+pub fn stream(seed: u64, cell: usize, k: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream((cell * 8 + k) as u64);
+    rng
+}
+
+/// Movement probabilities and the mean ground velocity of horizontal action `thrust` over the samples.
+pub fn movement(samples: &[(Vector2<f64>, f64)], thrust: Vector2<f64>) -> ([f64; 8], Vector2<f64>) {
+    let mut counts = [0u32; 8];
+    let mut sum = Vector2::zeros();
+    for (w, theta) in samples {
+        let v = w + thrust;
+        let d = policy_runtime::sector_of(v.x as f32, v.y as f32)
+            .or_else(|| policy_runtime::sector_of(theta.sin() as f32, theta.cos() as f32))
+            .unwrap_or(0);
+        counts[usize::from(d)] += 1;
+        sum += v;
+    }
+    let n = samples.len() as f64;
+    (counts.map(|c| f64::from(c) / n), sum / n)
+}
+
+/// Builds the whole MDP.
+pub fn build(
+    scenario: &Scenario,
+    geometry: &Geometry,
+    wind: &WindModel,
+    objective: Objective,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Mdp {
+    assert!(geometry.layers() <= super::MAX_LAYERS, "more layers than the compact layout supports");
+    let columns = geometry.columns();
+    let neighbour: Vec<[u32; 8]> = (0..columns)
+        .map(|c| std::array::from_fn(|d| geometry.neighbour(c, d).map_or(OFF_GRID, |n| n as u32)))
+        .collect();
+    let goal_column: Vec<bool> = (0..columns).map(|c| geometry.is_goal(c)).collect();
+    let rows: Vec<Row> = (0..geometry.cells())
+        .into_par_iter()
+        .flat_map_iter(|cell| {
+            let rows: Vec<Row> = (0..8)
+                .map(|k| state_row(scenario, geometry, wind, objective, &neighbour, &goal_column, cell, k))
+                .collect();
+            if let Some(bar) = progress {
+                bar.inc(1);
+            }
+            rows
+        })
+        .collect();
+    let mut mdp = Mdp {
+        geometry: geometry.clone(),
+        objective,
+        prob: Vec::with_capacity(rows.len() * HORIZONTAL),
+        hop_h: Vec::with_capacity(rows.len() * HORIZONTAL),
+        next_layer: Vec::with_capacity(rows.len() * ACTIONS),
+        reward: Vec::with_capacity(rows.len() * ACTIONS),
+        neighbour,
+        sector_mass: wind.cells.iter().map(|c| c.sector_mass).collect(),
+        goal_column,
+    };
+    for row in rows {
+        mdp.prob.extend_from_slice(&row.prob);
+        mdp.hop_h.extend_from_slice(&row.hop_h);
+        mdp.next_layer.extend_from_slice(&row.next_layer);
+        mdp.reward.extend_from_slice(&row.reward);
+    }
+    mdp
+}
+
+#[allow(clippy::too_many_arguments)]
+fn state_row(
+    scenario: &Scenario,
+    geometry: &Geometry,
+    wind: &WindModel,
+    objective: Objective,
+    neighbour: &[[u32; 8]],
+    goal_column: &[bool],
+    cell: usize,
+    k: usize,
+) -> Row {
+    let mut row = Row {
+        prob: [[0.0; 8]; HORIZONTAL],
+        hop_h: [0.0; HORIZONTAL],
+        next_layer: [INVALID; ACTIONS],
+        reward: [0.0; ACTIONS],
+    };
+    let (column, iz) = geometry.cell_parts(cell);
+    if goal_column[column] {
+        return row; // absorbing: no action, value 0
+    }
+    let platform = &scenario.platform;
+    let here: &CellWind = &wind.cells[cell];
+    let mut rng = stream(scenario.solver.seed, cell, k);
+    let samples: Vec<(Vector2<f64>, f64)> = (0..scenario.solver.samples).map(|_| here.sample_in(k, &mut rng)).collect();
+
+    let (gx, gy) = (f64::from(geometry.goal.0), f64::from(geometry.goal.1));
+    let (x, y) = geometry.column_xy(column);
+    let (dx, dy) = (gx - f64::from(x), gy - f64::from(y));
+    let outcomes: [Outcome; 8] = std::array::from_fn(|d| match neighbour[column][d] {
+        OFF_GRID => Outcome::OffGrid,
+        n if goal_column[n as usize] => Outcome::Goal,
+        n => {
+            let (nx, ny) = geometry.column_xy(n as usize);
+            let dist2 = |px: f64, py: f64| (gx - px).powi(2) + (gy - py).powi(2);
+            if dist2(f64::from(nx), f64::from(ny)) < dist2(f64::from(x), f64::from(y)) {
+                Outcome::Closer
+            } else {
+                Outcome::Away
+            }
+        }
+    });
+    let layers = geometry.layers() as i64;
+    let spacing_m = f64::from(geometry.grid.layer_spacing_m);
+
+    for h in 0..HORIZONTAL {
+        if !actions::horizontal_allowed(platform, h) {
+            continue;
+        }
+        let (prob, mean_v) = movement(&samples, actions::thrust_mps(platform, h));
+        let speed = mean_v.norm().max(platform.min_ground_speed_mps);
+        let hop_s: f64 = (0..8).map(|d| prob[d] * geometry.hop_m(d) / speed).sum();
+        let hop_h = hop_s / 3600.0;
+        row.prob[h] = prob.map(|p| p as f32);
+        row.hop_h[h] = hop_h as f32;
+        let horizontal: f64 = (0..8).map(|d| prob[d] * reward::horizontal(objective, outcomes[d], hop_h)).sum();
+
+        // Layers reached by the five vertical actions (Eq. 10 with the band constraint).
+        let mut reached: [Option<usize>; VERTICAL] = [None; VERTICAL];
+        for (v, slot) in reached.iter_mut().enumerate() {
+            if geometry.mode == Mode::TwoD && v != LEVEL {
+                continue;
+            }
+            let dz = (actions::vertical_rate_mps(platform, v) * hop_s / spacing_m).round() as i64;
+            let layer = iz as i64 + dz;
+            if v == LEVEL || (0..layers).contains(&layer) {
+                *slot = Some(if v == LEVEL { iz } else { layer as usize });
+            }
+        }
+        let vertical = match objective {
+            Objective::Paper => {
+                let winds = reached.map(|l| {
+                    l.map(|l| {
+                        let m = wind.cells[geometry.cell(column, l)].mean_mps;
+                        (m.x, m.y)
+                    })
+                });
+                reward::vertical(&winds, dx, dy, scenario.solver.vertical_reward_scale)
+            }
+            Objective::Time => [0.0; VERTICAL],
+        };
+        for v in 0..VERTICAL {
+            if let Some(layer) = reached[v] {
+                let a = actions::action(h, v);
+                row.next_layer[a] = layer as u8;
+                row.reward[a] = (horizontal + vertical[v]) as f32;
+            }
+        }
+    }
+    row
+}

@@ -1,0 +1,93 @@
+//! The planning pipeline in order, with the wall time of each stage: scenario → geometry → wind model →
+//! MDP (transitions and rewards) → value iteration.
+
+use crate::grid::Geometry;
+use crate::mdp::Mdp;
+use crate::scenario::{Mode, Objective, Scenario};
+use crate::solve::{value_iteration, Solution};
+use crate::wind::{SoundingError, WindModel};
+use serde::Serialize;
+use std::time::Instant;
+
+/// Wall time of each stage, seconds.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Timings {
+    /// Soundings read and gridded, uncertain wind per cell.
+    pub wind: f64,
+    /// Monte Carlo transitions and rewards.
+    pub transitions: f64,
+    /// Value iteration.
+    pub solve: f64,
+}
+
+/// A built and solved plan.
+pub struct Plan {
+    /// The scenario as used (with overrides applied).
+    pub scenario: Scenario,
+    /// The discretised space.
+    pub geometry: Geometry,
+    /// The wind model.
+    pub wind: WindModel,
+    /// The MDP.
+    pub mdp: Mdp,
+    /// Its solution.
+    pub solution: Solution,
+    /// Stage times.
+    pub seconds: Timings,
+}
+
+/// Whether progress bars are drawn (they only ever are when stderr is a terminal).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Progress {
+    /// Draw bars on stderr if it is a terminal.
+    Terminal,
+    /// Never.
+    Hidden,
+}
+
+fn bar(progress: Progress, len: u64, what: &str) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if progress == Progress::Hidden || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::stderr());
+    let style = indicatif::ProgressStyle::with_template("{prefix:>12} [{bar:40}] {pos}/{len} {msg}")
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.set_prefix(what.to_string());
+    Some(bar)
+}
+
+impl Plan {
+    /// Builds the wind model and the MDP of `scenario` in `mode` for `objective`, and solves it.
+    pub fn run(
+        scenario: &Scenario,
+        mode: Mode,
+        objective: Objective,
+        progress: Progress,
+    ) -> Result<Plan, SoundingError> {
+        let t0 = Instant::now();
+        let geometry = Geometry::new(scenario, mode);
+        let wind = WindModel::build(scenario, &geometry)?;
+        let t1 = Instant::now();
+        let build_bar = bar(progress, geometry.cells() as u64, "transitions");
+        let mdp = Mdp::build(scenario, &geometry, &wind, objective, build_bar.as_ref());
+        if let Some(b) = build_bar {
+            b.finish_and_clear();
+        }
+        let t2 = Instant::now();
+        let rule = scenario.solver.convergence(objective);
+        let solve_bar = bar(progress, u64::from(rule.max_sweeps), "sweeps");
+        let solution = value_iteration(&mdp, rule, solve_bar.as_ref());
+        if let Some(b) = solve_bar {
+            b.finish_and_clear();
+        }
+        let t3 = Instant::now();
+        let seconds = Timings {
+            wind: (t1 - t0).as_secs_f64(),
+            transitions: (t2 - t1).as_secs_f64(),
+            solve: (t3 - t2).as_secs_f64(),
+        };
+        Ok(Plan { scenario: scenario.clone(), geometry, wind, mdp, solution, seconds })
+    }
+}

@@ -1,0 +1,223 @@
+//! The scenario file: grid, goal, start points, wind source and uncertainty, platform limits, solver and
+//! evaluation settings (TOML, read with serde).
+//!
+//! The embedded default ([`DEFAULT_TOML`], DESIGN.md §5) is the single source of the defaults: there is no
+//! second copy in Rust. Every table rejects unknown keys, and [`Scenario::validate`] rejects impossible
+//! values with one line that names the key (`grid.nz: ...`).
+
+mod validate;
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+pub use validate::ScenarioError;
+
+/// The embedded default scenario, as printed by `planner-host scenario`.
+pub const DEFAULT_TOML: &str = include_str!("default.toml");
+
+/// A whole scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Grid geometry and goal.
+    pub grid: GridSpec,
+    /// Named start points (at the station altitude).
+    #[serde(rename = "start", default)]
+    pub starts: Vec<StartPoint>,
+    /// Wind source and its uncertainty.
+    pub wind: WindSpec,
+    /// Platform limits.
+    pub platform: Platform,
+    /// Solver settings.
+    pub solver: SolverSpec,
+    /// Evaluation settings (issue 5).
+    pub evaluation: Evaluation,
+    /// Folder that relative paths in the file are resolved against (not part of the file).
+    #[serde(skip)]
+    pub base_dir: Option<PathBuf>,
+}
+
+/// `[grid]`: `nx × ny` square cells centred on the grid centre; `nz` layers over `station_alt_m ± band_m`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    /// Grid centre latitude, degrees north.
+    pub center_lat_deg: f64,
+    /// Grid centre longitude, degrees east.
+    pub center_lon_deg: f64,
+    /// Cells west→east.
+    pub nx: u16,
+    /// Cells south→north.
+    pub ny: u16,
+    /// Cell side, metres.
+    pub cell_m: f64,
+    /// Station-keeping altitude, metres above sea level.
+    pub station_alt_m: f64,
+    /// Half-width of the altitude band, metres.
+    pub band_m: f64,
+    /// Layers across the band in 3D mode (odd).
+    pub nz: u16,
+    /// Goal cell `(ix, iy)`.
+    pub goal: [u16; 2],
+}
+
+/// `[[start]]`: a named launch point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartPoint {
+    /// Name shown in reports (e.g. `SP1`).
+    pub name: String,
+    /// Cell `(ix, iy)`; the start layer is the station altitude.
+    pub cell: [u16; 2],
+}
+
+/// `[wind]`: where the soundings come from and how uncertain the forecast is (paper §3.2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindSpec {
+    /// `builtin:<name>` or a CSV path relative to the scenario file.
+    pub soundings: String,
+    /// Stations to use; empty means all stations in the file.
+    #[serde(default)]
+    pub stations: Vec<String>,
+    /// von Mises concentration κ of the wind direction (Eq. 6), rad⁻².
+    pub kappa: f64,
+    /// Speed standard deviation as a fraction of the mean speed, ρ (Eq. 7).
+    pub rho: f64,
+}
+
+/// `[platform]`: what the aerostat can do.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Platform {
+    /// Horizontal airspeed from thrust, m/s (paper: "wind resistance capability").
+    pub umax_mps: f64,
+    /// Thrust units on at once (1 or 2): diagonals need 2.
+    pub thrust_units_max: u8,
+    /// Normal climb/descent rate, m/s.
+    pub rate_normal_mps: f64,
+    /// Rapid climb/descent rate, m/s.
+    pub rate_rapid_mps: f64,
+    /// Floor on the mean ground speed used in the hop time δt̂ (Eq. 17), m/s.
+    pub min_ground_speed_mps: f64,
+}
+
+/// What the MDP rewards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Objective {
+    /// The paper's reward, Eq. 16–22.
+    Paper,
+    /// Expected hop time in hours as a cost (a stochastic shortest path; values read as hours).
+    Time,
+}
+
+/// Stopping rule of value iteration for one objective.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Convergence {
+    /// Discount factor γ, in (0, 1].
+    pub gamma: f64,
+    /// Stop when max |V_{n+1} − V_n| < ε.
+    pub epsilon: f64,
+    /// Sweep cap.
+    pub max_sweeps: u32,
+}
+
+/// `[solver]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// Objective used unless `--objective` overrides it.
+    pub objective: Objective,
+    /// Monte Carlo wind samples per (state, horizontal action).
+    pub samples: u32,
+    /// Seed of all randomness.
+    pub seed: u64,
+    /// Scale of the paper's vertical ranking rewards (Eq. 20–22); 1 is the paper's.
+    pub vertical_reward_scale: f64,
+    /// Stopping rule for objective `paper`.
+    pub paper: Convergence,
+    /// Stopping rule for objective `time`.
+    pub time: Convergence,
+}
+
+impl SolverSpec {
+    /// The stopping rule of `objective`.
+    pub fn convergence(&self, objective: Objective) -> &Convergence {
+        match objective {
+            Objective::Paper => &self.paper,
+            Objective::Time => &self.time,
+        }
+    }
+}
+
+/// `[evaluation]` (used by the analysis commands).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Evaluation {
+    /// Simulated flights per start point and method.
+    pub trials: u32,
+    /// Reachability: the goal within this many hours ...
+    pub reach_deadline_h: f64,
+    /// ... with at least this probability.
+    pub reach_probability: f64,
+    /// A flight not at the goal after this many hours has failed.
+    pub mission_limit_h: f64,
+    /// Continuous simulator: seconds between decisions.
+    pub decision_period_s: f64,
+}
+
+/// 2D (one layer at the station altitude, no vertical actions) or 3D.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// One layer at the station altitude.
+    #[value(name = "2d")]
+    #[serde(rename = "2d")]
+    TwoD,
+    /// `nz` layers across the band.
+    #[value(name = "3d")]
+    #[serde(rename = "3d")]
+    ThreeD,
+}
+
+impl Scenario {
+    /// The embedded default scenario.
+    pub fn default_scenario() -> Scenario {
+        // The embedded text is checked by a unit test; failing here is a build defect, not bad input.
+        Scenario::from_toml(DEFAULT_TOML, "<default scenario>").expect("embedded default scenario is valid")
+    }
+
+    /// Parses and validates a scenario. `origin` names the source in error messages.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::parse(origin, text, &e))?;
+        scenario.validate().map_err(|e| e.in_file(origin))?;
+        Ok(scenario)
+    }
+
+    /// Reads, parses and validates a scenario file; relative paths in it resolve against its folder.
+    pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::io(&origin, &e))?;
+        let mut scenario = Scenario::from_toml(&text, &origin)?;
+        scenario.base_dir = path.parent().map(Path::to_path_buf);
+        Ok(scenario)
+    }
+
+    /// The scenario as TOML (the effective settings, e.g. for the fingerprint).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Index of the station-altitude layer in `mode`.
+    pub fn station_layer(&self, mode: Mode) -> u16 {
+        match mode {
+            Mode::TwoD => 0,
+            Mode::ThreeD => self.grid.nz / 2,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,83 @@
+//! Value iteration (paper §3.1 and §4.4): `V₀ = 0`; each sweep computes `V_{n+1}(s) = max_a Q(s, a)` from
+//! `V_n` for every state at once (synchronous, in parallel with rayon); terminal states stay 0; stop when
+//! `max_s |V_{n+1} − V_n| < ε` or after `max_sweeps`. The policy is the argmax of the last sweep (ties to
+//! the lowest action index). Running out of sweeps is reported as not converged, never hidden.
+//!
+//! Every state is computed independently in a fixed order of operations, so the result does not depend
+//! on the number of threads.
+
+#[cfg(test)]
+mod tests;
+
+use crate::mdp::Mdp;
+use crate::scenario::Convergence;
+use rayon::prelude::*;
+
+/// The solved MDP.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Solution {
+    /// Optimal value per state (approximately, within the stopping rule).
+    pub value: Vec<f64>,
+    /// Greedy action per state; `None` for terminal states.
+    pub policy: Vec<Option<u8>>,
+    /// Sweeps done.
+    pub sweeps: u32,
+    /// `max |V_n − V_{n−1}|` of the last sweep.
+    pub residual: f64,
+    /// Whether the residual fell below ε before the sweep cap.
+    pub converged: bool,
+    /// γ used.
+    pub gamma: f64,
+}
+
+/// Solves `mdp` by value iteration; `progress` (if any) advances once per sweep.
+pub fn value_iteration(mdp: &Mdp, rule: &Convergence, progress: Option<&indicatif::ProgressBar>) -> Solution {
+    let states = mdp.states();
+    let mut value = vec![0.0f64; states];
+    let mut next = vec![0.0f64; states];
+    let mut policy: Vec<Option<u8>> = vec![None; states];
+    let mut w = vec![0.0f64; mdp.geometry.cells()];
+    let mut sweeps = 0;
+    let mut residual = f64::INFINITY;
+    while sweeps < rule.max_sweeps {
+        mdp.cell_values(&value, &mut w);
+        residual = sweep(mdp, &w, rule.gamma, &value, &mut next, &mut policy);
+        std::mem::swap(&mut value, &mut next);
+        sweeps += 1;
+        if let Some(bar) = progress {
+            bar.set_message(format!("residual {residual:.3e}"));
+            bar.inc(1);
+        }
+        if residual < rule.epsilon {
+            break;
+        }
+    }
+    Solution { value, policy, sweeps, residual, converged: residual < rule.epsilon, gamma: rule.gamma }
+}
+
+/// One synchronous Bellman sweep; returns `max |next − value|`.
+fn sweep(mdp: &Mdp, w: &[f64], gamma: f64, value: &[f64], next: &mut [f64], policy: &mut [Option<u8>]) -> f64 {
+    const CHUNK: usize = 512;
+    next.par_chunks_mut(CHUNK)
+        .zip(policy.par_chunks_mut(CHUNK))
+        .enumerate()
+        .map(|(chunk, (next, policy))| {
+            let mut residual = 0.0f64;
+            for (i, (v, p)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
+                let s = chunk * CHUNK + i;
+                match mdp.best(s, w, gamma) {
+                    Some((a, q)) => {
+                        *v = q;
+                        *p = Some(a as u8);
+                    }
+                    None => {
+                        *v = 0.0;
+                        *p = None;
+                    }
+                }
+                residual = residual.max((*v - value[s]).abs());
+            }
+            residual
+        })
+        .reduce(|| 0.0, f64::max)
+}
