@@ -18,3 +18,6 @@ pub mod pipeline;
 pub mod scenario;
 pub mod solve;
 pub mod wind;
+
+#[cfg(test)]
+pub(crate) mod test_support;

@@ -1,1 +1,162 @@
+use super::actions::{action, ACTIONS, HORIZONTAL, LEVEL, VERTICAL};
+use super::*;
+use crate::grid::Geometry;
+use crate::scenario::{Mode, Objective, Scenario};
+use crate::test_support;
+use crate::wind::WindModel;
 
+fn default_with_samples(samples: u32) -> Scenario {
+    let mut s = Scenario::default_scenario();
+    s.solver.samples = samples;
+    s
+}
+
+fn build(s: &Scenario, mode: Mode, objective: Objective) -> Mdp {
+    let geometry = Geometry::new(s, mode);
+    let wind = WindModel::build(s, &geometry).unwrap();
+    Mdp::build(s, &geometry, &wind, objective, None)
+}
+
+#[test]
+fn every_valid_transition_row_sums_to_one() {
+    let s = default_with_samples(300);
+    let mdp = build(&s, Mode::ThreeD, Objective::Paper);
+    let mut rows = 0;
+    for st in 0..mdp.states() {
+        for h in 0..HORIZONTAL {
+            if (0..VERTICAL).any(|v| mdp.is_valid(st, action(h, v))) {
+                let total: f64 = mdp.prob[st * HORIZONTAL + h].iter().map(|&p| f64::from(p)).sum();
+                assert!((total - 1.0).abs() < 1e-5, "state {st} h {h}: {total}");
+                rows += 1;
+            }
+        }
+    }
+    assert!(rows > mdp.states() * 8, "{rows}");
+    // Sector masses at every cell sum to one too.
+    for m in &mdp.sector_mass {
+        assert!((m.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn level_flight_always_allowed_vertical_band_respected() {
+    let s = default_with_samples(100);
+    let mdp = build(&s, Mode::ThreeD, Objective::Paper);
+    let top = mdp.geometry.layers() - 1;
+    for st in 0..mdp.states() {
+        if mdp.is_terminal(st) {
+            assert!((0..ACTIONS).all(|a| !mdp.is_valid(st, a)));
+            continue;
+        }
+        assert!(mdp.is_valid(st, action(0, LEVEL)));
+        let (_, iz) = mdp.geometry.cell_parts(st / 8);
+        for a in 0..ACTIONS {
+            if mdp.is_valid(st, a) {
+                let layer = usize::from(mdp.next_layer[st * ACTIONS + a]);
+                assert!(layer <= top);
+                let v = a % VERTICAL;
+                if v > LEVEL {
+                    assert!(layer >= iz);
+                } else if v < LEVEL {
+                    assert!(layer <= iz);
+                } else {
+                    assert_eq!(layer, iz);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn two_d_mode_has_one_layer_and_no_vertical_actions() {
+    let s = default_with_samples(100);
+    let mdp = build(&s, Mode::TwoD, Objective::Paper);
+    assert_eq!(mdp.states(), 21 * 21 * 8);
+    assert_eq!(mdp.geometry.layer_alt_m, vec![19_400.0]);
+    for st in 0..mdp.states() {
+        for a in 0..ACTIONS {
+            if a % VERTICAL != LEVEL {
+                assert!(!mdp.is_valid(st, a));
+            }
+        }
+    }
+}
+
+#[test]
+fn platform_limits_remove_actions() {
+    let mut s = default_with_samples(50);
+    s.platform.thrust_units_max = 1;
+    let one_unit = build(&s, Mode::TwoD, Objective::Paper);
+    s.platform.umax_mps = 0.0;
+    let drift = build(&s, Mode::TwoD, Objective::Paper);
+    let st = one_unit.geometry.cell(0, 0) * 8;
+    for h in 1..HORIZONTAL {
+        let diagonal = (h - 1) % 2 == 1;
+        assert_eq!(one_unit.is_valid(st, action(h, LEVEL)), !diagonal, "h {h}");
+        assert!(!drift.is_valid(st, action(h, LEVEL)));
+    }
+}
+
+#[test]
+fn same_seed_same_mdp_whatever_the_thread_count() {
+    let s = default_with_samples(200);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
+            let mdp = build(&s, Mode::ThreeD, Objective::Paper);
+            let sol = crate::solve::value_iteration(&mdp, &s.solver.paper, None);
+            (mdp, sol)
+        })
+    };
+    let (m1, s1) = run(1);
+    let (m2, s2) = run(2);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(
+        m1.prob.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        m2.prob.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
+    assert_eq!(bits(&m1.reward), bits(&m2.reward));
+    assert_eq!(bits(&m1.hop_h), bits(&m2.hop_h));
+    assert_eq!(m1.next_layer, m2.next_layer);
+    assert_eq!(
+        s1.value.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        s2.value.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+    assert_eq!(s1.policy, s2.policy);
+    // And a different seed gives different draws.
+    let mut other = s.clone();
+    other.solver.seed = 2;
+    let m3 = build(&other, Mode::ThreeD, Objective::Paper);
+    assert_ne!(bits(&m1.hop_h), bits(&m3.hop_h));
+}
+
+#[test]
+fn uniform_east_wind_moves_east_with_the_exact_hop_time() {
+    // κ huge and ρ = 0: the wind is exactly 5 m/s toward the east.
+    let s = test_support::tiny(3, 1, [2, 1], 1.0e6, 0.0, 0.0);
+    let (g, _, mdp) = test_support::build(&s, Mode::TwoD, Objective::Time, 5.0, 270.0);
+    let st = g.cell(g.column(0, 1), 0) * 8 + 2; // observed sector E
+    let p = &mdp.prob[st * HORIZONTAL];
+    assert_eq!(p[2], 1.0);
+    let hop_h = 20_000.0 / 5.0 / 3600.0;
+    assert!((f64::from(mdp.hop_h[st * HORIZONTAL]) - hop_h).abs() < 1e-5);
+    assert!((f64::from(mdp.reward[st * ACTIONS + action(0, LEVEL)]) + hop_h).abs() < 1e-5);
+}
+
+#[test]
+fn paper_rewards_follow_eq16_and_the_vertical_ranking() {
+    use super::reward::{horizontal, vertical, Outcome};
+    assert_eq!(horizontal(Objective::Paper, Outcome::Goal, 2.0), 0.0);
+    assert_eq!(horizontal(Objective::Paper, Outcome::Closer, 2.0), -2.0);
+    assert_eq!(horizontal(Objective::Paper, Outcome::Away, 2.0), -4.0);
+    assert_eq!(horizontal(Objective::Paper, Outcome::OffGrid, 2.0), -200.0);
+    assert_eq!(horizontal(Objective::Time, Outcome::Goal, 2.0), -2.0);
+    // Goal 3 cells east, 1 north: ζx = 0.75, ζy = 0.25. East winds 1..5 (rank by largest east),
+    // north winds all equal (all share rank 1).
+    let winds = [Some((1.0, 0.0)), Some((2.0, 0.0)), Some((3.0, 0.0)), None, Some((5.0, 0.0))];
+    let r = vertical(&winds, 3.0, 1.0, 1.0);
+    // East ranks: 5→1, 3→2, 2→3, 1→4 → rewards 0, −5, −10, −15 times 0.75.
+    assert_eq!(r, [-11.25, -7.5, -3.75, 0.0, 0.0]);
+    // Goal straight west (dx < 0): the smallest east component wins; on the line (dy = 0) the weakest |north|.
+    let r = vertical(&[Some((-4.0, 2.0)), Some((1.0, -1.0)), None, None, None], -2.0, 0.0, 2.0);
+    assert_eq!(r, [0.0, -10.0, 0.0, 0.0, 0.0]);
+}

@@ -1,1 +1,72 @@
+use super::*;
+use crate::mdp::actions::{action, LEVEL};
+use crate::scenario::{Mode, Objective};
+use crate::test_support;
 
+const HOP_H: f64 = 20_000.0 / 5.0 / 3600.0;
+
+/// 3 × 3 cells, goal (2, 1), a uniform 5 m/s wind toward the east with κ = 10⁶, ρ = 0, no thrust: from
+/// column x the vehicle drifts east one cell per 20 km / 5 m/s. Closed forms below.
+fn tiny(objective: Objective) -> (crate::grid::Geometry, crate::mdp::Mdp, Solution) {
+    let s = test_support::tiny(3, 1, [2, 1], 1.0e6, 0.0, 0.0);
+    let (g, _, mdp) = test_support::build(&s, Mode::TwoD, objective, 5.0, 270.0);
+    let sol = value_iteration(&mdp, s.solver.convergence(objective), None);
+    (g, mdp, sol)
+}
+
+fn value(g: &crate::grid::Geometry, sol: &Solution, ix: u16, iy: u16) -> f64 {
+    sol.value[g.cell(g.column(ix, iy), 0) * 8 + 2] // observed sector E, which has mass 1
+}
+
+#[test]
+fn time_objective_values_are_minus_expected_hours() {
+    let (g, _, sol) = tiny(Objective::Time);
+    assert!(sol.converged);
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-4;
+    assert!(close(value(&g, &sol, 1, 1), -HOP_H));
+    assert!(close(value(&g, &sol, 0, 1), -2.0 * HOP_H));
+    // Rows y = 0 and y = 2 drift off the east edge: −200 for the hop that leaves.
+    assert!(close(value(&g, &sol, 2, 0), -200.0));
+    assert!(close(value(&g, &sol, 1, 2), -HOP_H - 200.0));
+    assert!(close(value(&g, &sol, 0, 0), -2.0 * HOP_H - 200.0));
+    assert_eq!(value(&g, &sol, 2, 1), 0.0, "goal is absorbing with value 0");
+}
+
+#[test]
+fn paper_objective_values_follow_eq16_with_discount() {
+    let (g, _, sol) = tiny(Objective::Paper);
+    assert!(sol.converged);
+    let gamma: f64 = 0.95;
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-4;
+    // (1,1) → goal: reward 0. (0,1) → (1,1) is closer: −δt̂ + γ·0.
+    assert!(close(value(&g, &sol, 1, 1), 0.0));
+    assert!(close(value(&g, &sol, 0, 1), -HOP_H));
+    // (2,0) leaves the grid: −200. (1,0) → (2,0) is closer to (2,1)? dist² 1 vs 2: yes → −δt̂ + γ(−200).
+    assert!(close(value(&g, &sol, 2, 0), -200.0));
+    assert!(close(value(&g, &sol, 1, 0), -HOP_H + gamma * -200.0));
+    // (0,0) → (1,0): dist² 5 → 2, closer.
+    assert!(close(value(&g, &sol, 0, 0), -HOP_H + gamma * (-HOP_H + gamma * -200.0)));
+}
+
+#[test]
+fn thrust_beats_a_cross_wind_and_the_policy_says_so() {
+    // Wind toward the north at 1 m/s, 5 m/s thrust: from (0,1) the best is thrust east (h = 3).
+    let s = test_support::tiny(3, 1, [2, 1], 1.0e6, 0.0, 5.0);
+    let (g, _, mdp) = test_support::build(&s, Mode::TwoD, Objective::Time, 1.0, 180.0);
+    let sol = value_iteration(&mdp, &s.solver.time, None);
+    let st = g.cell(g.column(1, 1), 0) * 8; // observed sector N (mass 1)
+    assert_eq!(sol.policy[st], Some(action(3, LEVEL) as u8));
+    // Ground speed |(5, 1)| with the east neighbour: hop = 20 km / √26 m/s.
+    let hop = 20_000.0 / 26f64.sqrt() / 3600.0;
+    assert!((sol.value[st] + hop).abs() < 1e-4, "{} vs {}", sol.value[st], -hop);
+}
+
+#[test]
+fn running_out_of_sweeps_is_reported() {
+    let (_, mdp, _) = tiny(Objective::Time);
+    let rule = crate::scenario::Convergence { gamma: 1.0, epsilon: 1e-9, max_sweeps: 1 };
+    let sol = value_iteration(&mdp, &rule, None);
+    assert_eq!(sol.sweeps, 1);
+    assert!(!sol.converged);
+    assert!(sol.residual >= 1e-9);
+}
