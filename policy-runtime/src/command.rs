@@ -64,11 +64,7 @@ pub struct Command {
 
 impl Command {
     /// The station-keeping command stored at the goal: no thrust, hold the level.
-    pub const STATION_KEEPING: Command = Command {
-        action: NO_ACTION,
-        throttle: [0.0; 4],
-        ballonet: Ballonet::Hold,
-    };
+    pub const STATION_KEEPING: Command = Command { action: NO_ACTION, throttle: [0.0; 4], ballonet: Ballonet::Hold };
 
     /// The canonical command for MDP action `h·5 + v` (DESIGN.md §3): `h = 0` no thrust,
     /// `h = 1..=8` full thrust toward sector `h − 1` (a diagonal on two units at 1/√2), `v` the
@@ -95,11 +91,7 @@ impl Command {
             7 => [0.0, 0.0, 0.0, 1.0], // W
             _ => [D, 0.0, 0.0, D],     // NW (h = 8)
         };
-        Some(Command {
-            action,
-            throttle,
-            ballonet,
-        })
+        Some(Command { action, throttle, ballonet })
     }
 
     /// Checks the command: action < 45 or [`NO_ACTION`] ([`TableError::BadAction`]); throttles
@@ -150,34 +142,13 @@ mod tests {
         let north = Command::from_action(7).unwrap();
         assert_eq!(north.throttle, [1.0, 0.0, 0.0, 0.0]);
         assert_eq!(north.ballonet, Ballonet::Hold);
-        assert_eq!(
-            Command::from_action(2 * 5).unwrap().throttle,
-            [d, d, 0.0, 0.0]
-        );
-        assert_eq!(
-            Command::from_action(5 * 5 + 4).unwrap().throttle,
-            [0.0, 0.0, 1.0, 0.0]
-        );
-        assert_eq!(
-            Command::from_action(5 * 5 + 4).unwrap().ballonet,
-            Ballonet::ValveRapid
-        );
-        assert_eq!(
-            Command::from_action(8 * 5).unwrap().throttle,
-            [d, 0.0, 0.0, d]
-        );
-        assert_eq!(
-            Command::from_action(8 * 5).unwrap().ballonet,
-            Ballonet::FanRapid
-        );
-        assert_eq!(
-            Command::from_action(1).unwrap().ballonet,
-            Ballonet::FanNormal
-        );
-        assert_eq!(
-            Command::from_action(3).unwrap().ballonet,
-            Ballonet::ValveNormal
-        );
+        assert_eq!(Command::from_action(2 * 5).unwrap().throttle, [d, d, 0.0, 0.0]);
+        assert_eq!(Command::from_action(5 * 5 + 4).unwrap().throttle, [0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(Command::from_action(5 * 5 + 4).unwrap().ballonet, Ballonet::ValveRapid);
+        assert_eq!(Command::from_action(8 * 5).unwrap().throttle, [d, 0.0, 0.0, d]);
+        assert_eq!(Command::from_action(8 * 5).unwrap().ballonet, Ballonet::FanRapid);
+        assert_eq!(Command::from_action(1).unwrap().ballonet, Ballonet::FanNormal);
+        assert_eq!(Command::from_action(3).unwrap().ballonet, Ballonet::ValveNormal);
         assert_eq!(Ballonet::from_vertical(5), None);
     }
 
@@ -202,11 +173,7 @@ mod tests {
             let c = Command { action, ..ok };
             assert_eq!(c.check(), Err(TableError::BadAction));
         }
-        let partial = Command {
-            action: 12,
-            throttle: [0.0, 0.3, 0.2, -0.0],
-            ..ok
-        };
+        let partial = Command { action: 12, throttle: [0.0, 0.3, 0.2, -0.0], ..ok };
         assert_eq!(partial.check(), Ok(()));
     }
 }

@@ -56,11 +56,9 @@ impl Display for TableError {
     fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
         match self {
             Self::BadMagic => f.write_str("not a policy table (bad magic)"),
-            Self::BadVersion(v) => write!(
-                f,
-                "table format version {v}, this runtime reads version {}",
-                crate::FORMAT_VERSION
-            ),
+            Self::BadVersion(v) => {
+                write!(f, "table format version {v}, this runtime reads version {}", crate::FORMAT_VERSION)
+            }
             Self::BadCrc => f.write_str("table CRC-32 mismatch"),
             Self::Truncated => f.write_str("table image is truncated"),
             Self::Decode => f.write_str("table image does not decode"),

@@ -101,9 +101,7 @@ impl Grid {
         if !(east_m.is_finite() && north_m.is_finite()) {
             return Err(DecideError::NotFinite);
         }
-        let ix = axis_index(east_m, self.nx, self.cell_m).ok_or(DecideError::OutsideGrid)?;
-        let iy = axis_index(north_m, self.ny, self.cell_m).ok_or(DecideError::OutsideGrid)?;
-        Ok((ix, iy))
+        Quantiser::new(self).cell(east_m, north_m).ok_or(DecideError::OutsideGrid)
     }
 
     /// Nearest layer to `alt_m`: `iz = floor((alt − lowest)/Δz + 1/2)`, so a point exactly half-way
@@ -116,13 +114,7 @@ impl Grid {
         if !alt_m.is_finite() {
             return Err(DecideError::NotFinite);
         }
-        let t = (alt_m - self.lowest_layer_alt_m) / self.layer_spacing_m + 0.5;
-        if t >= 0.0 && t < f32::from(self.nz) {
-            // 0 ≤ t < nz ≤ 65535, so truncation is floor and the cast is exact.
-            Ok(t as u16)
-        } else {
-            Err(DecideError::OutsideBand)
-        }
+        Quantiser::new(self).layer(alt_m).ok_or(DecideError::OutsideBand)
     }
 
     /// Local `(east_m, north_m)` of the centre of cell `(ix, iy)`:
@@ -159,12 +151,24 @@ impl Grid {
     #[inline]
     pub fn state_index(&self, ix: u16, iy: u16, iz: u16, sector: u8) -> usize {
         let layer = usize::from(iz).saturating_mul(usize::from(self.ny));
-        let row = layer
-            .saturating_add(usize::from(iy))
-            .saturating_mul(usize::from(self.nx));
-        row.saturating_add(usize::from(ix))
-            .saturating_mul(usize::from(SECTORS))
-            .saturating_add(usize::from(sector))
+        let row = layer.saturating_add(usize::from(iy)).saturating_mul(usize::from(self.nx));
+        row.saturating_add(usize::from(ix)).saturating_mul(usize::from(SECTORS)).saturating_add(usize::from(sector))
+    }
+
+    /// [`Grid::state_index`] for indices known to be in range on a checked grid (`ix < nx`,
+    /// `iy < ny`, `iz < nz`, `sector < 8`, and `nx·ny·nz·8` fits `usize` by [`Grid::check`]):
+    /// every intermediate is then below the state count, so the wrapping operations never wrap;
+    /// they only spare the saturation logic on the per-decision path.
+    #[inline(always)]
+    pub(crate) fn state_index_in_range(&self, ix: u16, iy: u16, iz: u16, sector: u8) -> usize {
+        let (nx, ny) = (usize::from(self.nx), usize::from(self.ny));
+        usize::from(iz)
+            .wrapping_mul(ny)
+            .wrapping_add(usize::from(iy))
+            .wrapping_mul(nx)
+            .wrapping_add(usize::from(ix))
+            .wrapping_mul(usize::from(SECTORS))
+            .wrapping_add(usize::from(sector))
     }
 
     /// Checks the geometry: sizes ≥ 1, `sectors == 8`, a state count that fits `usize`, cell size
@@ -199,16 +203,69 @@ fn positive_normal(x: f32) -> bool {
     x.is_normal() && x > 0.0
 }
 
-/// Index along one axis of `n` cells of `cell` metres centred on 0, or `None` outside.
-#[inline]
-fn axis_index(x_m: f32, n: u16, cell_m: f32) -> Option<u16> {
-    let n_f = f32::from(n);
-    let t = (x_m + n_f * cell_m * 0.5) / cell_m;
-    if t >= 0.0 && t < n_f {
-        // 0 ≤ t < n ≤ 65535, so truncation is floor and the cast is exact.
-        Some(t as u16)
-    } else {
-        None
+/// The quantisation constants of a grid. [`Grid::cell_of`] and [`Grid::layer_of`] build one per
+/// call; [`Policy`](crate::Policy) builds one at load time and keeps it. Both then run the same
+/// `f32` operations in the same order, so the host's and the flight side's quantisation agree to
+/// the bit.
+///
+/// Division by the cell size and layer spacing is kept (rather than multiplying by a cached
+/// inverse) so the result is exactly the documented `floor((x + half)/cell)`: x86-64 and the
+/// Cortex-M4F each do it in one instruction (VDIV.F32, 14 cycles).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Quantiser {
+    nx_f: f32,
+    ny_f: f32,
+    nz_f: f32,
+    half_east_m: f32,
+    half_north_m: f32,
+    cell_m: f32,
+    lowest_layer_alt_m: f32,
+    layer_spacing_m: f32,
+}
+
+impl Quantiser {
+    /// Constants of `grid`.
+    #[inline(always)]
+    pub(crate) fn new(grid: &Grid) -> Self {
+        let nx_f = f32::from(grid.nx);
+        let ny_f = f32::from(grid.ny);
+        Quantiser {
+            nx_f,
+            ny_f,
+            nz_f: f32::from(grid.nz),
+            half_east_m: nx_f * grid.cell_m * 0.5,
+            half_north_m: ny_f * grid.cell_m * 0.5,
+            cell_m: grid.cell_m,
+            lowest_layer_alt_m: grid.lowest_layer_alt_m,
+            layer_spacing_m: grid.layer_spacing_m,
+        }
+    }
+
+    /// Cell of a point, `None` outside the grid. NaN or infinite input also gives `None` (every
+    /// comparison with NaN is false), so this never misbehaves; callers that must tell the two
+    /// apart test finiteness first.
+    #[inline(always)]
+    pub(crate) fn cell(&self, east_m: f32, north_m: f32) -> Option<(u16, u16)> {
+        let tx = (east_m + self.half_east_m) / self.cell_m;
+        let ty = (north_m + self.half_north_m) / self.cell_m;
+        if tx >= 0.0 && tx < self.nx_f && ty >= 0.0 && ty < self.ny_f {
+            // 0 ≤ t < n ≤ 65535, so truncation is floor and the casts are exact.
+            Some((tx as u16, ty as u16))
+        } else {
+            None
+        }
+    }
+
+    /// Nearest layer, `None` outside the band (or for NaN/inf).
+    #[inline(always)]
+    pub(crate) fn layer(&self, alt_m: f32) -> Option<u16> {
+        let t = (alt_m - self.lowest_layer_alt_m) / self.layer_spacing_m + 0.5;
+        if t >= 0.0 && t < self.nz_f {
+            // 0 ≤ t < nz ≤ 65535, so truncation is floor and the cast is exact.
+            Some(t as u16)
+        } else {
+            None
+        }
     }
 }
 
@@ -272,11 +329,7 @@ mod tests {
     fn centre_projects_to_origin_and_equator_has_full_scale() {
         let g = grid();
         assert_eq!(g.project(35.6, -96.3), (0.0, 0.0));
-        let eq = Grid {
-            center_lat_deg: 0.0,
-            center_lon_deg: 0.0,
-            ..g
-        };
+        let eq = Grid { center_lat_deg: 0.0, center_lon_deg: 0.0, ..g };
         let r_deg = EARTH_RADIUS_M * core::f64::consts::PI / 180.0;
         let (e, n) = eq.project(0.0, 1.0);
         assert!(close(e, r_deg, 0.02) && n == 0.0);
@@ -284,18 +337,11 @@ mod tests {
 
     #[test]
     fn longitude_wraps_across_the_antimeridian() {
-        let g = Grid {
-            center_lat_deg: 0.0,
-            center_lon_deg: 179.5,
-            ..grid()
-        };
+        let g = Grid { center_lat_deg: 0.0, center_lon_deg: 179.5, ..grid() };
         let r_deg = EARTH_RADIUS_M * core::f64::consts::PI / 180.0;
         let (e, _) = g.project(0.0, -179.5); // 1° east of the centre
         assert!(close(e, r_deg, 0.05), "{e}");
-        let g = Grid {
-            center_lon_deg: -179.5,
-            ..g
-        };
+        let g = Grid { center_lon_deg: -179.5, ..g };
         let (w, _) = g.project(0.0, 179.5); // 1° west
         assert!(close(w, -r_deg, 0.05), "{w}");
     }
@@ -306,10 +352,7 @@ mod tests {
         assert!(g.project(f64::NAN, 0.0).1.is_nan());
         assert!(!g.project(35.6, f64::INFINITY).0.is_finite());
         assert_eq!(g.cell_of(f32::NAN, 0.0), Err(DecideError::NotFinite));
-        assert_eq!(
-            g.cell_of(0.0, f32::NEG_INFINITY),
-            Err(DecideError::NotFinite)
-        );
+        assert_eq!(g.cell_of(0.0, f32::NEG_INFINITY), Err(DecideError::NotFinite));
     }
 
     #[test]
@@ -374,11 +417,7 @@ mod tests {
 
     #[test]
     fn single_layer_band_is_plus_minus_half_spacing() {
-        let g = Grid {
-            nz: 1,
-            lowest_layer_alt_m: 19_400.0,
-            ..grid()
-        };
+        let g = Grid { nz: 1, lowest_layer_alt_m: 19_400.0, ..grid() };
         assert_eq!(g.layer_of(19_300.0), Ok(0));
         assert_eq!(g.layer_of(19_499.99), Ok(0));
         assert_eq!(g.layer_of(19_500.0), Err(DecideError::OutsideBand));
@@ -396,11 +435,7 @@ mod tests {
         assert_eq!(g.state_index(0, 0, 1, 0), 21 * 21 * 8);
         assert_eq!(g.state_index(20, 20, 10, 7), g.state_count() - 1);
         // Saturates instead of panicking on nonsense.
-        let huge = Grid {
-            nx: u16::MAX,
-            ny: u16::MAX,
-            ..g
-        };
+        let huge = Grid { nx: u16::MAX, ny: u16::MAX, ..g };
         let _ = huge.state_index(u16::MAX, u16::MAX, u16::MAX, u8::MAX);
     }
 
@@ -415,57 +450,20 @@ mod tests {
             Grid { sectors: 4, ..g },
             Grid { cell_m: 0.0, ..g },
             Grid { cell_m: -1.0, ..g },
-            Grid {
-                cell_m: f32::NAN,
-                ..g
-            },
-            Grid {
-                cell_m: f32::INFINITY,
-                ..g
-            },
+            Grid { cell_m: f32::NAN, ..g },
+            Grid { cell_m: f32::INFINITY, ..g },
             Grid { cell_m: 1e-40, ..g },
             Grid { cell_m: 1e38, ..g },
-            Grid {
-                layer_spacing_m: 0.0,
-                ..g
-            },
-            Grid {
-                layer_spacing_m: f32::NAN,
-                ..g
-            },
-            Grid {
-                layer_spacing_m: 1e35,
-                nz: 60_000,
-                ..g
-            },
-            Grid {
-                lowest_layer_alt_m: f32::INFINITY,
-                ..g
-            },
-            Grid {
-                lowest_layer_alt_m: f32::NAN,
-                ..g
-            },
-            Grid {
-                center_lat_deg: 89.5,
-                ..g
-            },
-            Grid {
-                center_lat_deg: -90.0,
-                ..g
-            },
-            Grid {
-                center_lat_deg: f64::NAN,
-                ..g
-            },
-            Grid {
-                center_lon_deg: 180.5,
-                ..g
-            },
-            Grid {
-                center_lon_deg: f64::INFINITY,
-                ..g
-            },
+            Grid { layer_spacing_m: 0.0, ..g },
+            Grid { layer_spacing_m: f32::NAN, ..g },
+            Grid { layer_spacing_m: 1e35, nz: 60_000, ..g },
+            Grid { lowest_layer_alt_m: f32::INFINITY, ..g },
+            Grid { lowest_layer_alt_m: f32::NAN, ..g },
+            Grid { center_lat_deg: 89.5, ..g },
+            Grid { center_lat_deg: -90.0, ..g },
+            Grid { center_lat_deg: f64::NAN, ..g },
+            Grid { center_lon_deg: 180.5, ..g },
+            Grid { center_lon_deg: f64::INFINITY, ..g },
         ];
         for b in bad {
             assert_eq!(b.check(), Err(TableError::BadGeometry), "{b:?}");

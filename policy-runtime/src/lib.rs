@@ -75,8 +75,8 @@ pub use command::{Ballonet, Command, DIAGONAL_THROTTLE, VERTICAL_RATES};
 pub use error::{DecideError, TableError};
 pub use grid::Grid;
 pub use limits::{
-    EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_BITS_PER_ENTRY, MAX_CENTER_LAT_DEG,
-    MAX_CENTER_LON_DEG, MDP_ACTIONS, NO_ACTION, SECTORS,
+    EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_BITS_PER_ENTRY, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG,
+    MDP_ACTIONS, NO_ACTION, SECTORS,
 };
 pub use pack::{bits_for, pack_entries, packed_len, unpack_entry};
 pub use policy::{Observation, Policy, Position, Quantised};

@@ -39,11 +39,7 @@ pub const fn packed_len(states: usize, bits: u8) -> Option<usize> {
 /// Errors: [`TableError::BadBits`] if `bits` is not in 1..=8; [`TableError::EntryOutOfRange`] if a
 /// value does not fit in `bits`; [`TableError::SizeMismatch`] unless `out.len()` is exactly
 /// `packed_len(number of values, bits)`. On error `out` holds unspecified bytes.
-pub fn pack_entries(
-    values: impl IntoIterator<Item = u8>,
-    bits: u8,
-    out: &mut [u8],
-) -> Result<(), TableError> {
+pub fn pack_entries(values: impl IntoIterator<Item = u8>, bits: u8, out: &mut [u8]) -> Result<(), TableError> {
     if bits == 0 || bits > MAX_BITS_PER_ENTRY {
         return Err(TableError::BadBits);
     }
@@ -62,9 +58,7 @@ pub fn pack_entries(
             let next = byte.checked_add(1).ok_or(TableError::SizeMismatch)?;
             *out.get_mut(next).ok_or(TableError::SizeMismatch)? |= hi;
         }
-        bit_pos = bit_pos
-            .checked_add(usize::from(bits))
-            .ok_or(TableError::SizeMismatch)?;
+        bit_pos = bit_pos.checked_add(usize::from(bits)).ok_or(TableError::SizeMismatch)?;
         count = count.saturating_add(1);
     }
     match packed_len(count, bits) {
@@ -85,11 +79,7 @@ pub fn unpack_entry(packed: &[u8], bits: u8, index: usize) -> Option<u8> {
     let byte = bit_pos / 8;
     let lo = *packed.get(byte)?;
     // The second byte is needed only when the entry crosses a byte boundary.
-    let hi = if last_bit / 8 != byte {
-        *packed.get(byte.checked_add(1)?)?
-    } else {
-        0
-    };
+    let hi = if last_bit / 8 != byte { *packed.get(byte.checked_add(1)?)? } else { 0 };
     let word = u16::from_le_bytes([lo, hi]) >> (bit_pos % 8);
     let mask = (1u16 << bits).wrapping_sub(1);
     Some((word & mask) as u8)
@@ -101,16 +91,7 @@ mod tests {
 
     #[test]
     fn bits_for_is_the_smallest_width() {
-        let expected = [
-            (0, 1),
-            (1, 1),
-            (2, 1),
-            (3, 2),
-            (4, 2),
-            (5, 3),
-            (8, 3),
-            (9, 4),
-        ];
+        let expected = [(0, 1), (1, 1), (2, 1), (3, 2), (4, 2), (5, 3), (8, 3), (9, 4)];
         for (len, bits) in expected {
             assert_eq!(bits_for(len), bits, "len {len}");
         }
@@ -151,9 +132,7 @@ mod tests {
         for bits in 1..=8u8 {
             for count in [1usize, 7, 8, 9, 63, 64, 65, 1000] {
                 let max = (1u16 << bits) - 1;
-                let values: Vec<u8> = (0..count)
-                    .map(|i| ((i as u16 * 37 + 11) % (max + 1)) as u8)
-                    .collect();
+                let values: Vec<u8> = (0..count).map(|i| ((i as u16 * 37 + 11) % (max + 1)) as u8).collect();
                 let len = packed_len(count, bits).unwrap();
                 let mut out = vec![0xFFu8; len];
                 pack_entries(values.iter().copied(), bits, &mut out).unwrap();
@@ -170,10 +149,7 @@ mod tests {
                 pack_entries([max as u8], bits, &mut one).unwrap();
                 assert_eq!(unpack_entry(&one, bits, 0), Some(max as u8));
                 if bits < 8 {
-                    assert_eq!(
-                        pack_entries([(max + 1) as u8], bits, &mut one),
-                        Err(TableError::EntryOutOfRange)
-                    );
+                    assert_eq!(pack_entries([(max + 1) as u8], bits, &mut one), Err(TableError::EntryOutOfRange));
                 }
             }
         }
@@ -182,15 +158,9 @@ mod tests {
     #[test]
     fn pack_rejects_wrong_lengths_and_widths() {
         let mut short = [0u8; 1];
-        assert_eq!(
-            pack_entries([1u8; 9], 1, &mut short),
-            Err(TableError::SizeMismatch)
-        );
+        assert_eq!(pack_entries([1u8; 9], 1, &mut short), Err(TableError::SizeMismatch));
         let mut long = [0u8; 3];
-        assert_eq!(
-            pack_entries([1u8; 9], 1, &mut long),
-            Err(TableError::SizeMismatch)
-        );
+        assert_eq!(pack_entries([1u8; 9], 1, &mut long), Err(TableError::SizeMismatch));
         let mut ok = [0u8; 2];
         assert_eq!(pack_entries([1u8; 9], 1, &mut ok), Ok(()));
         assert_eq!(ok, [0xFF, 0x01]);

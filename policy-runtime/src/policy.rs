@@ -6,9 +6,10 @@
 //! compare and keeps the "never panics" promise independent of it.
 
 use crate::error::{DecideError, TableError};
+use crate::grid::Quantiser;
 use crate::limits::{FORMAT_VERSION, MAGIC, SECTORS};
 use crate::pack::unpack_entry;
-use crate::sector::sector_of;
+use crate::sector::sector_of_finite;
 use crate::table::{Table, CRC32, CRC_LEN};
 use crate::Command;
 
@@ -72,6 +73,7 @@ pub struct Policy<'a> {
     north_m_per_deg: f32,
     min_wind_sq_mps2: f32,
     states: usize,
+    quantiser: Quantiser,
 }
 
 /// Maps a postcard decoding error onto the table's error.
@@ -99,11 +101,7 @@ impl<'a> Policy<'a> {
     /// rather than `BadCrc`: all are rejections.
     pub fn from_bytes(bytes: &'a [u8]) -> Result<Policy<'a>, TableError> {
         let Some((magic, after_magic)) = bytes.split_first_chunk::<4>() else {
-            return Err(if MAGIC.starts_with(bytes) {
-                TableError::Truncated
-            } else {
-                TableError::BadMagic
-            });
+            return Err(if MAGIC.starts_with(bytes) { TableError::Truncated } else { TableError::BadMagic });
         };
         if *magic != MAGIC {
             return Err(TableError::BadMagic);
@@ -112,27 +110,19 @@ impl<'a> Policy<'a> {
         if version != FORMAT_VERSION {
             return Err(TableError::BadVersion(version));
         }
-        let (table, rest) = postcard::take_from_bytes_crc32::<Table<'a>>(bytes, CRC32.digest())
-            .map_err(decode_error)?;
+        let (table, rest) =
+            postcard::take_from_bytes_crc32::<Table<'a>>(bytes, CRC32.digest()).map_err(decode_error)?;
         if !rest.is_empty() {
             return Err(TableError::TrailingBytes);
         }
         table.check()?;
         // Decoding succeeded with nothing left over, so the image ends with the CRC.
-        let crc32 = bytes
-            .split_last_chunk::<CRC_LEN>()
-            .map_or(0, |(_, crc)| u32::from_le_bytes(*crc));
+        let crc32 = bytes.split_last_chunk::<CRC_LEN>().map_or(0, |(_, crc)| u32::from_le_bytes(*crc));
         let (east_m_per_deg, north_m_per_deg) = table.grid.metres_per_deg();
         let min_wind_sq_mps2 = table.min_wind_mps * table.min_wind_mps;
         let states = table.grid.state_count();
-        Ok(Policy {
-            table,
-            crc32,
-            east_m_per_deg,
-            north_m_per_deg,
-            min_wind_sq_mps2,
-            states,
-        })
+        let quantiser = Quantiser::new(&table.grid);
+        Ok(Policy { quantiser, table, crc32, east_m_per_deg, north_m_per_deg, min_wind_sq_mps2, states })
     }
 
     /// The validated table.
@@ -163,30 +153,19 @@ impl<'a> Policy<'a> {
         if state >= self.states {
             return Err(DecideError::IndexOutOfRange);
         }
-        unpack_entry(self.table.entries, self.table.bits_per_entry, state)
-            .ok_or(DecideError::IndexOutOfRange)
+        unpack_entry(self.table.entries, self.table.bits_per_entry, state).ok_or(DecideError::IndexOutOfRange)
     }
 
     /// Command stored for `state`.
     #[inline]
     fn command_for_state(&self, state: usize) -> Result<Command, DecideError> {
         let index = self.entry(state)?;
-        self.table
-            .alphabet
-            .get(usize::from(index))
-            .copied()
-            .ok_or(DecideError::IndexOutOfRange)
+        self.table.alphabet.get(usize::from(index)).copied().ok_or(DecideError::IndexOutOfRange)
     }
 
     /// Command stored for state `(ix, iy, iz, sector)`; [`DecideError::IndexOutOfRange`] if any
     /// index is out of range.
-    pub fn command_at(
-        &self,
-        ix: u16,
-        iy: u16,
-        iz: u16,
-        sector: u8,
-    ) -> Result<Command, DecideError> {
+    pub fn command_at(&self, ix: u16, iy: u16, iz: u16, sector: u8) -> Result<Command, DecideError> {
         let grid = &self.table.grid;
         if ix >= grid.nx || iy >= grid.ny || iz >= grid.nz || sector >= SECTORS {
             return Err(DecideError::IndexOutOfRange);
@@ -216,30 +195,30 @@ impl<'a> Policy<'a> {
                 if !(lat_deg.is_finite() && lon_deg.is_finite()) {
                     return Err(DecideError::NotFinite);
                 }
-                let (e, n) = grid.project_scaled(
-                    lat_deg,
-                    lon_deg,
-                    self.east_m_per_deg,
-                    self.north_m_per_deg,
-                );
+                let (e, n) = grid.project_scaled(lat_deg, lon_deg, self.east_m_per_deg, self.north_m_per_deg);
                 if !(e.is_finite() && n.is_finite()) {
                     return Err(DecideError::OutsideGrid);
                 }
                 (e, n)
             }
         };
-        let (ix, iy) = grid.cell_of(east_m, north_m)?;
-        let iz = grid.layer_of(obs.alt_m)?;
+        if !(east_m.is_finite() && north_m.is_finite()) {
+            return Err(DecideError::NotFinite);
+        }
+        // Same constants and operations as `Grid::cell_of` / `Grid::layer_of` (see `Quantiser`).
+        let (ix, iy) = self.quantiser.cell(east_m, north_m).ok_or(DecideError::OutsideGrid)?;
+        let iz = self.quantiser.layer(obs.alt_m).ok_or(DecideError::OutsideBand)?;
         if wind_e * wind_e + wind_n * wind_n < self.min_wind_sq_mps2 {
             return Err(DecideError::CalmWind);
         }
-        let sector = sector_of(wind_e, wind_n).ok_or(DecideError::CalmWind)?;
+        let sector = sector_of_finite(wind_e, wind_n).ok_or(DecideError::CalmWind)?;
         Ok(Quantised {
             ix,
             iy,
             iz,
             sector,
-            state: grid.state_index(ix, iy, iz, sector),
+            // In range: ix < nx, iy < ny, iz < nz, sector < 8, on a checked grid.
+            state: grid.state_index_in_range(ix, iy, iz, sector),
         })
     }
 

@@ -23,6 +23,13 @@ pub fn sector_of(east: f32, north: f32) -> Option<u8> {
     if !(east.is_finite() && north.is_finite()) {
         return None;
     }
+    sector_of_finite(east, north)
+}
+
+/// [`sector_of`] for input already known to be finite (the decision path tests finiteness of the
+/// whole observation once). Still total: NaN would give `None`.
+#[inline(always)]
+pub(crate) fn sector_of_finite(east: f32, north: f32) -> Option<u8> {
     // Rotate the bearing by +22.5°: bearing θ has (east, north) = (sin θ, cos θ), so
     // (sin(θ + a), cos(θ + a)) = (e·cos a + n·sin a, n·cos a − e·sin a).
     let e = east * COS_HALF_SECTOR + north * SIN_HALF_SECTOR;
@@ -57,8 +64,8 @@ pub fn sector_of(east: f32, north: f32) -> Option<u8> {
             7
         }
     } else {
-        // Only (0, 0) is left (NaN was excluded above; the rotation of finite values cannot make
-        // NaN because both products are finite).
+        // For finite input only (0, 0) is left: the rotation of finite values cannot make NaN,
+        // as both products are finite. (NaN input, if it ever came here, also lands here.)
         return None;
     };
     Some(sector)

@@ -75,10 +75,7 @@ impl<'a> Table<'a> {
             return Err(TableError::BadVersion(self.version));
         }
         self.grid.check()?;
-        let states = self
-            .grid
-            .checked_state_count()
-            .ok_or(TableError::BadGeometry)?;
+        let states = self.grid.checked_state_count().ok_or(TableError::BadGeometry)?;
         if self.goal.0 >= self.grid.nx || self.goal.1 >= self.grid.ny {
             return Err(TableError::BadGoal);
         }
@@ -146,15 +143,8 @@ impl<'a> Table<'a> {
         const GRID_MAX_LEN: usize = 2 * 8 + 3 * U16_MAX_LEN + 3 * 4 + 1;
         /// goal, min_wind_mps.
         const GOAL_WIND_MAX_LEN: usize = 2 * U16_MAX_LEN + 4;
-        const FIXED: usize = HEADER_LEN
-            + GRID_MAX_LEN
-            + GOAL_WIND_MAX_LEN
-            + USIZE_MAX_LEN
-            + 1
-            + USIZE_MAX_LEN
-            + CRC_LEN;
-        FIXED
-            .saturating_add(self.alphabet.len().saturating_mul(COMMAND_MAX_LEN))
-            .saturating_add(self.entries.len())
+        const FIXED: usize =
+            HEADER_LEN + GRID_MAX_LEN + GOAL_WIND_MAX_LEN + USIZE_MAX_LEN + 1 + USIZE_MAX_LEN + CRC_LEN;
+        FIXED.saturating_add(self.alphabet.len().saturating_mul(COMMAND_MAX_LEN)).saturating_add(self.entries.len())
     }
 }

@@ -1,0 +1,131 @@
+//! Table builders shared by the integration tests and the `decide_driver` example.
+#![allow(dead_code)]
+
+use policy_runtime::{
+    bits_for, heapless, pack_entries, packed_len, sector_of, Command, Grid, Table, FORMAT_VERSION, MAGIC, MDP_ACTIONS,
+};
+
+/// The default scenario's grid (DESIGN.md §5): 21 × 21 cells of 20 km about 35.6 N, 96.3 W;
+/// 11 layers 19 400 ± 1000 m.
+pub fn default_grid() -> Grid {
+    Grid {
+        center_lat_deg: 35.6,
+        center_lon_deg: -96.3,
+        nx: 21,
+        ny: 21,
+        nz: 11,
+        cell_m: 20_000.0,
+        lowest_layer_alt_m: 18_400.0,
+        layer_spacing_m: 200.0,
+        sectors: 8,
+    }
+}
+
+/// The full alphabet: index 0 = station keeping, index a + 1 = canonical command of MDP action a.
+pub fn full_alphabet() -> heapless::Vec<Command, { policy_runtime::MAX_ALPHABET }> {
+    let mut alphabet = heapless::Vec::new();
+    alphabet.push(Command::STATION_KEEPING).unwrap();
+    for a in 0..MDP_ACTIONS {
+        alphabet.push(Command::from_action(a).unwrap()).unwrap();
+    }
+    alphabet
+}
+
+/// A plausible policy: station keeping at the goal; elsewhere thrust toward the goal, with a
+/// vertical action that depends on the layer and the wind sector.
+pub fn plausible_entries(grid: &Grid, goal: (u16, u16)) -> Vec<u8> {
+    let mut values = Vec::with_capacity(grid.state_count());
+    for iz in 0..grid.nz {
+        for iy in 0..grid.ny {
+            for ix in 0..grid.nx {
+                for sector in 0..8u8 {
+                    if (ix, iy) == goal {
+                        values.push(0);
+                        continue;
+                    }
+                    let de = f32::from(goal.0) - f32::from(ix);
+                    let dn = f32::from(goal.1) - f32::from(iy);
+                    let h = sector_of(de, dn).unwrap() + 1;
+                    let v = (iz as u8 + sector) % 5;
+                    values.push(h * 5 + v + 1);
+                }
+            }
+        }
+    }
+    values
+}
+
+/// Packs `values` with the canonical width for an alphabet of `alphabet_len`.
+pub fn pack(values: &[u8], alphabet_len: usize) -> Vec<u8> {
+    let bits = bits_for(alphabet_len);
+    let mut out = vec![0u8; packed_len(values.len(), bits).unwrap()];
+    pack_entries(values.iter().copied(), bits, &mut out).unwrap();
+    out
+}
+
+/// Entries of the realistic table ([`realistic_table`]).
+pub fn realistic_entries() -> Vec<u8> {
+    pack(&plausible_entries(&default_grid(), (10, 10)), 46)
+}
+
+/// The default scenario's table shape: 21 × 21 × 11, 46 commands, 6 bits per entry.
+pub fn realistic_table(entries: &[u8]) -> Table<'_> {
+    Table {
+        magic: MAGIC,
+        version: FORMAT_VERSION,
+        fingerprint: [0x5A; 32],
+        grid: default_grid(),
+        goal: (10, 10),
+        min_wind_mps: 0.5,
+        alphabet: full_alphabet(),
+        bits_per_entry: 6,
+        entries,
+    }
+}
+
+/// A small grid: 3 × 2 × 2 cells, 96 states.
+pub fn small_grid() -> Grid {
+    Grid { nx: 3, ny: 2, nz: 2, ..default_grid() }
+}
+
+/// Entries of the small table ([`small_table`]): alphabet of 3, 2 bits each.
+pub fn small_entries() -> Vec<u8> {
+    let values: Vec<u8> = (0..small_grid().state_count()).map(|i| (i % 3) as u8).collect();
+    pack(&values, 3)
+}
+
+/// A small table: 3 × 2 × 2 grid, three commands (station keeping, N level, E climb).
+pub fn small_table(entries: &[u8]) -> Table<'_> {
+    let mut alphabet = heapless::Vec::new();
+    alphabet.push(Command::STATION_KEEPING).unwrap();
+    alphabet.push(Command::from_action(7).unwrap()).unwrap();
+    alphabet.push(Command::from_action(3 * 5 + 3).unwrap()).unwrap();
+    Table {
+        magic: MAGIC,
+        version: FORMAT_VERSION,
+        fingerprint: [0x11; 32],
+        grid: small_grid(),
+        goal: (1, 1),
+        min_wind_mps: 0.5,
+        alphabet,
+        bits_per_entry: 2,
+        entries,
+    }
+}
+
+/// Encodes a (valid) table with `Table::encode`.
+pub fn encode(table: &Table<'_>) -> Vec<u8> {
+    let mut buf = vec![0u8; table.encoded_len_bound()];
+    let len = table.encode(&mut buf).unwrap().len();
+    buf.truncate(len);
+    buf
+}
+
+/// Encodes any table, valid or not, bypassing `Table::check` (for decode-side rejection tests).
+pub fn encode_unchecked(table: &Table<'_>) -> Vec<u8> {
+    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+    let mut buf = vec![0u8; table.encoded_len_bound() + 64];
+    let len = postcard::to_slice_crc32(table, &mut buf, crc.digest()).unwrap().len();
+    buf.truncate(len);
+    buf
+}
