@@ -11,6 +11,7 @@
 
 pub mod analysis;
 pub mod atomic;
+pub mod compile;
 pub mod export;
 pub mod grid;
 pub mod mdp;

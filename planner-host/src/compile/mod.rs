@@ -1,0 +1,236 @@
+//! Policy → table bytes: the solved policy, encoded through policy-runtime's own types
+//! ([`policy_runtime::Table`], [`policy_runtime::pack_entries`], [`Table::encode`]), so the host has no
+//! second copy of the wire format (DESIGN.md §4, `policy-runtime/table-format.md`).
+//!
+//! [`compile`] does, in order:
+//! 1. checks the policy against the geometry: one entry per state, `None` exactly in the goal cell (at
+//!    every layer and sector), an MDP action index (< 45) everywhere else;
+//! 2. builds the command alphabet: index 0 is [`Command::STATION_KEEPING`] (stored at the goal), then
+//!    [`Command::from_action`] of every action the policy uses, in ascending action index; so the
+//!    alphabet, and with it the table, depends only on the policy, never on iteration order;
+//! 3. packs one alphabet index per state in state order with the canonical width
+//!    [`bits_for`]`(alphabet length)`;
+//! 4. computes the input [`fingerprint`] (SHA-256, see that module for the exact bytes);
+//! 5. encodes with [`Table::encode`] (which runs [`Table::check`]) and appends the CRC-32;
+//! 6. decodes the bytes again with [`Policy::from_bytes`], the flight side's loader, and compares every
+//!    entry with the policy: a table that would not load, or would fly differently, is never returned.
+//!
+//! The output is a pure function of the plan: the same plan gives byte-identical tables.
+
+pub mod fingerprint;
+pub mod summary;
+
+use crate::grid::Geometry;
+use crate::pipeline::Plan;
+use policy_runtime::{
+    bits_for, heapless, pack_entries, packed_len, Command, Policy, Table, TableError, FORMAT_VERSION, MAGIC,
+    MAX_ALPHABET, MDP_ACTIONS, SECTORS,
+};
+use std::fmt;
+
+/// The table's `min_wind_mps`: a measured wind slower than this has no usable direction, and the runtime
+/// answers [`policy_runtime::DecideError::CalmWind`] instead of a command (the flight software then keeps
+/// its own fallback, e.g. the last command).
+///
+/// Why 0.5 m/s: the wind on board is estimated as the GNSS ground velocity minus the air-relative
+/// velocity, each good to a few tenths of a m/s; below about 0.5 m/s the direction of the difference is
+/// mostly that error, so its sector (a part of the MDP state) is a guess. The MDP itself never models a
+/// calm either: it draws the speed from Normal(mean, (ρ·mean)²) about means of metres per second (the
+/// slowest mean wind of the default scenario is about 1.0 m/s, in its quasi-zero wind layer; 0.5 m/s is
+/// ≈ 2.6 σ below it there, and far below everywhere else). It is 10 % of the default u_max.
+///
+/// It is a constant of the compiler rather than a scenario setting, and not part of the fingerprint (it is
+/// not a planner input), but it is stored in every table, so the runtime never assumes a value.
+pub const MIN_WIND_MPS: f32 = 0.5;
+
+/// A compiled table and the facts about it that the commands print.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CompiledTable {
+    /// The whole image: postcard encoding of the [`Table`] followed by its CRC-32 (little-endian).
+    pub bytes: Vec<u8>,
+    /// Number of states (`nx·ny·nz·8`), one entry each.
+    pub states: usize,
+    /// Bits per packed entry, `bits_for(alphabet_len)`.
+    pub bits_per_entry: u8,
+    /// Number of commands in the alphabet (station keeping + the distinct actions used).
+    pub alphabet_len: usize,
+    /// The CRC-32/ISO-HDLC stored in the image's last four bytes.
+    pub crc32: u32,
+    /// SHA-256 of the inputs (see [`fingerprint`]).
+    pub fingerprint: [u8; 32],
+}
+
+/// A state of the table, for error messages: `state 1234 (cell (3, 4), layer 0, sector 2)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StateAt {
+    /// State index `((iz·ny + iy)·nx + ix)·8 + sector`.
+    pub state: usize,
+    /// Cell, west → east.
+    pub ix: u16,
+    /// Cell, south → north.
+    pub iy: u16,
+    /// Layer.
+    pub iz: u16,
+    /// Wind sector.
+    pub sector: u8,
+}
+
+impl StateAt {
+    fn new(geometry: &Geometry, state: usize) -> StateAt {
+        let (column, iz) = geometry.cell_parts(state / usize::from(SECTORS));
+        let (ix, iy) = geometry.column_xy(column);
+        StateAt { state, ix, iy, iz: iz as u16, sector: (state % usize::from(SECTORS)) as u8 }
+    }
+}
+
+impl fmt::Display for StateAt {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "state {} (cell ({}, {}), layer {}, sector {})", self.state, self.ix, self.iy, self.iz, self.sector)
+    }
+}
+
+/// Why a plan could not be compiled. Every variant is a defect of the plan handed in (or of the
+/// planner), not of user input: a plan built by [`Plan::run`] always compiles.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CompileError {
+    /// The policy does not have one entry per state of the grid.
+    #[error("the policy has {found} entries but the grid has {expected} states")]
+    PolicyLength {
+        /// States of the grid.
+        expected: usize,
+        /// Entries of the policy.
+        found: usize,
+    },
+    /// A goal state has an action: the goal is absorbing and must carry station keeping.
+    #[error("{at} is in the goal cell but the policy gives it action {action}")]
+    ActionAtGoal {
+        /// The state.
+        at: StateAt,
+        /// Its action.
+        action: u8,
+    },
+    /// A state outside the goal has no action.
+    #[error("{at} is not in the goal cell but the policy gives it no action")]
+    MissingAction {
+        /// The state.
+        at: StateAt,
+    },
+    /// An action index is not an MDP action (< 45).
+    #[error("{at} has action {action}, which is not an MDP action index (< {MDP_ACTIONS})")]
+    BadAction {
+        /// The state.
+        at: StateAt,
+        /// Its action.
+        action: u8,
+    },
+    /// The scenario could not be written as TOML for the fingerprint.
+    #[error("the scenario cannot be written as TOML for the input fingerprint")]
+    Fingerprint,
+    /// policy-runtime rejected the table while packing or encoding it.
+    #[error("policy-runtime rejected the table: {0}")]
+    Table(TableError),
+    /// The encoded bytes do not load with policy-runtime, or load to a different policy.
+    #[error("the encoded table does not read back as the policy: {0}")]
+    Verify(String),
+}
+
+/// The command alphabet of a policy and the alphabet index of each action.
+struct Alphabet {
+    commands: heapless::Vec<Command, MAX_ALPHABET>,
+    /// Alphabet index of each MDP action, if the policy uses it.
+    index_of: [Option<u8>; MDP_ACTIONS as usize],
+}
+
+impl Alphabet {
+    /// Station keeping, then the used actions in ascending index.
+    fn new(used: &[bool; MDP_ACTIONS as usize]) -> Result<Alphabet, CompileError> {
+        let full = |_| CompileError::Table(TableError::BadAlphabet);
+        let mut commands: heapless::Vec<Command, MAX_ALPHABET> = heapless::Vec::new();
+        let mut index_of = [None; MDP_ACTIONS as usize];
+        commands.push(Command::STATION_KEEPING).map_err(full)?;
+        for action in (0..MDP_ACTIONS).filter(|&a| used[usize::from(a)]) {
+            let command = Command::from_action(action).ok_or(CompileError::Table(TableError::BadAction))?;
+            index_of[usize::from(action)] = Some(commands.len() as u8);
+            commands.push(command).map_err(full)?;
+        }
+        Ok(Alphabet { commands, index_of })
+    }
+
+    /// Alphabet index of a policy entry (`None`, the goal, is station keeping at 0).
+    fn index(&self, action: Option<u8>) -> u8 {
+        action.and_then(|a| self.index_of.get(usize::from(a)).copied().flatten()).unwrap_or(0)
+    }
+}
+
+/// Checks the policy against the geometry (step 1 of the module doc) and returns which actions it uses.
+fn used_actions(geometry: &Geometry, policy: &[Option<u8>]) -> Result<[bool; MDP_ACTIONS as usize], CompileError> {
+    let expected = geometry.states();
+    if policy.len() != expected {
+        return Err(CompileError::PolicyLength { expected, found: policy.len() });
+    }
+    let mut used = [false; MDP_ACTIONS as usize];
+    for (state, entry) in policy.iter().enumerate() {
+        let (column, _) = geometry.cell_parts(state / usize::from(SECTORS));
+        let at = || StateAt::new(geometry, state);
+        match (geometry.is_goal(column), *entry) {
+            (true, None) => {}
+            (true, Some(action)) => return Err(CompileError::ActionAtGoal { at: at(), action }),
+            (false, None) => return Err(CompileError::MissingAction { at: at() }),
+            (false, Some(action)) if action >= MDP_ACTIONS => return Err(CompileError::BadAction { at: at(), action }),
+            (false, Some(action)) => used[usize::from(action)] = true,
+        }
+    }
+    Ok(used)
+}
+
+/// Compiles a solved plan into a policy table image (see the module doc for the steps).
+pub fn compile(plan: &Plan) -> Result<CompiledTable, CompileError> {
+    let geometry = &plan.geometry;
+    let policy = &plan.solution.policy;
+    let used = used_actions(geometry, policy)?;
+    let alphabet = Alphabet::new(&used)?;
+    let states = geometry.states();
+    let bits = bits_for(alphabet.commands.len());
+    let len = packed_len(states, bits).ok_or(CompileError::Table(TableError::SizeMismatch))?;
+    let mut entries = vec![0u8; len];
+    pack_entries(policy.iter().map(|&a| alphabet.index(a)), bits, &mut entries).map_err(CompileError::Table)?;
+    let fingerprint =
+        fingerprint::fingerprint(&plan.scenario, geometry.mode, plan.mdp.objective, &plan.wind.soundings.text)
+            .ok_or(CompileError::Fingerprint)?;
+    let table = Table {
+        magic: MAGIC,
+        version: FORMAT_VERSION,
+        fingerprint,
+        grid: geometry.grid,
+        goal: geometry.goal,
+        min_wind_mps: MIN_WIND_MPS,
+        alphabet: alphabet.commands.clone(),
+        bits_per_entry: bits,
+        entries: &entries,
+    };
+    let mut bytes = vec![0u8; table.encoded_len_bound()];
+    let used_len = table.encode(&mut bytes).map_err(CompileError::Table)?.len();
+    bytes.truncate(used_len);
+    let crc32 = verify(&bytes, &table, policy, &alphabet)?;
+    Ok(CompiledTable { states, bits_per_entry: bits, alphabet_len: alphabet.commands.len(), crc32, fingerprint, bytes })
+}
+
+/// Step 6: loads `bytes` as the flight side would and checks that it is `table` with every entry as
+/// the policy says; returns the image's CRC-32.
+fn verify(bytes: &[u8], table: &Table<'_>, policy: &[Option<u8>], alphabet: &Alphabet) -> Result<u32, CompileError> {
+    let loaded = Policy::from_bytes(bytes).map_err(|e| CompileError::Verify(e.to_string()))?;
+    if loaded.table() != table {
+        return Err(CompileError::Verify("the decoded table differs from the one encoded".into()));
+    }
+    for (state, &action) in policy.iter().enumerate() {
+        let entry = loaded.entry(state).map_err(|e| CompileError::Verify(format!("state {state}: {e}")))?;
+        if entry != alphabet.index(action) {
+            return Err(CompileError::Verify(format!("state {state} reads back as entry {entry}")));
+        }
+    }
+    Ok(loaded.crc32())
+}
+
+#[cfg(test)]
+mod tests;
