@@ -150,10 +150,9 @@ fn conditional_samples_stay_in_their_sector_and_follow_the_density() {
     for _ in 0..n {
         counts[wind.sample_sector(&mut rng)] += 1;
     }
-    for k in 0..8 {
-        let p = wind.sector_mass[k];
+    for (k, (&count, &p)) in counts.iter().zip(&wind.sector_mass).enumerate() {
         let sd = (p * (1.0 - p) / n as f64).sqrt();
-        assert!((counts[k] as f64 / n as f64 - p).abs() <= 4.0 * sd + 1e-9, "sector {k}");
+        assert!((count as f64 / n as f64 - p).abs() <= 4.0 * sd + 1e-9, "sector {k}");
     }
 }
 
