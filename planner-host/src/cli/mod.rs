@@ -2,7 +2,10 @@
 //! the library's results. No planning logic lives here.
 
 pub mod common;
+pub mod compile;
+pub mod decide;
 pub mod export_mdp;
+pub mod inspect;
 pub mod plan;
 pub mod scenario;
 pub mod wind;
@@ -29,6 +32,12 @@ pub enum Command {
     Plan(plan::Args),
     /// Write the MDP and our solution as a numpy .npz for independent checking.
     ExportMdp(export_mdp::Args),
+    /// Solve, encode the policy table for the flight computer and write it (atomically).
+    Compile(compile::Args),
+    /// Check a policy table with the flight runtime and print its header and alphabet.
+    Inspect(inspect::Args),
+    /// Print the command the flight runtime takes from a table for one observation.
+    Decide(decide::Args),
 }
 
 /// An error for the user: one line, exit code 1.
@@ -41,5 +50,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Wind(a) => wind::run(a),
         Command::Plan(a) => plan::run(a),
         Command::ExportMdp(a) => export_mdp::run(a),
+        Command::Compile(a) => compile::run(a),
+        Command::Inspect(a) => inspect::run(a),
+        Command::Decide(a) => decide::run(a),
     }
 }

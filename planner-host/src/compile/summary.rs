@@ -5,7 +5,9 @@
 //! image); nothing re-parses the bytes.
 
 use super::fingerprint::hex;
-use policy_runtime::{Ballonet, Command, DecideError, Observation, Policy, NO_ACTION, VERTICAL_RATES};
+use policy_runtime::{
+    Ballonet, Command, DecideError, Observation, Policy, TableError, FORMAT_VERSION, NO_ACTION, VERTICAL_RATES,
+};
 use serde::Serialize;
 use std::fmt;
 
@@ -14,6 +16,26 @@ const HORIZONTAL_NAMES: [&str; 9] =
     ["no thrust", "thrust N", "thrust NE", "thrust E", "thrust SE", "thrust S", "thrust SW", "thrust W", "thrust NW"];
 /// Names of the vertical choices `v` of an action.
 const VERTICAL_NAMES: [&str; 5] = ["rapid descent", "descent", "level", "climb", "rapid climb"];
+
+/// Names of the wind sectors by the direction the wind blows toward.
+pub const SECTOR_NAMES: [&str; 8] = ["N", "NE", "E", "SE", "S", "SW", "W", "NW"];
+
+/// Why a table image was rejected, in words, starting with its class: `bad magic`, `unsupported format
+/// version`, `CRC mismatch`, `truncated`, `corrupt`, `trailing bytes`, or `inconsistent` (the image
+/// decodes and its CRC matches, but a size, index or value is impossible).
+pub fn rejection(e: TableError) -> String {
+    match e {
+        TableError::BadMagic => "bad magic: not a policy table".to_string(),
+        TableError::BadVersion(v) => {
+            format!("unsupported format version {v} (this build reads version {FORMAT_VERSION})")
+        }
+        TableError::BadCrc => "CRC mismatch: the image is damaged".to_string(),
+        TableError::Truncated => "truncated: the image ends before the table and its CRC".to_string(),
+        TableError::Decode => "corrupt: the image does not decode as a table".to_string(),
+        TableError::TrailingBytes => "trailing bytes after the CRC: the image was extended".to_string(),
+        other => format!("inconsistent: {other}"),
+    }
+}
 
 /// The ballonet command as a stable lower-case name (`hold`, `fan_normal`, `fan_rapid`, `valve_normal`,
 /// `valve_rapid`), used in JSON.
@@ -221,6 +243,8 @@ pub struct Decision {
     pub layer: u16,
     /// Sector of the measured wind (0 = toward N, clockwise).
     pub sector: u8,
+    /// The sector's name (`N`, `NE`, … `NW`: where the wind blows toward).
+    pub wind_toward: &'static str,
     /// State index.
     pub state: usize,
     /// Whether the cell is the goal.
@@ -241,6 +265,7 @@ impl Decision {
             cell: [q.ix, q.iy],
             layer: q.iz,
             sector: q.sector,
+            wind_toward: SECTOR_NAMES.get(usize::from(q.sector)).copied().unwrap_or("?"),
             state: q.state,
             goal: policy.is_goal(q.ix, q.iy),
             entry: policy.entry(q.state)?,

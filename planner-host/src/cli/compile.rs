@@ -1,0 +1,68 @@
+//! `planner-host compile`: solves the plan, encodes the policy table and writes it atomically.
+
+use super::common::PlanArgs;
+use planner_host::atomic::write_atomically;
+use planner_host::compile::fingerprint::{hex, mode_name, objective_name};
+use planner_host::compile::{compile, MIN_WIND_MPS};
+use planner_host::pipeline::{Plan, Progress};
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Flags.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    plan: PlanArgs,
+    /// Output file: the table image for the flight computer.
+    #[arg(short = 'o', long = "output", value_name = "FILE", default_value = "policy.bin")]
+    output: PathBuf,
+    /// One JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Plans, compiles, writes (temporary file, then rename) and prints what was written.
+pub fn run(args: Args) -> Result<(), super::CliError> {
+    let (scenario, mode, objective) = args.plan.resolve()?;
+    let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
+    let table = compile(&plan)?;
+    write_atomically(&args.output, |out| out.write_all(&table.bytes))
+        .map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
+    let sol = &plan.solution;
+    if args.json {
+        let out = serde_json::json!({
+            "output": args.output.display().to_string(),
+            "size_bytes": table.bytes.len(),
+            "states": table.states,
+            "bits_per_entry": table.bits_per_entry,
+            "alphabet_len": table.alphabet_len,
+            "crc32": table.crc32,
+            "crc32_hex": format!("{:08x}", table.crc32),
+            "fingerprint": hex(&table.fingerprint),
+            "min_wind_mps": MIN_WIND_MPS,
+            "mode": mode,
+            "objective": objective,
+            "sweeps": sol.sweeps,
+            "converged": sol.converged,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} bytes, {} states, {} bits per entry, alphabet of {} commands, CRC-32 0x{:08x}",
+        args.output.display(),
+        table.bytes.len(),
+        table.states,
+        table.bits_per_entry,
+        table.alphabet_len,
+        table.crc32
+    );
+    let verdict = if sol.converged {
+        format!("converged in {} sweeps", sol.sweeps)
+    } else {
+        format!("NOT CONVERGED after {} sweeps (residual {:.3e})", sol.sweeps, sol.residual)
+    };
+    println!("  mode {}, objective {}, value iteration {verdict}", mode_name(mode), objective_name(objective));
+    println!("  fingerprint {}", hex(&table.fingerprint));
+    Ok(())
+}

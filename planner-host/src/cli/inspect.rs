@@ -1,0 +1,79 @@
+//! `planner-host inspect`: loads a table with policy-runtime (the flight side's own checks) and prints its
+//! header and alphabet; an invalid table is one line naming the file and the reason, exit 1.
+
+use planner_host::compile::summary::{rejection, TableSummary};
+use policy_runtime::Policy;
+use std::path::{Path, PathBuf};
+
+/// Flags.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The table image.
+    #[arg(value_name = "FILE")]
+    file: PathBuf,
+    /// One JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Reads `file`; the error names it.
+pub fn read(file: &Path) -> Result<Vec<u8>, super::CliError> {
+    std::fs::read(file).map_err(|e| format!("{}: cannot read: {e}", file.display()).into())
+}
+
+/// Loads `bytes` (read from `file`) with policy-runtime; an invalid table is one line naming the file and
+/// the reason (bad magic, unsupported version, CRC mismatch, truncated, corrupt, trailing bytes,
+/// inconsistent).
+pub fn load<'a>(file: &Path, bytes: &'a [u8]) -> Result<Policy<'a>, super::CliError> {
+    Policy::from_bytes(bytes).map_err(|e| format!("{}: invalid policy table: {}", file.display(), rejection(e)).into())
+}
+
+/// Latitude or longitude with its hemisphere letter.
+fn hemisphere(value: f64, positive: char, negative: char) -> String {
+    format!("{:.4}° {}", value.abs(), if value < 0.0 { negative } else { positive })
+}
+
+/// Loads and prints.
+pub fn run(args: Args) -> Result<(), super::CliError> {
+    let bytes = read(&args.file)?;
+    let policy = load(&args.file, &bytes)?;
+    let s = TableSummary::new(&policy, bytes.len());
+    if args.json {
+        let mut out = serde_json::to_value(&s)?;
+        out["file"] = serde_json::Value::String(args.file.display().to_string());
+        out["crc32_hex"] = serde_json::Value::String(format!("{:08x}", s.crc32));
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    let g = &s.grid;
+    let band_low = g.lowest_layer_alt_m - g.layer_spacing_m / 2.0;
+    let band_high = g.lowest_layer_alt_m + (f32::from(g.nz) - 0.5) * g.layer_spacing_m;
+    println!(
+        "{}: valid policy table, format version {}, {} bytes, CRC-32 0x{:08x}",
+        args.file.display(),
+        s.version,
+        s.size_bytes,
+        s.crc32
+    );
+    println!("fingerprint  {}", s.fingerprint);
+    println!(
+        "grid         {} × {} cells of {} m centred on {}, {}",
+        g.nx,
+        g.ny,
+        g.cell_m,
+        hemisphere(g.center_lat_deg, 'N', 'S'),
+        hemisphere(g.center_lon_deg, 'E', 'W')
+    );
+    println!(
+        "layers       {} from {} m every {} m (accepted altitudes {band_low}–{band_high} m); {} wind sectors",
+        g.nz, g.lowest_layer_alt_m, g.layer_spacing_m, g.sectors
+    );
+    println!("goal         cell ({}, {}), every layer: station keeping", s.goal[0], s.goal[1]);
+    println!("calm wind    below {} m/s: no decision (CalmWind)", s.min_wind_mps);
+    println!("entries      {} states × {} bits = {} bytes", s.states, s.bits_per_entry, s.entries_bytes);
+    println!("alphabet     {} commands (index: states using it, command):", s.alphabet_len);
+    for a in &s.alphabet {
+        println!("  {:>2}: {:>6}  {}", a.index, a.states, a.command);
+    }
+    Ok(())
+}
