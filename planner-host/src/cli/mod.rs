@@ -4,6 +4,7 @@
 pub mod common;
 pub mod compile;
 pub mod decide;
+pub mod evaluate;
 pub mod export_mdp;
 pub mod inspect;
 pub mod plan;
@@ -38,6 +39,8 @@ pub enum Command {
     Inspect(inspect::Args),
     /// Print the command the flight runtime takes from a table for one observation.
     Decide(decide::Args),
+    /// Fly every method from every start point in a simulator and print AFT, σ and success rate (Table 5).
+    Evaluate(evaluate::Args),
 }
 
 /// An error for the user: one line, exit code 1.
@@ -53,5 +56,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Compile(a) => compile::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Decide(a) => decide::run(a),
+        Command::Evaluate(a) => evaluate::run(a),
     }
 }

@@ -1,0 +1,151 @@
+//! Closed-loop Monte Carlo evaluation (paper §5.3, Table 5): every method flies `trials` flights from
+//! every start point in one of the [simulators](super::simulate), and we report per start point and
+//! method the paper's three indicators:
+//!
+//! * **AFT** `aft_h`: mean flight time of the successful flights, hours (`NaN`, shown `–`, if none);
+//! * **σ** `std_h`: their sample standard deviation (n − 1 in the denominator; 0 for one success);
+//! * **SR** `success_rate`: successes ÷ trials (a success reaches the goal within the mission limit).
+//!
+//! and, for checking the methods against the model, `mean_cost_h`: the mean of the time objective's
+//! cost per flight, hours flown plus 200 for a failure ([`Flight::cost_h`]).
+//!
+//! Trial `i` from start point `s` meets the same winds whatever the method ([`WindDraws`], common
+//! random numbers), and flights run in parallel (rayon) without changing any number: each flight's
+//! randomness is keyed by `(seed, s, i, cell)`, never by the thread that runs it.
+
+use super::flight::{Pilot, TablePilot};
+use super::methods::{AnalysisError, Greedy, Method, Setup};
+use super::simulate::{fly, Flight, SimSettings, WindDraws, World};
+use crate::scenario::StartPoint;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// One row of Table 5.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Row {
+    /// Start point name.
+    pub start: String,
+    /// Method name.
+    pub method: &'static str,
+    /// Mean flight time of successful flights, h.
+    pub aft_h: f64,
+    /// Standard deviation of the successful flight times, h.
+    pub std_h: f64,
+    /// Share of flights that reached the goal.
+    pub success_rate: f64,
+    /// Flights flown.
+    pub trials: u32,
+    /// Successful flights.
+    pub successes: u32,
+    /// Mean cost under the time objective (hours + 200 per failure), h.
+    pub mean_cost_h: f64,
+}
+
+/// Summary statistics of a set of flights.
+pub fn row(start: &str, method: Method, flights: &[Flight]) -> Row {
+    let times: Vec<f64> = flights.iter().filter(|f| f.success()).map(|f| f.hours).collect();
+    let n = times.len();
+    let aft_h = if n == 0 { f64::NAN } else { times.iter().sum::<f64>() / n as f64 };
+    let std_h = if n < 2 {
+        if n == 1 {
+            0.0
+        } else {
+            f64::NAN
+        }
+    } else {
+        (times.iter().map(|t| (t - aft_h).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+    };
+    let trials = flights.len() as u32;
+    Row {
+        start: start.to_string(),
+        method: method.name(),
+        aft_h,
+        std_h,
+        success_rate: n as f64 / flights.len().max(1) as f64,
+        trials,
+        successes: n as u32,
+        mean_cost_h: flights.iter().map(Flight::cost_h).sum::<f64>() / flights.len().max(1) as f64,
+    }
+}
+
+/// Flies `trials` flights of every pilot from every start point; `flights[start][pilot][trial]`.
+pub fn fly_all(
+    world: &World,
+    starts: &[StartPoint],
+    pilots: &[&dyn Pilot],
+    trials: u32,
+    settings: &SimSettings,
+) -> Vec<Vec<Vec<Flight>>> {
+    let g = world.geometry;
+    let jobs: Vec<(usize, usize, u32)> = (0..starts.len())
+        .flat_map(|s| (0..pilots.len()).flat_map(move |p| (0..trials).map(move |t| (s, p, t))))
+        .collect();
+    let flights: Vec<Flight> = jobs
+        .par_iter()
+        .with_min_len(4)
+        .map(|&(s, p, t)| {
+            let start = g.column(starts[s].cell[0], starts[s].cell[1]);
+            let mut draws = WindDraws::new(world.seed, s, t);
+            fly(world, pilots[p], start, &mut draws, settings, false)
+        })
+        .collect();
+    let mut it = flights.into_iter();
+    (0..starts.len())
+        .map(|_| (0..pilots.len()).map(|_| it.by_ref().take(trials as usize).collect()).collect())
+        .collect()
+}
+
+/// Evaluates the prepared methods of `setup` from every start point of its scenario.
+pub fn evaluate(setup: &Setup, trials: u32, settings: &SimSettings) -> Result<Vec<Row>, AnalysisError> {
+    let world = setup.world();
+    let mut table_pilots = Vec::new();
+    for m in &setup.methods {
+        if let Some(bytes) = &m.table {
+            let pilot = TablePilot::new(bytes, &setup.scenario.platform)
+                .map_err(|e| AnalysisError::Table { method: m.method.name(), reason: e.to_string() })?;
+            table_pilots.push((m.method, pilot));
+        }
+    }
+    let greedy = Greedy::new(&world, settings.mode, settings.decision_period_s);
+    let pilots: Vec<(Method, &dyn Pilot)> = setup
+        .methods
+        .iter()
+        .map(|m| match m.method {
+            Method::Greedy => (m.method, &greedy as &dyn Pilot),
+            method => {
+                let p = table_pilots.iter().find(|(tm, _)| *tm == method).map(|(_, p)| p as &dyn Pilot);
+                (method, p.expect("every MDP method has a table"))
+            }
+        })
+        .collect();
+    let only: Vec<&dyn Pilot> = pilots.iter().map(|(_, p)| *p).collect();
+    let starts = &setup.scenario.starts;
+    let flights = fly_all(&world, starts, &only, trials, settings);
+    let mut rows = Vec::new();
+    for (s, per_pilot) in starts.iter().zip(&flights) {
+        for ((method, _), f) in pilots.iter().zip(per_pilot) {
+            rows.push(row(&s.name, *method, f));
+        }
+    }
+    Ok(rows)
+}
+
+/// Table 5 as Markdown.
+pub fn markdown(rows: &[Row]) -> String {
+    let mut out = String::from("| start | method | AFT (h) | σ (h) | SR (%) | trials | mean cost (h) |\n");
+    out.push_str("|---|---|---:|---:|---:|---:|---:|\n");
+    let num = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "–".to_string() };
+    for r in rows {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {:.0} | {} | {} |\n",
+            r.start,
+            r.method,
+            num(r.aft_h),
+            num(r.std_h),
+            100.0 * r.success_rate,
+            r.trials,
+            num(r.mean_cost_h)
+        ));
+    }
+    out
+}

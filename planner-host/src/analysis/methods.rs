@@ -1,0 +1,226 @@
+//! The methods compared in the evaluation (paper §5.3.1) and what each needs to fly.
+//!
+//! | method | plan | who decides |
+//! |---|---|---|
+//! | `3d-mdp` | 3D MDP, objective `paper` (Eq. 16–22) | policy-runtime, from the compiled table |
+//! | `3d-mdp-time` | 3D MDP, objective `time` (expected hours) | policy-runtime, from the compiled table |
+//! | `2d-mdp` | the same MDP as `3d-mdp` at the station altitude only (objective `paper`) | policy-runtime |
+//! | `greedy` | none | the host, from the forecast mean wind ([`Greedy`]) |
+//!
+//! The greedy baseline has no table and no look-ahead: each decision tries every allowed horizontal
+//! action (no thrust, or `u_max` toward one of the 8 sectors) with every vertical action, predicts the
+//! position after one step from the **forecast mean wind** of the current column at the layer the
+//! vertical action reaches plus the thrust, and takes the action whose predicted position is nearest the
+//! goal cell's centre (ties: level flight first, then the lowest action index). "One step" is the
+//! simulator's: one hop to the neighbour in the sector of the predicted ground velocity (grid simulator,
+//! the layer reached after the predicted hop time; ties between actions reaching the same neighbour go
+//! to the shorter predicted hop), or one decision period (continuous simulator). It measures the wind
+//! but, being myopic, uses the forecast for every layer alike.
+
+use super::flight::{Control, NoDecision, Pilot, Situation};
+use super::simulate::{movement_sector, SimMode, World};
+use crate::grid::Geometry;
+use crate::mdp::actions::{horizontal_allowed, thrust_mps, vertical_rate_mps, HORIZONTAL, LEVEL};
+use crate::pipeline::{Plan, Progress};
+use crate::scenario::{Mode, Objective, Scenario};
+use crate::wind::{SoundingError, WindModel};
+use nalgebra::Vector2;
+use policy_runtime::DecideError;
+use serde::Serialize;
+use thiserror::Error;
+
+/// A method of the evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
+pub enum Method {
+    /// The 3D MDP with the paper's reward.
+    #[value(name = "3d-mdp")]
+    #[serde(rename = "3d-mdp")]
+    Mdp3d,
+    /// The 3D MDP with the expected-time reward.
+    #[value(name = "3d-mdp-time")]
+    #[serde(rename = "3d-mdp-time")]
+    Mdp3dTime,
+    /// The paper's MDP at the station altitude only.
+    #[value(name = "2d-mdp")]
+    #[serde(rename = "2d-mdp")]
+    Mdp2d,
+    /// Nearest-to-goal after one step, no look-ahead.
+    #[value(name = "greedy")]
+    #[serde(rename = "greedy")]
+    Greedy,
+}
+
+impl Method {
+    /// All methods, in report order.
+    pub const ALL: [Method; 4] = [Method::Mdp3d, Method::Mdp3dTime, Method::Mdp2d, Method::Greedy];
+
+    /// The name in reports and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Mdp3d => "3d-mdp",
+            Method::Mdp3dTime => "3d-mdp-time",
+            Method::Mdp2d => "2d-mdp",
+            Method::Greedy => "greedy",
+        }
+    }
+
+    /// The MDP a method flies, or `None` for the greedy baseline.
+    pub fn plan(self) -> Option<(Mode, Objective)> {
+        match self {
+            Method::Mdp3d => Some((Mode::ThreeD, Objective::Paper)),
+            Method::Mdp3dTime => Some((Mode::ThreeD, Objective::Time)),
+            Method::Mdp2d => Some((Mode::TwoD, Objective::Paper)),
+            Method::Greedy => None,
+        }
+    }
+}
+
+/// Errors preparing the methods.
+#[derive(Debug, Error)]
+pub enum AnalysisError {
+    /// The soundings could not be used.
+    #[error(transparent)]
+    Sounding(#[from] SoundingError),
+    /// The policy could not be compiled.
+    #[error("compiling the {method} policy: {reason}")]
+    Compile {
+        /// Method.
+        method: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// The compiled table was rejected by the flight runtime.
+    #[error("the {method} table was rejected by policy-runtime: {reason}")]
+    Table {
+        /// Method.
+        method: &'static str,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A method ready to fly: its plan and compiled table (none for greedy).
+pub struct Prepared {
+    /// Which method.
+    pub method: Method,
+    /// The solved plan (MDP methods).
+    pub plan: Option<Plan>,
+    /// The compiled table bytes (MDP methods).
+    pub table: Option<Vec<u8>>,
+}
+
+/// The world and the methods of an evaluation.
+pub struct Setup {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The world's 3D geometry.
+    pub geometry: Geometry,
+    /// The world's wind.
+    pub wind: WindModel,
+    /// The methods, in the order asked for.
+    pub methods: Vec<Prepared>,
+}
+
+/// Compiles a plan's policy into table bytes with the project's compiler.
+pub fn compile_table(plan: &Plan, method: Method) -> Result<Vec<u8>, AnalysisError> {
+    crate::compile::compile(plan)
+        .map(|t| t.bytes)
+        .map_err(|e| AnalysisError::Compile { method: method.name(), reason: e.to_string() })
+}
+
+impl Setup {
+    /// Builds the world (3D geometry and wind) and solves and compiles every MDP method.
+    pub fn new(scenario: &Scenario, methods: &[Method]) -> Result<Setup, AnalysisError> {
+        let geometry = Geometry::new(scenario, Mode::ThreeD);
+        let wind = WindModel::build(scenario, &geometry)?;
+        let mut prepared = Vec::new();
+        for &method in methods {
+            let (plan, table) = match method.plan() {
+                Some((mode, objective)) => {
+                    let plan = Plan::run(scenario, mode, objective, Progress::Hidden)?;
+                    let table = compile_table(&plan, method)?;
+                    (Some(plan), Some(table))
+                }
+                None => (None, None),
+            };
+            prepared.push(Prepared { method, plan, table });
+        }
+        Ok(Setup { scenario: scenario.clone(), geometry, wind, methods: prepared })
+    }
+
+    /// The world the flights move through.
+    pub fn world(&self) -> World<'_> {
+        World::new(&self.scenario, &self.geometry, &self.wind)
+    }
+}
+
+/// The greedy baseline (see the module doc).
+pub struct Greedy<'a> {
+    world: &'a World<'a>,
+    mode: SimMode,
+    period_s: f64,
+}
+
+impl<'a> Greedy<'a> {
+    /// Greedy decisions in `world` for the simulator `mode` (its step: a hop, or `period_s`).
+    pub fn new(world: &'a World<'a>, mode: SimMode, period_s: f64) -> Greedy<'a> {
+        Greedy { world, mode, period_s }
+    }
+
+    /// Predicted (distance to the goal, step seconds) of thrust `u` and climb rate `r`.
+    fn predict(&self, column: usize, p: Vector2<f64>, alt_m: f64, u: Vector2<f64>, r: f64) -> (f64, f64) {
+        let w = self.world;
+        let g = w.geometry;
+        let (low, high) = w.band_m();
+        let goal = w.goal_m();
+        match self.mode {
+            SimMode::Grid => {
+                let v0 = w.mean_wind(column, w.layer_at(alt_m)) + u;
+                let d0 = movement_sector(v0, 0.0);
+                let t0 = g.hop_m(d0) / v0.norm().max(1e-9);
+                let layer = w.layer_at((alt_m + r * t0).clamp(low, high));
+                let v = w.mean_wind(column, layer) + u;
+                let d = movement_sector(v, 0.0);
+                let t = g.hop_m(d) / v.norm().max(1e-9);
+                match g.neighbour(column, d) {
+                    Some(n) => ((g.centre_m(n) - goal).norm(), t),
+                    None => (f64::INFINITY, t),
+                }
+            }
+            SimMode::Continuous => {
+                let t = self.period_s;
+                let layer = w.layer_at((alt_m + r * t).clamp(low, high));
+                let v = w.mean_wind(column, layer) + u;
+                ((p + v * t - goal).norm(), t)
+            }
+        }
+    }
+}
+
+impl Pilot for Greedy<'_> {
+    fn decide(&self, s: &Situation, _last: Option<Control>) -> Result<Control, NoDecision> {
+        let w = self.world;
+        let platform = &w.platform;
+        let column = w.column_at(s.position_m).ok_or(NoDecision(DecideError::OutsideGrid))?;
+        let mut best: Option<((f64, f64), Control)> = None;
+        // Level flight first, so that ties keep the altitude.
+        for v in [LEVEL, 0, 1, 3, 4] {
+            let r = vertical_rate_mps(platform, v);
+            if w.geometry.layers() == 1 && v != LEVEL {
+                continue;
+            }
+            for h in (0..HORIZONTAL).filter(|&h| horizontal_allowed(platform, h)) {
+                let u = thrust_mps(platform, h);
+                let score = self.predict(column, s.position_m, s.alt_m, u, r);
+                let better = match best {
+                    None => true,
+                    Some(((d, t), _)) => score.0 < d - 1e-6 || (score.0 <= d + 1e-6 && score.1 < t - 1e-6),
+                };
+                if better {
+                    best = Some((score, Control { thrust_mps: u, climb_mps: r }));
+                }
+            }
+        }
+        Ok(best.map_or(Control::DRIFT, |(_, c)| c))
+    }
+}

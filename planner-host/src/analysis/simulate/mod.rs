@@ -1,0 +1,259 @@
+//! Closed-loop flight simulators (issue 5 §3): the "true" world, the wind each flight meets, and the two
+//! ways of moving the vehicle through it.
+//!
+//! **The world.** The truth is the scenario's 3D geometry (every layer of the band) and its uncertain
+//! wind model: in each cell the true wind is a draw from that cell's law (von Mises direction, truncated
+//! Normal speed; [`CellWind`]). A 2D method flies in the same world, at the station altitude.
+//!
+//! **Common random numbers.** Trial `i` from start point `s` has its own wind streams: the `n`-th visit of
+//! the flight to cell `c` takes the `n`-th draw from the ChaCha8 stream keyed by `(seed, s, i, c)`
+//! ([`WindDraws`]). Every method (and both simulators) therefore meets the same wind in the same cell on
+//! the same visit, so differences between methods are the methods', not the luck's; and the result does
+//! not depend on the number of threads or on the order flights run in.
+//!
+//! **The two simulators** ([`SimMode`]):
+//! * [`grid`] (the paper's): the vehicle hops between cell centres. In each cell it meets a fresh true
+//!   wind, measures it, decides, and moves to the neighbour in the sector of wind + thrust; the hop takes
+//!   distance ÷ ground speed, and the altitude changes by rate × hop time, clamped to the band.
+//! * [`continuous`]: position and altitude are integrated in metres with a fixed time step; the true
+//!   wind is redrawn on entering a new cell (column or layer); a decision is taken every
+//!   `decision_period_s` from the position and the measured wind.
+//!
+//! Both end a flight at the goal column (any layer; success), off the grid (failure) or past the
+//! mission limit (failure). Arrival differs by construction: the grid simulator counts the last hop to
+//! the goal cell's **centre** (as the MDP's hop times do), the continuous one stops when the vehicle
+//! **enters** the goal cell, half a cell earlier on a straight line.
+
+pub mod continuous;
+pub mod grid;
+
+use super::flight::{Control, Pilot};
+use crate::grid::Geometry;
+use crate::scenario::{Platform, Scenario};
+use crate::wind::{CellWind, WindModel};
+use nalgebra::Vector2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::collections::HashMap;
+
+/// Which simulator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum SimMode {
+    /// Cell-centre hops (the paper's simulator).
+    Grid,
+    /// Metres and seconds, fixed time step, periodic decisions.
+    Continuous,
+}
+
+impl SimMode {
+    /// The spelling on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            SimMode::Grid => "grid",
+            SimMode::Continuous => "continuous",
+        }
+    }
+}
+
+/// Default integration step of the continuous simulator, s.
+pub const DEFAULT_DT_S: f64 = 10.0;
+
+/// Settings of one simulated flight.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SimSettings {
+    /// Which simulator.
+    pub mode: SimMode,
+    /// A flight not at the goal after this many hours has failed.
+    pub mission_limit_h: f64,
+    /// Continuous simulator: seconds between decisions.
+    pub decision_period_s: f64,
+    /// Continuous simulator: integration step, s.
+    pub dt_s: f64,
+}
+
+impl SimSettings {
+    /// The scenario's `[evaluation]` settings for `mode`, with the default time step.
+    pub fn from_scenario(scenario: &Scenario, mode: SimMode) -> SimSettings {
+        SimSettings {
+            mode,
+            mission_limit_h: scenario.evaluation.mission_limit_h,
+            decision_period_s: scenario.evaluation.decision_period_s,
+            dt_s: DEFAULT_DT_S,
+        }
+    }
+}
+
+/// The true world a flight moves through.
+pub struct World<'a> {
+    /// The 3D geometry (all layers of the band).
+    pub geometry: &'a Geometry,
+    /// Its wind model (one uncertain wind per cell).
+    pub wind: &'a WindModel,
+    /// What the vehicle can do.
+    pub platform: Platform,
+    /// Seed of the wind streams (the scenario's `solver.seed`).
+    pub seed: u64,
+}
+
+impl<'a> World<'a> {
+    /// The world of a 3D geometry and its wind.
+    pub fn new(scenario: &Scenario, geometry: &'a Geometry, wind: &'a WindModel) -> World<'a> {
+        World { geometry, wind, platform: scenario.platform.clone(), seed: scenario.solver.seed }
+    }
+
+    /// Lowest and highest layer altitude, m: the altitude is kept within them.
+    pub fn band_m(&self) -> (f64, f64) {
+        let alts = &self.geometry.layer_alt_m;
+        (alts[0], alts[alts.len() - 1])
+    }
+
+    /// Altitude of the station layer, m (every flight starts there).
+    pub fn station_alt_m(&self) -> f64 {
+        self.geometry.layer_alt_m[usize::from(self.geometry.station_layer)]
+    }
+
+    /// The layer holding `alt_m` (nearest layer, clamped to the band).
+    pub fn layer_at(&self, alt_m: f64) -> usize {
+        let g = &self.geometry.grid;
+        let z = ((alt_m - f64::from(g.lowest_layer_alt_m)) / f64::from(g.layer_spacing_m) + 0.5).floor();
+        z.clamp(0.0, (self.geometry.layers() - 1) as f64) as usize
+    }
+
+    /// The column holding local point `p`, or `None` off the grid (the flight side's quantisation).
+    pub fn column_at(&self, p: Vector2<f64>) -> Option<usize> {
+        let (ix, iy) = self.geometry.grid.cell_of(p.x as f32, p.y as f32).ok()?;
+        Some(self.geometry.column(ix, iy))
+    }
+
+    /// Centre of the goal cell, local metres.
+    pub fn goal_m(&self) -> Vector2<f64> {
+        self.geometry.centre_m(self.geometry.column(self.geometry.goal.0, self.geometry.goal.1))
+    }
+
+    /// The forecast (mean) wind of `column` at `layer`, m/s.
+    pub fn mean_wind(&self, column: usize, layer: usize) -> Vector2<f64> {
+        self.wind.cells[self.geometry.cell(column, layer)].mean_mps
+    }
+}
+
+/// Splitmix64 finaliser: spreads a key over 64 bits.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The true winds of one trial (see the module doc): one ChaCha8 stream per cell, keyed by
+/// `(seed, start, trial, cell)`, consumed one draw per visit.
+pub struct WindDraws {
+    key: u64,
+    streams: HashMap<usize, ChaCha8Rng>,
+}
+
+impl WindDraws {
+    /// The streams of trial `trial` from start point number `start`.
+    pub fn new(seed: u64, start: usize, trial: u32) -> WindDraws {
+        let key = mix(mix(mix(seed ^ 0x5EED_A170_57A7_0001) ^ start as u64) ^ u64::from(trial));
+        WindDraws { key, streams: HashMap::new() }
+    }
+
+    /// The next true wind of `cell`: (east, north) m/s and the bearing it blows toward, radians.
+    pub fn draw(&mut self, cell: usize, wind: &CellWind) -> (Vector2<f64>, f64) {
+        let key = self.key;
+        let rng = self.streams.entry(cell).or_insert_with(|| {
+            let mut rng = ChaCha8Rng::seed_from_u64(key);
+            rng.set_stream(cell as u64);
+            rng
+        });
+        let k = wind.sample_sector(rng);
+        wind.sample_in(k, rng)
+    }
+}
+
+/// How a flight ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum End {
+    /// Reached the goal column (success).
+    Goal,
+    /// Left the grid.
+    OffGrid,
+    /// Not at the goal by the mission limit.
+    TimeLimit,
+    /// The pilot could not decide (a runtime error other than a calm wind).
+    NoDecision,
+}
+
+/// One point of a flight's track.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TrackPoint {
+    /// Hours since launch.
+    pub t_h: f64,
+    /// Local east, m.
+    pub east_m: f64,
+    /// Local north, m.
+    pub north_m: f64,
+    /// Altitude, m.
+    pub alt_m: f64,
+}
+
+/// A simulated flight.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Flight {
+    /// How it ended.
+    pub end: End,
+    /// Flight time, hours (the mission limit for a flight that ran out of time).
+    pub hours: f64,
+    /// Decisions taken.
+    pub decisions: u32,
+    /// Track (only when asked for): one point per hop or per decision.
+    pub track: Vec<TrackPoint>,
+}
+
+impl Flight {
+    /// Whether the flight reached the goal.
+    pub fn success(&self) -> bool {
+        self.end == End::Goal
+    }
+
+    /// The time objective's cost of this flight: hours flown, plus the MDP's failure penalty
+    /// ([`crate::mdp::reward::OFF_GRID`], 200) if it failed.
+    pub fn cost_h(&self) -> f64 {
+        if self.success() {
+            self.hours
+        } else {
+            self.hours - crate::mdp::reward::OFF_GRID
+        }
+    }
+}
+
+/// One flight of `pilot` from column `start` (at the station altitude) with the winds `draws`.
+pub fn fly(
+    world: &World,
+    pilot: &dyn Pilot,
+    start: usize,
+    draws: &mut WindDraws,
+    settings: &SimSettings,
+    record: bool,
+) -> Flight {
+    match settings.mode {
+        SimMode::Grid => grid::fly(world, pilot, start, draws, settings, record),
+        SimMode::Continuous => continuous::fly(world, pilot, start, draws, settings, record),
+    }
+}
+
+/// The ground velocity's movement sector, or the wind's bearing sector when it is exactly zero.
+pub(crate) fn movement_sector(v: Vector2<f64>, bearing_rad: f64) -> usize {
+    policy_runtime::sector_of(v.x as f32, v.y as f32)
+        .or_else(|| policy_runtime::sector_of(bearing_rad.sin() as f32, bearing_rad.cos() as f32))
+        .map_or(0, usize::from)
+}
+
+/// Keeps the last control for fallbacks.
+pub(crate) fn remember(last: &mut Option<Control>, c: Control) -> Control {
+    *last = Some(c);
+    c
+}

@@ -1,0 +1,101 @@
+//! `planner-host evaluate`: closed-loop Monte Carlo evaluation of the methods (paper Table 5).
+
+use super::common::ScenarioArg;
+use planner_host::analysis::evaluate::{evaluate, markdown};
+use planner_host::analysis::methods::{Method, Setup};
+use planner_host::analysis::simulate::{SimMode, SimSettings, DEFAULT_DT_S};
+use std::time::Instant;
+
+/// Flags.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// Flights per start point and method (default: the scenario's evaluation.trials).
+    #[arg(long, value_name = "N")]
+    trials: Option<u32>,
+    /// Mission limit, hours (default: the scenario's evaluation.mission_limit_h).
+    #[arg(long, value_name = "H")]
+    max_hours: Option<f64>,
+    /// Simulator: grid (cell-centre hops, the paper's) or continuous (metres, fixed time step).
+    #[arg(long, value_enum, default_value = "grid")]
+    sim: SimMode,
+    /// Continuous simulator: integration step, seconds.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_DT_S)]
+    dt: f64,
+    /// Methods to compare (comma-separated).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "3d-mdp,3d-mdp-time,2d-mdp,greedy")]
+    methods: Vec<Method>,
+    /// Seed of the wind draws (default: the scenario's solver.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// One JSON object instead of the Markdown table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Evaluates and prints.
+pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut scenario = args.scenario.load()?;
+    let mut settings = SimSettings::from_scenario(&scenario, args.sim);
+    if let Some(h) = args.max_hours {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!("--max-hours: must be a finite number > 0 (got {h})").into());
+        }
+        settings.mission_limit_h = h;
+    }
+    if !(args.dt.is_finite() && args.dt > 0.0) {
+        return Err(format!("--dt: must be a finite number > 0 (got {})", args.dt).into());
+    }
+    settings.dt_s = args.dt;
+    let trials = args.trials.unwrap_or(scenario.evaluation.trials);
+    if trials == 0 {
+        return Err("--trials: must be at least 1".into());
+    }
+    if let Some(seed) = args.seed {
+        scenario.solver.seed = seed;
+    }
+    let mut methods = args.methods.clone();
+    methods.dedup();
+    let t0 = Instant::now();
+    let setup = Setup::new(&scenario, &methods)?;
+    let t1 = Instant::now();
+    let rows = evaluate(&setup, trials, &settings)?;
+    let t2 = Instant::now();
+    if args.json {
+        let out = serde_json::json!({
+            "sim": settings.mode,
+            "trials": trials,
+            "mission_limit_h": settings.mission_limit_h,
+            "decision_period_s": settings.decision_period_s,
+            "dt_s": settings.dt_s,
+            "seed": scenario.solver.seed,
+            "umax_mps": scenario.platform.umax_mps,
+            "seconds": { "plans": (t1 - t0).as_secs_f64(), "flights": (t2 - t1).as_secs_f64() },
+            "rows": rows,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    let sim = match settings.mode {
+        SimMode::Grid => "grid simulator (cell-centre hops)".to_string(),
+        SimMode::Continuous => format!(
+            "continuous simulator (step {} s, a decision every {} s)",
+            settings.dt_s, settings.decision_period_s
+        ),
+    };
+    println!(
+        "{trials} flights per start point and method, {sim}, mission limit {} h, u_max {} m/s, seed {}",
+        settings.mission_limit_h, scenario.platform.umax_mps, scenario.solver.seed
+    );
+    println!();
+    print!("{}", markdown(&rows));
+    println!();
+    println!(
+        "AFT and σ over the successful flights; SR = share reaching the goal within the limit; mean cost = hours \
+         + 200 per failure (the time objective). Wall time: plans {:.2} s, flights {:.2} s.",
+        (t1 - t0).as_secs_f64(),
+        (t2 - t1).as_secs_f64()
+    );
+    Ok(())
+}
