@@ -57,6 +57,7 @@ pub struct Command {
     /// MDP action index `h·5 + v` (< 45), or [`NO_ACTION`] for the station-keeping command.
     pub action: u8,
     /// Unit throttles `[north, east, south, west]`, each in [0, 1].
+    #[serde(with = "crate::wire::f32x4_le")]
     pub throttle: [f32; 4],
     /// Ballonet command.
     pub ballonet: Ballonet,

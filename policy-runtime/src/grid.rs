@@ -3,8 +3,8 @@
 //!
 //! The host's simulators and the flight runtime must quantise identically, or the policy would be
 //! evaluated on different states than it is flown on. So the host calls these same methods, and
-//! [`Policy::decide`](crate::Policy::decide) uses them unchanged: one formula, one rounding, on
-//! both sides.
+//! [`Policy::decide`](crate::Policy::decide) runs the same code on constants it caches at load
+//! (`Quantiser`): one formula, one rounding, on both sides.
 //!
 //! Precision: latitude and longitude arrive as `f64` (a GNSS fix needs ~1e-7° resolution, more
 //! than `f32` holds at 100°). The grid centre is subtracted in `f64`; the small difference is then
@@ -27,8 +27,10 @@ use crate::limits::{EARTH_RADIUS_M, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, SECT
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Grid {
     /// Latitude of the grid centre, degrees north (|lat| ≤ 89).
+    #[serde(with = "crate::wire::f64_le")]
     pub center_lat_deg: f64,
     /// Longitude of the grid centre, degrees east (|lon| ≤ 180).
+    #[serde(with = "crate::wire::f64_le")]
     pub center_lon_deg: f64,
     /// Number of cells west → east (≥ 1).
     pub nx: u16,
@@ -37,10 +39,13 @@ pub struct Grid {
     /// Number of altitude layers (≥ 1).
     pub nz: u16,
     /// Side of one square cell, metres (finite, > 0).
+    #[serde(with = "crate::wire::f32_le")]
     pub cell_m: f32,
     /// Altitude of layer 0, metres above sea level.
+    #[serde(with = "crate::wire::f32_le")]
     pub lowest_layer_alt_m: f32,
     /// Altitude step between layers (Δz), metres (finite, > 0).
+    #[serde(with = "crate::wire::f32_le")]
     pub layer_spacing_m: f32,
     /// Number of wind sectors; must be [`SECTORS`] (8).
     pub sectors: u8,
@@ -94,8 +99,10 @@ impl Grid {
     /// A point on a cell edge belongs to the cell east (north) of it; the grid covers
     /// `[−nx·cell/2, +nx·cell/2)` east and likewise north, so the east and north outer edges are
     /// outside. Edges are exact up to `f32` rounding (one ulp of the distance from the west or
-    /// south edge, ~2 cm across a 420 km grid). Errors: [`DecideError::NotFinite`] for NaN/inf, [`DecideError::OutsideGrid`]
-    /// otherwise out of range.
+    /// south edge, ~2 cm across a 420 km grid).
+    ///
+    /// Errors: [`DecideError::NotFinite`] for NaN/inf, [`DecideError::OutsideGrid`] otherwise out
+    /// of range.
     #[inline]
     pub fn cell_of(&self, east_m: f32, north_m: f32) -> Result<(u16, u16), DecideError> {
         if !(east_m.is_finite() && north_m.is_finite()) {

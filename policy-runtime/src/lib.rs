@@ -70,6 +70,7 @@ mod pack;
 mod policy;
 mod sector;
 mod table;
+mod wire;
 
 pub use command::{Ballonet, Command, DIAGONAL_THROTTLE, VERTICAL_RATES};
 pub use error::{DecideError, TableError};

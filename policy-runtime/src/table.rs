@@ -43,6 +43,7 @@ pub struct Table<'a> {
     pub goal: (u16, u16),
     /// A measured wind slower than this (m/s) has no usable direction: decide() reports
     /// [`DecideError::CalmWind`](crate::DecideError::CalmWind).
+    #[serde(with = "crate::wire::f32_le")]
     pub min_wind_mps: f32,
     /// Command alphabet; each entry is an index into it. A fixed-capacity `heapless::Vec` keeps
     /// decoding allocation-free and the length bound explicit (postcard writes it like any
@@ -50,8 +51,10 @@ pub struct Table<'a> {
     pub alphabet: heapless::Vec<Command, MAX_ALPHABET>,
     /// Bits per packed entry; always [`bits_for`]`(alphabet.len())`.
     pub bits_per_entry: u8,
-    /// Packed alphabet indices, one per state in state order (see [`crate::pack`] docs for the bit
-    /// order), borrowed from the image on decode: no copy.
+    /// Packed alphabet indices, one per state in state order, borrowed from the image on decode
+    /// (no copy). LSB-first bit stream: entry `i` is bits `[i·b, (i+1)·b)`, where bit `n` is
+    /// `(byte[n / 8] >> (n % 8)) & 1`; `len = ceil(states·b / 8)`; unused high bits of the last
+    /// byte are 0. See [`pack_entries`](crate::pack_entries).
     #[serde(borrow)]
     pub entries: &'a [u8],
 }

@@ -1,0 +1,77 @@
+//! See `Cargo.toml`: links only if no panic is reachable from the calls below.
+#![no_std]
+#![no_main]
+
+use core::hint::black_box;
+use policy_runtime::{
+    bits_for, pack_entries, packed_len, sector_of, unpack_entry, Command, Observation, Policy, Position,
+};
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    extern "C" {
+        fn PANIC_IS_REACHABLE() -> !;
+    }
+    // SAFETY: never called if the check passes; if a panic path survives, linking fails.
+    #[allow(unsafe_code)]
+    unsafe {
+        PANIC_IS_REACHABLE()
+    }
+}
+
+static IMAGE: [u8; 1024] = [0; 1024];
+
+#[no_mangle]
+pub extern "C" fn _start() -> ! {
+    let mut sum = 0u32;
+    let len = black_box(IMAGE.len());
+    let image = black_box(IMAGE.get(..len).unwrap_or(&[]));
+    let obs = black_box(Observation {
+        position: black_box(Position::LatLon { lat_deg: 1.0, lon_deg: 2.0 }),
+        alt_m: 3.0,
+        wind_east_mps: 4.0,
+        wind_north_mps: 5.0,
+    });
+    let local = black_box(Observation { position: black_box(Position::Local { east_m: 1.0, north_m: 2.0 }), ..obs });
+    if let Ok(p) = Policy::from_bytes(image) {
+        for o in [&obs, &local] {
+            if let Ok(c) = p.decide(o) {
+                sum = sum.wrapping_add(u32::from(c.action));
+            }
+            if let Ok(q) = p.quantise(o) {
+                sum = sum.wrapping_add(q.state as u32);
+            }
+        }
+        let at = p.command_at(black_box(1), black_box(2), black_box(3), black_box(4));
+        sum = sum.wrapping_add(at.map_or(0, |c| u32::from(c.action)));
+        sum = sum.wrapping_add(p.entry(black_box(7)).map_or(0, u32::from));
+        sum = sum.wrapping_add(p.crc32() ^ p.state_count() as u32);
+        sum = sum.wrapping_add(u32::from(p.is_goal(black_box(1), black_box(1))));
+        let t = black_box(p.table());
+        sum = sum.wrapping_add(u32::from(t.check().is_ok()));
+        sum = sum.wrapping_add(t.encoded_len_bound() as u32);
+        let g = t.grid;
+        let (e, n) = g.project(black_box(1.0), black_box(2.0));
+        sum = sum.wrapping_add(g.cell_of(e, n).map_or(0, |(a, b)| u32::from(a ^ b)));
+        sum = sum.wrapping_add(g.layer_of(black_box(5.0)).map_or(0, u32::from));
+        let (ce, cn) = g.cell_centre_m(black_box(1), black_box(2));
+        sum = sum.wrapping_add((ce + cn + g.layer_alt_m(black_box(3))) as u32);
+        sum = sum.wrapping_add(g.state_index(black_box(1), black_box(2), black_box(3), 4) as u32);
+        sum = sum.wrapping_add(g.checked_state_count().unwrap_or(0) as u32);
+        sum = sum.wrapping_add(u32::from(g.check().is_ok()));
+    }
+    let c = black_box(Command::from_action(black_box(7)));
+    sum = sum.wrapping_add(u32::from(c.is_some_and(|c| c.check().is_ok())));
+    let mut out = [0u8; 16];
+    let n = black_box(5usize);
+    let r = pack_entries((0..n).map(|i| i as u8), black_box(3), &mut out);
+    sum = sum.wrapping_add(u32::from(r.is_ok()));
+    sum = sum.wrapping_add(unpack_entry(&out, black_box(3), black_box(5)).map_or(0, u32::from));
+    sum = sum.wrapping_add(sector_of(black_box(1.0), black_box(-1.0)).map_or(9, u32::from));
+    sum = sum.wrapping_add(packed_len(black_box(100), black_box(3)).unwrap_or(0) as u32);
+    sum = sum.wrapping_add(u32::from(bits_for(black_box(46))));
+    black_box(sum);
+    loop {
+        core::hint::spin_loop();
+    }
+}
