@@ -3,6 +3,7 @@
 //!
 //! * [`paths`]: the most likely path of a policy from a start point (Tables 3–4).
 //! * [`expected`]: policy evaluation on the MDP's chain: probability of arrival, expected flight time.
+//! * [`launch`]: Tables 3–4 rows and the launch-point ranking.
 //! * [`reach`]: reachability within a deadline by exact DP over (state, time bin) (Table 2).
 //! * [`flight`]: the pilots: the flight runtime flying the compiled table bytes.
 //! * [`simulate`]: the true world, common random numbers, and the `grid` and `continuous` simulators.
@@ -12,6 +13,7 @@
 pub mod evaluate;
 pub mod expected;
 pub mod flight;
+pub mod launch;
 pub mod methods;
 pub mod paths;
 pub mod reach;

@@ -1,21 +1,28 @@
-//! Regional reachability (paper §5.1.1 and §5.2.1, Table 2): from which cells at the station altitude
-//! does the policy reach the goal within the deadline with at least the required probability?
+//! Regional reachability (paper §5.1.1 and §5.2.1, Table 2) and the expected flight time: from which
+//! cells at the station altitude does the policy reach the goal within the deadline with at least the
+//! required probability, and how long do the flights that arrive take?
 //!
 //! **Method: exact dynamic programming over (state, elapsed-time bin)** on the MDP's own Markov chain
-//! (the chain of [`super::expected`]; no simulation). Time is cut into bins of [`BIN_H`] hours and each
-//! hop's expected time δt̂ is rounded to the nearest whole number of bins (at least one). With
-//! `R_n(s)` the probability of reaching the goal within `n` bins from `s`,
-//! `R_n(goal) = 1`, and otherwise `R_n(s) = Σ_d P(d | s, h) · Σ_k' P(k' | j_d) · R_{n−b(s)}(j_d, k')`
-//! (0 when `n < b(s)`, 0 off the grid), computed for `n = 0 … deadline/BIN_H`. The only approximation
-//! is the rounding of hop times: at most half a bin (0.01 h) per hop, so a few hundredths of an hour
-//! over a whole flight.
+//! (no simulation). The chain is the model's: from state `s = (cell, k)` the policy's action
+//! `a = (h, v)` moves to the neighbour in sector `d` with probability `P(d | s, h)`, to the layer
+//! `next_layer(s, a)`, the next observed sector `k'` follows `P(k' | j)`, and the hop lasts the action's
+//! expected hop time δt̂ (Eq. 17, the number the rewards use). Time is cut into bins of [`BIN_H`] hours
+//! and each δt̂ is rounded to the nearest whole number of bins (at least one). With `R_n(s)` the
+//! probability of reaching the goal within `n` bins from `s`: `R_n(goal) = 1`, and otherwise
+//! `R_n(s) = Σ_d P(d | s, h) · Σ_k' P(k' | j_d) · R_{n−b(s)}(j_d, k')` (0 when `n < b(s)`, 0 off the
+//! grid), for `n = 0 … max(deadline, mission limit)/BIN_H`. The only approximation is the rounding of
+//! hop times: at most half a bin (0.01 h) per hop, a few hundredths of an hour over a flight.
 //!
-//! A cell's probability averages over the wind sector observed at launch:
-//! `P(cell) = Σ_k P(k | cell) R(cell, k)`. A cell is *reachable* when `P(cell) ≥ reach_probability`;
-//! the share is over the `nx·ny − 1` cells other than the goal. The expected flight time of a cell is
-//! [`super::expected`]'s `E[T | reach]` (no deadline).
+//! **Expected flight time** (per cell): `E[T | T ≤ mission limit]`, the mean time of the flights that
+//! arrive within the mission limit: the model's counterpart of the simulators' AFT (Table 5), read
+//! off the same DP as `Σ_n t_n (R_n − R_{n−1}) / R_N`. Flights that would arrive later, or never, are
+//! failures, as in the simulators; so the number is finite wherever some flights arrive, and does not
+//! mix hours with the −200 failure penalty. ([`super::expected`] gives the no-deadline version.)
+//!
+//! A cell's values average over the wind sector observed at launch: `P(cell) = Σ_k P(k | cell)
+//! R(cell, k)`, and likewise the time mass. A cell is *reachable* when `P(cell) ≥ reach_probability`
+//! within the deadline; the share is over the `nx·ny − 1` cells other than the goal.
 
-use super::expected::{evaluate_policy, PolicyEval};
 use crate::mdp::actions::{split, ACTIONS, HORIZONTAL};
 use crate::mdp::{Mdp, OFF_GRID};
 use crate::pipeline::Plan;
@@ -25,13 +32,38 @@ use serde::Serialize;
 /// Width of a time bin, hours.
 pub const BIN_H: f64 = 0.02;
 
-/// Per state, the probability of reaching the goal within `deadline_h` under `policy`.
-pub fn reach_within(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64) -> Vec<f64> {
+/// Arrival probabilities and times of a policy, per cell (sector-averaged, see the module doc).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Arrival {
+    /// Deadline, h.
+    pub deadline_h: f64,
+    /// Mission limit, h.
+    pub limit_h: f64,
+    /// Per cell: probability of arriving within the deadline.
+    pub within_deadline: Vec<f64>,
+    /// Per cell: probability of arriving within the mission limit.
+    pub within_limit: Vec<f64>,
+    /// Per cell: `E[T · 1{T ≤ limit}]`, h.
+    pub time_mass_h: Vec<f64>,
+}
+
+impl Arrival {
+    /// `E[T | T ≤ limit]` of a cell, hours; `None` if no flight arrives within the limit.
+    pub fn expected_h(&self, cell: usize) -> Option<f64> {
+        let p = self.within_limit[cell];
+        (p > 1e-12).then(|| self.time_mass_h[cell] / p)
+    }
+}
+
+/// Runs the DP of the module doc for `policy` on `mdp`.
+pub fn arrival(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64, limit_h: f64) -> Arrival {
     let g = &mdp.geometry;
     let columns = g.columns();
     let cells = g.cells();
-    let bins = (deadline_h / BIN_H).round().max(0.0) as usize;
-    // Per state: hop length in bins, or 0 for terminal / no action.
+    let deadline_bins = (deadline_h / BIN_H).round().max(0.0) as usize;
+    let limit_bins = (limit_h / BIN_H).round().max(0.0) as usize;
+    let bins = deadline_bins.max(limit_bins);
+    // Per state: hop length in bins (0 for terminal states or no action).
     let hop_bins: Vec<usize> = (0..cells * 8)
         .map(|s| match policy[s] {
             Some(a) => {
@@ -44,6 +76,8 @@ pub fn reach_within(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64) -> Vec<f6
     // history[n][cell] = Σ_k P(k|cell) R_n(cell, k).
     let mut history: Vec<Vec<f64>> = Vec::with_capacity(bins + 1);
     let mut state_now = vec![0.0; cells * 8];
+    let mut time_mass = vec![0.0; cells];
+    let mut within_deadline = vec![0.0; cells];
     for n in 0..=bins {
         state_now.par_chunks_mut(8).enumerate().with_min_len(64).for_each(|(cell, out)| {
             let column = cell % columns;
@@ -75,9 +109,21 @@ pub fn reach_within(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64) -> Vec<f6
         });
         let cell_now: Vec<f64> =
             (0..cells).map(|cell| (0..8).map(|k| mdp.sector_mass[cell][k] * state_now[cell * 8 + k]).sum()).collect();
+        if n > 0 && n <= limit_bins {
+            let t = n as f64 * BIN_H;
+            for cell in 0..cells {
+                if !mdp.goal_column[cell % columns] {
+                    time_mass[cell] += t * (cell_now[cell] - history[n - 1][cell]);
+                }
+            }
+        }
+        if n == deadline_bins {
+            within_deadline.clone_from(&cell_now);
+        }
         history.push(cell_now);
     }
-    state_now
+    let within_limit = history[limit_bins].clone();
+    Arrival { deadline_h, limit_h, within_deadline, within_limit, time_mass_h: time_mass }
 }
 
 /// Reachability of one plan, per column at the station layer.
@@ -91,9 +137,9 @@ pub struct ReachMap {
     pub ny: u16,
     /// Per column (`iy·nx + ix`): probability of reaching the goal within the deadline.
     pub prob_within_deadline: Vec<f64>,
-    /// Per column: probability of ever reaching the goal.
-    pub prob_ever: Vec<f64>,
-    /// Per column: `E[T | reach]`, hours (`None` where the goal is never reached).
+    /// Per column: probability of reaching the goal within the mission limit.
+    pub prob_within_limit: Vec<f64>,
+    /// Per column: `E[T | T ≤ mission limit]`, hours (`None` where no flight arrives in time).
     pub expected_h: Vec<Option<f64>>,
     /// Per column: whether it counts as reachable.
     pub reachable: Vec<bool>,
@@ -112,39 +158,39 @@ pub struct ReachRow {
     pub cells: usize,
     /// `reachable / cells`.
     pub share: f64,
-    /// Mean of `E[T | reach]` over the reachable cells, hours.
+    /// Mean of `E[T | T ≤ limit]` over the reachable cells, hours.
     pub mean_expected_h: f64,
-    /// Largest `E[T | reach]` over the reachable cells, hours.
+    /// Largest `E[T | T ≤ limit]` over the reachable cells, hours.
     pub max_expected_h: f64,
 }
 
-/// Reachability of a solved plan at its station layer.
-pub fn reach_map(plan: &Plan, deadline_h: f64, probability: f64) -> (ReachMap, PolicyEval) {
+/// Reachability of a solved plan at its station layer (deadline and probability from the caller, the
+/// mission limit from the plan's scenario).
+pub fn reach_map(plan: &Plan, deadline_h: f64, probability: f64) -> (ReachMap, Arrival) {
     let mdp = &plan.mdp;
     let g = &plan.geometry;
-    let within = reach_within(mdp, &plan.solution.policy, deadline_h);
-    let eval = evaluate_policy(mdp, &plan.solution.policy);
+    let arrival = arrival(mdp, &plan.solution.policy, deadline_h, plan.scenario.evaluation.mission_limit_h);
     let layer = usize::from(g.station_layer);
     let mut map = ReachMap {
         umax_mps: plan.scenario.platform.umax_mps,
         nx: g.grid.nx,
         ny: g.grid.ny,
         prob_within_deadline: Vec::new(),
-        prob_ever: Vec::new(),
+        prob_within_limit: Vec::new(),
         expected_h: Vec::new(),
         reachable: Vec::new(),
         goal: [g.goal.0, g.goal.1],
     };
     for column in 0..g.columns() {
         let cell = g.cell(column, layer);
-        let p: f64 = (0..8).map(|k| mdp.sector_mass[cell][k] * within[cell * 8 + k]).sum();
+        let p = arrival.within_deadline[cell];
         map.prob_within_deadline.push(p);
-        map.prob_ever.push(eval.cell_reach[cell]);
-        map.expected_h.push(eval.expected_h(cell));
+        map.prob_within_limit.push(arrival.within_limit[cell]);
+        map.expected_h.push(arrival.expected_h(cell));
         // A tiny tolerance so that a probability of exactly the threshold, rounded, still counts.
         map.reachable.push(!g.is_goal(column) && p >= probability - 1e-12);
     }
-    (map, eval)
+    (map, arrival)
 }
 
 impl ReachMap {

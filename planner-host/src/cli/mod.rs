@@ -7,7 +7,9 @@ pub mod decide;
 pub mod evaluate;
 pub mod export_mdp;
 pub mod inspect;
+pub mod paths;
 pub mod plan;
+pub mod reach;
 pub mod scenario;
 pub mod wind;
 
@@ -41,6 +43,10 @@ pub enum Command {
     Decide(decide::Args),
     /// Fly every method from every start point in a simulator and print AFT, σ and success rate (Table 5).
     Evaluate(evaluate::Args),
+    /// Regional reachability: cells reaching the goal within the deadline, for several u_max (Table 2).
+    Reach(reach::Args),
+    /// Optimal paths from every start point in 2D and 3D, and the launch-point ranking (Tables 3–4).
+    Paths(paths::Args),
 }
 
 /// An error for the user: one line, exit code 1.
@@ -57,5 +63,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Inspect(a) => inspect::run(a),
         Command::Decide(a) => decide::run(a),
         Command::Evaluate(a) => evaluate::run(a),
+        Command::Reach(a) => reach::run(a),
+        Command::Paths(a) => paths::run(a),
     }
 }

@@ -1,0 +1,111 @@
+//! `planner-host paths`: optimal paths from every start point in 2D at several u_max and in 3D, and the
+//! launch-point ranking (paper Tables 3–4).
+
+use super::common::ScenarioArg;
+use planner_host::analysis::launch::{path_rows, ranking, PathRow};
+use planner_host::analysis::paths::PathEnd;
+use planner_host::pipeline::{Plan, Progress};
+use planner_host::scenario::{Mode, Objective};
+
+/// Flags.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// Thrust levels of the 2D plans, m/s (the 3D plan uses the scenario's platform.umax_mps).
+    #[arg(long, value_name = "MPS,...", value_delimiter = ',', default_value = "0,2,5")]
+    umax_2d: Vec<f64>,
+    /// Reward: paper or time. Default: the scenario's solver.objective.
+    #[arg(long, value_enum)]
+    objective: Option<Objective>,
+    /// Also print each path's nodes.
+    #[arg(long)]
+    nodes: bool,
+    /// One JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Plans and prints.
+pub fn run(args: Args) -> Result<(), super::CliError> {
+    let base = args.scenario.load()?;
+    let objective = args.objective.unwrap_or(base.solver.objective);
+    let deadline_h = base.evaluation.reach_deadline_h;
+    let limit_h = base.evaluation.mission_limit_h;
+    let mut configs: Vec<(Mode, f64)> = args.umax_2d.iter().map(|&u| (Mode::TwoD, u)).collect();
+    configs.push((Mode::ThreeD, base.platform.umax_mps));
+    let mut rows: Vec<PathRow> = Vec::new();
+    let mut label_3d = String::new();
+    for (mode, u) in configs {
+        let mut scenario = base.clone();
+        scenario.set_umax(u).map_err(|e| format!("--umax-2d: {}", e.message))?;
+        let label = match mode {
+            Mode::TwoD => format!("2D u_max {u}"),
+            Mode::ThreeD => format!("3D u_max {u}"),
+        };
+        let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
+        rows.extend(path_rows(&plan, &label, deadline_h));
+        if mode == Mode::ThreeD {
+            label_3d = label;
+        }
+    }
+    let rows_3d: Vec<PathRow> = rows.iter().filter(|r| r.config == label_3d).cloned().collect();
+    let ranks = ranking(&rows_3d);
+    if args.json {
+        let out = serde_json::json!({
+            "objective": objective,
+            "deadline_h": deadline_h,
+            "mission_limit_h": limit_h,
+            "rows": rows,
+            "ranking": { "config": label_3d, "order": ranks },
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "most likely paths and expected flight times, objective {objective:?} (E[T] = mean time of the flights arriving \
+         within the mission limit, on the MDP's chain; P = probability of arriving within the deadline or the limit)"
+    );
+    println!();
+    println!(
+        "| start | plan | nodes | altitude changes | path time (h) | path ends | E[T] (h) | P(≤ {deadline_h} h) | P(≤ {limit_h} h) |"
+    );
+    println!("|---|---|---:|---:|---:|---|---:|---:|---:|");
+    let mut order: Vec<&PathRow> = rows.iter().collect();
+    order.sort_by_key(|r| base.starts.iter().position(|s| s.name == r.start));
+    for r in &order {
+        let end = match r.end {
+            PathEnd::Goal => "goal",
+            PathEnd::OffGrid => "off grid",
+            PathEnd::Loop => "loops",
+        };
+        let expected = r.expected_h.map_or("–".to_string(), |t| format!("{t:.2}"));
+        println!(
+            "| {} | {} | {} | {} | {:.2} | {} | {} | {:.2} | {:.2} |",
+            r.start,
+            r.config,
+            r.nodes,
+            r.altitude_changes,
+            r.path_h,
+            end,
+            expected,
+            r.prob_within_deadline,
+            r.prob_within_limit
+        );
+    }
+    println!();
+    println!("launch-point ranking ({label_3d}, shortest expected flight time first):");
+    for k in &ranks {
+        let expected = k.expected_h.map_or("never arrives".to_string(), |t| format!("{t:.2} h"));
+        println!("  {}. {}: {expected} (P(≤ {deadline_h} h) = {:.2})", k.rank, k.start, k.prob_within_deadline);
+    }
+    if args.nodes {
+        println!();
+        for r in &order {
+            let nodes: Vec<String> =
+                r.path.nodes.iter().map(|n| format!("({},{})/{}", n.cell[0], n.cell[1], n.layer)).collect();
+            println!("{} {}: {}", r.start, r.config, nodes.join(" → "));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,153 @@
+//! `planner-host reach`: regional reachability for several thrust levels (paper Table 2).
+
+use super::common::ScenarioArg;
+use planner_host::analysis::reach::{reach_map, ReachMap, BIN_H};
+use planner_host::pipeline::{Plan, Progress};
+use planner_host::scenario::{Mode, Objective, Scenario};
+
+/// Flags.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// 3d: layers across the band; 2d: one layer at the station altitude (the paper's Table 2).
+    #[arg(long, value_enum, default_value = "3d")]
+    mode: Mode,
+    /// Thrust levels u_max to compare, m/s (comma-separated).
+    #[arg(long, value_name = "MPS,...", value_delimiter = ',', default_value = "0,2,5")]
+    umax: Vec<f64>,
+    /// Reward: paper or time. Default: the scenario's solver.objective.
+    #[arg(long, value_enum)]
+    objective: Option<Objective>,
+    /// Deadline, hours (default: the scenario's evaluation.reach_deadline_h).
+    #[arg(long, value_name = "H")]
+    deadline: Option<f64>,
+    /// Required probability (default: the scenario's evaluation.reach_probability).
+    #[arg(long, value_name = "P")]
+    probability: Option<f64>,
+    /// Also print the per-cell map of expected flight times.
+    #[arg(long)]
+    cells: bool,
+    /// One JSON object instead of text (includes the per-cell maps).
+    #[arg(long)]
+    json: bool,
+}
+
+/// Settings of a reachability study, resolved from the flags and the scenario.
+pub struct Study {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Objective.
+    pub objective: Objective,
+    /// Deadline, h.
+    pub deadline_h: f64,
+    /// Required probability.
+    pub probability: f64,
+}
+
+/// Resolves the deadline and probability overrides.
+pub fn study(
+    scenario: &ScenarioArg,
+    objective: Option<Objective>,
+    deadline: Option<f64>,
+    probability: Option<f64>,
+) -> Result<Study, super::CliError> {
+    let scenario = scenario.load()?;
+    let deadline_h = deadline.unwrap_or(scenario.evaluation.reach_deadline_h);
+    if !(deadline_h.is_finite() && deadline_h > 0.0) {
+        return Err(format!("--deadline: must be a finite number > 0 (got {deadline_h})").into());
+    }
+    let probability = probability.unwrap_or(scenario.evaluation.reach_probability);
+    if !(probability > 0.0 && probability <= 1.0) {
+        return Err(format!("--probability: must be in (0, 1] (got {probability})").into());
+    }
+    let objective = objective.unwrap_or(scenario.solver.objective);
+    Ok(Study { scenario, objective, deadline_h, probability })
+}
+
+/// Solves one plan per u_max and maps its reachability.
+pub fn maps(study: &Study, mode: Mode, umax: &[f64]) -> Result<Vec<ReachMap>, super::CliError> {
+    let mut out = Vec::new();
+    for &u in umax {
+        let mut scenario = study.scenario.clone();
+        scenario.set_umax(u).map_err(|e| format!("--umax: {}", e.message))?;
+        let plan = Plan::run(&scenario, mode, study.objective, Progress::Terminal)?;
+        out.push(reach_map(&plan, study.deadline_h, study.probability).0);
+    }
+    Ok(out)
+}
+
+/// Computes and prints.
+pub fn run(args: Args) -> Result<(), super::CliError> {
+    if args.umax.is_empty() {
+        return Err("--umax: give at least one value".into());
+    }
+    let study = study(&args.scenario, args.objective, args.deadline, args.probability)?;
+    let maps = maps(&study, args.mode, &args.umax)?;
+    let rows: Vec<_> = maps.iter().map(ReachMap::row).collect();
+    if args.json {
+        let out = serde_json::json!({
+            "mode": args.mode,
+            "objective": study.objective,
+            "deadline_h": study.deadline_h,
+            "probability": study.probability,
+            "method": format!("exact DP over (state, {BIN_H} h time bin) on the MDP's Markov chain"),
+            "rows": rows,
+            "maps": maps,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    let g = &study.scenario.grid;
+    let mode = match args.mode {
+        Mode::TwoD => "2D",
+        Mode::ThreeD => "3D",
+    };
+    println!(
+        "reachability, {mode}, objective {:?}: cells at the station altitude ({} m) from which the policy reaches \
+         the goal ({}, {}) within {} h with probability ≥ {}",
+        study.objective, g.station_alt_m, g.goal[0], g.goal[1], study.deadline_h, study.probability
+    );
+    println!("(exact DP over (state, {BIN_H} h time bin) on the MDP's chain; E[T] = mean time of the flights arriving within the mission limit)");
+    println!();
+    println!("| u_max (m/s) | reachable cells | share (%) | mean E[T] of reachable (h) | max E[T] of reachable (h) |");
+    println!("|---:|---:|---:|---:|---:|");
+    let num = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "–".to_string() };
+    for r in &rows {
+        println!(
+            "| {} | {} / {} | {:.1} | {} | {} |",
+            r.umax_mps,
+            r.reachable,
+            r.cells,
+            100.0 * r.share,
+            num(r.mean_expected_h),
+            num(r.max_expected_h)
+        );
+    }
+    if args.cells {
+        for m in &maps {
+            println!();
+            println!(
+                "u_max {} m/s: E[T] per cell, hours (north up; * reachable, · no arrival within the mission limit, G goal)",
+                m.umax_mps
+            );
+            for iy in (0..m.ny).rev() {
+                let line: Vec<String> = (0..m.nx)
+                    .map(|ix| {
+                        let c = usize::from(iy) * usize::from(m.nx) + usize::from(ix);
+                        if [ix, iy] == m.goal {
+                            "     G".to_string()
+                        } else {
+                            match m.expected_h[c] {
+                                Some(t) => format!("{:5.1}{}", t, if m.reachable[c] { '*' } else { ' ' }),
+                                None => "     ·".to_string(),
+                            }
+                        }
+                    })
+                    .collect();
+                println!("{:>3} {}", iy, line.join(""));
+            }
+        }
+    }
+    Ok(())
+}
