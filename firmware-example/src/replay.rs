@@ -1,0 +1,185 @@
+//! The flight replay: every frame decided by the active table, every uplink received into the
+//! inactive slot and validated, one log line each.
+//!
+//! # Output (one line per event; the host test parses these exactly)
+//! ```text
+//! boot: slot A active, table crc=0x1a2b3c4d grid 21x21x11, 30063 bytes; slot B erased
+//! frame 0: slot=A cmd action=23 thr=0.000,0.707,0.707,0.000 ballonet=Hold
+//! frame 1: slot=A error OutsideGrid
+//! uplink 1: 3279 bytes -> slot B: accepted, table crc=0x5e6f7a8b grid 21x21x1; active slot B
+//! uplink 2: 3279 bytes (one byte flipped in transit) -> slot A: rejected at crc (stored 0x…, computed 0x…); active slot B crc=0x5e6f7a8b keeps serving
+//! end: 20 frames (16 commands, 4 errors), 3 uplinks (1 accepted, 2 rejected)
+//! ```
+//! - `frame N` counts frames from 0; `slot` is the slot whose table decided.
+//! - `cmd`: the [`Command`]'s MDP action index (255 = station keeping), the four throttles
+//!   `north,east,south,west` with three decimals, and the ballonet command's name.
+//! - `error`: the runtime's [`DecideError`](policy_runtime::DecideError) variant; the flight
+//!   software's fallback (hold the last command, ...) is its own business, not the table's.
+//! - `uplink K` counts uplinks from 1, with the bytes the link delivered and the target slot.
+
+use core::fmt::{self, Write};
+
+use policy_runtime::Command;
+
+use crate::record::{Event, Source};
+use crate::slots::Slots;
+
+/// Bytes per uplink packet: the radio hands the flight software one packet at a time and each is
+/// programmed into the inactive slot before the next arrives. This is the only uplink buffer.
+pub const PACKET_LEN: usize = 64;
+
+/// Counts of a finished replay.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Summary {
+    /// Frames replayed.
+    pub frames: u32,
+    /// Frames that gave a command.
+    pub commands: u32,
+    /// Frames that gave an error.
+    pub errors: u32,
+    /// Uplinks received.
+    pub uplinks: u32,
+    /// Uplinks activated.
+    pub accepted: u32,
+    /// Uplinks rejected.
+    pub rejected: u32,
+}
+
+/// Why a replay stopped early.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReplayError<E> {
+    /// The flight source failed (a bad or truncated flight file).
+    Source(E),
+    /// The console failed.
+    Output,
+}
+
+impl<E: fmt::Display> fmt::Display for ReplayError<E> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ReplayError::Source(e) => write!(f, "flight source: {e}"),
+            ReplayError::Output => f.write_str("console write failed"),
+        }
+    }
+}
+
+impl<E> From<fmt::Error> for ReplayError<E> {
+    fn from(_: fmt::Error) -> Self {
+        ReplayError::Output
+    }
+}
+
+/// Writes the command part of a frame line: `cmd action=… thr=n,e,s,w ballonet=…`.
+pub fn write_command<W: Write>(out: &mut W, c: &Command) -> fmt::Result {
+    write!(out, "cmd action={} thr=", c.action)?;
+    for (i, t) in c.throttle.iter().enumerate() {
+        if i > 0 {
+            out.write_char(',')?;
+        }
+        write_unit(out, *t)?;
+    }
+    write!(out, " ballonet={:?}", c.ballonet)
+}
+
+/// Writes a throttle in [0, 1] with three decimals, rounded half up (`0.707` for 1/√2).
+///
+/// Integer formatting instead of `{:.3}`: core's float formatting (Grisu with a Dragon fallback
+/// and their tables) would be about a third of the code in the image. A checked table's throttles
+/// are finite and in [0, 1]; anything else prints as `nan`.
+pub fn write_unit<W: Write>(out: &mut W, t: f32) -> fmt::Result {
+    if !(0.0..=1.0).contains(&t) {
+        return out.write_str("nan");
+    }
+    // t·1000 + 0.5 lies in [0.5, 1000.5], so the conversion neither saturates nor wraps.
+    let milli = (t * 1000.0 + 0.5) as u32;
+    write!(out, "{}.{:03}", milli / 1000, milli % 1000)
+}
+
+/// The boot line.
+pub fn write_boot<W: Write>(out: &mut W, slots: &Slots) -> fmt::Result {
+    let p = slots.policy();
+    let g = &p.table().grid;
+    writeln!(
+        out,
+        "boot: slot {} active, table crc={:#010x} grid {}x{}x{}, {} states; slot {} erased",
+        slots.active_slot(),
+        p.crc32(),
+        g.nx,
+        g.ny,
+        g.nz,
+        p.state_count(),
+        slots.inactive_slot()
+    )
+}
+
+/// Replays `source` on `slots`, writing one line per event and the `end` line to `out`.
+pub fn replay<S: Source, W: Write>(
+    slots: &mut Slots,
+    source: &mut S,
+    out: &mut W,
+) -> Result<Summary, ReplayError<S::Error>> {
+    let mut sum = Summary::default();
+    let mut packet = [0u8; PACKET_LEN];
+    while let Some(event) = source.next_event().map_err(ReplayError::Source)? {
+        match event {
+            Event::Frame(frame) => {
+                write!(out, "frame {}: slot={} ", sum.frames, slots.active_slot())?;
+                match slots.policy().decide(&frame.observation()) {
+                    Ok(command) => {
+                        write_command(out, &command)?;
+                        sum.commands += 1;
+                    }
+                    Err(e) => {
+                        write!(out, "error {e:?}")?;
+                        sum.errors += 1;
+                    }
+                }
+                writeln!(out)?;
+                sum.frames += 1;
+            }
+            Event::Uplink { len, note } => {
+                sum.uplinks += 1;
+                write!(out, "uplink {}: {len} bytes", sum.uplinks)?;
+                if !note.is_empty() {
+                    write!(out, " ({note})")?;
+                }
+                write!(out, " -> slot {}: ", slots.inactive_slot())?;
+                let mut rx = slots.receive();
+                loop {
+                    let n = source.payload(&mut packet).map_err(ReplayError::Source)?;
+                    let Some(received) = packet.get(..n).filter(|p| !p.is_empty()) else { break };
+                    rx.write(received);
+                }
+                match rx.finish() {
+                    Ok(crc) => {
+                        let g = &slots.policy().table().grid;
+                        writeln!(
+                            out,
+                            "accepted, table crc={crc:#010x} grid {}x{}x{}; active slot {}",
+                            g.nx,
+                            g.ny,
+                            g.nz,
+                            slots.active_slot()
+                        )?;
+                        sum.accepted += 1;
+                    }
+                    Err(rejection) => {
+                        writeln!(
+                            out,
+                            "rejected at {rejection}; active slot {} crc={:#010x} keeps serving",
+                            slots.active_slot(),
+                            slots.policy().crc32()
+                        )?;
+                        sum.rejected += 1;
+                    }
+                }
+            }
+        }
+    }
+    writeln!(
+        out,
+        "end: {} frames ({} commands, {} errors), {} uplinks ({} accepted, {} rejected)",
+        sum.frames, sum.commands, sum.errors, sum.uplinks, sum.accepted, sum.rejected
+    )?;
+    Ok(sum)
+}
