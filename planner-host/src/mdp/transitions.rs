@@ -38,20 +38,72 @@ pub fn stream(seed: u64, cell: usize, k: usize) -> ChaCha8Rng {
     rng
 }
 
-/// Movement probabilities and the mean ground velocity of horizontal action `thrust` over the samples.
-pub fn movement(samples: &[(Vector2<f64>, f64)], thrust: Vector2<f64>) -> ([f64; 8], Vector2<f64>) {
-    let mut counts = [0u32; 8];
-    let mut sum = Vector2::zeros();
-    for (w, theta) in samples {
-        let v = w + thrust;
-        let d = policy_runtime::sector_of(v.x as f32, v.y as f32)
-            .or_else(|| policy_runtime::sector_of(theta.sin() as f32, theta.cos() as f32))
-            .unwrap_or(0);
-        counts[usize::from(d)] += 1;
-        sum += v;
+/// The N wind draws of one state, structure-of-arrays in `f32` (the precision of the flight code's
+/// sector rule), and their mean in `f64`.
+pub struct Draws {
+    /// East components, m/s.
+    pub east: Vec<f32>,
+    /// North components, m/s.
+    pub north: Vec<f32>,
+    /// Mean wind of the draws (east, north), m/s.
+    pub mean_mps: Vector2<f64>,
+    /// The observed sector they are conditioned on.
+    pub sector: u8,
+}
+
+impl Draws {
+    /// `n` draws of the wind of `wind` conditioned on sector `k`.
+    pub fn new(wind: &CellWind, k: usize, n: usize, rng: &mut ChaCha8Rng) -> Draws {
+        let mut east = Vec::with_capacity(n);
+        let mut north = Vec::with_capacity(n);
+        let mut sum = Vector2::zeros();
+        let sampler = wind.sampler(k);
+        for _ in 0..n {
+            let (w, _) = sampler.sample(rng);
+            sum += w;
+            east.push(w.x as f32);
+            north.push(w.y as f32);
+        }
+        Draws { east, north, mean_mps: sum / n as f64, sector: k as u8 }
     }
-    let n = samples.len() as f64;
-    (counts.map(|c| f64::from(c) / n), sum / n)
+
+    /// Probability of each movement sector under thrust `thrust` (Eq. 15). A zero ground velocity keeps
+    /// the sector of its drawn wind direction, which is the observed sector.
+    ///
+    /// The flight code's rule is applied as its two halves: `sector_key` for a block of draws (a
+    /// branch-free loop the compiler vectorises), then a count of keys, then `sector_of_key` once per
+    /// key. Four interleaved key histograms keep successive increments of the same key independent.
+    pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
+        const BLOCK: usize = 256;
+        let (ue, un) = (thrust.x as f32, thrust.y as f32);
+        let mut counts = [[0u32; 64]; 4];
+        let mut keys = [0u8; BLOCK];
+        for (east, north) in self.east.chunks(BLOCK).zip(self.north.chunks(BLOCK)) {
+            let keys = &mut keys[..east.len()];
+            for ((key, &e), &n) in keys.iter_mut().zip(east).zip(north) {
+                *key = policy_runtime::sector_key(e + ue, n + un);
+            }
+            let mut quads = keys.chunks_exact(4);
+            for q in &mut quads {
+                for lane in 0..4 {
+                    counts[lane][usize::from(q[lane] & 63)] += 1;
+                }
+            }
+            for &key in quads.remainder() {
+                counts[0][usize::from(key & 63)] += 1;
+            }
+        }
+        let mut sectors = [0u32; 8];
+        for key in 0..64u8 {
+            let c: u32 = counts.iter().map(|h| h[usize::from(key)]).sum();
+            if c > 0 {
+                let d = policy_runtime::sector_of_key(key).unwrap_or(self.sector);
+                sectors[usize::from(d) & 7] += c;
+            }
+        }
+        let total = self.east.len() as f64;
+        sectors.map(|c| f64::from(c) / total)
+    }
 }
 
 /// Builds the whole MDP.
@@ -124,7 +176,7 @@ fn state_row(
     let platform = &scenario.platform;
     let here: &CellWind = &wind.cells[cell];
     let mut rng = stream(scenario.solver.seed, cell, k);
-    let samples: Vec<(Vector2<f64>, f64)> = (0..scenario.solver.samples).map(|_| here.sample_in(k, &mut rng)).collect();
+    let draws = Draws::new(here, k, scenario.solver.samples as usize, &mut rng);
 
     let (gx, gy) = (f64::from(geometry.goal.0), f64::from(geometry.goal.1));
     let (x, y) = geometry.column_xy(column);
@@ -149,7 +201,9 @@ fn state_row(
         if !actions::horizontal_allowed(platform, h) {
             continue;
         }
-        let (prob, mean_v) = movement(&samples, actions::thrust_mps(platform, h));
+        let thrust = actions::thrust_mps(platform, h);
+        let prob = draws.movement(thrust);
+        let mean_v = draws.mean_mps + thrust;
         let speed = mean_v.norm().max(platform.min_ground_speed_mps);
         let hop_s: f64 = (0..8).map(|d| prob[d] * geometry.hop_m(d) / speed).sum();
         let hop_h = hop_s / 3600.0;

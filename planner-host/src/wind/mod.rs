@@ -37,7 +37,8 @@ impl WindModel {
         rho: f64,
     ) -> Result<WindModel, SoundingError> {
         let means = field::mean_wind(geometry, &soundings)?;
-        let cells = means.into_iter().map(|m| CellWind::new(m, kappa, rho)).collect();
+        use rayon::prelude::*;
+        let cells = means.into_par_iter().map(|m| CellWind::new(m, kappa, rho)).collect();
         Ok(WindModel { soundings, cells })
     }
 }

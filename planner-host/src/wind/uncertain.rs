@@ -14,7 +14,7 @@
 
 use nalgebra::Vector2;
 use rand::Rng;
-use rand_distr::{Distribution, Normal};
+use rand_distr::{Distribution, StandardNormal};
 use std::f64::consts::{FRAC_PI_4, FRAC_PI_8, TAU};
 
 /// Simpson panels per sector for the sector masses.
@@ -42,8 +42,19 @@ pub struct CellWind {
     pub rho: f64,
     /// `P(k | cell)` for the 8 sectors, summing to 1.
     pub sector_mass: [f64; 8],
-    /// Per sector, the cumulative (unnormalised) bin weights of the conditional direction law.
-    cdf: Box<[[f64; SAMPLER_BINS]; 8]>,
+}
+
+/// The direction law of one cell conditioned on one sector, tabulated for inverse-CDF draws. Built on
+/// demand (≈1 KiB), so a wind model of a large grid holds only the masses.
+#[derive(Clone, Debug)]
+pub struct SectorSampler<'a> {
+    wind: &'a CellWind,
+    sector: usize,
+    /// Cumulative (unnormalised) bin weights.
+    cdf: [f64; SAMPLER_BINS],
+    /// Guide table (Chen's method): `guide[i]` is the first bin whose cumulative weight exceeds
+    /// `i/SAMPLER_BINS` of the total.
+    guide: [u8; SAMPLER_BINS],
 }
 
 impl CellWind {
@@ -52,50 +63,74 @@ impl CellWind {
         let speed_mps = mean_mps.norm();
         let calm = speed_mps == 0.0;
         let toward_rad = if calm { 0.0 } else { mean_mps.x.atan2(mean_mps.y) };
-        // exp(κ(cos(θ − μ) − 1)) ≤ 1: no overflow for any κ; far sectors underflow to 0 mass, as they should.
-        let density = |theta: f64| if calm { 1.0 } else { (kappa * ((theta - toward_rad).cos() - 1.0)).exp() };
+        let (sin_mu, cos_mu) = toward_rad.sin_cos();
+        let nodes = simpson_nodes();
         let mut sector_mass = [0.0; 8];
         for (k, mass) in sector_mass.iter_mut().enumerate() {
-            *mass = simpson(density, sector_start_rad(k), FRAC_PI_4, SIMPSON_PANELS);
+            // Simpson's rule of exp(κ(cos(θ − μ) − 1)) ≤ 1 (no overflow for any κ; far sectors underflow to
+            // 0 mass, as they should), with cos(θ − μ) = cos θ cos μ + sin θ sin μ on tabulated nodes.
+            let mut sum = 0.0;
+            for (i, &(sin_t, cos_t)) in nodes[k].iter().enumerate() {
+                let f = if calm { 1.0 } else { (kappa * (cos_t * cos_mu + sin_t * sin_mu - 1.0)).exp() };
+                let w = if i == 0 || i == SIMPSON_PANELS {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                sum += w * f;
+            }
+            *mass = sum * (FRAC_PI_4 / SIMPSON_PANELS as f64) / 3.0;
         }
         let total: f64 = sector_mass.iter().sum();
         sector_mass.iter_mut().for_each(|m| *m /= total);
-        let width = FRAC_PI_4 / SAMPLER_BINS as f64;
-        let mut cdf = Box::new([[0.0; SAMPLER_BINS]; 8]);
-        for (k, row) in cdf.iter_mut().enumerate() {
-            let mid = |b: usize| sector_start_rad(k) + (b as f64 + 0.5) * width;
-            // Relative to the sector's own peak, so even a sector of negligible mass can be sampled.
-            let peak = (0..SAMPLER_BINS).map(|b| (mid(b) - toward_rad).cos()).fold(f64::MIN, f64::max);
-            let mut acc = 0.0;
-            for (b, slot) in row.iter_mut().enumerate() {
-                acc += if calm { 1.0 } else { (kappa * ((mid(b) - toward_rad).cos() - peak)).exp() };
-                *slot = acc;
-            }
+        CellWind { mean_mps, speed_mps, toward_rad, kappa, rho, sector_mass }
+    }
+
+    /// The direction law conditioned on sector `k`, ready for draws.
+    pub fn sampler(&self, k: usize) -> SectorSampler<'_> {
+        let calm = self.speed_mps == 0.0;
+        let (sin_mu, cos_mu) = self.toward_rad.sin_cos();
+        let mids = &bin_tables().mids[k];
+        let cos_rel: [f64; SAMPLER_BINS] = std::array::from_fn(|b| mids[b].1 * cos_mu + mids[b].0 * sin_mu);
+        // Relative to the sector's own peak, so even a sector of negligible mass can be sampled.
+        let peak = cos_rel.iter().copied().fold(f64::MIN, f64::max);
+        let mut cdf = [0.0; SAMPLER_BINS];
+        let mut acc = 0.0;
+        for (slot, c) in cdf.iter_mut().zip(cos_rel) {
+            acc += if calm { 1.0 } else { (self.kappa * (c - peak)).exp() };
+            *slot = acc;
         }
-        CellWind { mean_mps, speed_mps, toward_rad, kappa, rho, sector_mass, cdf }
+        let mut guide = [0u8; SAMPLER_BINS];
+        let mut b = 0;
+        for (i, slot) in guide.iter_mut().enumerate() {
+            let level = i as f64 / SAMPLER_BINS as f64 * acc;
+            while b < SAMPLER_BINS - 1 && cdf[b] <= level {
+                b += 1;
+            }
+            *slot = b as u8;
+        }
+        SectorSampler { wind: self, sector: k, cdf, guide }
     }
 
     /// A direction (bearing toward, radians) drawn from the von Mises law conditioned on sector `k`.
     pub fn sample_direction_in<R: Rng>(&self, k: usize, rng: &mut R) -> f64 {
-        let row = &self.cdf[k];
-        let target = rng.random::<f64>() * row[SAMPLER_BINS - 1];
-        let b = row.partition_point(|&c| c <= target).min(SAMPLER_BINS - 1);
-        let below = if b == 0 { 0.0 } else { row[b - 1] };
-        let weight = row[b] - below;
-        let frac = if weight > 0.0 { ((target - below) / weight).clamp(0.0, 1.0) } else { 0.5 };
-        let width = FRAC_PI_4 / SAMPLER_BINS as f64;
-        (sector_start_rad(k) + (b as f64 + frac) * width).rem_euclid(TAU)
+        let sampler = self.sampler(k);
+        let (b, offset) = sampler.draw_bin(rng);
+        wrap(sector_start_rad(k) + b as f64 * BIN_WIDTH_RAD + offset)
     }
 
     /// A speed drawn from Normal(mean, (ρ·mean)²) truncated at 0, m/s.
+    #[inline]
     pub fn sample_speed<R: Rng>(&self, rng: &mut R) -> f64 {
         let sigma = self.rho * self.speed_mps;
         if sigma == 0.0 {
             return self.speed_mps;
         }
-        let normal = Normal::new(self.speed_mps, sigma).expect("σ is finite and positive");
         loop {
-            let w = normal.sample(rng);
+            let z: f64 = StandardNormal.sample(rng);
+            let w = self.speed_mps + sigma * z;
             if w >= 0.0 {
                 return w;
             }
@@ -117,19 +152,84 @@ impl CellWind {
     }
 
     /// A wind vector (east, north), m/s, drawn conditioned on sector `k`; also returns its bearing.
+    /// (Builds the sector's table for one draw: use [`CellWind::sampler`] for many.)
     pub fn sample_in<R: Rng>(&self, k: usize, rng: &mut R) -> (Vector2<f64>, f64) {
-        let theta = self.sample_direction_in(k, rng);
-        let w = self.sample_speed(rng);
-        (Vector2::new(w * theta.sin(), w * theta.cos()), theta)
+        self.sampler(k).sample(rng)
     }
 }
 
-/// Composite Simpson rule of `f` over `[a, a + width]` with `panels` (even) panels.
-pub fn simpson(f: impl Fn(f64) -> f64, a: f64, width: f64, panels: usize) -> f64 {
-    let h = width / panels as f64;
-    let mut sum = f(a) + f(a + width);
-    for i in 1..panels {
-        sum += f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+impl SectorSampler<'_> {
+    /// Bin `b` and the offset within it (radians) of a direction drawn from the conditional law.
+    #[inline]
+    fn draw_bin<R: Rng>(&self, rng: &mut R) -> (usize, f64) {
+        let u = rng.random::<f64>();
+        let target = u * self.cdf[SAMPLER_BINS - 1];
+        // First bin whose cumulative weight exceeds the target (the last bin when rounding put the
+        // target at the top): start from the guide table's bin and step forward, usually 0–2 steps.
+        let mut b = usize::from(self.guide[((u * SAMPLER_BINS as f64) as usize).min(SAMPLER_BINS - 1)]);
+        while b < SAMPLER_BINS - 1 && self.cdf[b] <= target {
+            b += 1;
+        }
+        let below = if b == 0 { 0.0 } else { self.cdf[b - 1] };
+        let weight = self.cdf[b] - below;
+        let frac = if weight > 0.0 { ((target - below) / weight).clamp(0.0, 1.0) } else { 0.5 };
+        (b, frac * BIN_WIDTH_RAD)
     }
-    sum * h / 3.0
+
+    /// A wind vector (east, north), m/s, and its bearing (radians, toward).
+    ///
+    /// The unit vector of the bearing comes from the tabulated sine and cosine of the bin's lower edge
+    /// rotated by the offset δ ≤ 0.35° with fourth-order series (error < 1e-13), not from `sin`/`cos`
+    /// per draw: this is the inner loop of the transition build.
+    #[inline]
+    pub fn sample<R: Rng>(&self, rng: &mut R) -> (Vector2<f64>, f64) {
+        let (b, delta) = self.draw_bin(rng);
+        let (sin_a, cos_a) = bin_tables().edges[self.sector][b];
+        let d2 = delta * delta;
+        let (sin_d, cos_d) = (delta * (1.0 - d2 * (1.0 / 6.0)), 1.0 - d2 * 0.5 + d2 * d2 * (1.0 / 24.0));
+        let (east, north) = (sin_a * cos_d + cos_a * sin_d, cos_a * cos_d - sin_a * sin_d);
+        let w = self.wind.sample_speed(rng);
+        (Vector2::new(w * east, w * north), wrap(sector_start_rad(self.sector) + b as f64 * BIN_WIDTH_RAD + delta))
+    }
+}
+
+/// A bearing in `[−π/8, 2π)` brought into `[0, 2π)`.
+#[inline]
+fn wrap(theta: f64) -> f64 {
+    if theta < 0.0 {
+        theta + TAU
+    } else {
+        theta
+    }
+}
+
+/// Width of one sampler bin, radians.
+const BIN_WIDTH_RAD: f64 = FRAC_PI_4 / SAMPLER_BINS as f64;
+
+/// Fixed bearings shared by all cells: `(sin, cos)` of every sampler bin's lower edge and midpoint.
+struct BinTables {
+    edges: [[(f64, f64); SAMPLER_BINS]; 8],
+    mids: [[(f64, f64); SAMPLER_BINS]; 8],
+}
+
+fn bin_tables() -> &'static BinTables {
+    static TABLES: std::sync::OnceLock<Box<BinTables>> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        let at = |k: usize, b: f64| (sector_start_rad(k) + b * BIN_WIDTH_RAD).sin_cos();
+        Box::new(BinTables {
+            edges: std::array::from_fn(|k| std::array::from_fn(|b| at(k, b as f64))),
+            mids: std::array::from_fn(|k| std::array::from_fn(|b| at(k, b as f64 + 0.5))),
+        })
+    })
+}
+
+/// `(sin, cos)` of the Simpson nodes of every sector.
+type SimpsonNodes = [[(f64, f64); SIMPSON_PANELS + 1]; 8];
+
+fn simpson_nodes() -> &'static SimpsonNodes {
+    static NODES: std::sync::OnceLock<Box<SimpsonNodes>> = std::sync::OnceLock::new();
+    NODES.get_or_init(|| {
+        let h = FRAC_PI_4 / SIMPSON_PANELS as f64;
+        Box::new(std::array::from_fn(|k| std::array::from_fn(|i| (sector_start_rad(k) + i as f64 * h).sin_cos())))
+    })
 }
