@@ -9,6 +9,7 @@ pub mod export_mdp;
 pub mod inspect;
 pub mod paths;
 pub mod plan;
+pub mod plot;
 pub mod reach;
 pub mod scenario;
 pub mod wind;
@@ -47,6 +48,8 @@ pub enum Command {
     Reach(reach::Args),
     /// Optimal paths from every start point in 2D and 3D, and the launch-point ranking (Tables 3–4).
     Paths(paths::Args),
+    /// Write the SVG figures: heat maps with policy and wind, optimal paths, reachability versus u_max.
+    Plot(plot::Args),
 }
 
 /// An error for the user: one line, exit code 1.
@@ -65,5 +68,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Evaluate(a) => evaluate::run(a),
         Command::Reach(a) => reach::run(a),
         Command::Paths(a) => paths::run(a),
+        Command::Plot(a) => plot::run(a),
     }
 }

@@ -1,0 +1,423 @@
+//! SVG figures with plotters (paper Figs. 13–15, and reachability versus thrust).
+//!
+//! * [`heat_map`]: the expected flight time per cell of one layer (colour, with a colour bar), the
+//!   policy's arrows (the direction of the mean ground velocity, mean wind + the policy's thrust, for the
+//!   most probable wind sector of the cell) and the mean wind's arrows (length ∝ speed); the goal as a
+//!   white box and the start points named (Figs. 13–14).
+//! * [`planform`] and [`altitude`]: the most likely paths from every start point, seen from above and
+//!   as altitude versus time (Fig. 15).
+//! * [`reach_curves`]: the share of reachable cells versus u_max.
+//!
+//! The drawing functions take plain data ([`HeatMap`], [`Trace`], [`Curve`]); [`figures`] builds that
+//! data from solved plans. Each file is rendered to memory and written atomically.
+
+pub mod figures;
+
+use nalgebra::Vector2;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// A figure that could not be made.
+#[derive(Debug, Error)]
+pub enum PlotError {
+    /// plotters failed while drawing.
+    #[error("drawing {file}: {reason}")]
+    Draw {
+        /// Output file.
+        file: String,
+        /// plotters' message.
+        reason: String,
+    },
+    /// The file could not be written.
+    #[error("{file}: cannot write: {reason}")]
+    Io {
+        /// Output file.
+        file: String,
+        /// OS error text.
+        reason: String,
+    },
+}
+
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Renders `draw` on a `size` SVG canvas and writes it to `path` atomically.
+fn write_svg(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> DrawResult,
+) -> Result<PathBuf, PlotError> {
+    let file = path.display().to_string();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        let drawn = root.fill(&WHITE).map_err(|e| e.to_string()).and_then(|()| draw(&root).map_err(|e| e.to_string()));
+        drawn
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
+            .map_err(|reason| PlotError::Draw { file: file.clone(), reason })?;
+    }
+    crate::atomic::write_atomically(path, |out| std::io::Write::write_all(out, svg.as_bytes()))
+        .map_err(|e| PlotError::Io { file, reason: e.to_string() })?;
+    Ok(path.to_path_buf())
+}
+
+/// Colour stops of the heat map, blue (short) → yellow → red (long).
+const STOPS: [(u8, u8, u8); 9] = [
+    (49, 54, 149),
+    (69, 117, 180),
+    (116, 173, 209),
+    (171, 217, 233),
+    (255, 255, 191),
+    (254, 224, 144),
+    (253, 174, 97),
+    (244, 109, 67),
+    (165, 0, 38),
+];
+
+/// Colour of `t` in [0, 1] on the heat map's scale.
+pub fn colour(t: f64) -> RGBColor {
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let x = t * (STOPS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(STOPS.len() - 2);
+    let f = x - i as f64;
+    let lerp = |a: u8, b: u8| (f64::from(a) + f * (f64::from(b) - f64::from(a))).round() as u8;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
+}
+
+/// Grey of the cells with no value.
+const NO_VALUE: RGBColor = RGBColor(200, 200, 200);
+
+/// The data of one heat map.
+#[derive(Clone, Debug)]
+pub struct HeatMap {
+    /// Title.
+    pub title: String,
+    /// Cells west → east.
+    pub nx: u16,
+    /// Cells south → north.
+    pub ny: u16,
+    /// Cell side, km.
+    pub cell_km: f64,
+    /// Per column (`iy·nx + ix`): expected flight time, h (`None`: no arrival).
+    pub values_h: Vec<Option<f64>>,
+    /// What the colour means, with its unit.
+    pub value_label: String,
+    /// Per column: direction of the policy's mean ground velocity (`None`: no arrow).
+    pub policy: Vec<Option<Vector2<f64>>>,
+    /// Per column: mean wind (east, north), m/s.
+    pub wind_mps: Vec<Vector2<f64>>,
+    /// Goal cell.
+    pub goal: [u16; 2],
+    /// Named start cells.
+    pub starts: Vec<(String, [u16; 2])>,
+}
+
+impl HeatMap {
+    fn centre_km(&self, ix: u16, iy: u16) -> (f64, f64) {
+        let c = |i: u16, n: u16| (f64::from(i) + 0.5 - f64::from(n) / 2.0) * self.cell_km;
+        (c(ix, self.nx), c(iy, self.ny))
+    }
+}
+
+/// Line segments of an arrow from `from` along `v` (km), with a two-stroke head.
+fn arrow(from: (f64, f64), v: Vector2<f64>) -> Vec<Vec<(f64, f64)>> {
+    let to = (from.0 + v.x, from.1 + v.y);
+    let len = v.norm();
+    if len == 0.0 {
+        return Vec::new();
+    }
+    let u = v / len;
+    let head = 0.35 * len;
+    let side = |sign: f64| {
+        let (c, s) = (0.5_f64.cos(), sign * 0.5_f64.sin());
+        let back = Vector2::new(-u.x * c + u.y * s, -u.y * c - u.x * s) * head;
+        vec![to, (to.0 + back.x, to.1 + back.y)]
+    };
+    vec![vec![from, to], side(1.0), side(-1.0)]
+}
+
+/// Draws a heat map (see the module doc) to `path`.
+pub fn heat_map(path: &Path, map: &HeatMap) -> Result<PathBuf, PlotError> {
+    write_svg(path, (980, 820), |root| {
+        let (main, bar) = root.split_horizontally(850);
+        let (hx, hy) = (f64::from(map.nx) * map.cell_km / 2.0, f64::from(map.ny) * map.cell_km / 2.0);
+        let finite: Vec<f64> = map.values_h.iter().flatten().copied().filter(|v| v.is_finite()).collect();
+        let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = if lo.is_finite() && hi > lo {
+            (lo, hi)
+        } else if lo.is_finite() {
+            (lo, lo + 1.0)
+        } else {
+            (0.0, 1.0)
+        };
+        let mut chart = ChartBuilder::on(&main)
+            .caption(&map.title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(-hx..hx, -hy..hy)?;
+        chart
+            .configure_mesh()
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .disable_mesh()
+            .x_desc("east of the grid centre (km)")
+            .y_desc("north of the grid centre (km)")
+            .draw()?;
+        let half = map.cell_km / 2.0;
+        let cells = (0..map.ny).flat_map(|iy| (0..map.nx).map(move |ix| (ix, iy)));
+        chart
+            .draw_series(cells.clone().map(|(ix, iy)| {
+                let (x, y) = map.centre_km(ix, iy);
+                let c = usize::from(iy) * usize::from(map.nx) + usize::from(ix);
+                let fill = match map.values_h[c] {
+                    Some(v) if v.is_finite() => colour((v - lo) / (hi - lo)),
+                    _ => NO_VALUE,
+                };
+                Rectangle::new([(x - half, y - half), (x + half, y + half)], fill.filled())
+            }))?
+            .label("no arrival within the mission limit")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], NO_VALUE.filled()));
+        let max_wind = map.wind_mps.iter().map(|w| w.norm()).fold(0.0, f64::max);
+        let wind_segments: Vec<Vec<(f64, f64)>> = cells
+            .clone()
+            .flat_map(|(ix, iy)| {
+                let c = usize::from(iy) * usize::from(map.nx) + usize::from(ix);
+                let scale = if max_wind > 0.0 { 0.45 * map.cell_km / max_wind } else { 0.0 };
+                arrow(map.centre_km(ix, iy), map.wind_mps[c] * scale)
+            })
+            .collect();
+        chart
+            .draw_series(wind_segments.into_iter().map(|s| PathElement::new(s, RED.stroke_width(1))))?
+            .label(format!("mean wind (longest {max_wind:.1} m/s)"))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(2)));
+        let policy_segments: Vec<Vec<(f64, f64)>> = cells
+            .flat_map(|(ix, iy)| {
+                let c = usize::from(iy) * usize::from(map.nx) + usize::from(ix);
+                match map.policy[c] {
+                    Some(v) if v.norm() > 0.0 => {
+                        let (x, y) = map.centre_km(ix, iy);
+                        let d = v / v.norm() * 0.4 * map.cell_km;
+                        arrow((x - d.x / 2.0, y - d.y / 2.0), d)
+                    }
+                    _ => Vec::new(),
+                }
+            })
+            .collect();
+        chart
+            .draw_series(policy_segments.into_iter().map(|s| PathElement::new(s, BLACK.stroke_width(2))))?
+            .label("policy: mean ground velocity direction")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(2)));
+        let (gx, gy) = map.centre_km(map.goal[0], map.goal[1]);
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(gx - half, gy - half), (gx + half, gy + half)],
+                WHITE.stroke_width(4),
+            )))?
+            .label("goal")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], BLACK.stroke_width(1)));
+        for (name, cell) in &map.starts {
+            let (x, y) = map.centre_km(cell[0], cell[1]);
+            chart.draw_series(std::iter::once(Circle::new((x, y), 5, BLACK.filled())))?;
+            chart.draw_series(std::iter::once(Text::new(
+                name.clone(),
+                (x + half * 0.3, y + half * 0.3),
+                ("sans-serif", 15),
+            )))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()?;
+        colour_bar(&bar, lo, hi, &map.value_label)
+    })
+}
+
+/// A vertical colour bar for values `lo..hi`.
+fn colour_bar(area: &DrawingArea<SVGBackend, Shift>, lo: f64, hi: f64, label: &str) -> DrawResult {
+    let mut cb = ChartBuilder::on(area)
+        .margin_top(45)
+        .margin_bottom(57)
+        .margin_right(8)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, lo..hi)?;
+    cb.configure_mesh()
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(label)
+        .draw()?;
+    let steps = 100;
+    cb.draw_series((0..steps).map(|i| {
+        let a = lo + (hi - lo) * i as f64 / steps as f64;
+        let b = lo + (hi - lo) * (i + 1) as f64 / steps as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], colour((i as f64 + 0.5) / steps as f64).filled())
+    }))?;
+    Ok(())
+}
+
+/// One path of Fig. 15.
+#[derive(Clone, Debug)]
+pub struct Trace {
+    /// Legend name.
+    pub name: String,
+    /// Node positions (east, north), km.
+    pub points_km: Vec<(f64, f64)>,
+    /// Hours since launch at each node.
+    pub times_h: Vec<f64>,
+    /// Altitude at each node, m.
+    pub alts_m: Vec<f64>,
+}
+
+/// The planform of the paths (Fig. 15, left) on a grid of `nx × ny` cells of `cell_km` with the goal.
+pub fn planform(
+    path: &Path,
+    title: &str,
+    grid: (u16, u16, f64),
+    goal: [u16; 2],
+    traces: &[Trace],
+) -> Result<PathBuf, PlotError> {
+    let (nx, ny, cell_km) = grid;
+    write_svg(path, (860, 820), |root| {
+        let (hx, hy) = (f64::from(nx) * cell_km / 2.0, f64::from(ny) * cell_km / 2.0);
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(-hx..hx, -hy..hy)?;
+        chart
+            .configure_mesh()
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_labels(11)
+            .y_labels(11)
+            .x_desc("east of the grid centre (km)")
+            .y_desc("north of the grid centre (km)")
+            .draw()?;
+        let c = |i: u16, n: u16| (f64::from(i) + 0.5 - f64::from(n) / 2.0) * cell_km;
+        let (gx, gy) = (c(goal[0], nx), c(goal[1], ny));
+        let half = cell_km / 2.0;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(gx - half, gy - half), (gx + half, gy + half)],
+                BLACK.stroke_width(3),
+            )))?
+            .label("goal cell")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], BLACK.stroke_width(2)));
+        for (i, t) in traces.iter().enumerate() {
+            let colour = Palette99::pick(i).to_rgba();
+            chart
+                .draw_series(LineSeries::new(t.points_km.iter().copied(), colour.stroke_width(2)))?
+                .label(t.name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+            chart.draw_series(t.points_km.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
+}
+
+/// Altitude versus time of the paths (Fig. 15, right), within the band `band_m`.
+pub fn altitude(path: &Path, title: &str, band_m: (f64, f64), traces: &[Trace]) -> Result<PathBuf, PlotError> {
+    write_svg(path, (900, 520), |root| {
+        let t_max = traces.iter().flat_map(|t| t.times_h.iter().copied()).fold(1.0, f64::max);
+        let pad = ((band_m.1 - band_m.0) * 0.05).max(50.0);
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..t_max * 1.02, (band_m.0 - pad)..(band_m.1 + pad))?;
+        chart
+            .configure_mesh()
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_desc("time since launch (h)")
+            .y_desc("altitude (m above sea level)")
+            .draw()?;
+        for (i, t) in traces.iter().enumerate() {
+            let colour = Palette99::pick(i).to_rgba();
+            // Each hop flies from one node to the next; the altitude changes over the hop.
+            let points: Vec<(f64, f64)> = t.times_h.iter().copied().zip(t.alts_m.iter().copied()).collect();
+            chart
+                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
+                .label(t.name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+            chart.draw_series(points.into_iter().map(|p| Circle::new(p, 3, colour.filled())))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
+}
+
+/// One curve of the reachability figure.
+#[derive(Clone, Debug)]
+pub struct Curve {
+    /// Legend name.
+    pub name: String,
+    /// (u_max m/s, reachable share %).
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Reachable share versus u_max.
+pub fn reach_curves(path: &Path, title: &str, curves: &[Curve]) -> Result<PathBuf, PlotError> {
+    write_svg(path, (860, 520), |root| {
+        let u_max = curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)).fold(1.0, f64::max);
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..u_max * 1.05, 0.0..105.0)?;
+        chart
+            .configure_mesh()
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_desc("u_max, thrust airspeed (m/s)")
+            .y_desc("reachable cells (%)")
+            .draw()?;
+        for (i, c) in curves.iter().enumerate() {
+            let colour = Palette99::pick(i).to_rgba();
+            chart
+                .draw_series(LineSeries::new(c.points.iter().copied(), colour.stroke_width(2)))?
+                .label(c.name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+            chart.draw_series(c.points.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
+}
