@@ -50,6 +50,8 @@ pub struct Mdp {
     pub sector_mass: Vec<[f64; 8]>,
     /// Per column: whether it is the goal.
     pub goal_column: Vec<bool>,
+    /// Per column: neighbour columns with off-grid mapped to `columns` (the zero slot of the cell values).
+    neighbour_padded: Vec<[u32; 8]>,
 }
 
 /// Off-grid marker in [`Mdp::neighbour`].
@@ -83,42 +85,72 @@ impl Mdp {
         self.next_layer[s * ACTIONS + a] != INVALID
     }
 
-    /// `W(j) = Σ_k P(k | j)·V(j, k)` for every cell.
+    /// Length of the cell-value buffer of [`Mdp::cell_values`]: one slot per cell plus one zero slot per
+    /// layer that off-grid neighbours point at (so the backup needs no branch for them).
+    pub fn cell_values_len(&self) -> usize {
+        self.geometry.layers() * (self.geometry.columns() + 1)
+    }
+
+    /// `W(j) = Σ_k P(k | j)·V(j, k)` for every cell, at `layer·(columns + 1) + column`; the slot
+    /// `layer·(columns + 1) + columns` is 0 (off the grid: the failure is already in the reward).
     pub fn cell_values(&self, value: &[f64], out: &mut [f64]) {
         use rayon::prelude::*;
-        out.par_iter_mut().enumerate().with_min_len(256).for_each(|(cell, w)| {
-            let mass = &self.sector_mass[cell];
-            let v = &value[cell * 8..cell * 8 + 8];
-            *w = (0..8).map(|k| mass[k] * v[k]).sum();
+        let columns = self.geometry.columns();
+        out.par_chunks_mut(columns + 1).enumerate().for_each(|(layer, row)| {
+            for (column, w) in row.iter_mut().enumerate() {
+                *w = if column == columns {
+                    0.0
+                } else {
+                    let cell = self.geometry.cell(column, layer);
+                    let mass = &self.sector_mass[cell];
+                    let v = &value[cell * 8..cell * 8 + 8];
+                    (0..8).map(|k| mass[k] * v[k]).sum()
+                };
+            }
         });
     }
 
-    /// `Q(s, a)` from the cell values `w` (see the module doc), or `None` if `a` is not allowed.
+    /// `Q(s, a)` from the cell values `w` of [`Mdp::cell_values`], or `None` if `a` is not allowed.
     #[inline]
     pub fn q(&self, s: usize, a: usize, w: &[f64], gamma: f64) -> Option<f64> {
         let layer = self.next_layer[s * ACTIONS + a];
         if layer == INVALID {
             return None;
         }
-        let h = a / actions::VERTICAL;
-        let prob = &self.prob[s * HORIZONTAL + h];
         let column = (s / 8) % self.geometry.columns();
-        let base = usize::from(layer) * self.geometry.columns();
-        let mut future = 0.0;
-        for (d, &n) in self.neighbour[column].iter().enumerate() {
-            if n != OFF_GRID && prob[d] != 0.0 {
-                future += f64::from(prob[d]) * w[base + n as usize];
-            }
-        }
+        let future = self.future(&self.prob[s * HORIZONTAL + a / actions::VERTICAL], column, layer, w);
         Some(f64::from(self.reward[s * ACTIONS + a]) + gamma * future)
     }
 
-    /// The best allowed action of `s` and its value (ties go to the lowest action index).
+    /// `Σ_d P(d)·W(neighbour_d, layer)`.
+    #[inline(always)]
+    fn future(&self, prob: &[f32; 8], column: usize, layer: u8, w: &[f64]) -> f64 {
+        let stride = self.geometry.columns() + 1;
+        let row = &w[usize::from(layer) * stride..(usize::from(layer) + 1) * stride];
+        let nbr = &self.neighbour_padded[column];
+        let mut sum = 0.0;
+        for d in 0..8 {
+            sum += f64::from(prob[d]) * row[nbr[d] as usize];
+        }
+        sum
+    }
+
+    /// The best allowed action of `s` and its value (ties go to the lowest action index), from the cell
+    /// values `w` of [`Mdp::cell_values`]; `None` for terminal states.
     #[inline]
     pub fn best(&self, s: usize, w: &[f64], gamma: f64) -> Option<(usize, f64)> {
+        let column = (s / 8) % self.geometry.columns();
+        let layers = &self.next_layer[s * ACTIONS..(s + 1) * ACTIONS];
+        let rewards = &self.reward[s * ACTIONS..(s + 1) * ACTIONS];
         let mut best: Option<(usize, f64)> = None;
-        for a in 0..ACTIONS {
-            if let Some(q) = self.q(s, a, w, gamma) {
+        for h in 0..HORIZONTAL {
+            let prob = &self.prob[s * HORIZONTAL + h];
+            for v in 0..actions::VERTICAL {
+                let a = h * actions::VERTICAL + v;
+                if layers[a] == INVALID {
+                    continue;
+                }
+                let q = f64::from(rewards[a]) + gamma * self.future(prob, column, layers[a], w);
                 if best.is_none_or(|(_, b)| q > b) {
                     best = Some((a, q));
                 }

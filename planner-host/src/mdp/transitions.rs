@@ -139,6 +139,7 @@ pub fn build(
         hop_h: Vec::with_capacity(rows.len() * HORIZONTAL),
         next_layer: Vec::with_capacity(rows.len() * ACTIONS),
         reward: Vec::with_capacity(rows.len() * ACTIONS),
+        neighbour_padded: neighbour.iter().map(|n| n.map(|c| if c == OFF_GRID { columns as u32 } else { c })).collect(),
         neighbour,
         sector_mass: wind.cells.iter().map(|c| c.sector_mass).collect(),
         goal_column,

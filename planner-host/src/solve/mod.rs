@@ -36,7 +36,7 @@ pub fn value_iteration(mdp: &Mdp, rule: &Convergence, progress: Option<&indicati
     let mut value = vec![0.0f64; states];
     let mut next = vec![0.0f64; states];
     let mut policy: Vec<Option<u8>> = vec![None; states];
-    let mut w = vec![0.0f64; mdp.geometry.cells()];
+    let mut w = vec![0.0f64; mdp.cell_values_len()];
     let mut sweeps = 0;
     let mut residual = f64::INFINITY;
     while sweeps < rule.max_sweeps {
