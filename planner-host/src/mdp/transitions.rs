@@ -16,19 +16,19 @@ use super::actions::{self, ACTIONS, HORIZONTAL, LEVEL, VERTICAL};
 use super::reward::{self, Outcome};
 use super::{Mdp, INVALID, OFF_GRID};
 use crate::grid::Geometry;
-use crate::scenario::{Mode, Objective, Scenario};
+use crate::scenario::{Mode, Objective, Scenario, TransitionMethod};
 use crate::wind::{CellWind, WindModel};
 use nalgebra::Vector2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-/// Everything computed for one state.
-struct Row {
-    prob: [[f32; 8]; HORIZONTAL],
-    hop_h: [f32; HORIZONTAL],
-    next_layer: [u8; ACTIONS],
-    reward: [f32; ACTIONS],
+/// Where the results of one state go (slices of the MDP's arrays, pre-filled as "not allowed").
+struct Row<'a> {
+    prob: &'a mut [[f32; 8]],
+    hop_h: &'a mut [f32],
+    next_layer: &'a mut [u8],
+    reward: &'a mut [f32],
 }
 
 /// The random stream of `(cell, k)`.
@@ -49,7 +49,18 @@ pub struct Draws {
     pub mean_mps: Vector2<f64>,
     /// The observed sector they are conditioned on.
     pub sector: u8,
+    /// Quadrature weights (summing to 1), or `None` for Monte Carlo draws of equal weight `1/N`.
+    pub weight: Option<Vec<f64>>,
 }
+
+/// Probabilists' Gauss–Hermite rule with 5 nodes: `E[f(Z)] ≈ Σ w_i f(z_i)` for `Z ~ Normal(0, 1)`.
+const HERMITE_5: [(f64, f64); 5] = [
+    (-2.856_970_013_872_806, 0.011_257_411_327_720_691),
+    (-1.355_626_179_974_266, 0.222_075_922_005_612_6),
+    (0.0, 0.533_333_333_333_333_3),
+    (1.355_626_179_974_266, 0.222_075_922_005_612_6),
+    (2.856_970_013_872_806, 0.011_257_411_327_720_691),
+];
 
 impl Draws {
     /// `n` draws of the wind of `wind` conditioned on sector `k`.
@@ -64,7 +75,45 @@ impl Draws {
             east.push(w.x as f32);
             north.push(w.y as f32);
         }
-        Draws { east, north, mean_mps: sum / n as f64, sector: k as u8 }
+        Draws { east, north, mean_mps: sum / n as f64, sector: k as u8, weight: None }
+    }
+
+    /// Deterministic quadrature of the same law: `directions` bearings at the midpoints of equal
+    /// sub-intervals of sector `k`, weighted by the von Mises density there (midpoint rule of Eq. 6
+    /// restricted to the sector), times the 5-node Gauss–Hermite rule of the speed Normal (nodes with a
+    /// negative speed dropped and the rest renormalised: the truncation at 0).
+    pub fn quadrature(wind: &CellWind, k: usize, directions: usize) -> Draws {
+        let width = std::f64::consts::FRAC_PI_4 / directions as f64;
+        let start = crate::wind::uncertain::sector_start_rad(k);
+        let bearings: Vec<f64> = (0..directions).map(|i| start + (i as f64 + 0.5) * width).collect();
+        let calm = wind.speed_mps == 0.0;
+        let cos_rel: Vec<f64> = bearings.iter().map(|t| (t - wind.toward_rad).cos()).collect();
+        let peak = cos_rel.iter().copied().fold(f64::MIN, f64::max);
+        let dir_w: Vec<f64> =
+            cos_rel.iter().map(|c| if calm { 1.0 } else { (wind.kappa * (c - peak)).exp() }).collect();
+        let sigma = wind.rho * wind.speed_mps;
+        let speeds: Vec<(f64, f64)> = if sigma == 0.0 {
+            vec![(wind.speed_mps, 1.0)]
+        } else {
+            HERMITE_5.iter().map(|&(z, w)| (wind.speed_mps + sigma * z, w)).filter(|&(v, _)| v >= 0.0).collect()
+        };
+        let total: f64 = dir_w.iter().sum::<f64>() * speeds.iter().map(|&(_, w)| w).sum::<f64>();
+        let mut east = Vec::with_capacity(bearings.len() * speeds.len());
+        let mut north = Vec::with_capacity(bearings.len() * speeds.len());
+        let mut weight = Vec::with_capacity(bearings.len() * speeds.len());
+        let mut mean = Vector2::zeros();
+        for (t, dw) in bearings.iter().zip(&dir_w) {
+            let (sin_t, cos_t) = t.sin_cos();
+            for &(v, sw) in &speeds {
+                let w = dw * sw / total;
+                let vec = Vector2::new(v * sin_t, v * cos_t);
+                mean += vec * w;
+                east.push(vec.x as f32);
+                north.push(vec.y as f32);
+                weight.push(w);
+            }
+        }
+        Draws { east, north, mean_mps: mean, sector: k as u8, weight: Some(weight) }
     }
 
     /// Probability of each movement sector under thrust `thrust` (Eq. 15). A zero ground velocity keeps
@@ -76,6 +125,15 @@ impl Draws {
     pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
         const BLOCK: usize = 256;
         let (ue, un) = (thrust.x as f32, thrust.y as f32);
+        if let Some(weight) = &self.weight {
+            let mut sectors = [0.0f64; 8];
+            for ((&e, &n), &w) in self.east.iter().zip(&self.north).zip(weight) {
+                let key = policy_runtime::sector_key(e + ue, n + un);
+                let d = policy_runtime::sector_of_key(key).unwrap_or(self.sector);
+                sectors[usize::from(d) & 7] += w;
+            }
+            return sectors;
+        }
         let mut counts = [[0u32; 64]; 4];
         let mut keys = [0u8; BLOCK];
         for (east, north) in self.east.chunks(BLOCK).zip(self.north.chunks(BLOCK)) {
@@ -120,37 +178,43 @@ pub fn build(
         .map(|c| std::array::from_fn(|d| geometry.neighbour(c, d).map_or(OFF_GRID, |n| n as u32)))
         .collect();
     let goal_column: Vec<bool> = (0..columns).map(|c| geometry.is_goal(c)).collect();
-    let rows: Vec<Row> = (0..geometry.cells())
-        .into_par_iter()
-        .flat_map_iter(|cell| {
-            let rows: Vec<Row> = (0..8)
-                .map(|k| state_row(scenario, geometry, wind, objective, &neighbour, &goal_column, cell, k))
-                .collect();
+    let states = geometry.states();
+    let mut prob = vec![[0.0f32; 8]; states * HORIZONTAL];
+    let mut hop_h = vec![0.0f32; states * HORIZONTAL];
+    let mut next_layer = vec![INVALID; states * ACTIONS];
+    let mut reward = vec![0.0f32; states * ACTIONS];
+    // One cell (8 states) per task, written in place: no intermediate copy of the whole MDP.
+    prob.par_chunks_mut(8 * HORIZONTAL)
+        .zip(hop_h.par_chunks_mut(8 * HORIZONTAL))
+        .zip(next_layer.par_chunks_mut(8 * ACTIONS))
+        .zip(reward.par_chunks_mut(8 * ACTIONS))
+        .enumerate()
+        .for_each(|(cell, (((prob, hop_h), next_layer), reward))| {
+            for k in 0..8 {
+                let row = Row {
+                    prob: &mut prob[k * HORIZONTAL..(k + 1) * HORIZONTAL],
+                    hop_h: &mut hop_h[k * HORIZONTAL..(k + 1) * HORIZONTAL],
+                    next_layer: &mut next_layer[k * ACTIONS..(k + 1) * ACTIONS],
+                    reward: &mut reward[k * ACTIONS..(k + 1) * ACTIONS],
+                };
+                state_row(scenario, geometry, wind, objective, &neighbour, &goal_column, cell, k, row);
+            }
             if let Some(bar) = progress {
                 bar.inc(1);
             }
-            rows
-        })
-        .collect();
-    let mut mdp = Mdp {
+        });
+    Mdp {
         geometry: geometry.clone(),
         objective,
-        prob: Vec::with_capacity(rows.len() * HORIZONTAL),
-        hop_h: Vec::with_capacity(rows.len() * HORIZONTAL),
-        next_layer: Vec::with_capacity(rows.len() * ACTIONS),
-        reward: Vec::with_capacity(rows.len() * ACTIONS),
+        prob,
+        hop_h,
+        next_layer,
+        reward,
         neighbour_padded: neighbour.iter().map(|n| n.map(|c| if c == OFF_GRID { columns as u32 } else { c })).collect(),
         neighbour,
         sector_mass: wind.cells.iter().map(|c| c.sector_mass).collect(),
         goal_column,
-    };
-    for row in rows {
-        mdp.prob.extend_from_slice(&row.prob);
-        mdp.hop_h.extend_from_slice(&row.hop_h);
-        mdp.next_layer.extend_from_slice(&row.next_layer);
-        mdp.reward.extend_from_slice(&row.reward);
     }
-    mdp
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -163,21 +227,20 @@ fn state_row(
     goal_column: &[bool],
     cell: usize,
     k: usize,
-) -> Row {
-    let mut row = Row {
-        prob: [[0.0; 8]; HORIZONTAL],
-        hop_h: [0.0; HORIZONTAL],
-        next_layer: [INVALID; ACTIONS],
-        reward: [0.0; ACTIONS],
-    };
+    row: Row<'_>,
+) {
     let (column, iz) = geometry.cell_parts(cell);
     if goal_column[column] {
-        return row; // absorbing: no action, value 0
+        return; // absorbing: no action, value 0
     }
     let platform = &scenario.platform;
     let here: &CellWind = &wind.cells[cell];
-    let mut rng = stream(scenario.solver.seed, cell, k);
-    let draws = Draws::new(here, k, scenario.solver.samples as usize, &mut rng);
+    let draws = match scenario.solver.transitions {
+        TransitionMethod::MonteCarlo => {
+            Draws::new(here, k, scenario.solver.samples as usize, &mut stream(scenario.solver.seed, cell, k))
+        }
+        TransitionMethod::Quadrature => Draws::quadrature(here, k, scenario.solver.quadrature_directions as usize),
+    };
 
     let (gx, gy) = (f64::from(geometry.goal.0), f64::from(geometry.goal.1));
     let (x, y) = geometry.column_xy(column);
@@ -244,5 +307,4 @@ fn state_row(
             }
         }
     }
-    row
 }

@@ -112,6 +112,22 @@ pub enum Objective {
     Time,
 }
 
+/// How the transition probabilities `P(d | s, h)` are estimated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TransitionMethod {
+    /// The paper's Monte Carlo (Eq. 14–15): `samples` seeded draws per state.
+    #[default]
+    MonteCarlo,
+    /// Deterministic quadrature of the same wind law: `quadrature_directions` bearings per sector times
+    /// 5 Gauss–Hermite speeds (much faster for large grids; no sampling noise).
+    Quadrature,
+}
+
+fn default_quadrature_directions() -> u32 {
+    16
+}
+
 /// Stopping rule of value iteration for one objective.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -130,8 +146,14 @@ pub struct Convergence {
 pub struct SolverSpec {
     /// Objective used unless `--objective` overrides it.
     pub objective: Objective,
+    /// How transition probabilities are estimated (default: the paper's Monte Carlo).
+    #[serde(default)]
+    pub transitions: TransitionMethod,
     /// Monte Carlo wind samples per (state, horizontal action).
     pub samples: u32,
+    /// Quadrature: direction nodes per 45° sector (times 5 Gauss–Hermite speed nodes).
+    #[serde(default = "default_quadrature_directions")]
+    pub quadrature_directions: u32,
     /// Seed of all randomness.
     pub seed: u64,
     /// Scale of the paper's vertical ranking rewards (Eq. 20–22); 1 is the paper's.

@@ -148,6 +148,12 @@ impl Scenario {
         positive(p.min_ground_speed_mps, "platform.min_ground_speed_mps")?;
         let s = &self.solver;
         check(s.samples >= 1, "solver.samples", "must be at least 1")?;
+        check((1..=4096).contains(&s.quadrature_directions), "solver.quadrature_directions", "must be in 1..=4096")?;
+        check(
+            usize::from(g.nz) <= crate::mdp::MAX_LAYERS,
+            "grid.nz",
+            &format!("at most {} layers", crate::mdp::MAX_LAYERS),
+        )?;
         non_negative(s.vertical_reward_scale, "solver.vertical_reward_scale")?;
         convergence(&s.paper, "solver.paper")?;
         convergence(&s.time, "solver.time")?;
