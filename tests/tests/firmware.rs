@@ -1,0 +1,465 @@
+//! The flight computer (issue 4): the firmware in QEMU decides exactly what policy-runtime decides on
+//! the host, uplinks are accepted or rejected as they should be, and the committed tables are what the
+//! planner compiles.
+//!
+//! - `committed_tables`: `firmware-example/tables/default-{3d,2d}.bin` are byte for byte what
+//!   `planner_host::compile::compile` makes of the default scenario today (the library behind
+//!   `planner-host compile`). If the planner changes, regenerate them with
+//!   `planner-host compile -o firmware-example/tables/default-3d.bin` and
+//!   `planner-host compile --mode 2d -o firmware-example/tables/default-2d.bin`.
+//! - `qemu`: builds the firmware (`--profile firmware --target thumbv7em-none-eabihf`), writes a flight
+//!   file of generated frames and uplinks, runs it in `qemu-system-arm` (under `timeout`) and compares
+//!   every printed line with the host's own decision for the same frame and the table that should be
+//!   active; also the embedded flight (`cargo fw`), and that a panic or a HardFault exits non-zero.
+//!   Without `qemu-system-arm` (or the thumb target) these tests skip, unless `CI` is set: then they
+//!   fail.
+
+use std::path::{Path, PathBuf};
+use std::process::Command as Process;
+use std::sync::OnceLock;
+
+use firmware_example::flight::{Link, Step, DEFAULT_FLIGHT};
+use firmware_example::record::{uplink_record_header, Frame, HEADER};
+use firmware_example::{DEFAULT_TABLE, UPLINK_TABLE};
+use policy_runtime::{Command, Policy};
+
+const TARGET: &str = "thumbv7em-none-eabihf";
+const TABLE_3D: &[u8] = include_bytes!("../../firmware-example/tables/default-3d.bin");
+const TABLE_2D: &[u8] = include_bytes!("../../firmware-example/tables/default-2d.bin");
+
+mod committed_tables {
+    use super::*;
+    use planner_host::compile::compile;
+    use planner_host::pipeline::{Plan, Progress};
+    use planner_host::scenario::{Mode, Scenario};
+
+    fn compile_default(mode: Mode) -> Vec<u8> {
+        let scenario = Scenario::default_scenario();
+        let objective = scenario.solver.objective;
+        let plan = Plan::run(&scenario, mode, objective, Progress::Hidden).unwrap();
+        compile(&plan).unwrap().bytes
+    }
+
+    fn assert_same(committed: &[u8], fresh: &[u8], file: &str, mode: &str) {
+        assert!(
+            committed == fresh,
+            "firmware-example/tables/{file} ({} bytes) is not what the planner compiles today ({} bytes): \
+             regenerate it with `planner-host compile --mode {mode} -o firmware-example/tables/{file}`",
+            committed.len(),
+            fresh.len()
+        );
+    }
+
+    #[test]
+    fn the_3d_table_in_bank_a_is_a_fresh_compile_of_the_default_scenario() {
+        assert_eq!(DEFAULT_TABLE, TABLE_3D);
+        assert_same(TABLE_3D, &compile_default(Mode::ThreeD), "default-3d.bin", "3d");
+    }
+
+    #[test]
+    fn the_2d_uplink_table_is_a_fresh_compile_of_the_default_scenario() {
+        assert_eq!(UPLINK_TABLE, TABLE_2D);
+        assert_same(TABLE_2D, &compile_default(Mode::TwoD), "default-2d.bin", "2d");
+    }
+}
+
+/// What the host expects the firmware to print for a frame, decided by policy-runtime on the host.
+fn expected_frame_line(index: usize, slot: char, policy: &Policy<'_>, frame: &Frame) -> String {
+    match policy.decide(&frame.observation()) {
+        Ok(Command { action, throttle: [n, e, s, w], ballonet }) => {
+            format!(
+                "frame {index}: slot={slot} cmd action={action} thr={n:.3},{e:.3},{s:.3},{w:.3} ballonet={ballonet:?}"
+            )
+        }
+        Err(err) => format!("frame {index}: slot={slot} error {err:?}"),
+    }
+}
+
+/// The host's model of the two slots: which table each holds and which is active. Rejections leave
+/// the active table alone.
+struct HostSlots {
+    tables: [Option<Vec<u8>>; 2],
+    active: usize,
+}
+
+impl HostSlots {
+    fn boot() -> Self {
+        HostSlots { tables: [Some(TABLE_3D.to_vec()), None], active: 0 }
+    }
+    fn name(i: usize) -> char {
+        ['A', 'B'][i]
+    }
+    fn active_name(&self) -> char {
+        Self::name(self.active)
+    }
+    fn inactive_name(&self) -> char {
+        Self::name(1 - self.active)
+    }
+    fn policy(&self) -> Policy<'_> {
+        Policy::from_bytes(self.tables[self.active].as_deref().unwrap()).unwrap()
+    }
+    /// An uplink: `Some(stage)` if the firmware must reject it at that stage.
+    fn uplink(&mut self, image: &[u8], rejected_at: Option<&str>) -> String {
+        let target = 1 - self.active;
+        let head = format!("{} bytes", image.len());
+        match rejected_at {
+            None => {
+                self.tables[target] = Some(image.to_vec());
+                self.active = target;
+                let p = self.policy();
+                let g = p.table().grid;
+                format!(
+                    "{head} -> slot {}: accepted, table crc={:#010x} grid {}x{}x{}; active slot {}",
+                    Self::name(target),
+                    p.crc32(),
+                    g.nx,
+                    g.ny,
+                    g.nz,
+                    self.active_name()
+                )
+            }
+            Some(stage) => {
+                self.tables[target] = None;
+                format!("{head} -> slot {}: rejected at {stage}:", Self::name(target))
+            }
+        }
+    }
+}
+
+/// Deterministic pseudo-random numbers (SplitMix64): the frames are the same on every run.
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [lo, hi).
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next_u64() % n
+    }
+}
+
+/// `count` frames over and around the grid of `policy`: most inside the grid and the band, some
+/// outside either, some calm, a few not finite, and some exactly on cell edges, layer edges and
+/// sector boundaries (where host and target must round alike).
+fn frames(rng: &mut Rng, policy: &Policy<'_>, count: usize) -> Vec<Frame> {
+    let g = policy.table().grid;
+    let (east_per_deg, north_per_deg) = g.metres_per_deg();
+    let half_x = f64::from(g.nx) * f64::from(g.cell_m) / 2.0;
+    let half_y = f64::from(g.ny) * f64::from(g.cell_m) / 2.0;
+    let station = 19_400.0;
+    let (band_lo, band_hi) = (18_300.0, 20_500.0);
+    (0..count)
+        .map(|_| {
+            let kind = rng.below(20);
+            let (east, north) = match kind {
+                // On a cell edge.
+                0 | 1 => {
+                    let ix = rng.below(u64::from(g.nx) + 1) as f64;
+                    let e = ix * f64::from(g.cell_m) - half_x;
+                    (e, rng.range(-half_y, half_y))
+                }
+                // Outside the grid.
+                2 => (rng.range(-2.0 * half_x, 2.0 * half_x), half_y * rng.range(1.0, 1.5)),
+                _ => (rng.range(-half_x * 1.05, half_x * 1.05), rng.range(-half_y * 1.05, half_y * 1.05)),
+            };
+            let lat_deg = g.center_lat_deg + north / f64::from(north_per_deg);
+            let lon_deg = g.center_lon_deg + east / f64::from(east_per_deg);
+            let alt_m = match rng.below(10) {
+                0..=3 => station + rng.range(-99.0, 99.0),
+                4 => band_lo + 100.0 * rng.below(23) as f64, // layer and band edges
+                _ => rng.range(band_lo - 200.0, band_hi + 200.0),
+            } as f32;
+            let from = rng.range(0.0, std::f64::consts::TAU);
+            let speed = match rng.below(10) {
+                0 => rng.range(0.0, 0.6), // calm or barely not
+                _ => rng.range(0.5, 9.0),
+            };
+            let (mut wind_east_mps, mut wind_north_mps) = ((speed * from.sin()) as f32, (speed * from.cos()) as f32);
+            if rng.below(25) == 0 {
+                // Exactly on a sector boundary (22.5° + k·45°).
+                let k = rng.below(8) as f64;
+                let a = (22.5 + 45.0 * k).to_radians();
+                wind_east_mps = (4.0 * a.sin()) as f32;
+                wind_north_mps = (4.0 * a.cos()) as f32;
+            }
+            let mut frame = Frame { lat_deg, lon_deg, alt_m, wind_east_mps, wind_north_mps };
+            match rng.below(100) {
+                0 => frame.alt_m = f32::NAN,
+                1 => frame.wind_north_mps = f32::INFINITY,
+                2 => frame.lat_deg = f64::NAN,
+                _ => {}
+            }
+            frame
+        })
+        .collect()
+}
+
+/// A valid table for another mission: the worked example of `table-format.md` (one cell).
+fn other_mission_table() -> Vec<u8> {
+    use policy_runtime::{heapless, Grid, Table, FORMAT_VERSION, MAGIC, SECTORS};
+    let mut alphabet = heapless::Vec::new();
+    alphabet.push(Command::STATION_KEEPING).unwrap();
+    alphabet.push(Command::from_action(7).unwrap()).unwrap();
+    let table = Table {
+        magic: MAGIC,
+        version: FORMAT_VERSION,
+        fingerprint: core::array::from_fn(|i| i as u8),
+        grid: Grid {
+            center_lat_deg: 35.6,
+            center_lon_deg: -96.3,
+            nx: 1,
+            ny: 1,
+            nz: 1,
+            cell_m: 20_000.0,
+            lowest_layer_alt_m: 19_400.0,
+            layer_spacing_m: 200.0,
+            sectors: SECTORS,
+        },
+        goal: (0, 0),
+        min_wind_mps: 0.5,
+        alphabet,
+        bits_per_entry: 1,
+        entries: &[0x10],
+    };
+    let mut buf = vec![0u8; table.encoded_len_bound()];
+    let n = table.encode(&mut buf).unwrap().len();
+    buf.truncate(n);
+    buf
+}
+
+/// Skips (returns `None`) when QEMU or the thumb target is missing, unless `CI` is set.
+fn firmware_elf() -> Option<&'static Path> {
+    static ELF: OnceLock<Option<PathBuf>> = OnceLock::new();
+    ELF.get_or_init(|| {
+        let qemu = Process::new("qemu-system-arm").arg("--version").output().map(|o| o.status.success());
+        let sysroot = Process::new("rustc").args(["--print", "target-libdir", "--target", TARGET]).output();
+        let target =
+            sysroot.is_ok_and(|o| o.status.success() && Path::new(String::from_utf8_lossy(&o.stdout).trim()).is_dir());
+        let missing = match (qemu, target) {
+            (Ok(true), true) => None,
+            (Ok(true), false) => Some(format!("the {TARGET} target (rustup target add {TARGET})")),
+            _ => Some("qemu-system-arm (apt-get install qemu-system-arm)".to_string()),
+        };
+        if let Some(what) = missing {
+            assert!(std::env::var_os("CI").is_none(), "CI is set but {what} is missing: the firmware tests cannot run");
+            eprintln!("skipping the QEMU firmware tests: {what} is missing (set CI to make this a failure)");
+            return None;
+        }
+        Some(build_firmware())
+    })
+    .as_deref()
+}
+
+/// `cargo build -p firmware-example --profile firmware --target thumbv7em-none-eabihf`; the ELF's path.
+fn build_firmware() -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let out = Process::new(cargo)
+        .current_dir(root)
+        .args(["build", "-p", "firmware-example", "--profile", "firmware", "--target", TARGET])
+        .args(["--message-format", "json-render-diagnostics"])
+        .output()
+        .expect("run cargo build for the firmware");
+    assert!(out.status.success(), "firmware build failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let key = "\"executable\":\"";
+    let exe = stdout
+        .lines()
+        .filter(|l| l.contains("\"reason\":\"compiler-artifact\"") && l.contains("firmware-example"))
+        .find_map(|l| {
+            let at = l.find(key)? + key.len();
+            Some(l[at..].split('"').next()?.to_string())
+        })
+        .expect("cargo reported the firmware executable");
+    PathBuf::from(exe)
+}
+
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+}
+
+/// Runs the firmware in QEMU with semihosting arguments `args` (after the program name).
+fn qemu(elf: &Path, args: &[&str]) -> Run {
+    let mut semihosting = String::from("enable=on,target=native,arg=firmware-example");
+    for a in args {
+        assert!(!a.contains(','), "semihosting arguments cannot contain commas: {a}");
+        semihosting.push_str(",arg=");
+        semihosting.push_str(a);
+    }
+    let out = Process::new("timeout")
+        .args(["60", "qemu-system-arm", "-cpu", "cortex-m4", "-machine", "mps2-an386", "-nographic"])
+        .args(["-semihosting-config", &semihosting, "-kernel"])
+        .arg(elf)
+        .output()
+        .expect("run qemu-system-arm");
+    Run { code: out.status.code(), stdout: String::from_utf8_lossy(&out.stdout).into_owned() }
+}
+
+/// Compares the firmware's frame and uplink lines with the expected ones, in order.
+fn assert_lines(run: &Run, expected: &[String]) {
+    assert_eq!(run.code, Some(0), "the firmware failed:\n{}", run.stdout);
+    let got: Vec<&str> = run.stdout.lines().filter(|l| l.starts_with("frame ") || l.starts_with("uplink ")).collect();
+    assert_eq!(got.len(), expected.len(), "line count differs:\n{}", run.stdout);
+    for (got, want) in got.iter().zip(expected) {
+        if want.starts_with("uplink ") && want.ends_with(':') {
+            // A rejection: the stage is fixed, the CRC values after it are the firmware's.
+            assert!(got.starts_with(want.as_str()), "firmware: {got}\nexpected: {want}…");
+        } else {
+            assert_eq!(*got, want.as_str());
+        }
+    }
+    assert!(run.stdout.lines().any(|l| l.starts_with("end: ")), "no end line:\n{}", run.stdout);
+}
+
+mod qemu {
+    use super::*;
+
+    /// ~1 800 generated frames and seven uplinks from a flight file read through semihosting.
+    #[test]
+    fn every_command_from_a_flight_file_matches_the_host_runtime() {
+        let Some(elf) = firmware_elf() else { return };
+        let mut rng = Rng(0x00AE_2057_A7F1_1647);
+        let mut host = HostSlots::boot();
+        let mut file = HEADER.to_vec();
+        let mut expected = Vec::new();
+        let mut frame_index = 0;
+        let mut fly = |host: &HostSlots, file: &mut Vec<u8>, expected: &mut Vec<String>, rng: &mut Rng| {
+            let policy = host.policy();
+            for frame in frames(rng, &policy, 250) {
+                file.extend_from_slice(&frame.to_record());
+                expected.push(expected_frame_line(frame_index, host.active_name(), &policy, &frame));
+                frame_index += 1;
+            }
+        };
+        let mut uplinks = 0;
+        let mut uplink =
+            |host: &mut HostSlots, file: &mut Vec<u8>, expected: &mut Vec<String>, image: &[u8], rejected_at| {
+                uplinks += 1;
+                file.extend_from_slice(&uplink_record_header(image.len() as u32));
+                file.extend_from_slice(image);
+                expected.push(format!("uplink {uplinks}: {}", host.uplink(image, rejected_at)));
+            };
+
+        let mut corrupted_2d = TABLE_2D.to_vec();
+        corrupted_2d[TABLE_2D.len() / 2] ^= 0x01;
+        let mut corrupted_3d = TABLE_3D.to_vec();
+        corrupted_3d[100] ^= 0x80; // in the alphabet
+        let oversize = vec![0x5Au8; 40 * 1024];
+
+        fly(&host, &mut file, &mut expected, &mut rng);
+        assert_eq!(host.inactive_name(), 'B');
+        uplink(&mut host, &mut file, &mut expected, TABLE_2D, None); // → B, active B
+        fly(&host, &mut file, &mut expected, &mut rng);
+        uplink(&mut host, &mut file, &mut expected, &corrupted_2d, Some("crc")); // → A, rejected
+        fly(&host, &mut file, &mut expected, &mut rng);
+        uplink(&mut host, &mut file, &mut expected, &TABLE_2D[..TABLE_2D.len() / 2], Some("crc"));
+        uplink(&mut host, &mut file, &mut expected, &other_mission_table(), Some("mission"));
+        uplink(&mut host, &mut file, &mut expected, &oversize, Some("size"));
+        fly(&host, &mut file, &mut expected, &mut rng);
+        assert_eq!(host.active_name(), 'B');
+        uplink(&mut host, &mut file, &mut expected, TABLE_3D, None); // → A, over the rejected bytes
+        fly(&host, &mut file, &mut expected, &mut rng);
+        uplink(&mut host, &mut file, &mut expected, &corrupted_3d, Some("crc")); // → B, rejected
+        fly(&host, &mut file, &mut expected, &mut rng);
+        assert_eq!(host.active_name(), 'A');
+
+        let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("firmware-flight.bin");
+        std::fs::write(&path, &file).unwrap();
+        let run = qemu(elf, &[path.to_str().unwrap()]);
+        assert_lines(&run, &expected);
+        let commands = expected.iter().filter(|l| l.contains(" cmd ")).count();
+        let errors = expected.iter().filter(|l| l.contains(" error ")).count();
+        assert!(commands > 600, "only {commands} of {frame_index} frames gave a command");
+        for error in ["OutsideGrid", "OutsideBand", "CalmWind", "NotFinite"] {
+            let n = expected.iter().filter(|l| l.ends_with(&format!(" error {error}"))).count();
+            assert!(n >= 10, "only {n} frames give {error}: the frames should exercise every outcome");
+        }
+        let end = format!(
+            "end: {frame_index} frames ({commands} commands, {errors} errors), 7 uplinks (2 accepted, 5 rejected)"
+        );
+        assert!(run.stdout.contains(&end), "expected `{end}` in:\n{}", run.stdout);
+    }
+
+    /// The flight embedded in the image, as `cargo fw` runs it.
+    #[test]
+    fn the_embedded_flight_matches_the_host_runtime() {
+        let Some(elf) = firmware_elf() else { return };
+        let mut host = HostSlots::boot();
+        let mut expected = Vec::new();
+        let (mut frames, mut uplinks) = (0, 0);
+        for step in DEFAULT_FLIGHT {
+            match *step {
+                Step::Frame(frame) => {
+                    expected.push(expected_frame_line(frames, host.active_name(), &host.policy(), &frame));
+                    frames += 1;
+                }
+                Step::Uplink(link) => {
+                    uplinks += 1;
+                    let (image, note, rejected_at) = match link {
+                        Link::Intact => (UPLINK_TABLE.to_vec(), "", None),
+                        Link::Flip { offset, mask } => {
+                            let mut image = UPLINK_TABLE.to_vec();
+                            image[offset] ^= mask;
+                            (image, " (one byte flipped in transit)", Some("crc"))
+                        }
+                        Link::Cut { len } => (UPLINK_TABLE[..len].to_vec(), " (link lost mid-transfer)", Some("crc")),
+                    };
+                    let line = host.uplink(&image, rejected_at);
+                    let (len, rest) = line.split_once(" bytes").unwrap();
+                    expected.push(format!("uplink {uplinks}: {len} bytes{note}{rest}"));
+                }
+            }
+        }
+        assert_eq!(host.active_name(), 'B');
+        let run = qemu(elf, &[]);
+        assert_lines(&run, &expected);
+        assert!(run.stdout.starts_with("boot: slot A active, table crc="), "{}", run.stdout);
+        let table = Policy::from_bytes(TABLE_3D).unwrap();
+        assert!(run.stdout.contains(&format!("crc={:#010x}", table.crc32())));
+        // The whole RAM (statics and stack) is 16 KiB; the firmware reports its stack's peak.
+        let peak = run.stdout.lines().find_map(|l| l.strip_prefix("stack: peak ")).expect("stack line");
+        let used: usize = peak.split(' ').next().unwrap().parse().unwrap();
+        assert!(used < 16 * 1024 - 1024, "stack peak {used} bytes leaves less than 1 KiB of the 16 KiB RAM");
+    }
+
+    #[test]
+    fn a_panic_or_a_hardfault_ends_qemu_with_a_failure_code() {
+        let Some(elf) = firmware_elf() else { return };
+        let run = qemu(elf, &["--panic"]);
+        assert_eq!(run.code, Some(101), "{}", run.stdout);
+        assert!(run.stdout.contains("panic: "), "{}", run.stdout);
+        let run = qemu(elf, &["--fault"]);
+        assert_eq!(run.code, Some(3), "{}", run.stdout);
+        assert!(run.stdout.contains("hardfault: pc="), "{}", run.stdout);
+    }
+
+    #[test]
+    fn a_damaged_flight_file_fails_the_replay() {
+        let Some(elf) = firmware_elf() else { return };
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+        let frame = Frame { lat_deg: 35.6, lon_deg: -96.3, alt_m: 19_400.0, wind_east_mps: 2.0, wind_north_mps: 1.0 };
+        let mut truncated = HEADER.to_vec();
+        truncated.extend_from_slice(&frame.to_record());
+        truncated.extend_from_slice(&frame.to_record()[..10]);
+        let path = dir.join("firmware-truncated.bin");
+        std::fs::write(&path, &truncated).unwrap();
+        let run = qemu(elf, &[path.to_str().unwrap()]);
+        assert_eq!(run.code, Some(1), "{}", run.stdout);
+        assert!(run.stdout.contains("frame 0: slot=A cmd "), "{}", run.stdout);
+        assert!(run.stdout.contains("replay failed: flight source: file ends inside a record"), "{}", run.stdout);
+        let path = dir.join("firmware-not-a-flight.bin");
+        std::fs::write(&path, b"hello").unwrap();
+        let run = qemu(elf, &[path.to_str().unwrap()]);
+        assert_eq!(run.code, Some(1), "{}", run.stdout);
+        assert!(run.stdout.contains("not a flight file"), "{}", run.stdout);
+    }
+}
