@@ -212,21 +212,27 @@ pub fn compile(plan: &Plan) -> Result<CompiledTable, CompileError> {
     let mut bytes = vec![0u8; table.encoded_len_bound()];
     let used_len = table.encode(&mut bytes).map_err(CompileError::Table)?.len();
     bytes.truncate(used_len);
-    let crc32 = verify(&bytes, &table, policy, &alphabet)?;
+    let crc32 = verify(&bytes, &table, policy)?;
     Ok(CompiledTable { states, bits_per_entry: bits, alphabet_len: alphabet.commands.len(), crc32, fingerprint, bytes })
 }
 
-/// Step 6: loads `bytes` as the flight side would and checks that it is `table` with every entry as
-/// the policy says; returns the image's CRC-32.
-fn verify(bytes: &[u8], table: &Table<'_>, policy: &[Option<u8>], alphabet: &Alphabet) -> Result<u32, CompileError> {
+/// Step 6: loads `bytes` as the flight side would and checks that it is `table`, and that every state's
+/// stored command is the policy's (the canonical command of its action, or station keeping at the goal);
+/// returns the image's CRC-32.
+fn verify(bytes: &[u8], table: &Table<'_>, policy: &[Option<u8>]) -> Result<u32, CompileError> {
     let loaded = Policy::from_bytes(bytes).map_err(|e| CompileError::Verify(e.to_string()))?;
     if loaded.table() != table {
         return Err(CompileError::Verify("the decoded table differs from the one encoded".into()));
     }
+    let alphabet = &loaded.table().alphabet;
     for (state, &action) in policy.iter().enumerate() {
         let entry = loaded.entry(state).map_err(|e| CompileError::Verify(format!("state {state}: {e}")))?;
-        if entry != alphabet.index(action) {
-            return Err(CompileError::Verify(format!("state {state} reads back as entry {entry}")));
+        let expected = match action {
+            Some(a) => Command::from_action(a),
+            None => Some(Command::STATION_KEEPING),
+        };
+        if alphabet.get(usize::from(entry)) != expected.as_ref() {
+            return Err(CompileError::Verify(format!("state {state} reads back as entry {entry}, not {action:?}")));
         }
     }
     Ok(loaded.crc32())
