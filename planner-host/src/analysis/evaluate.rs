@@ -149,3 +149,31 @@ pub fn markdown(rows: &[Row]) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::simulate::End;
+
+    fn flight(end: End, hours: f64) -> Flight {
+        Flight { end, hours, decisions: 1, track: Vec::new() }
+    }
+
+    #[test]
+    fn statistics_of_successful_flights_and_the_cost_with_the_failure_penalty() {
+        let flights =
+            [flight(End::Goal, 2.0), flight(End::Goal, 4.0), flight(End::OffGrid, 1.0), flight(End::TimeLimit, 30.0)];
+        let r = row("SP1", Method::Greedy, &flights);
+        assert_eq!((r.start.as_str(), r.method, r.trials, r.successes), ("SP1", "greedy", 4, 2));
+        assert_eq!(r.aft_h, 3.0);
+        assert!((r.std_h - 2f64.sqrt()).abs() < 1e-12, "sample standard deviation");
+        assert_eq!(r.success_rate, 0.5);
+        assert_eq!(r.mean_cost_h, (2.0 + 4.0 + 201.0 + 230.0) / 4.0);
+        let none = row("SP1", Method::Mdp3d, &flights[2..]);
+        assert!(none.aft_h.is_nan() && none.std_h.is_nan());
+        assert_eq!(row("SP1", Method::Mdp3d, &flights[..1]).std_h, 0.0);
+        let text = markdown(&[r, none]);
+        assert!(text.contains("| SP1 | greedy | 3.00 | 1.41 | 50 | 4 | 109.25 |"), "{text}");
+        assert!(text.contains("| SP1 | 3d-mdp | – | – | 0 | 2 |"), "{text}");
+    }
+}

@@ -213,3 +213,41 @@ impl ReachMap {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::expected::evaluate_policy;
+    use crate::scenario::{Mode, Objective, Scenario};
+
+    fn small_plan() -> Plan {
+        let text = crate::scenario::DEFAULT_TOML
+            .replace("nx = 21 ", "nx = 9 ")
+            .replace("ny = 21 ", "ny = 9 ")
+            .replace("goal = [10, 10]", "goal = [4, 4]")
+            .replace("samples = 1000", "samples = 200")
+            .replace("cell = [3, 15]", "cell = [3, 6]")
+            .replace("cell = [16, 6]", "cell = [7, 6]")
+            .replace("cell = [17, 14]", "cell = [8, 5]");
+        let scenario = Scenario::from_toml(&text, "test").unwrap();
+        Plan::run(&scenario, Mode::TwoD, Objective::Time, crate::pipeline::Progress::Hidden).unwrap()
+    }
+
+    #[test]
+    fn a_long_limit_matches_the_no_deadline_policy_evaluation() {
+        let plan = small_plan();
+        let policy = &plan.solution.policy;
+        let long = arrival(&plan.mdp, policy, 20.0, 400.0);
+        let eval = evaluate_policy(&plan.mdp, policy);
+        for cell in 0..plan.geometry.cells() {
+            assert!((long.within_limit[cell] - eval.cell_reach[cell]).abs() < 1e-6, "cell {cell}");
+            if eval.cell_reach[cell] > 1e-3 {
+                let (a, b) = (long.expected_h(cell).unwrap(), eval.expected_h(cell).unwrap());
+                // Only the rounding of hop times to 0.02 h bins differs.
+                assert!((a - b).abs() < 0.05 + 0.01 * b, "cell {cell}: {a} vs {b}");
+            }
+            // Probabilities grow with the time allowed.
+            assert!(long.within_deadline[cell] <= long.within_limit[cell] + 1e-12);
+        }
+    }
+}
