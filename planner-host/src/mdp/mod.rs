@@ -50,8 +50,20 @@ pub struct Mdp {
     pub sector_mass: Vec<[f64; 8]>,
     /// Per column: whether it is the goal.
     pub goal_column: Vec<bool>,
-    /// Per column: neighbour columns with off-grid mapped to `columns` (the zero slot of the cell values).
-    neighbour_padded: Vec<[u32; 8]>,
+}
+
+/// The cell values of one sweep: `W` per cell and, per cell, its 8 neighbours' `W` at the same layer.
+#[derive(Clone, Debug)]
+pub struct CellValues {
+    w: Vec<f64>,
+    gathered: Vec<[f64; 8]>,
+}
+
+impl CellValues {
+    /// `W(cell)`.
+    pub fn of(&self, cell: usize) -> f64 {
+        self.w[cell]
+    }
 }
 
 /// Off-grid marker in [`Mdp::neighbour`].
@@ -85,34 +97,33 @@ impl Mdp {
         self.next_layer[s * ACTIONS + a] != INVALID
     }
 
-    /// Length of the cell-value buffer of [`Mdp::cell_values`]: one slot per cell plus one zero slot per
-    /// layer that off-grid neighbours point at (so the backup needs no branch for them).
-    pub fn cell_values_len(&self) -> usize {
-        self.geometry.layers() * (self.geometry.columns() + 1)
+    /// An all-zero [`CellValues`] for this MDP (the values of `V = 0`).
+    pub fn new_cell_values(&self) -> CellValues {
+        CellValues { w: vec![0.0; self.geometry.cells()], gathered: vec![[0.0; 8]; self.geometry.cells()] }
     }
 
-    /// `W(j) = Σ_k P(k | j)·V(j, k)` for every cell, at `layer·(columns + 1) + column`; the slot
-    /// `layer·(columns + 1) + columns` is 0 (off the grid: the failure is already in the reward).
-    pub fn cell_values(&self, value: &[f64], out: &mut [f64]) {
+    /// `W(j) = Σ_k P(k | j)·V(j, k)` for every cell, then gathered per cell as the 8 neighbours' `W` at
+    /// the same layer (0 off the grid: the failure is already in the reward), so that each backup reads
+    /// 8 contiguous numbers (DESIGN.md §3, issue 6).
+    pub fn cell_values(&self, value: &[f64], out: &mut CellValues) {
         use rayon::prelude::*;
+        out.w.par_iter_mut().enumerate().with_min_len(512).for_each(|(cell, w)| {
+            let mass = &self.sector_mass[cell];
+            let v = &value[cell * 8..cell * 8 + 8];
+            *w = (0..8).map(|k| mass[k] * v[k]).sum();
+        });
         let columns = self.geometry.columns();
-        out.par_chunks_mut(columns + 1).enumerate().for_each(|(layer, row)| {
-            for (column, w) in row.iter_mut().enumerate() {
-                *w = if column == columns {
-                    0.0
-                } else {
-                    let cell = self.geometry.cell(column, layer);
-                    let mass = &self.sector_mass[cell];
-                    let v = &value[cell * 8..cell * 8 + 8];
-                    (0..8).map(|k| mass[k] * v[k]).sum()
-                };
-            }
+        let w = &out.w;
+        out.gathered.par_iter_mut().enumerate().with_min_len(512).for_each(|(cell, g)| {
+            let (column, layer) = (cell % columns, cell / columns);
+            let base = layer * columns;
+            *g = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[base + n as usize] });
         });
     }
 
-    /// `Q(s, a)` from the cell values `w` of [`Mdp::cell_values`], or `None` if `a` is not allowed.
+    /// `Q(s, a)` from the cell values of [`Mdp::cell_values`], or `None` if `a` is not allowed.
     #[inline]
-    pub fn q(&self, s: usize, a: usize, w: &[f64], gamma: f64) -> Option<f64> {
+    pub fn q(&self, s: usize, a: usize, w: &CellValues, gamma: f64) -> Option<f64> {
         let layer = self.next_layer[s * ACTIONS + a];
         if layer == INVALID {
             return None;
@@ -124,13 +135,11 @@ impl Mdp {
 
     /// `Σ_d P(d)·W(neighbour_d, layer)`.
     #[inline(always)]
-    fn future(&self, prob: &[f32; 8], column: usize, layer: u8, w: &[f64]) -> f64 {
-        let stride = self.geometry.columns() + 1;
-        let row = &w[usize::from(layer) * stride..(usize::from(layer) + 1) * stride];
-        let nbr = &self.neighbour_padded[column];
+    fn future(&self, prob: &[f32; 8], column: usize, layer: u8, w: &CellValues) -> f64 {
+        let g = &w.gathered[usize::from(layer) * self.geometry.columns() + column];
         let mut sum = 0.0;
         for d in 0..8 {
-            sum += f64::from(prob[d]) * row[nbr[d] as usize];
+            sum += f64::from(prob[d]) * g[d];
         }
         sum
     }
@@ -138,19 +147,29 @@ impl Mdp {
     /// The best allowed action of `s` and its value (ties go to the lowest action index), from the cell
     /// values `w` of [`Mdp::cell_values`]; `None` for terminal states.
     #[inline]
-    pub fn best(&self, s: usize, w: &[f64], gamma: f64) -> Option<(usize, f64)> {
+    pub fn best(&self, s: usize, w: &CellValues, gamma: f64) -> Option<(usize, f64)> {
         let column = (s / 8) % self.geometry.columns();
         let layers = &self.next_layer[s * ACTIONS..(s + 1) * ACTIONS];
         let rewards = &self.reward[s * ACTIONS..(s + 1) * ACTIONS];
+        let columns = self.geometry.columns();
         let mut best: Option<(usize, f64)> = None;
         for h in 0..HORIZONTAL {
-            let prob = &self.prob[s * HORIZONTAL + h];
+            let prob = self.prob[s * HORIZONTAL + h].map(f64::from);
+            // Vertical actions often reach the same layer: compute each layer's future once.
+            let mut last_layer = INVALID;
+            let mut future = 0.0;
             for v in 0..actions::VERTICAL {
                 let a = h * actions::VERTICAL + v;
-                if layers[a] == INVALID {
+                let layer = layers[a];
+                if layer == INVALID {
                     continue;
                 }
-                let q = f64::from(rewards[a]) + gamma * self.future(prob, column, layers[a], w);
+                if layer != last_layer {
+                    let g = &w.gathered[usize::from(layer) * columns + column];
+                    future = (0..8).map(|d| prob[d] * g[d]).sum();
+                    last_layer = layer;
+                }
+                let q = f64::from(rewards[a]) + gamma * future;
                 if best.is_none_or(|(_, b)| q > b) {
                     best = Some((a, q));
                 }

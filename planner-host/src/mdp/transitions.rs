@@ -210,7 +210,6 @@ pub fn build(
         hop_h,
         next_layer,
         reward,
-        neighbour_padded: neighbour.iter().map(|n| n.map(|c| if c == OFF_GRID { columns as u32 } else { c })).collect(),
         neighbour,
         sector_mass: wind.cells.iter().map(|c| c.sector_mass).collect(),
         goal_column,

@@ -30,13 +30,13 @@ pub struct Solution {
     pub gamma: f64,
 }
 
-/// Solves `mdp` by value iteration; `progress` (if any) advances once per sweep.
+/// Synchronous value iteration; `progress` (if any) advances once per sweep.
 pub fn value_iteration(mdp: &Mdp, rule: &Convergence, progress: Option<&indicatif::ProgressBar>) -> Solution {
     let states = mdp.states();
     let mut value = vec![0.0f64; states];
     let mut next = vec![0.0f64; states];
     let mut policy: Vec<Option<u8>> = vec![None; states];
-    let mut w = vec![0.0f64; mdp.cell_values_len()];
+    let mut w = mdp.new_cell_values();
     let mut sweeps = 0;
     let mut residual = f64::INFINITY;
     while sweeps < rule.max_sweeps {
@@ -56,7 +56,14 @@ pub fn value_iteration(mdp: &Mdp, rule: &Convergence, progress: Option<&indicati
 }
 
 /// One synchronous Bellman sweep; returns `max |next − value|`.
-fn sweep(mdp: &Mdp, w: &[f64], gamma: f64, value: &[f64], next: &mut [f64], policy: &mut [Option<u8>]) -> f64 {
+fn sweep(
+    mdp: &Mdp,
+    w: &crate::mdp::CellValues,
+    gamma: f64,
+    value: &[f64],
+    next: &mut [f64],
+    policy: &mut [Option<u8>],
+) -> f64 {
     const CHUNK: usize = 512;
     next.par_chunks_mut(CHUNK)
         .zip(policy.par_chunks_mut(CHUNK))
