@@ -224,3 +224,43 @@ impl Pilot for Greedy<'_> {
         Ok(best.map_or(Control::DRIFT, |(_, c)| c))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wind::{CellWind, Soundings};
+
+    /// The default geometry with one mean wind everywhere.
+    fn uniform(scenario: &Scenario, wind: Vector2<f64>) -> (Geometry, WindModel) {
+        let geometry = Geometry::new(scenario, Mode::ThreeD);
+        let soundings = Soundings { origin: String::new(), text: String::new(), stations: Vec::new() };
+        let cells = (0..geometry.cells()).map(|_| CellWind::new(wind, 8.2, 0.2)).collect();
+        (geometry, WindModel { soundings, cells })
+    }
+
+    #[test]
+    fn greedy_thrusts_straight_at_the_goal_in_a_calm_and_heeds_a_crosswind_as_far_as_its_one_step() {
+        let scenario = Scenario::default_scenario();
+        let east = Vector2::new(5.0, 0.0);
+        for wind in [Vector2::new(0.0, 0.0), Vector2::new(0.0, 3.0)] {
+            let (geometry, model) = uniform(&scenario, wind);
+            let world = World::new(&scenario, &geometry, &model);
+            // Four cells west of the goal, at the station altitude.
+            let column = geometry.column(6, 10);
+            let s = Situation { position_m: geometry.centre_m(column), alt_m: world.station_alt_m(), wind_mps: wind };
+            for mode in [SimMode::Grid, SimMode::Continuous] {
+                let c = Greedy::new(&world, mode, 600.0).decide(&s, None).unwrap();
+                assert_eq!(c.climb_mps, 0.0, "{mode:?}: every layer has the same wind, so it stays level");
+                if wind.norm() == 0.0 {
+                    assert!((c.thrust_mps - east).norm() < 1e-9, "{mode:?}: {c:?}");
+                } else if mode == SimMode::Grid {
+                    // A northward wind: only thrust south of east keeps the next hop on the goal's row.
+                    assert!(c.thrust_mps.x > 0.0 && c.thrust_mps.y < 0.0, "{mode:?}: {c:?}");
+                } else {
+                    // Ten minutes ahead, full thrust east ends nearest the goal.
+                    assert!((c.thrust_mps - east).norm() < 1e-9, "{mode:?}: {c:?}");
+                }
+            }
+        }
+    }
+}
