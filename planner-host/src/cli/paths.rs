@@ -4,6 +4,7 @@
 use super::common::ScenarioArg;
 use planner_host::analysis::launch::{path_rows, ranking, PathRow};
 use planner_host::analysis::paths::PathEnd;
+use planner_host::compile::fingerprint::objective_name;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::{Mode, Objective};
 
@@ -63,8 +64,9 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         return Ok(());
     }
     println!(
-        "most likely paths and expected flight times, objective {objective:?} (E[T] = mean time of the flights arriving \
-         within the mission limit, on the MDP's chain; P = probability of arriving within the deadline or the limit)"
+        "most likely paths and expected flight times, objective {} (E[T] = mean time of the flights arriving \
+         within the mission limit, on the MDP's chain; P = probability of arriving within the deadline or the limit)",
+        objective_name(objective)
     );
     println!();
     println!(

@@ -2,6 +2,7 @@
 
 use super::common::ScenarioArg;
 use planner_host::analysis::reach::{reach_map, ReachMap, BIN_H};
+use planner_host::compile::fingerprint::objective_name;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::{Mode, Objective, Scenario};
 
@@ -104,9 +105,14 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         Mode::ThreeD => "3D",
     };
     println!(
-        "reachability, {mode}, objective {:?}: cells at the station altitude ({} m) from which the policy reaches \
+        "reachability, {mode}, objective {}: cells at the station altitude ({} m) from which the policy reaches \
          the goal ({}, {}) within {} h with probability ≥ {}",
-        study.objective, g.station_alt_m, g.goal[0], g.goal[1], study.deadline_h, study.probability
+        objective_name(study.objective),
+        g.station_alt_m,
+        g.goal[0],
+        g.goal[1],
+        study.deadline_h,
+        study.probability
     );
     println!("(exact DP over (state, {BIN_H} h time bin) on the MDP's chain; E[T] = mean time of the flights arriving within the mission limit)");
     println!();
