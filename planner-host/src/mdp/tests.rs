@@ -160,3 +160,47 @@ fn paper_rewards_follow_eq16_and_the_vertical_ranking() {
     let r = vertical(&[Some((-4.0, 2.0)), Some((1.0, -1.0)), None, None, None], -2.0, 0.0, 2.0);
     assert_eq!(r, [0.0, -10.0, 0.0, 0.0, 0.0]);
 }
+
+#[test]
+fn quadrature_transitions_agree_with_monte_carlo() {
+    // A 5 × 5 × 3 grid over the real soundings; Monte Carlo with many draws as the reference.
+    let mut s = Scenario::default_scenario();
+    s.grid.nx = 5;
+    s.grid.ny = 5;
+    s.grid.nz = 3;
+    s.grid.goal = [2, 2];
+    s.starts.truncate(1);
+    s.starts[0].cell = [0, 0];
+    s.solver.samples = 20_000;
+    let mc = build(&s, Mode::ThreeD, Objective::Paper);
+    s.solver.transitions = crate::scenario::TransitionMethod::Quadrature;
+    let quad = build(&s, Mode::ThreeD, Objective::Paper);
+    let (mut worst, mut sum, mut n) = (0.0f64, 0.0, 0);
+    for st in 0..mc.states() {
+        for h in 0..HORIZONTAL {
+            if mc.is_valid(st, action(h, LEVEL)) {
+                for d in 0..8 {
+                    let diff = (f64::from(mc.prob[st * HORIZONTAL + h][d])
+                        - f64::from(quad.prob[st * HORIZONTAL + h][d]))
+                    .abs();
+                    worst = worst.max(diff);
+                    sum += diff;
+                    n += 1;
+                }
+            }
+        }
+    }
+    assert!(worst < 0.06, "max |ΔP| = {worst}");
+    assert!(sum / (n as f64) < 0.005, "mean |ΔP| = {}", sum / n as f64);
+}
+
+#[test]
+fn normal_quantile_and_cdf_match_tables() {
+    use crate::wind::uncertain::{normal_cdf, normal_quantile};
+    for (p, z) in
+        [(0.5, 0.0), (0.975, 1.959_963_985), (0.1, -1.281_551_566), (0.001, -3.090_232_306), (0.9999, 3.719_016_485)]
+    {
+        assert!((normal_quantile(p) - z).abs() < 1e-7, "Φ⁻¹({p})");
+        assert!((normal_cdf(z) - p).abs() < 2e-7, "Φ({z})");
+    }
+}

@@ -49,18 +49,7 @@ pub struct Draws {
     pub mean_mps: Vector2<f64>,
     /// The observed sector they are conditioned on.
     pub sector: u8,
-    /// Quadrature weights (summing to 1), or `None` for Monte Carlo draws of equal weight `1/N`.
-    pub weight: Option<Vec<f64>>,
 }
-
-/// Probabilists' Gauss–Hermite rule with 5 nodes: `E[f(Z)] ≈ Σ w_i f(z_i)` for `Z ~ Normal(0, 1)`.
-const HERMITE_5: [(f64, f64); 5] = [
-    (-2.856_970_013_872_806, 0.011_257_411_327_720_691),
-    (-1.355_626_179_974_266, 0.222_075_922_005_612_6),
-    (0.0, 0.533_333_333_333_333_3),
-    (1.355_626_179_974_266, 0.222_075_922_005_612_6),
-    (2.856_970_013_872_806, 0.011_257_411_327_720_691),
-];
 
 impl Draws {
     /// `n` draws of the wind of `wind` conditioned on sector `k`.
@@ -75,45 +64,31 @@ impl Draws {
             east.push(w.x as f32);
             north.push(w.y as f32);
         }
-        Draws { east, north, mean_mps: sum / n as f64, sector: k as u8, weight: None }
+        Draws { east, north, mean_mps: sum / n as f64, sector: k as u8 }
     }
 
-    /// Deterministic quadrature of the same law: `directions` bearings at the midpoints of equal
-    /// sub-intervals of sector `k`, weighted by the von Mises density there (midpoint rule of Eq. 6
-    /// restricted to the sector), times the 5-node Gauss–Hermite rule of the speed Normal (nodes with a
-    /// negative speed dropped and the rest renormalised: the truncation at 0).
-    pub fn quadrature(wind: &CellWind, k: usize, directions: usize) -> Draws {
-        let width = std::f64::consts::FRAC_PI_4 / directions as f64;
-        let start = crate::wind::uncertain::sector_start_rad(k);
-        let bearings: Vec<f64> = (0..directions).map(|i| start + (i as f64 + 0.5) * width).collect();
-        let calm = wind.speed_mps == 0.0;
-        let cos_rel: Vec<f64> = bearings.iter().map(|t| (t - wind.toward_rad).cos()).collect();
-        let peak = cos_rel.iter().copied().fold(f64::MIN, f64::max);
-        let dir_w: Vec<f64> =
-            cos_rel.iter().map(|c| if calm { 1.0 } else { (wind.kappa * (c - peak)).exp() }).collect();
-        let sigma = wind.rho * wind.speed_mps;
-        let speeds: Vec<(f64, f64)> = if sigma == 0.0 {
-            vec![(wind.speed_mps, 1.0)]
-        } else {
-            HERMITE_5.iter().map(|&(z, w)| (wind.speed_mps + sigma * z, w)).filter(|&(v, _)| v >= 0.0).collect()
-        };
-        let total: f64 = dir_w.iter().sum::<f64>() * speeds.iter().map(|&(_, w)| w).sum::<f64>();
-        let mut east = Vec::with_capacity(bearings.len() * speeds.len());
-        let mut north = Vec::with_capacity(bearings.len() * speeds.len());
-        let mut weight = Vec::with_capacity(bearings.len() * speeds.len());
-        let mut mean = Vector2::zeros();
-        for (t, dw) in bearings.iter().zip(&dir_w) {
-            let (sin_t, cos_t) = t.sin_cos();
-            for &(v, sw) in &speeds {
-                let w = dw * sw / total;
-                let vec = Vector2::new(v * sin_t, v * cos_t);
-                mean += vec * w;
-                east.push(vec.x as f32);
-                north.push(vec.y as f32);
-                weight.push(w);
-            }
+    /// Deterministic quadrature of the same law (quasi-Monte Carlo): `points` nodes of a rank-1
+    /// Fibonacci-type lattice on the unit square, `(u_i, v_i) = ((i + ½)/M, frac(i·g/M + ½/M))` with
+    /// `g = round(M/φ)`, mapped through the conditional direction quantile (the same inverse CDF the Monte
+    /// Carlo draws use) and the truncated-Normal speed quantile; equal weights. A lattice covers the
+    /// square far more evenly than M random draws, and than a product grid, which matters for the
+    /// step-shaped functions (which neighbour?) being integrated.
+    pub fn quadrature(wind: &CellWind, k: usize, points: usize) -> Draws {
+        let sampler = wind.sampler(k);
+        let m = points.max(1);
+        let g = ((m as f64) / ((1.0 + 5f64.sqrt()) / 2.0)).round() as usize;
+        let (mut east, mut north) = (Vec::with_capacity(m), Vec::with_capacity(m));
+        let mut sum = Vector2::zeros();
+        for i in 0..m {
+            let u = (i as f64 + 0.5) / m as f64;
+            let v = (((i * g) % m) as f64 + 0.5) / m as f64;
+            let (unit, _) = sampler.quantile(u);
+            let w = unit * wind.speed_quantile(v);
+            sum += w;
+            east.push(w.x as f32);
+            north.push(w.y as f32);
         }
-        Draws { east, north, mean_mps: mean, sector: k as u8, weight: Some(weight) }
+        Draws { east, north, mean_mps: sum / m as f64, sector: k as u8 }
     }
 
     /// Probability of each movement sector under thrust `thrust` (Eq. 15). A zero ground velocity keeps
@@ -125,15 +100,6 @@ impl Draws {
     pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
         const BLOCK: usize = 256;
         let (ue, un) = (thrust.x as f32, thrust.y as f32);
-        if let Some(weight) = &self.weight {
-            let mut sectors = [0.0f64; 8];
-            for ((&e, &n), &w) in self.east.iter().zip(&self.north).zip(weight) {
-                let key = policy_runtime::sector_key(e + ue, n + un);
-                let d = policy_runtime::sector_of_key(key).unwrap_or(self.sector);
-                sectors[usize::from(d) & 7] += w;
-            }
-            return sectors;
-        }
         let mut counts = [[0u32; 64]; 4];
         let mut keys = [0u8; BLOCK];
         for (east, north) in self.east.chunks(BLOCK).zip(self.north.chunks(BLOCK)) {
@@ -238,7 +204,7 @@ fn state_row(
         TransitionMethod::MonteCarlo => {
             Draws::new(here, k, scenario.solver.samples as usize, &mut stream(scenario.solver.seed, cell, k))
         }
-        TransitionMethod::Quadrature => Draws::quadrature(here, k, scenario.solver.quadrature_directions as usize),
+        TransitionMethod::Quadrature => Draws::quadrature(here, k, scenario.solver.quadrature_points as usize),
     };
 
     let (gx, gy) = (f64::from(geometry.goal.0), f64::from(geometry.goal.1));

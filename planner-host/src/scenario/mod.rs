@@ -119,13 +119,13 @@ pub enum TransitionMethod {
     /// The paper's Monte Carlo (Eq. 14–15): `samples` seeded draws per state.
     #[default]
     MonteCarlo,
-    /// Deterministic quadrature of the same wind law: `quadrature_directions` bearings per sector times
-    /// 5 Gauss–Hermite speeds (much faster for large grids; no sampling noise).
+    /// Deterministic quadrature of the same wind law on `quadrature_points` lattice nodes per state
+    /// (faster for large grids; no sampling noise).
     Quadrature,
 }
 
-fn default_quadrature_directions() -> u32 {
-    16
+fn default_quadrature_points() -> u32 {
+    144
 }
 
 /// Stopping rule of value iteration for one objective.
@@ -151,9 +151,9 @@ pub struct SolverSpec {
     pub transitions: TransitionMethod,
     /// Monte Carlo wind samples per (state, horizontal action).
     pub samples: u32,
-    /// Quadrature: direction nodes per 45° sector (times 5 Gauss–Hermite speed nodes).
-    #[serde(default = "default_quadrature_directions")]
-    pub quadrature_directions: u32,
+    /// Quadrature: lattice nodes per state (see `mdp::transitions::Draws::quadrature`).
+    #[serde(default = "default_quadrature_points")]
+    pub quadrature_points: u32,
     /// Seed of all randomness.
     pub seed: u64,
     /// Scale of the paper's vertical ranking rewards (Eq. 20–22); 1 is the paper's.

@@ -148,7 +148,7 @@ impl Scenario {
         positive(p.min_ground_speed_mps, "platform.min_ground_speed_mps")?;
         let s = &self.solver;
         check(s.samples >= 1, "solver.samples", "must be at least 1")?;
-        check((1..=4096).contains(&s.quadrature_directions), "solver.quadrature_directions", "must be in 1..=4096")?;
+        check((1..=100_000).contains(&s.quadrature_points), "solver.quadrature_points", "must be in 1..=100000")?;
         check(
             usize::from(g.nz) <= crate::mdp::MAX_LAYERS,
             "grid.nz",

@@ -137,6 +137,17 @@ impl CellWind {
         }
     }
 
+    /// The speed quantile `u ∈ (0, 1)` of Normal(mean, (ρ·mean)²) truncated at 0, m/s.
+    pub fn speed_quantile(&self, u: f64) -> f64 {
+        let sigma = self.rho * self.speed_mps;
+        if sigma == 0.0 {
+            return self.speed_mps;
+        }
+        // Truncation: map u onto the part of the Normal above 0.
+        let below = normal_cdf(-self.speed_mps / sigma);
+        (self.speed_mps + sigma * normal_quantile(below + u * (1.0 - below))).max(0.0)
+    }
+
     /// A sector drawn from `P(k | cell)`.
     pub fn sample_sector<R: Rng>(&self, rng: &mut R) -> usize {
         let u: f64 = rng.random();
@@ -162,7 +173,12 @@ impl SectorSampler<'_> {
     /// Bin `b` and the offset within it (radians) of a direction drawn from the conditional law.
     #[inline]
     fn draw_bin<R: Rng>(&self, rng: &mut R) -> (usize, f64) {
-        let u = rng.random::<f64>();
+        self.bin_at(rng.random::<f64>())
+    }
+
+    /// Bin and offset (radians) of the conditional quantile `u ∈ [0, 1)` (the inverse CDF).
+    #[inline]
+    fn bin_at(&self, u: f64) -> (usize, f64) {
         let target = u * self.cdf[SAMPLER_BINS - 1];
         // First bin whose cumulative weight exceeds the target (the last bin when rounding put the
         // target at the top): start from the guide table's bin and step forward, usually 0–2 steps.
@@ -184,12 +200,23 @@ impl SectorSampler<'_> {
     #[inline]
     pub fn sample<R: Rng>(&self, rng: &mut R) -> (Vector2<f64>, f64) {
         let (b, delta) = self.draw_bin(rng);
+        let (unit, theta) = self.unit(b, delta);
+        (unit * self.wind.sample_speed(rng), theta)
+    }
+
+    /// The unit vector (east, north) and bearing of the conditional direction quantile `u ∈ [0, 1)`.
+    pub fn quantile(&self, u: f64) -> (Vector2<f64>, f64) {
+        let (b, delta) = self.bin_at(u);
+        self.unit(b, delta)
+    }
+
+    #[inline]
+    fn unit(&self, b: usize, delta: f64) -> (Vector2<f64>, f64) {
         let (sin_a, cos_a) = bin_tables().edges[self.sector][b];
         let d2 = delta * delta;
         let (sin_d, cos_d) = (delta * (1.0 - d2 * (1.0 / 6.0)), 1.0 - d2 * 0.5 + d2 * d2 * (1.0 / 24.0));
         let (east, north) = (sin_a * cos_d + cos_a * sin_d, cos_a * cos_d - sin_a * sin_d);
-        let w = self.wind.sample_speed(rng);
-        (Vector2::new(w * east, w * north), wrap(sector_start_rad(self.sector) + b as f64 * BIN_WIDTH_RAD + delta))
+        (Vector2::new(east, north), wrap(sector_start_rad(self.sector) + b as f64 * BIN_WIDTH_RAD + delta))
     }
 }
 
@@ -232,4 +259,70 @@ fn simpson_nodes() -> &'static SimpsonNodes {
         let h = FRAC_PI_4 / SIMPSON_PANELS as f64;
         Box::new(std::array::from_fn(|k| std::array::from_fn(|i| (sector_start_rad(k) + i as f64 * h).sin_cos())))
     })
+}
+
+/// Standard normal CDF Φ(x), via `erfc` (Abramowitz–Stegun 7.1.26 is too coarse in the tails; this uses
+/// the complementary error function's continued series from W. J. Cody's rational form, |error| < 1.2e-7).
+pub fn normal_cdf(x: f64) -> f64 {
+    // Numerical Recipes' erfc (Chebyshev fit), fractional error < 1.2e-7 everywhere.
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc = t * poly.exp();
+    if x >= 0.0 {
+        1.0 - 0.5 * erfc
+    } else {
+        0.5 * erfc
+    }
+}
+
+/// Standard normal quantile Φ⁻¹(p) for p in (0, 1) (P. J. Acklam's rational approximation, relative
+/// error < 1.2e-9).
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] =
+        [7.784_695_709_041_462e-3, 3.224_671_290_700_398e-1, 2.445_134_137_142_996, 3.754_408_661_907_416];
+    let p = p.clamp(1e-300, 1.0 - 1e-16);
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < 0.024_25 {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - 0.024_25 {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
 }
