@@ -4,7 +4,7 @@
 use crate::grid::Geometry;
 use crate::mdp::Mdp;
 use crate::scenario::{Mode, Objective, Scenario};
-use crate::solve::{value_iteration, Solution};
+use crate::solve::{modified_policy_iteration, Solution};
 use crate::wind::{SoundingError, WindModel};
 use serde::Serialize;
 use std::time::Instant;
@@ -78,7 +78,7 @@ impl Plan {
         let t2 = Instant::now();
         let rule = scenario.solver.convergence(objective);
         let solve_bar = bar(progress, u64::from(rule.max_sweeps), "sweeps");
-        let solution = value_iteration(&mdp, rule, solve_bar.as_ref());
+        let solution = modified_policy_iteration(&mdp, rule, scenario.solver.evaluation_sweeps, solve_bar.as_ref());
         if let Some(b) = solve_bar {
             b.finish_and_clear();
         }

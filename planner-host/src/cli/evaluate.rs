@@ -55,8 +55,12 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     if let Some(seed) = args.seed {
         scenario.solver.seed = seed;
     }
-    let mut methods = args.methods.clone();
-    methods.dedup();
+    let mut methods: Vec<Method> = Vec::new();
+    for m in &args.methods {
+        if !methods.contains(m) {
+            methods.push(*m);
+        }
+    }
     let t0 = Instant::now();
     let setup = Setup::new(&scenario, &methods)?;
     let t1 = Instant::now();

@@ -17,7 +17,9 @@ pub struct Args {
 
 /// Builds, solves and writes the `.npz` atomically.
 pub fn run(args: Args) -> Result<(), super::CliError> {
-    let (scenario, mode, objective) = args.plan.resolve()?;
+    let (mut scenario, mode, objective) = args.plan.resolve()?;
+    // The exported solution follows the documented semantics: plain synchronous value iteration.
+    scenario.solver.evaluation_sweeps = 0;
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
     let rule = scenario.solver.convergence(objective);
     write_atomically(&args.output, |out| planner_host::export::npz::write(out, &plan.mdp, rule, &plan.solution))

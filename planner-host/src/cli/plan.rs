@@ -60,6 +60,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "states": plan.mdp.states(),
             "actions": planner_host::mdp::actions::ACTIONS,
             "sweeps": sol.sweeps,
+            "evaluation_sweeps": sol.evaluation_sweeps,
             "residual": sol.residual,
             "epsilon": rule.epsilon,
             "max_sweeps": rule.max_sweeps,
@@ -86,7 +87,12 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     } else {
         format!("NOT CONVERGED: sweep cap {} reached with residual ≥ ε = {}", rule.max_sweeps, rule.epsilon)
     };
-    println!("value iteration: {} sweeps, final residual {:.3e}, {verdict}", sol.sweeps, sol.residual);
+    let evaluations = if sol.evaluation_sweeps > 0 {
+        format!(" (+ {} policy-evaluation sweeps)", sol.evaluation_sweeps)
+    } else {
+        String::new()
+    };
+    println!("value iteration: {} sweeps{evaluations}, final residual {:.3e}, {verdict}", sol.sweeps, sol.residual);
     println!(
         "wall time: wind {:.3} s, transitions {:.3} s, solve {:.3} s",
         plan.seconds.wind, plan.seconds.transitions, plan.seconds.solve

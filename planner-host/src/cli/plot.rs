@@ -63,7 +63,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         }
         if args.umax_2d.contains(&u) {
             let title = format!("2D, u_max {u} m/s, {alt} m: expected flight time, policy and wind");
-            let heat = figures::heat_map(&plan, &arrival, 0, &title);
+            let heat = figures::heat_map(&plan, &arrival, 0, probability, &title);
             written.push(plot::heat_map(&args.out.join(format!("fig13_2d_umax{}.svg", label(u))), &heat)?);
         }
     }
@@ -86,7 +86,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             let layer_alt = g.layer_alt_m[usize::from(layer)];
             let title =
                 format!("3D, u_max {u} m/s, layer {layer} ({layer_alt} m): expected flight time, policy and wind");
-            let heat = figures::heat_map(&plan, &arrival, usize::from(layer), &title);
+            let heat = figures::heat_map(&plan, &arrival, usize::from(layer), probability, &title);
             written.push(plot::heat_map(&args.out.join(format!("fig14_3d_layer{layer}.svg")), &heat)?);
             let traces = figures::traces(&plan);
             let grid = (g.grid.nx, g.grid.ny, f64::from(g.grid.cell_m) / 1000.0);

@@ -138,8 +138,9 @@ fn uniform_east_wind_moves_east_with_the_exact_hop_time() {
     let p = &mdp.prob[st * HORIZONTAL];
     assert_eq!(p[2], 1.0);
     let hop_h = 20_000.0 / 5.0 / 3600.0;
-    assert!((f64::from(mdp.hop_h[st * HORIZONTAL]) - hop_h).abs() < 1e-5);
-    assert!((f64::from(mdp.reward[st * ACTIONS + action(0, LEVEL)]) + hop_h).abs() < 1e-5);
+    // The sampler resolves directions to one bin (0.35°): cos(0.35°) = 1 − 2e-5.
+    assert!((f64::from(mdp.hop_h[st * HORIZONTAL]) - hop_h).abs() < 1e-4);
+    assert!((f64::from(mdp.reward[st * ACTIONS + action(0, LEVEL)]) + hop_h).abs() < 1e-4);
 }
 
 #[test]

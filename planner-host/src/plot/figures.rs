@@ -16,10 +16,11 @@ fn argmax(values: &[f64; 8]) -> usize {
     best
 }
 
-/// The heat map of `layer` of a plan: `E[T | T ≤ mission limit]` from `arrival`, the policy's mean
-/// ground velocity (mean wind + thrust of the action taken for the cell's most probable wind sector)
-/// and the mean wind.
-pub fn heat_map(plan: &Plan, arrival: &Arrival, layer: usize, title: &str) -> HeatMap {
+/// The heat map of `layer` of a plan: `E[T | T ≤ mission limit]` from `arrival` where the flight
+/// arrives within the mission limit with probability at least `probability` (grey elsewhere: a mean
+/// over rare arrivals would look like a good cell), the policy's mean ground velocity (mean wind +
+/// thrust of the action taken for the cell's most probable wind sector) and the mean wind.
+pub fn heat_map(plan: &Plan, arrival: &Arrival, layer: usize, probability: f64, title: &str) -> HeatMap {
     let g = &plan.geometry;
     let mut map = HeatMap {
         title: title.to_string(),
@@ -28,6 +29,7 @@ pub fn heat_map(plan: &Plan, arrival: &Arrival, layer: usize, title: &str) -> He
         cell_km: f64::from(g.grid.cell_m) / 1000.0,
         values_h: Vec::new(),
         value_label: "expected flight time (h)".to_string(),
+        no_value_label: format!("arrival within {} h less likely than {probability}", arrival.limit_h),
         policy: Vec::new(),
         wind_mps: Vec::new(),
         goal: [g.goal.0, g.goal.1],
@@ -41,7 +43,14 @@ pub fn heat_map(plan: &Plan, arrival: &Arrival, layer: usize, title: &str) -> He
             let (h, _) = split(usize::from(a));
             wind + thrust_mps(&plan.scenario.platform, h)
         });
-        map.values_h.push(if g.is_goal(column) { Some(0.0) } else { arrival.expected_h(cell) });
+        let value = if g.is_goal(column) {
+            Some(0.0)
+        } else if arrival.within_limit[cell] >= probability {
+            arrival.expected_h(cell)
+        } else {
+            None
+        };
+        map.values_h.push(value);
         map.policy.push(arrow);
         map.wind_mps.push(wind);
     }

@@ -100,10 +100,12 @@ pub struct HeatMap {
     pub ny: u16,
     /// Cell side, km.
     pub cell_km: f64,
-    /// Per column (`iy·nx + ix`): expected flight time, h (`None`: no arrival).
+    /// Per column (`iy·nx + ix`): expected flight time, h (`None`: grey, see `no_value_label`).
     pub values_h: Vec<Option<f64>>,
     /// What the colour means, with its unit.
     pub value_label: String,
+    /// What a grey (valueless) cell means.
+    pub no_value_label: String,
     /// Per column: direction of the policy's mean ground velocity (`None`: no arrow).
     pub policy: Vec<Option<Vector2<f64>>>,
     /// Per column: mean wind (east, north), m/s.
@@ -181,7 +183,7 @@ pub fn heat_map(path: &Path, map: &HeatMap) -> Result<PathBuf, PlotError> {
                 };
                 Rectangle::new([(x - half, y - half), (x + half, y + half)], fill.filled())
             }))?
-            .label("no arrival within the mission limit")
+            .label(map.no_value_label.clone())
             .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], NO_VALUE.filled()));
         let max_wind = map.wind_mps.iter().map(|w| w.norm()).fold(0.0, f64::max);
         let wind_segments: Vec<Vec<(f64, f64)>> = cells
@@ -249,11 +251,13 @@ fn colour_bar(area: &DrawingArea<SVGBackend, Shift>, lo: f64, hi: f64, label: &s
         .margin_right(8)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..1.0, lo..hi)?;
+    // Whole hours unless the range is short.
+    let decimals = if hi - lo >= 10.0 { 0 } else { 1 };
+    let ticks = |v: &f64| format!("{v:.decimals$}");
     cb.configure_mesh()
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&ticks)
         .disable_mesh()
         .disable_x_axis()
         .y_desc(label)

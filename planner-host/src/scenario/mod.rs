@@ -125,7 +125,7 @@ pub enum TransitionMethod {
 }
 
 fn default_quadrature_points() -> u32 {
-    144
+    89
 }
 
 /// Stopping rule of value iteration for one objective.
@@ -156,6 +156,10 @@ pub struct SolverSpec {
     pub quadrature_points: u32,
     /// Seed of all randomness.
     pub seed: u64,
+    /// Policy-evaluation sweeps after each Bellman sweep (modified policy iteration); 0 is plain value
+    /// iteration, the paper's method.
+    #[serde(default)]
+    pub evaluation_sweeps: u32,
     /// Scale of the paper's vertical ranking rewards (Eq. 20–22); 1 is the paper's.
     pub vertical_reward_scale: f64,
     /// Stopping rule for objective `paper`.

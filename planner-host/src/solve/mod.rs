@@ -5,6 +5,13 @@
 //!
 //! Every state is computed independently in a fixed order of operations, so the result does not depend
 //! on the number of threads.
+//!
+//! Modified policy iteration (`solver.evaluation_sweeps = m > 0`, used by the large scenario): after
+//! every Bellman sweep that has not met the stopping rule, `m` cheap sweeps evaluate the current greedy
+//! policy (one action per state instead of 45) before the next Bellman sweep. The stopping rule is
+//! unchanged — a full Bellman sweep with `max |T V − V| < ε` — so the result carries the same guarantee,
+//! `‖V − V*‖ ≤ ε·γ/(1−γ)`, while far fewer full sweeps are needed. With `m = 0` (the default) this is
+//! plain value iteration, the paper's method and the semantics `export-mdp` documents.
 
 #[cfg(test)]
 mod tests;
@@ -28,16 +35,30 @@ pub struct Solution {
     pub converged: bool,
     /// γ used.
     pub gamma: f64,
+    /// Policy-evaluation sweeps done between Bellman sweeps (0 for plain value iteration).
+    pub evaluation_sweeps: u32,
 }
 
 /// Synchronous value iteration; `progress` (if any) advances once per sweep.
 pub fn value_iteration(mdp: &Mdp, rule: &Convergence, progress: Option<&indicatif::ProgressBar>) -> Solution {
+    modified_policy_iteration(mdp, rule, 0, progress)
+}
+
+/// Value iteration with `evaluation` policy-evaluation sweeps after each Bellman sweep (see the module
+/// doc); `evaluation = 0` is plain value iteration. `sweeps` counts the Bellman sweeps.
+pub fn modified_policy_iteration(
+    mdp: &Mdp,
+    rule: &Convergence,
+    evaluation: u32,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Solution {
     let states = mdp.states();
     let mut value = vec![0.0f64; states];
     let mut next = vec![0.0f64; states];
     let mut policy: Vec<Option<u8>> = vec![None; states];
     let mut w = mdp.new_cell_values();
     let mut sweeps = 0;
+    let mut evaluations = 0;
     let mut residual = f64::INFINITY;
     while sweeps < rule.max_sweeps {
         mdp.cell_values(&value, &mut w);
@@ -51,8 +72,29 @@ pub fn value_iteration(mdp: &Mdp, rule: &Convergence, progress: Option<&indicati
         if residual < rule.epsilon {
             break;
         }
+        for _ in 0..evaluation {
+            mdp.cell_values(&value, &mut w);
+            evaluate(mdp, &w, rule.gamma, &policy, &mut next);
+            std::mem::swap(&mut value, &mut next);
+            evaluations += 1;
+        }
     }
-    Solution { value, policy, sweeps, residual, converged: residual < rule.epsilon, gamma: rule.gamma }
+    Solution {
+        value,
+        policy,
+        sweeps,
+        residual,
+        converged: residual < rule.epsilon,
+        gamma: rule.gamma,
+        evaluation_sweeps: evaluations,
+    }
+}
+
+/// One synchronous sweep of policy evaluation: `next(s) = Q(s, policy(s))`.
+fn evaluate(mdp: &Mdp, w: &crate::mdp::CellValues, gamma: f64, policy: &[Option<u8>], next: &mut [f64]) {
+    next.par_iter_mut().zip(policy.par_iter()).enumerate().with_min_len(512).for_each(|(s, (v, a))| {
+        *v = a.and_then(|a| mdp.q(s, usize::from(a), w, gamma)).unwrap_or(0.0);
+    });
 }
 
 /// One synchronous Bellman sweep; returns `max |next − value|`.

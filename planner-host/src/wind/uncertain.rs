@@ -5,8 +5,9 @@
 //! * Sector masses `P(k | cell)` (Eq. 13) are integrated numerically with Simpson's rule,
 //!   [`SIMPSON_PANELS`] panels per 45° sector, and normalised so they sum to 1.
 //! * Sampling conditioned on an observed sector `k` (Eq. 14–15 with the sector in the state) uses the
-//!   inverse CDF of the von Mises density restricted to the sector, tabulated on [`SAMPLER_BINS`] bins
-//!   (piecewise-constant density within a bin). Unconditional sampling first draws the sector from its
+//!   inverse CDF of the von Mises density restricted to the sector: the density is tabulated on
+//!   [`SAMPLER_BINS`] bins (piecewise constant within a bin), its inverse CDF at `SAMPLER_BINS + 1`
+//!   equally spaced levels, and a draw interpolates linearly between those knots. Unconditional sampling first draws the sector from its
 //!   mass, then the direction within it, which is the same distribution. No well-kept crate offers a
 //!   von Mises sampler (rand_distr has none), and none offers the sector-truncated one we need.
 //! * Truncation of the speed at 0 is by rejection (redraw), so the speed law is the truncated Normal.
@@ -50,11 +51,10 @@ pub struct CellWind {
 pub struct SectorSampler<'a> {
     wind: &'a CellWind,
     sector: usize,
-    /// Cumulative (unnormalised) bin weights.
-    cdf: [f64; SAMPLER_BINS],
-    /// Guide table (Chen's method): `guide[i]` is the first bin whose cumulative weight exceeds
-    /// `i/SAMPLER_BINS` of the total.
-    guide: [u8; SAMPLER_BINS],
+    /// The inverse CDF at the `SAMPLER_BINS + 1` levels `j/SAMPLER_BINS`, as bearings from the sector's
+    /// start (radians, 0 … π/4); draws interpolate linearly between these knots, so a draw costs no
+    /// search and no division.
+    knots: [f64; SAMPLER_BINS + 1],
 }
 
 impl CellWind {
@@ -96,22 +96,25 @@ impl CellWind {
         let cos_rel: [f64; SAMPLER_BINS] = std::array::from_fn(|b| mids[b].1 * cos_mu + mids[b].0 * sin_mu);
         // Relative to the sector's own peak, so even a sector of negligible mass can be sampled.
         let peak = cos_rel.iter().copied().fold(f64::MIN, f64::max);
-        let mut cdf = [0.0; SAMPLER_BINS];
-        let mut acc = 0.0;
-        for (slot, c) in cdf.iter_mut().zip(cos_rel) {
-            acc += if calm { 1.0 } else { (self.kappa * (c - peak)).exp() };
-            *slot = acc;
-        }
-        let mut guide = [0u8; SAMPLER_BINS];
-        let mut b = 0;
-        for (i, slot) in guide.iter_mut().enumerate() {
-            let level = i as f64 / SAMPLER_BINS as f64 * acc;
-            while b < SAMPLER_BINS - 1 && cdf[b] <= level {
+        let weights: [f64; SAMPLER_BINS] =
+            std::array::from_fn(|b| if calm { 1.0 } else { (self.kappa * (cos_rel[b] - peak)).exp() });
+        let total: f64 = weights.iter().sum();
+        // Inverse CDF of the piecewise-constant density at the levels j/SAMPLER_BINS (a merge walk).
+        let mut knots = [0.0; SAMPLER_BINS + 1];
+        let (mut b, mut below) = (0usize, 0.0f64);
+        for (j, knot) in knots.iter_mut().enumerate().take(SAMPLER_BINS) {
+            let level = j as f64 / SAMPLER_BINS as f64 * total;
+            while b < SAMPLER_BINS - 1 && below + weights[b] <= level {
+                below += weights[b];
                 b += 1;
             }
-            *slot = b as u8;
+            let frac = if weights[b] > 0.0 { ((level - below) / weights[b]).clamp(0.0, 1.0) } else { 0.5 };
+            *knot = (b as f64 + frac) * BIN_WIDTH_RAD;
         }
-        SectorSampler { wind: self, sector: k, cdf, guide }
+        // The top knot is the end of the last bin with weight (a spike leaves the rest of the sector empty).
+        let last = weights.iter().rposition(|&w| w > 0.0).unwrap_or(SAMPLER_BINS - 1);
+        knots[SAMPLER_BINS] = (last + 1) as f64 * BIN_WIDTH_RAD;
+        SectorSampler { wind: self, sector: k, knots }
     }
 
     /// A direction (bearing toward, radians) drawn from the von Mises law conditioned on sector `k`.
@@ -176,20 +179,14 @@ impl SectorSampler<'_> {
         self.bin_at(rng.random::<f64>())
     }
 
-    /// Bin and offset (radians) of the conditional quantile `u ∈ [0, 1)` (the inverse CDF).
+    /// Bin and offset (radians, less than one bin) of the conditional quantile `u ∈ [0, 1)`.
     #[inline]
     fn bin_at(&self, u: f64) -> (usize, f64) {
-        let target = u * self.cdf[SAMPLER_BINS - 1];
-        // First bin whose cumulative weight exceeds the target (the last bin when rounding put the
-        // target at the top): start from the guide table's bin and step forward, usually 0–2 steps.
-        let mut b = usize::from(self.guide[((u * SAMPLER_BINS as f64) as usize).min(SAMPLER_BINS - 1)]);
-        while b < SAMPLER_BINS - 1 && self.cdf[b] <= target {
-            b += 1;
-        }
-        let below = if b == 0 { 0.0 } else { self.cdf[b - 1] };
-        let weight = self.cdf[b] - below;
-        let frac = if weight > 0.0 { ((target - below) / weight).clamp(0.0, 1.0) } else { 0.5 };
-        (b, frac * BIN_WIDTH_RAD)
+        let x = u * SAMPLER_BINS as f64;
+        let j = (x as usize).min(SAMPLER_BINS - 1);
+        let phi = self.knots[j] + (x - j as f64) * (self.knots[j + 1] - self.knots[j]);
+        let b = ((phi * (1.0 / BIN_WIDTH_RAD)) as usize).min(SAMPLER_BINS - 1);
+        (b, (phi - b as f64 * BIN_WIDTH_RAD).clamp(0.0, BIN_WIDTH_RAD))
     }
 
     /// A wind vector (east, north), m/s, and its bearing (radians, toward).
