@@ -6,7 +6,8 @@
 //!   `planner_host::compile::compile` makes of the default scenario today (the library behind
 //!   `planner-host compile`). If the planner changes, regenerate them with
 //!   `planner-host compile -o firmware-example/tables/default-3d.bin` and
-//!   `planner-host compile --mode 2d -o firmware-example/tables/default-2d.bin`.
+//!   `planner-host compile --mode 2d -o firmware-example/tables/default-2d.bin`, or run this test with
+//!   `UPDATE_TABLES=1`.
 //! - `qemu`: builds the firmware (`--profile firmware --target thumbv7em-none-eabihf`), writes a flight
 //!   file of generated frames and uplinks, runs it in `qemu-system-arm` (under `timeout`) and compares
 //!   every printed line with the host's own decision for the same frame and the table that should be
@@ -40,11 +41,22 @@ mod committed_tables {
         compile(&plan).unwrap().bytes
     }
 
+    /// Fails unless `committed` is `fresh`; with `UPDATE_TABLES=1` in the environment it writes
+    /// `fresh` to the committed file instead (rebuild the firmware afterwards).
     fn assert_same(committed: &[u8], fresh: &[u8], file: &str, mode: &str) {
-        assert!(
-            committed == fresh,
+        if committed == fresh {
+            return;
+        }
+        if std::env::var_os("UPDATE_TABLES").is_some_and(|v| v == "1") {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware-example/tables").join(file);
+            std::fs::write(&path, fresh).unwrap();
+            eprintln!("UPDATE_TABLES=1: wrote {} ({} bytes)", path.display(), fresh.len());
+            return;
+        }
+        panic!(
             "firmware-example/tables/{file} ({} bytes) is not what the planner compiles today ({} bytes): \
-             regenerate it with `planner-host compile --mode {mode} -o firmware-example/tables/{file}`",
+             regenerate it with `planner-host compile --mode {mode} -o firmware-example/tables/{file}` \
+             (or run this test with UPDATE_TABLES=1)",
             committed.len(),
             fresh.len()
         );
