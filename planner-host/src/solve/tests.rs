@@ -70,3 +70,37 @@ fn running_out_of_sweeps_is_reported() {
     assert!(!sol.converged);
     assert!(sol.residual >= 1e-9);
 }
+
+#[test]
+fn modified_policy_iteration_agrees_with_value_iteration() {
+    let mut s = crate::scenario::Scenario::default_scenario();
+    s.solver.samples = 200;
+    let g = crate::grid::Geometry::new(&s, Mode::ThreeD);
+    let wind = crate::wind::WindModel::build(&s, &g).unwrap();
+    let mdp = crate::mdp::Mdp::build(&s, &g, &wind, Objective::Paper, None);
+    // The scenario's own stopping rule: values within ε·γ/(1−γ) of each other.
+    let rule = s.solver.paper.clone();
+    let vi = value_iteration(&mdp, &rule, None);
+    let mpi = modified_policy_iteration(&mdp, &rule, 10, None);
+    assert!(vi.converged && mpi.converged);
+    assert!(mpi.sweeps < vi.sweeps, "{} vs {}", mpi.sweeps, vi.sweeps);
+    let bound = rule.epsilon * rule.gamma / (1.0 - rule.gamma);
+    let worst = vi.value.iter().zip(&mpi.value).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst <= bound, "{worst} > {bound}");
+    // Solved tightly, both give the same policy wherever the best action is not an exact tie.
+    let tight = crate::scenario::Convergence { gamma: rule.gamma, epsilon: 1e-10, max_sweeps: 5000 };
+    let vi = value_iteration(&mdp, &tight, None);
+    let mpi = modified_policy_iteration(&mdp, &tight, 10, None);
+    let mut w = mdp.new_cell_values();
+    mdp.cell_values(&vi.value, &mut w);
+    let mut differ = 0;
+    for st in 0..mdp.states() {
+        if vi.policy[st] != mpi.policy[st] {
+            let (a, b) = (usize::from(vi.policy[st].unwrap()), usize::from(mpi.policy[st].unwrap()));
+            let gap = (mdp.q(st, a, &w, rule.gamma).unwrap() - mdp.q(st, b, &w, rule.gamma).unwrap()).abs();
+            assert!(gap < 1e-8, "state {st}: actions {a} and {b} differ by {gap}");
+            differ += 1;
+        }
+    }
+    assert!(differ * 100 < mdp.states(), "{differ} ties");
+}
