@@ -20,15 +20,16 @@
 //! Everything but `board` is plain `no_std` code that builds and is unit-tested on the host.
 //!
 //! # Table slots
-//! The flash map (`memory.x`) is 96 KiB: 32 KiB for vectors, code and constants, then two 32 KiB
-//! table banks. Bank A is programmed with the default 3D table when the image is flashed (the
-//! table is part of the ELF, placed there by the linker); bank B is erased. At boot bank A is
-//! validated and activated. An uplink is received in 64-byte packets and programmed into the
-//! **inactive** bank, then validated in place ([`slots::Validation`]: size, CRC-32, magic and
-//! version, the runtime's full [`Policy::from_bytes`](policy_runtime::Policy::from_bytes) check,
-//! and the mission check) and only then activated; the bank that was active becomes the inactive
-//! one, the target of the next uplink. A rejected image leaves the active table untouched: it keeps
-//! serving decisions. Static RAM holds no table, only a packet buffer and a line buffer.
+//! The memory map (`memory.x`): 64 KiB of flash for vectors, code and constants, then two 32 KiB
+//! table banks, and 16 KiB of RAM. Bank A is programmed with the default 3D table when the image
+//! is flashed (the table is part of the ELF, placed there by the linker), so code plus bank A is the
+//! 96 KiB image; bank B is the reserved uplink slot, erased at boot. At boot bank A is validated
+//! and activated. An uplink is received in 64-byte packets and programmed into the **inactive**
+//! bank, then validated in place ([`slots::Validation`]: size, CRC-32, magic and version, the
+//! runtime's full [`Policy::from_bytes`](policy_runtime::Policy::from_bytes) check, and the
+//! mission check) and only then activated; the bank that was active becomes the inactive one, the
+//! target of the next uplink. A rejected image leaves the active table untouched: it keeps serving
+//! decisions. RAM holds no table: no statics at all, only the stack (packet and line buffers).
 //!
 //! On QEMU's `mps2-an386` the code memory at address 0 is SSRAM, so "programming" a bank is a plain
 //! store; on a microcontroller with real flash, [`slots::Bank`]'s `erase` and `program` become the

@@ -3,12 +3,12 @@
 //!
 //! # Output (one line per event; the host test parses these exactly)
 //! ```text
-//! boot: slot A active, table crc=0x1a2b3c4d grid 21x21x11, 30063 bytes; slot B erased
-//! frame 0: slot=A cmd action=23 thr=0.000,0.707,0.707,0.000 ballonet=Hold
+//! boot: slot A active, table crc=0x1a2b3c4d grid 21x21x11, 38808 states; slot B erased
+//! frame 0: slot=A cmd action=12 thr=0.707,0.707,0.000,0.000 ballonet=Hold
 //! frame 1: slot=A error OutsideGrid
-//! uplink 1: 3279 bytes -> slot B: accepted, table crc=0x5e6f7a8b grid 21x21x1; active slot B
-//! uplink 2: 3279 bytes (one byte flipped in transit) -> slot A: rejected at crc (stored 0x…, computed 0x…); active slot B crc=0x5e6f7a8b keeps serving
-//! end: 20 frames (16 commands, 4 errors), 3 uplinks (1 accepted, 2 rejected)
+//! uplink 1: 2027 bytes -> slot B: accepted, table crc=0x5e6f7a8b grid 21x21x1; active slot B
+//! uplink 2: 2027 bytes (one byte flipped in transit) -> slot A: rejected at crc: stored 0x5e6f7a8b, computed 0x0badc0de; active slot B crc=0x5e6f7a8b keeps serving
+//! end: 13 frames (10 commands, 3 errors), 3 uplinks (1 accepted, 2 rejected)
 //! ```
 //! - `frame N` counts frames from 0; `slot` is the slot whose table decided.
 //! - `cmd`: the [`Command`]'s MDP action index (255 = station keeping), the four throttles
