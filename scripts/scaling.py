@@ -34,8 +34,8 @@ def scenario(n, nz, monte_carlo):
 
 def main():
     monte_carlo = "--monte-carlo" in sys.argv
-    print("| cells | layers | states | transitions (s) | solve (s) | Bellman sweeps | evaluation sweeps | s per Bellman sweep | peak RSS (MiB) |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| cells | layers | states | transitions (s) | solve (s) | Bellman sweeps | s per Bellman sweep | evaluation sweeps | s per evaluation sweep | total (s) | peak RSS (MiB) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for n, nz in SIZES:
         with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
             f.write(scenario(n, nz, monte_carlo))
@@ -48,10 +48,8 @@ def main():
         rss_mib = int(out.stderr.strip().splitlines()[-1]) / 1024
         sweeps, evals = v["sweeps"], v.get("evaluation_sweeps", 0)
         t, s = v["seconds"]["transitions"], v["seconds"]["solve"]
-        per = s / (sweeps + evals / 10) if sweeps else float("nan")
-        print(f"| {n}×{n} | {nz} | {v['states']:,} | {t:.2f} | {s:.2f} | {sweeps} | {evals} | {per:.3f}* | {rss_mib:.0f} |")
-    print()
-    print("\\* solve time ÷ (Bellman sweeps + evaluation sweeps/10): an evaluation sweep is roughly a tenth of a Bellman sweep.")
+        total = sum(v["seconds"].values())
+        print(f"| {n}×{n} | {nz} | {v['states']:,} | {t:.2f} | {s:.2f} | {sweeps} | {v['seconds_per_sweep']:.3f} | {evals} | {v['seconds_per_evaluation_sweep']:.3f} | {total:.2f} | {rss_mib:.0f} |")
 
 
 if __name__ == "__main__":

@@ -61,6 +61,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "actions": planner_host::mdp::actions::ACTIONS,
             "sweeps": sol.sweeps,
             "evaluation_sweeps": sol.evaluation_sweeps,
+            "seconds_per_sweep": sol.bellman_seconds / f64::from(sol.sweeps.max(1)),
+            "seconds_per_evaluation_sweep": sol.evaluation_seconds / f64::from(sol.evaluation_sweeps.max(1)),
             "residual": sol.residual,
             "epsilon": rule.epsilon,
             "max_sweeps": rule.max_sweeps,

@@ -67,23 +67,17 @@ impl Draws {
         Draws { east, north, mean_mps: sum / n as f64, sector: k as u8 }
     }
 
-    /// Deterministic quadrature of the same law (quasi-Monte Carlo): `points` nodes of a rank-1
-    /// Fibonacci-type lattice on the unit square, `(u_i, v_i) = ((i + ½)/M, frac(i·g/M + ½/M))` with
-    /// `g = round(M/φ)`, mapped through the conditional direction quantile (the same inverse CDF the Monte
-    /// Carlo draws use) and the truncated-Normal speed quantile; equal weights. A lattice covers the
-    /// square far more evenly than M random draws, and than a product grid, which matters for the
-    /// step-shaped functions (which neighbour?) being integrated.
-    pub fn quadrature(wind: &CellWind, k: usize, points: usize) -> Draws {
+    /// Deterministic quadrature of the same law (quasi-Monte Carlo) on the nodes of `lattice`: each
+    /// node's direction quantile goes through the sector's inverse CDF (the same one the Monte Carlo
+    /// draws use), its speed quantile through the truncated Normal; equal weights.
+    pub fn quadrature(wind: &CellWind, k: usize, lattice: &Lattice) -> Draws {
         let sampler = wind.sampler(k);
-        let m = points.max(1);
-        let g = ((m as f64) / ((1.0 + 5f64.sqrt()) / 2.0)).round() as usize;
+        let m = lattice.direction_u.len();
         let (mut east, mut north) = (Vec::with_capacity(m), Vec::with_capacity(m));
         let mut sum = Vector2::zeros();
-        for i in 0..m {
-            let u = (i as f64 + 0.5) / m as f64;
-            let v = (((i * g) % m) as f64 + 0.5) / m as f64;
+        for (&u, &factor) in lattice.direction_u.iter().zip(&lattice.speed_factor) {
             let (unit, _) = sampler.quantile(u);
-            let w = unit * wind.speed_quantile(v);
+            let w = unit * (wind.speed_mps * factor);
             sum += w;
             east.push(w.x as f32);
             north.push(w.y as f32);
@@ -130,6 +124,41 @@ impl Draws {
     }
 }
 
+/// The quadrature nodes, shared by every state: a rank-1 Fibonacci-type lattice on the unit square,
+/// `(u_i, v_i) = ((i + ½)/M, frac(i·g/M + ½/M))` with `g = round(M/φ)`. A lattice covers the square far
+/// more evenly than M random draws, and than a product grid, which matters for the step-shaped functions
+/// (which neighbour?) being integrated. `u` is a direction quantile within the observed sector; `v` a
+/// speed quantile, stored as the factor `speed/mean`: for Normal(mean, (ρ·mean)²) truncated at 0 it is
+/// `1 + ρ·Φ⁻¹(Φ(−1/ρ) + v·(1 − Φ(−1/ρ)))`, the same for every cell since ρ is.
+pub struct Lattice {
+    /// Direction quantiles.
+    pub direction_u: Vec<f64>,
+    /// Speed ÷ mean speed at the speed quantiles.
+    pub speed_factor: Vec<f64>,
+}
+
+impl Lattice {
+    /// `points` nodes for relative speed spread `rho`.
+    pub fn new(points: usize, rho: f64) -> Lattice {
+        use crate::wind::uncertain::{normal_cdf, normal_quantile};
+        let m = points.max(1);
+        let g = ((m as f64) / ((1.0 + 5f64.sqrt()) / 2.0)).round() as usize;
+        let below = if rho > 0.0 { normal_cdf(-1.0 / rho) } else { 0.0 };
+        let direction_u = (0..m).map(|i| (i as f64 + 0.5) / m as f64).collect();
+        let speed_factor = (0..m)
+            .map(|i| {
+                let v = (((i * g) % m) as f64 + 0.5) / m as f64;
+                if rho > 0.0 {
+                    (1.0 + rho * normal_quantile(below + v * (1.0 - below))).max(0.0)
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        Lattice { direction_u, speed_factor }
+    }
+}
+
 /// Builds the whole MDP.
 pub fn build(
     scenario: &Scenario,
@@ -144,6 +173,7 @@ pub fn build(
         .map(|c| std::array::from_fn(|d| geometry.neighbour(c, d).map_or(OFF_GRID, |n| n as u32)))
         .collect();
     let goal_column: Vec<bool> = (0..columns).map(|c| geometry.is_goal(c)).collect();
+    let lattice = Lattice::new(scenario.solver.quadrature_points as usize, scenario.wind.rho);
     let states = geometry.states();
     let mut prob = vec![[0.0f32; 8]; states * HORIZONTAL];
     let mut hop_h = vec![0.0f32; states * HORIZONTAL];
@@ -163,7 +193,7 @@ pub fn build(
                     next_layer: &mut next_layer[k * ACTIONS..(k + 1) * ACTIONS],
                     reward: &mut reward[k * ACTIONS..(k + 1) * ACTIONS],
                 };
-                state_row(scenario, geometry, wind, objective, &neighbour, &goal_column, cell, k, row);
+                state_row(scenario, geometry, wind, objective, &neighbour, &goal_column, &lattice, cell, k, row);
             }
             if let Some(bar) = progress {
                 bar.inc(1);
@@ -190,6 +220,7 @@ fn state_row(
     objective: Objective,
     neighbour: &[[u32; 8]],
     goal_column: &[bool],
+    lattice: &Lattice,
     cell: usize,
     k: usize,
     row: Row<'_>,
@@ -204,7 +235,7 @@ fn state_row(
         TransitionMethod::MonteCarlo => {
             Draws::new(here, k, scenario.solver.samples as usize, &mut stream(scenario.solver.seed, cell, k))
         }
-        TransitionMethod::Quadrature => Draws::quadrature(here, k, scenario.solver.quadrature_points as usize),
+        TransitionMethod::Quadrature => Draws::quadrature(here, k, lattice),
     };
 
     let (gx, gy) = (f64::from(geometry.goal.0), f64::from(geometry.goal.1));

@@ -37,6 +37,10 @@ pub struct Solution {
     pub gamma: f64,
     /// Policy-evaluation sweeps done between Bellman sweeps (0 for plain value iteration).
     pub evaluation_sweeps: u32,
+    /// Wall time of the Bellman sweeps, seconds (for reports; not part of the answer).
+    pub bellman_seconds: f64,
+    /// Wall time of the policy-evaluation sweeps, seconds.
+    pub evaluation_seconds: f64,
 }
 
 /// Synchronous value iteration; `progress` (if any) advances once per sweep.
@@ -60,11 +64,14 @@ pub fn modified_policy_iteration(
     let mut sweeps = 0;
     let mut evaluations = 0;
     let mut residual = f64::INFINITY;
+    let (mut bellman_seconds, mut evaluation_seconds) = (0.0, 0.0);
     while sweeps < rule.max_sweeps {
+        let started = std::time::Instant::now();
         mdp.cell_values(&value, &mut w);
         residual = sweep(mdp, &w, rule.gamma, &value, &mut next, &mut policy);
         std::mem::swap(&mut value, &mut next);
         sweeps += 1;
+        bellman_seconds += started.elapsed().as_secs_f64();
         if let Some(bar) = progress {
             bar.set_message(format!("residual {residual:.3e}"));
             bar.inc(1);
@@ -72,12 +79,14 @@ pub fn modified_policy_iteration(
         if residual < rule.epsilon {
             break;
         }
+        let started = std::time::Instant::now();
         for _ in 0..evaluation {
             mdp.cell_values(&value, &mut w);
             evaluate(mdp, &w, rule.gamma, &policy, &mut next);
             std::mem::swap(&mut value, &mut next);
             evaluations += 1;
         }
+        evaluation_seconds += started.elapsed().as_secs_f64();
     }
     Solution {
         value,
@@ -87,6 +96,8 @@ pub fn modified_policy_iteration(
         converged: residual < rule.epsilon,
         gamma: rule.gamma,
         evaluation_sweeps: evaluations,
+        bellman_seconds,
+        evaluation_seconds,
     }
 }
 

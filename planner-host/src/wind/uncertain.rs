@@ -140,17 +140,6 @@ impl CellWind {
         }
     }
 
-    /// The speed quantile `u ∈ (0, 1)` of Normal(mean, (ρ·mean)²) truncated at 0, m/s.
-    pub fn speed_quantile(&self, u: f64) -> f64 {
-        let sigma = self.rho * self.speed_mps;
-        if sigma == 0.0 {
-            return self.speed_mps;
-        }
-        // Truncation: map u onto the part of the Normal above 0.
-        let below = normal_cdf(-self.speed_mps / sigma);
-        (self.speed_mps + sigma * normal_quantile(below + u * (1.0 - below))).max(0.0)
-    }
-
     /// A sector drawn from `P(k | cell)`.
     pub fn sample_sector<R: Rng>(&self, rng: &mut R) -> usize {
         let u: f64 = rng.random();
