@@ -284,6 +284,48 @@ pub struct Trace {
     pub alts_m: Vec<f64>,
 }
 
+/// The 2D chart all line figures draw on.
+type LineChart<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// Axes with labels in units: `x_decimals` and `y_decimals` digits on the tick labels.
+fn axes(chart: &mut LineChart<'_, '_>, x_desc: &str, y_desc: &str, x_decimals: usize, y_decimals: usize) -> DrawResult {
+    chart
+        .configure_mesh()
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .x_label_formatter(&|v| format!("{v:.x_decimals$}"))
+        .y_label_formatter(&|v| format!("{v:.y_decimals$}"))
+        .x_labels(11)
+        .y_labels(11)
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .draw()?;
+    Ok(())
+}
+
+/// One line with dots per named series, each in its own palette colour, and the legend box.
+fn named_lines<'a, 'b: 'a, 's>(
+    chart: &mut LineChart<'a, 'b>,
+    series: impl Iterator<Item = (&'s str, Vec<(f64, f64)>)>,
+    dot_px: i32,
+    legend_at: SeriesLabelPosition,
+) -> DrawResult {
+    for (i, (name, points)) in series.enumerate() {
+        let colour = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(points.iter().copied(), colour.stroke_width(2)))?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+        chart.draw_series(points.into_iter().map(|p| Circle::new(p, dot_px, colour.filled())))?;
+    }
+    chart.configure_series_labels().position(legend_at).background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
+    Ok(())
+}
+
 /// The planform of the paths (Fig. 15, left) on a grid of `nx × ny` cells of `cell_km` with the goal.
 pub fn planform(
     path: &Path,
@@ -301,17 +343,7 @@ pub fn planform(
             .x_label_area_size(45)
             .y_label_area_size(60)
             .build_cartesian_2d(-hx..hx, -hy..hy)?;
-        chart
-            .configure_mesh()
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .x_labels(11)
-            .y_labels(11)
-            .x_desc("east of the grid centre (km)")
-            .y_desc("north of the grid centre (km)")
-            .draw()?;
+        axes(&mut chart, "east of the grid centre (km)", "north of the grid centre (km)", 0, 0)?;
         let c = |i: u16, n: u16| (f64::from(i) + 0.5 - f64::from(n) / 2.0) * cell_km;
         let (gx, gy) = (c(goal[0], nx), c(goal[1], ny));
         let half = cell_km / 2.0;
@@ -322,21 +354,8 @@ pub fn planform(
             )))?
             .label("goal cell")
             .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], BLACK.stroke_width(2)));
-        for (i, t) in traces.iter().enumerate() {
-            let colour = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(LineSeries::new(t.points_km.iter().copied(), colour.stroke_width(2)))?
-                .label(t.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
-            chart.draw_series(t.points_km.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-        Ok(())
+        let series = traces.iter().map(|t| (t.name.as_str(), t.points_km.clone()));
+        named_lines(&mut chart, series, 3, SeriesLabelPosition::UpperRight)
     })
 }
 
@@ -351,32 +370,11 @@ pub fn altitude(path: &Path, title: &str, band_m: (f64, f64), traces: &[Trace]) 
             .x_label_area_size(45)
             .y_label_area_size(70)
             .build_cartesian_2d(0.0..t_max * 1.02, (band_m.0 - pad)..(band_m.1 + pad))?;
-        chart
-            .configure_mesh()
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .x_label_formatter(&|v| format!("{v:.1}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .x_desc("time since launch (h)")
-            .y_desc("altitude (m above sea level)")
-            .draw()?;
-        for (i, t) in traces.iter().enumerate() {
-            let colour = Palette99::pick(i).to_rgba();
-            // Each hop flies from one node to the next; the altitude changes over the hop.
-            let points: Vec<(f64, f64)> = t.times_h.iter().copied().zip(t.alts_m.iter().copied()).collect();
-            chart
-                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
-                .label(t.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
-            chart.draw_series(points.into_iter().map(|p| Circle::new(p, 3, colour.filled())))?;
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-        Ok(())
+        axes(&mut chart, "time since launch (h)", "altitude (m above sea level)", 1, 0)?;
+        // Each hop flies from one node to the next; the altitude changes over the hop.
+        let series =
+            traces.iter().map(|t| (t.name.as_str(), t.times_h.iter().copied().zip(t.alts_m.iter().copied()).collect()));
+        named_lines(&mut chart, series, 3, SeriesLabelPosition::UpperRight)
     })
 }
 
@@ -399,29 +397,8 @@ pub fn reach_curves(path: &Path, title: &str, curves: &[Curve]) -> Result<PathBu
             .x_label_area_size(45)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..u_max * 1.05, 0.0..105.0)?;
-        chart
-            .configure_mesh()
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .x_label_formatter(&|v| format!("{v:.1}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .x_desc("u_max, thrust airspeed (m/s)")
-            .y_desc("reachable cells (%)")
-            .draw()?;
-        for (i, c) in curves.iter().enumerate() {
-            let colour = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(LineSeries::new(c.points.iter().copied(), colour.stroke_width(2)))?
-                .label(c.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
-            chart.draw_series(c.points.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-        Ok(())
+        axes(&mut chart, "u_max, thrust airspeed (m/s)", "reachable cells (%)", 1, 0)?;
+        let series = curves.iter().map(|c| (c.name.as_str(), c.points.clone()));
+        named_lines(&mut chart, series, 4, SeriesLabelPosition::LowerRight)
     })
 }
