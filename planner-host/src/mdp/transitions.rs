@@ -1,7 +1,7 @@
 //! Monte Carlo transitions and rewards (paper §4.3.3–4.3.4, Eq. 14–17 and 20–22).
 //!
 //! For every cell and observed sector `k`, N winds are drawn with the direction conditioned on `k` and
-//! the speed from the truncated Normal ([`CellWind::sample_in`]). The **same** N winds serve all nine
+//! the speed from the truncated Normal ([`CellWind::sampler`]). The **same** N winds serve all nine
 //! horizontal actions (common random numbers: the actions are compared on the same draws, so their
 //! differences are not sampling noise). For action `h` each ground velocity `v_n = w_n + u_h` goes to the
 //! neighbour in its sector (`policy_runtime::sector_of`, the flight code's own rule); a sample with zero
@@ -11,6 +11,10 @@
 //!
 //! Reproducibility: the draws of `(cell, k)` come from the ChaCha8 stream number `cell·8 + k` of
 //! `solver.seed`, so the result is bit-identical whatever the number of rayon threads.
+//!
+//! `solver.transitions = "quadrature"` replaces the N random draws by the deterministic nodes of a
+//! [`Lattice`] (same conditional law, same counting); everything downstream is unchanged. The README
+//! gives its largest difference from N = 1000 Monte Carlo on the default scenario.
 
 use super::actions::{self, ACTIONS, HORIZONTAL, LEVEL, VERTICAL};
 use super::reward::{self, Outcome};
