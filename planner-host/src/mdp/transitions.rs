@@ -62,8 +62,14 @@ impl Draws {
         let mut north = Vec::with_capacity(n);
         let mut sum = Vector2::zeros();
         let sampler = wind.sampler(k);
-        for _ in 0..n {
-            let (w, _) = sampler.sample(rng);
+        // The direction uniforms come first, in one block from the stream (ChaCha fills a block far
+        // faster than it answers one call at a time); the speeds follow, one Normal draw each.
+        let mut bits = vec![0u64; n];
+        rand::Rng::fill(rng, &mut bits[..]);
+        for &b in &bits {
+            let u = (b >> 11) as f64 * (1.0 / (1u64 << 53) as f64); // 53 random bits in [0, 1)
+            let (unit, _) = sampler.quantile(u);
+            let w = unit * wind.sample_speed(rng);
             sum += w;
             east.push(w.x as f32);
             north.push(w.y as f32);
