@@ -4,16 +4,24 @@ use crate::grid::Geometry;
 use crate::scenario::{Mode, Objective, Scenario, DEFAULT_TOML};
 use crate::wind::{Soundings, WindModel};
 
-/// A `n × n` scenario (goal `goal`, 2D-style single layer unless `nz > 1`) with κ, ρ given; the soundings
-/// are replaced by `uniform_wind` (speed m/s, direction FROM) at every height.
-pub fn tiny(n: u16, nz: u16, goal: [u16; 2], kappa: f64, rho: f64, umax: f64) -> Scenario {
+/// The default scenario (real soundings) cut down to `n × n` cells and `nz` layers, with goal `goal` and
+/// one start point at `start`.
+pub fn small(n: u16, nz: u16, goal: [u16; 2], start: [u16; 2]) -> Scenario {
     let mut s = Scenario::from_toml(DEFAULT_TOML, "default").unwrap();
     s.grid.nx = n;
     s.grid.ny = n;
     s.grid.nz = nz;
     s.grid.goal = goal;
     s.starts.truncate(1);
-    s.starts[0].cell = [0, goal[1]];
+    s.starts[0].cell = start;
+    s.validate().unwrap();
+    s
+}
+
+/// A `n × n` scenario (goal `goal`, 2D-style single layer unless `nz > 1`) with κ, ρ given; the soundings
+/// are replaced by `uniform_wind` (speed m/s, direction FROM) at every height.
+pub fn tiny(n: u16, nz: u16, goal: [u16; 2], kappa: f64, rho: f64, umax: f64) -> Scenario {
+    let mut s = small(n, nz, goal, [0, goal[1]]);
     s.wind.kappa = kappa;
     s.wind.rho = rho;
     s.platform.umax_mps = umax;

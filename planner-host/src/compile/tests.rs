@@ -7,13 +7,7 @@ use crate::scenario::{Mode, Objective, Scenario};
 use policy_runtime::{unpack_entry, Ballonet, Observation, Position};
 
 fn small_scenario() -> Scenario {
-    let mut s = Scenario::default_scenario();
-    s.grid.nx = 7;
-    s.grid.ny = 7;
-    s.grid.nz = 3;
-    s.grid.goal = [3, 3];
-    s.starts.truncate(1);
-    s.starts[0].cell = [1, 5];
+    let mut s = crate::test_support::small(7, 3, [3, 3], [1, 5]);
     s.solver.samples = 40;
     s.validate().unwrap();
     s

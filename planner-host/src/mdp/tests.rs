@@ -165,13 +165,7 @@ fn paper_rewards_follow_eq16_and_the_vertical_ranking() {
 #[test]
 fn quadrature_transitions_agree_with_monte_carlo() {
     // A 5 × 5 × 3 grid over the real soundings; Monte Carlo with many draws as the reference.
-    let mut s = Scenario::default_scenario();
-    s.grid.nx = 5;
-    s.grid.ny = 5;
-    s.grid.nz = 3;
-    s.grid.goal = [2, 2];
-    s.starts.truncate(1);
-    s.starts[0].cell = [0, 0];
+    let mut s = test_support::small(5, 3, [2, 2], [0, 0]);
     s.solver.samples = 20_000;
     let mc = build(&s, Mode::ThreeD, Objective::Paper);
     s.solver.transitions = crate::scenario::TransitionMethod::Quadrature;
