@@ -199,3 +199,36 @@ fn normal_quantile_and_cdf_match_tables() {
         assert!((normal_cdf(z) - p).abs() < 2e-7, "Φ({z})");
     }
 }
+
+/// The key-histogram count (portable and, where the CPU has it, AVX2) equals the plain per-draw count
+/// with the flight code's `sector_of`, on random winds and on the boundary cases: exact zeros, exact
+/// diagonals and ground speed exactly zero.
+#[test]
+fn movement_counts_equal_the_per_draw_sector_rule() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for trial in 0..200 {
+        let n = [1, 3, 255, 256, 257, 1000][trial % 6];
+        let special = [0.0f32, 1.0, -1.0, 2.0, -2.0, 0.5];
+        let pick = |rng: &mut rand_chacha::ChaCha8Rng| {
+            if rng.random_bool(0.3) {
+                special[rng.random_range(0..special.len())]
+            } else {
+                rng.random_range(-5.0f32..5.0)
+            }
+        };
+        let east: Vec<f32> = (0..n).map(|_| pick(&mut rng)).collect();
+        let north: Vec<f32> = (0..n).map(|_| pick(&mut rng)).collect();
+        let sector = rng.random_range(0..8u8);
+        let draws = transitions::Draws { east, north, mean_mps: nalgebra::Vector2::zeros(), sector };
+        let thrust = nalgebra::Vector2::new(f64::from(pick(&mut rng)), f64::from(pick(&mut rng)));
+        let mut expected = [0u32; 8];
+        for (&e, &nn) in draws.east.iter().zip(&draws.north) {
+            let d = policy_runtime::sector_of(e + thrust.x as f32, nn + thrust.y as f32).unwrap_or(sector);
+            expected[usize::from(d)] += 1;
+        }
+        let expected = expected.map(|c| f64::from(c) / n as f64);
+        assert_eq!(draws.movement(thrust), expected, "trial {trial}");
+        assert_eq!(draws.count_movement(thrust), expected, "trial {trial} (portable)");
+    }
+}

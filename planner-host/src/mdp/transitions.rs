@@ -58,23 +58,23 @@ pub struct Draws {
 impl Draws {
     /// `n` draws of the wind of `wind` conditioned on sector `k`.
     pub fn new(wind: &CellWind, k: usize, n: usize, rng: &mut ChaCha8Rng) -> Draws {
-        let mut east = Vec::with_capacity(n);
-        let mut north = Vec::with_capacity(n);
-        let mut sum = Vector2::zeros();
         let sampler = wind.sampler(k);
-        // The direction uniforms come first, in one block from the stream (ChaCha fills a block far
-        // faster than it answers one call at a time); the speeds follow, one Normal draw each.
+        // The stream gives the N direction uniforms first, in one block (ChaCha fills a block far faster
+        // than it answers one call at a time), then the N speeds, one Normal draw each. The directions
+        // are turned into vectors in a second loop that touches no random state.
         let mut bits = vec![0u64; n];
         rand::Rng::fill(rng, &mut bits[..]);
-        for &b in &bits {
+        let speeds: Vec<f64> = (0..n).map(|_| wind.sample_speed(rng)).collect();
+        let (mut east, mut north) = (vec![0.0f32; n], vec![0.0f32; n]);
+        let (mut sum_east, mut sum_north) = (0.0f64, 0.0f64); // scalars: the sum stays in registers
+        for (((&b, &speed), e), nn) in bits.iter().zip(&speeds).zip(&mut east).zip(&mut north) {
             let u = (b >> 11) as f64 * (1.0 / (1u64 << 53) as f64); // 53 random bits in [0, 1)
-            let (unit, _) = sampler.quantile(u);
-            let w = unit * wind.sample_speed(rng);
-            sum += w;
-            east.push(w.x as f32);
-            north.push(w.y as f32);
+            let w = sampler.unit_at(u) * speed;
+            sum_east += w.x;
+            sum_north += w.y;
+            (*e, *nn) = (w.x as f32, w.y as f32);
         }
-        Draws { east, north, mean_mps: sum / n as f64, sector: k as u8 }
+        Draws { east, north, mean_mps: Vector2::new(sum_east, sum_north) / n as f64, sector: k as u8 }
     }
 
     /// Deterministic quadrature of the same law (quasi-Monte Carlo) on the nodes of `lattice`: each
@@ -86,8 +86,7 @@ impl Draws {
         let (mut east, mut north) = (Vec::with_capacity(m), Vec::with_capacity(m));
         let mut sum = Vector2::zeros();
         for (&u, &factor) in lattice.direction_u.iter().zip(&lattice.speed_factor) {
-            let (unit, _) = sampler.quantile(u);
-            let w = unit * (wind.speed_mps * factor);
+            let w = sampler.unit_at(u) * (wind.speed_mps * factor);
             sum += w;
             east.push(w.x as f32);
             north.push(w.y as f32);
@@ -101,7 +100,27 @@ impl Draws {
     /// The flight code's rule is applied as its two halves: `sector_key` for a block of draws (a
     /// branch-free loop the compiler vectorises), then a count of keys, then `sector_of_key` once per
     /// key. Four interleaved key histograms keep successive increments of the same key independent.
+    ///
+    /// On x86-64 CPUs with AVX2 the same code is compiled a second time for AVX2 (twice the lanes) and
+    /// chosen at run time; IEEE arithmetic without fused multiply-adds gives the same keys either way.
     pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: `movement_avx2` only needs AVX2, which the CPU was just seen to have.
+            return unsafe { self.movement_avx2(thrust) };
+        }
+        self.count_movement(thrust)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn movement_avx2(&self, thrust: Vector2<f64>) -> [f64; 8] {
+        self.count_movement(thrust)
+    }
+
+    /// The body of [`Self::movement`], inlined into each instruction-set variant.
+    #[inline(always)]
+    pub(crate) fn count_movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
         const BLOCK: usize = 256;
         let (ue, un) = (thrust.x as f32, thrust.y as f32);
         let mut counts = [[0u32; 64]; 4];

@@ -55,6 +55,8 @@ pub struct SectorSampler<'a> {
     /// start (radians, 0 … π/4); draws interpolate linearly between these knots, so a draw costs no
     /// search and no division.
     knots: [f64; SAMPLER_BINS + 1],
+    /// `(sin, cos)` of the lower edge of each of the sector's bins (shared, built once).
+    edges: &'static [(f64, f64); SAMPLER_BINS],
 }
 
 impl CellWind {
@@ -114,7 +116,7 @@ impl CellWind {
         // The top knot is the end of the last bin with weight (a spike leaves the rest of the sector empty).
         let last = weights.iter().rposition(|&w| w > 0.0).unwrap_or(SAMPLER_BINS - 1);
         knots[SAMPLER_BINS] = (last + 1) as f64 * BIN_WIDTH_RAD;
-        SectorSampler { wind: self, sector: k, knots }
+        SectorSampler { wind: self, sector: k, knots, edges: &bin_tables().edges[k] }
     }
 
     /// A direction (bearing toward, radians) drawn from the von Mises law conditioned on sector `k`.
@@ -196,13 +198,26 @@ impl SectorSampler<'_> {
         self.unit(b, delta)
     }
 
+    /// The unit vector (east, north) of the conditional direction quantile `u ∈ [0, 1)`: [`Self::quantile`]
+    /// without the bearing, for the transition build's inner loop.
+    #[inline]
+    pub fn unit_at(&self, u: f64) -> Vector2<f64> {
+        let (b, delta) = self.bin_at(u);
+        self.rotate(b, delta)
+    }
+
     #[inline]
     fn unit(&self, b: usize, delta: f64) -> (Vector2<f64>, f64) {
-        let (sin_a, cos_a) = bin_tables().edges[self.sector][b];
+        (self.rotate(b, delta), wrap(sector_start_rad(self.sector) + b as f64 * BIN_WIDTH_RAD + delta))
+    }
+
+    /// The unit vector of bin `b`'s lower edge rotated clockwise by `delta` radians.
+    #[inline]
+    fn rotate(&self, b: usize, delta: f64) -> Vector2<f64> {
+        let (sin_a, cos_a) = self.edges[b];
         let d2 = delta * delta;
         let (sin_d, cos_d) = (delta * (1.0 - d2 * (1.0 / 6.0)), 1.0 - d2 * 0.5 + d2 * d2 * (1.0 / 24.0));
-        let (east, north) = (sin_a * cos_d + cos_a * sin_d, cos_a * cos_d - sin_a * sin_d);
-        (Vector2::new(east, north), wrap(sector_start_rad(self.sector) + b as f64 * BIN_WIDTH_RAD + delta))
+        Vector2::new(sin_a * cos_d + cos_a * sin_d, cos_a * cos_d - sin_a * sin_d)
     }
 }
 
