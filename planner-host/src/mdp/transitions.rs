@@ -68,8 +68,7 @@ impl Draws {
         let (mut east, mut north) = (vec![0.0f32; n], vec![0.0f32; n]);
         let (mut sum_east, mut sum_north) = (0.0f64, 0.0f64); // scalars: the sum stays in registers
         for (((&b, &speed), e), nn) in bits.iter().zip(&speeds).zip(&mut east).zip(&mut north) {
-            let u = (b >> 11) as f64 * (1.0 / (1u64 << 53) as f64); // 53 random bits in [0, 1)
-            let w = sampler.unit_at(u) * speed;
+            let w = sampler.unit_at_bits(b >> 11) * speed; // the direction quantile u = 53 random bits / 2⁵³
             sum_east += w.x;
             sum_north += w.y;
             (*e, *nn) = (w.x as f32, w.y as f32);

@@ -168,3 +168,25 @@ fn speed_is_normal_with_relative_spread_and_never_negative() {
     let calm = CellWind::new(Vector2::new(0.0, 4.0), 8.2, 0.0);
     assert_eq!(calm.sample_speed(&mut rng), 4.0);
 }
+
+/// The bit-reading direction draw of the transition build is the same value as the quantile of
+/// `u = bits·2⁻⁵³`, exactly, for random bits and for the ends of every knot interval.
+#[test]
+fn unit_at_bits_equals_the_quantile_of_the_same_uniform() {
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for (kappa, mean) in
+        [(0.0, Vector2::new(0.0, 0.0)), (2.0, Vector2::new(3.0, -1.0)), (40.0, Vector2::new(-8.0, 2.0))]
+    {
+        let wind = CellWind::new(mean, kappa, 0.1);
+        for k in 0..8 {
+            let sampler = wind.sampler(k);
+            let knot_edges = (0..128u64).flat_map(|j| [j << 46, (j << 46) | ((1 << 46) - 1)]);
+            let random = (0..2000).map(|_| rng.random::<u64>() >> 11);
+            for bits in knot_edges.chain(random) {
+                let u = bits as f64 * (1.0 / (1u64 << 53) as f64);
+                assert_eq!(sampler.unit_at_bits(bits), sampler.quantile(u).0, "κ {kappa}, sector {k}, bits {bits:#x}");
+            }
+        }
+    }
+}

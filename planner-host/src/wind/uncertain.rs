@@ -20,8 +20,10 @@ use std::f64::consts::{FRAC_PI_4, FRAC_PI_8, TAU};
 
 /// Simpson panels per sector for the sector masses.
 pub const SIMPSON_PANELS: usize = 64;
-/// Inverse-CDF bins per sector for conditional sampling.
+/// Inverse-CDF bins per sector for conditional sampling (a power of two: draws read the knot index
+/// off the random bits, [`SectorSampler::unit_at_bits`]).
 pub const SAMPLER_BINS: usize = 128;
+const _: () = assert!(SAMPLER_BINS.is_power_of_two());
 
 /// First bearing (radians) of sector `k`: `k·45° − 22.5°`.
 pub fn sector_start_rad(k: usize) -> f64 {
@@ -175,8 +177,15 @@ impl SectorSampler<'_> {
     fn bin_at(&self, u: f64) -> (usize, f64) {
         let x = u * SAMPLER_BINS as f64;
         let j = (x as usize).min(SAMPLER_BINS - 1);
-        let phi = self.knots[j] + (x - j as f64) * (self.knots[j + 1] - self.knots[j]);
-        let b = ((phi * (1.0 / BIN_WIDTH_RAD)) as usize).min(SAMPLER_BINS - 1);
+        self.bin_between(j, x - j as f64)
+    }
+
+    /// Bin and offset of the point at fraction `frac ∈ [0, 1)` between knots `j` and `j + 1`.
+    #[inline]
+    fn bin_between(&self, j: usize, frac: f64) -> (usize, f64) {
+        let phi = self.knots[j] + frac * (self.knots[j + 1] - self.knots[j]);
+        // φ ∈ [0, π/4], so a 32-bit conversion (cheaper than a 64-bit one) floors it exactly.
+        let b = ((phi * (1.0 / BIN_WIDTH_RAD)) as u32).min(SAMPLER_BINS as u32 - 1) as usize;
         (b, (phi - b as f64 * BIN_WIDTH_RAD).clamp(0.0, BIN_WIDTH_RAD))
     }
 
@@ -203,6 +212,18 @@ impl SectorSampler<'_> {
     #[inline]
     pub fn unit_at(&self, u: f64) -> Vector2<f64> {
         let (b, delta) = self.bin_at(u);
+        self.rotate(b, delta)
+    }
+
+    /// [`Self::unit_at`] of `u = bits53·2⁻⁵³` for 53 random bits (`bits53 < 2⁵³`), the same value: the
+    /// knot index `⌊u·2⁷⌋` is the top 7 bits and the fraction the other 46, read off without a
+    /// float-to-integer conversion.
+    #[inline]
+    pub fn unit_at_bits(&self, bits53: u64) -> Vector2<f64> {
+        const FRACTION_BITS: u32 = 53 - SAMPLER_BINS.trailing_zeros();
+        let j = ((bits53 >> FRACTION_BITS) as usize).min(SAMPLER_BINS - 1);
+        let frac = (bits53 & ((1 << FRACTION_BITS) - 1)) as f64 * (1.0 / (1u64 << FRACTION_BITS) as f64);
+        let (b, delta) = self.bin_between(j, frac);
         self.rotate(b, delta)
     }
 
