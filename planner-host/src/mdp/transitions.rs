@@ -98,7 +98,8 @@ impl Draws {
     ///
     /// The flight code's rule is applied as its two halves: `sector_key` for a block of draws (a
     /// branch-free loop the compiler vectorises), then a count of keys, then `sector_of_key` once per
-    /// key. Four interleaved key histograms keep successive increments of the same key independent.
+    /// key. The count finds the few distinct keys of a block first and counts each with a vectorised
+    /// compare (faster than a histogram, whose increments of the same key wait on each other).
     ///
     /// On x86-64 CPUs with AVX2 the same code is compiled a second time for AVX2 (twice the lanes) and
     /// chosen at run time; IEEE arithmetic without fused multiply-adds gives the same keys either way.
@@ -122,26 +123,24 @@ impl Draws {
     pub(crate) fn count_movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
         const BLOCK: usize = 256;
         let (ue, un) = (thrust.x as f32, thrust.y as f32);
-        let mut counts = [[0u32; 64]; 4];
+        let mut counts = [0u32; 64];
         let mut keys = [0u8; BLOCK];
         for (east, north) in self.east.chunks(BLOCK).zip(self.north.chunks(BLOCK)) {
             let keys = &mut keys[..east.len()];
             for ((key, &e), &n) in keys.iter_mut().zip(east).zip(north) {
                 *key = policy_runtime::sector_key(e + ue, n + un);
             }
-            let mut quads = keys.chunks_exact(4);
-            for q in &mut quads {
-                for lane in 0..4 {
-                    counts[lane][usize::from(q[lane] & 63)] += 1;
-                }
-            }
-            for &key in quads.remainder() {
-                counts[0][usize::from(key & 63)] += 1;
+            // The draws of one state point into a few sectors, so a block holds few distinct keys: find
+            // them (an OR of one-hot words), then count each with a vectorised compare.
+            let mut present = keys.iter().fold(0u64, |m, &k| m | 1 << (k & 63));
+            while present != 0 {
+                let key = present.trailing_zeros() as u8;
+                present &= present - 1;
+                counts[usize::from(key)] += u32::from(keys.iter().map(|&k| u16::from(k == key)).sum::<u16>());
             }
         }
         let mut sectors = [0u32; 8];
-        for key in 0..64u8 {
-            let c: u32 = counts.iter().map(|h| h[usize::from(key)]).sum();
+        for (key, &c) in (0..64u8).zip(&counts) {
             if c > 0 {
                 let d = policy_runtime::sector_of_key(key).unwrap_or(self.sector);
                 sectors[usize::from(d) & 7] += c;
