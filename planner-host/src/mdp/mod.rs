@@ -66,6 +66,18 @@ impl CellValues {
     }
 }
 
+/// One policy's rows of the MDP, copied out contiguously for policy-evaluation sweeps: per state the
+/// chosen action's movement probabilities, next layer ([`INVALID`] for terminal states) and reward —
+/// 37 bytes a state, where the full rows are about 510. Evaluation sweeps are limited by memory
+/// traffic, so streaming these instead of picking one action out of each full row is several times
+/// faster; the arithmetic is the same as [`Mdp::q`], so are the values.
+#[derive(Clone, Debug, Default)]
+pub struct PolicyRows {
+    prob: Vec<[f32; 8]>,
+    next_layer: Vec<u8>,
+    reward: Vec<f32>,
+}
+
 /// Off-grid marker in [`Mdp::neighbour`].
 pub const OFF_GRID: u32 = u32::MAX;
 
@@ -131,6 +143,41 @@ impl Mdp {
         let column = (s / 8) % self.geometry.columns();
         let future = self.future(&self.prob[s * HORIZONTAL + a / actions::VERTICAL], column, layer, w);
         Some(f64::from(self.reward[s * ACTIONS + a]) + gamma * future)
+    }
+
+    /// Copies the rows of `policy` (one action per state, `None` for terminal states) into `out`.
+    pub fn policy_rows(&self, policy: &[Option<u8>], out: &mut PolicyRows) {
+        use rayon::prelude::*;
+        let states = self.states();
+        out.prob.resize(states, [0.0; 8]);
+        out.next_layer.resize(states, INVALID);
+        out.reward.resize(states, 0.0);
+        (out.prob.par_iter_mut(), out.next_layer.par_iter_mut(), out.reward.par_iter_mut(), policy.par_iter())
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(s, (prob, layer, reward, a))| {
+                (*prob, *layer, *reward) = match a.map(usize::from) {
+                    Some(a) if self.is_valid(s, a) => (
+                        self.prob[s * HORIZONTAL + a / actions::VERTICAL],
+                        self.next_layer[s * ACTIONS + a],
+                        self.reward[s * ACTIONS + a],
+                    ),
+                    _ => ([0.0; 8], INVALID, 0.0),
+                };
+            });
+    }
+
+    /// `Q(s, policy(s))` from the rows of [`Mdp::policy_rows`] (0 for terminal states): the same value as
+    /// [`Mdp::q`] of the policy's action.
+    #[inline]
+    pub fn q_of_rows(&self, s: usize, rows: &PolicyRows, w: &CellValues, gamma: f64) -> f64 {
+        let layer = rows.next_layer[s];
+        if layer == INVALID {
+            return 0.0;
+        }
+        let column = (s / 8) % self.geometry.columns();
+        f64::from(rows.reward[s]) + gamma * self.future(&rows.prob[s], column, layer, w)
     }
 
     /// `Σ_d P(d)·W(neighbour_d, layer)`.

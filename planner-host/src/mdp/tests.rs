@@ -232,3 +232,27 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
         assert_eq!(draws.count_movement(thrust), expected, "trial {trial} (portable)");
     }
 }
+
+/// The policy rows that evaluation sweeps stream give exactly `Q(s, policy(s))` of the full MDP, for a
+/// policy mixing every allowed action, and 0 for terminal states.
+#[test]
+fn policy_rows_give_the_same_q_as_the_full_rows() {
+    let s = test_support::small(9, 5, [4, 4], [1, 1]);
+    let mdp = build(&s, Mode::ThreeD, Objective::Paper);
+    let values: Vec<f64> = (0..mdp.states()).map(|i| -(((i * 7919) % 101) as f64)).collect();
+    let mut w = mdp.new_cell_values();
+    mdp.cell_values(&values, &mut w);
+    let policy: Vec<Option<u8>> = (0..mdp.states())
+        .map(|st| {
+            let allowed: Vec<usize> = (0..ACTIONS).filter(|&a| mdp.is_valid(st, a)).collect();
+            (!allowed.is_empty()).then(|| allowed[st % allowed.len()] as u8)
+        })
+        .collect();
+    assert!(policy.iter().any(Option::is_none), "the goal column's states are terminal");
+    let mut rows = PolicyRows::default();
+    mdp.policy_rows(&policy, &mut rows);
+    for (st, a) in policy.iter().enumerate() {
+        let full = a.and_then(|a| mdp.q(st, usize::from(a), &w, 0.95)).unwrap_or(0.0);
+        assert_eq!(mdp.q_of_rows(st, &rows, &w, 0.95).to_bits(), full.to_bits(), "state {st}");
+    }
+}

@@ -61,6 +61,7 @@ pub fn modified_policy_iteration(
     let mut next = vec![0.0f64; states];
     let mut policy: Vec<Option<u8>> = vec![None; states];
     let mut w = mdp.new_cell_values();
+    let mut rows = crate::mdp::PolicyRows::default();
     let mut sweeps = 0;
     let mut evaluations = 0;
     let mut residual = f64::INFINITY;
@@ -80,9 +81,12 @@ pub fn modified_policy_iteration(
             break;
         }
         let started = std::time::Instant::now();
+        if evaluation > 0 {
+            mdp.policy_rows(&policy, &mut rows);
+        }
         for _ in 0..evaluation {
             mdp.cell_values(&value, &mut w);
-            evaluate(mdp, &w, rule.gamma, &policy, &mut next);
+            evaluate(mdp, &w, rule.gamma, &rows, &mut next);
             std::mem::swap(&mut value, &mut next);
             evaluations += 1;
         }
@@ -101,11 +105,9 @@ pub fn modified_policy_iteration(
     }
 }
 
-/// One synchronous sweep of policy evaluation: `next(s) = Q(s, policy(s))`.
-fn evaluate(mdp: &Mdp, w: &crate::mdp::CellValues, gamma: f64, policy: &[Option<u8>], next: &mut [f64]) {
-    next.par_iter_mut().zip(policy.par_iter()).enumerate().with_min_len(512).for_each(|(s, (v, a))| {
-        *v = a.and_then(|a| mdp.q(s, usize::from(a), w, gamma)).unwrap_or(0.0);
-    });
+/// One synchronous sweep of policy evaluation: `next(s) = Q(s, policy(s))`, from the policy's rows.
+fn evaluate(mdp: &Mdp, w: &crate::mdp::CellValues, gamma: f64, rows: &crate::mdp::PolicyRows, next: &mut [f64]) {
+    next.par_iter_mut().enumerate().with_min_len(512).for_each(|(s, v)| *v = mdp.q_of_rows(s, rows, w, gamma));
 }
 
 /// One synchronous Bellman sweep; returns `max |next − value|`.
