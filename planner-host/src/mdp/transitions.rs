@@ -104,18 +104,10 @@ impl Draws {
     /// On x86-64 CPUs with AVX2 the same code is compiled a second time for AVX2 (twice the lanes) and
     /// chosen at run time; IEEE arithmetic without fused multiply-adds gives the same keys either way.
     pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: `movement_avx2` only needs AVX2, which the CPU was just seen to have.
-            return unsafe { self.movement_avx2(thrust) };
-        }
-        self.count_movement(thrust)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn movement_avx2(&self, thrust: Vector2<f64>) -> [f64; 8] {
-        self.count_movement(thrust)
+        with_avx2(
+            #[inline(always)]
+            || self.count_movement(thrust),
+        )
     }
 
     /// The body of [`Self::movement`], inlined into each instruction-set variant.
@@ -149,6 +141,23 @@ impl Draws {
         let total = self.east.len() as f64;
         sectors.map(|c| f64::from(c) / total)
     }
+}
+
+/// Runs `f` compiled a second time for AVX2 when the CPU has it (checked once, then a cached flag), else
+/// as built; `f` must be `#[inline(always)]` to be compiled into the AVX2 variant. Only for pure arithmetic: IEEE operations without fused multiply-adds (Rust never fuses on
+/// its own) give bit-identical results in either variant, so the MDP does not depend on the CPU.
+#[inline(always)]
+fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        // SAFETY: `avx2` only needs AVX2, which the CPU was just seen to have.
+        return unsafe { avx2(f) };
+    }
+    f()
 }
 
 /// The quadrature nodes, shared by every state: a rank-1 Fibonacci-type lattice on the unit square,
