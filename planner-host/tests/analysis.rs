@@ -5,7 +5,7 @@
 //! at every height (so the whole grid has one uniform mean wind), a few cells, one layer unless a test
 //! needs more.
 
-use planner_host::analysis::evaluate::{evaluate, Row};
+use planner_host::analysis::evaluate::{add_model_predictions, evaluate, Row};
 use planner_host::analysis::flight::TablePilot;
 use planner_host::analysis::methods::{Method, Setup};
 use planner_host::analysis::reach::reach_map;
@@ -158,11 +158,17 @@ fn a_uniform_wind_straight_toward_the_goal_carries_a_drifting_vehicle_there() {
 
     // The compiled table, flown by policy-runtime in the grid simulator, arrives every time.
     let setup = Setup::new(&scenario, &[Method::Mdp3d]).unwrap();
-    let rows = evaluate(&setup, 50, &SimSettings::from_scenario(&scenario, SimMode::Grid)).unwrap();
+    let settings = SimSettings::from_scenario(&scenario, SimMode::Grid);
+    let mut rows = evaluate(&setup, 50, &settings).unwrap();
+    add_model_predictions(&setup, settings.mission_limit_h, &mut rows);
     let west = &rows[0];
     assert_eq!((west.start.as_str(), west.success_rate), ("W", 1.0), "{west:?}");
     assert!((west.aft_h - 5.0 * 2000.0 / 3600.0).abs() < 0.3, "{west:?}");
+    // The model agrees: it arrives, in about the simulated time.
+    assert!(west.model_success_rate.unwrap() > 0.99, "{west:?}");
+    assert!((west.model_aft_h.unwrap() - west.aft_h).abs() < 0.05 * west.aft_h, "{west:?}");
     assert_eq!(rows[1].success_rate, 0.0, "from the east the wind carries the vehicle off the grid");
+    assert!(rows[1].model_success_rate.unwrap() < 1e-9 && rows[1].model_aft_h.is_none(), "{:?}", rows[1]);
 }
 
 #[test]
@@ -298,11 +304,22 @@ fn reachability_on_the_default_scenario_does_not_decrease_as_umax_grows() {
 fn in_the_grid_simulator_the_time_mdp_costs_no_more_than_greedy() {
     let scenario = Scenario::default_scenario();
     let setup = Setup::new(&scenario, &[Method::Mdp3dTime, Method::Greedy]).unwrap();
-    let rows = evaluate(&setup, 100, &SimSettings::from_scenario(&scenario, SimMode::Grid)).unwrap();
+    let settings = SimSettings::from_scenario(&scenario, SimMode::Grid);
+    let mut rows = evaluate(&setup, 100, &settings).unwrap();
+    add_model_predictions(&setup, settings.mission_limit_h, &mut rows);
     let mut total = [0.0; 2];
     for pair in rows.chunks(2) {
         let (mdp, greedy) = (&pair[0], &pair[1]);
         assert_eq!((mdp.method, greedy.method), ("3d-mdp-time", "greedy"));
+        // The grid simulator flies the model's hops with fresh winds: it lands near the model's E[T].
+        let model_h = mdp.model_aft_h.unwrap();
+        assert!(
+            (mdp.aft_h - model_h).abs() < 0.08 * model_h,
+            "{}: simulated {} h, model {model_h} h",
+            mdp.start,
+            mdp.aft_h
+        );
+        assert!((greedy.model_aft_h, greedy.model_success_rate) == (None, None), "greedy has no model");
         assert!(
             mdp.mean_cost_h <= greedy.mean_cost_h,
             "{}: 3d-mdp-time {} h vs greedy {} h (hours + 200 per failure)",

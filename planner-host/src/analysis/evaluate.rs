@@ -7,7 +7,13 @@
 //! * **SR** `success_rate`: successes ÷ trials (a success reaches the goal within the mission limit).
 //!
 //! and, for checking the methods against the model, `mean_cost_h`: the mean of the time objective's
-//! cost per flight, hours flown plus 200 for a failure ([`Flight::cost_h`]).
+//! cost per flight, hours flown plus 200 for a failure ([`Flight::cost_h`]), and for the MDP methods
+//! what their own model predicts for the same start (station layer, observed sector drawn from
+//! `P(k | cell)`): `model_aft_h = E[T | T ≤ limit]` and `model_success_rate = P(T ≤ limit)`, by the
+//! exact arrival-time DP of [`super::reach::arrival`] on the policy's Markov chain. The grid simulator
+//! flies the model's hops with freshly drawn winds, so it should land near these; the gap is the
+//! Monte Carlo estimate's error plus the simulator's own wind draws. The continuous simulator also
+//! differs in geometry (see its module).
 //!
 //! Trial `i` from start point `s` meets the same winds whatever the method ([`WindDraws`], common
 //! random numbers), and flights run in parallel (rayon) without changing any number: each flight's
@@ -15,6 +21,7 @@
 
 use super::flight::{Pilot, TablePilot};
 use super::methods::{AnalysisError, Greedy, Method, Setup};
+use super::reach::{arrival, Arrival};
 use super::simulate::{fly, Flight, SimSettings, WindDraws, World};
 use crate::scenario::StartPoint;
 use rayon::prelude::*;
@@ -39,6 +46,11 @@ pub struct Row {
     pub successes: u32,
     /// Mean cost under the time objective (hours + 200 per failure), h.
     pub mean_cost_h: f64,
+    /// The method's model: `E[T | T ≤ limit]` from the start, h (`None` for greedy, or if no flight
+    /// of the model arrives in time).
+    pub model_aft_h: Option<f64>,
+    /// The method's model: probability of arriving within the limit (`None` for greedy).
+    pub model_success_rate: Option<f64>,
 }
 
 /// Summary statistics of a set of flights.
@@ -65,6 +77,8 @@ pub fn row(start: &str, method: Method, flights: &[Flight]) -> Row {
         trials,
         successes: n as u32,
         mean_cost_h: flights.iter().map(Flight::cost_h).sum::<f64>() / flights.len().max(1) as f64,
+        model_aft_h: None,
+        model_success_rate: None,
     }
 }
 
@@ -130,21 +144,47 @@ pub fn evaluate(setup: &Setup, trials: u32, settings: &SimSettings) -> Result<Ve
     Ok(rows)
 }
 
+/// Fills the model columns of `rows` (as [`evaluate`] returned them for `setup`): for every MDP method,
+/// the arrival DP of its plan with the mission limit `limit_h` (the methods in parallel).
+pub fn add_model_predictions(setup: &Setup, limit_h: f64, rows: &mut [Row]) {
+    let models: Vec<Option<(&crate::pipeline::Plan, Arrival)>> = setup
+        .methods
+        .par_iter()
+        .map(|m| m.plan.as_ref().map(|p| (p, arrival(&p.mdp, &p.solution.policy, limit_h, limit_h))))
+        .collect();
+    let per_start = rows.chunks_mut(setup.methods.len().max(1));
+    for (start, rows) in setup.scenario.starts.iter().zip(per_start) {
+        for (r, model) in rows.iter_mut().zip(&models) {
+            if let Some((plan, arrival)) = model {
+                let g = &plan.geometry;
+                let cell = g.cell(g.column(start.cell[0], start.cell[1]), usize::from(g.station_layer));
+                r.model_aft_h = arrival.expected_h(cell);
+                r.model_success_rate = Some(arrival.within_limit[cell]);
+            }
+        }
+    }
+}
+
 /// Table 5 as Markdown.
 pub fn markdown(rows: &[Row]) -> String {
-    let mut out = String::from("| start | method | AFT (h) | σ (h) | SR (%) | trials | mean cost (h) |\n");
-    out.push_str("|---|---|---:|---:|---:|---:|---:|\n");
+    let mut out = String::from(
+        "| start | method | AFT (h) | σ (h) | SR (%) | trials | mean cost (h) | model AFT (h) | model SR (%) |\n",
+    );
+    out.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
     let num = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "–".to_string() };
+    let model = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("–".to_string(), f);
     for r in rows {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {:.0} | {} | {} |\n",
+            "| {} | {} | {} | {} | {:.0} | {} | {} | {} | {} |\n",
             r.start,
             r.method,
             num(r.aft_h),
             num(r.std_h),
             100.0 * r.success_rate,
             r.trials,
-            num(r.mean_cost_h)
+            num(r.mean_cost_h),
+            model(r.model_aft_h, &num),
+            model(r.model_success_rate, &|p| format!("{:.0}", 100.0 * p)),
         ));
     }
     out
@@ -172,8 +212,10 @@ mod tests {
         let none = row("SP1", Method::Mdp3d, &flights[2..]);
         assert!(none.aft_h.is_nan() && none.std_h.is_nan());
         assert_eq!(row("SP1", Method::Mdp3d, &flights[..1]).std_h, 0.0);
-        let text = markdown(&[r, none]);
-        assert!(text.contains("| SP1 | greedy | 3.00 | 1.41 | 50 | 4 | 109.25 |"), "{text}");
+        let text = markdown(&[r, none.clone()]);
+        assert!(text.contains("| SP1 | greedy | 3.00 | 1.41 | 50 | 4 | 109.25 | – | – |"), "{text}");
         assert!(text.contains("| SP1 | 3d-mdp | – | – | 0 | 2 |"), "{text}");
+        let modelled = Row { model_aft_h: Some(7.126), model_success_rate: Some(0.876), ..none };
+        assert!(markdown(&[modelled]).contains("| 7.13 | 88 |"), "model columns");
     }
 }

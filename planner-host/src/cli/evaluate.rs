@@ -1,7 +1,7 @@
 //! `planner-host evaluate`: closed-loop Monte Carlo evaluation of the methods (paper Table 5).
 
 use super::common::ScenarioArg;
-use planner_host::analysis::evaluate::{evaluate, markdown};
+use planner_host::analysis::evaluate::{add_model_predictions, evaluate, markdown};
 use planner_host::analysis::methods::{Method, Setup};
 use planner_host::analysis::simulate::{SimMode, SimSettings, DEFAULT_DT_S};
 use std::time::Instant;
@@ -64,8 +64,10 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let t0 = Instant::now();
     let setup = Setup::new(&scenario, &methods)?;
     let t1 = Instant::now();
-    let rows = evaluate(&setup, trials, &settings)?;
+    let mut rows = evaluate(&setup, trials, &settings)?;
     let t2 = Instant::now();
+    add_model_predictions(&setup, settings.mission_limit_h, &mut rows);
+    let t3 = Instant::now();
     if args.json {
         let out = serde_json::json!({
             "sim": settings.mode,
@@ -75,7 +77,11 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "dt_s": settings.dt_s,
             "seed": scenario.solver.seed,
             "umax_mps": scenario.platform.umax_mps,
-            "seconds": { "plans": (t1 - t0).as_secs_f64(), "flights": (t2 - t1).as_secs_f64() },
+            "seconds": {
+                "plans": (t1 - t0).as_secs_f64(),
+                "flights": (t2 - t1).as_secs_f64(),
+                "model": (t3 - t2).as_secs_f64(),
+            },
             "rows": rows,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -97,9 +103,12 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     println!();
     println!(
         "AFT and σ over the successful flights; SR = share reaching the goal within the limit; mean cost = hours \
-         + 200 per failure (the time objective). Wall time: plans {:.2} s, flights {:.2} s.",
+         + 200 per failure (the time objective). Model AFT and SR: what the method's own MDP predicts for the \
+         same start and limit (exact arrival-time DP of its policy). Wall time: plans {:.2} s, flights {:.2} s, \
+         model {:.2} s.",
         (t1 - t0).as_secs_f64(),
-        (t2 - t1).as_secs_f64()
+        (t2 - t1).as_secs_f64(),
+        (t3 - t2).as_secs_f64()
     );
     Ok(())
 }
