@@ -320,6 +320,25 @@ fn failed_compile_leaves_nothing_behind() {
 }
 
 #[test]
+fn compile_takes_the_calm_wind_threshold_and_refuses_impossible_ones() {
+    let dir = temp_dir("min-wind");
+    let path = dir.join("calm.bin");
+    let out =
+        json(&run(&["compile", "--mode", "2d", "--min-wind-mps", "0.25", "-o", path.to_str().unwrap(), "--json"]));
+    assert_eq!(out["min_wind_mps"], 0.25);
+    let inspected = json(&run(&["inspect", path.to_str().unwrap(), "--json"]));
+    assert_eq!(inspected["min_wind_mps"], 0.25);
+    assert_eq!(inspected["fingerprint"], table_2d().1["fingerprint"], "not a planner input");
+    // Impossible values fail before anything is planned or written, naming the flag.
+    for bad in ["--min-wind-mps=-1", "--min-wind-mps=inf"] {
+        let line =
+            fails_with_one_line(&run(&["compile", "--mode", "2d", bad, "-o", dir.join("x.bin").to_str().unwrap()]));
+        assert!(line.contains("--min-wind-mps"), "{line}");
+    }
+    assert_eq!(files_in(&dir), ["calm.bin"]);
+}
+
+#[test]
 fn compiling_twice_gives_identical_files_and_overwrites_atomically() {
     let (path, _) = table_2d();
     let dir = temp_dir("twice");

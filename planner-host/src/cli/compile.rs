@@ -3,7 +3,7 @@
 use super::common::PlanArgs;
 use planner_host::atomic::write_atomically;
 use planner_host::compile::fingerprint::{hex, mode_name, objective_name};
-use planner_host::compile::{compile, MIN_WIND_MPS};
+use planner_host::compile::{compile_with, CompileOptions, MIN_WIND_MPS};
 use planner_host::pipeline::{Plan, Progress};
 use std::io::Write;
 use std::path::PathBuf;
@@ -16,6 +16,10 @@ pub struct Args {
     /// Output file: the table image for the flight computer.
     #[arg(short = 'o', long = "output", value_name = "FILE", default_value = "policy.bin")]
     output: PathBuf,
+    /// Calm-wind threshold stored in the table, m/s: the flight code makes no decision from a measured
+    /// wind slower than this (its direction is mostly estimation error).
+    #[arg(long, value_name = "MPS", default_value_t = MIN_WIND_MPS)]
+    min_wind_mps: f32,
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -24,8 +28,10 @@ pub struct Args {
 /// Plans, compiles, writes (temporary file, then rename) and prints what was written.
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let (scenario, mode, objective) = args.plan.resolve()?;
+    let options = CompileOptions { min_wind_mps: args.min_wind_mps };
+    options.validate()?; // before the plan is solved
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
-    let table = compile(&plan)?;
+    let table = compile_with(&plan, &options)?;
     write_atomically(&args.output, |out| out.write_all(&table.bytes))
         .map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
     let sol = &plan.solution;
@@ -39,7 +45,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "crc32": table.crc32,
             "crc32_hex": format!("{:08x}", table.crc32),
             "fingerprint": hex(&table.fingerprint),
-            "min_wind_mps": MIN_WIND_MPS,
+            "min_wind_mps": options.min_wind_mps,
             "mode": mode,
             "objective": objective,
             "sweeps": sol.sweeps,

@@ -39,9 +39,36 @@ use std::fmt;
 /// slowest mean wind of the default scenario is about 1.0 m/s, in its quasi-zero wind layer; 0.5 m/s is
 /// ≈ 2.6 σ below it there, and far below everywhere else). It is 10 % of the default u_max.
 ///
-/// It is a constant of the compiler rather than a scenario setting, and not part of the fingerprint (it is
-/// not a planner input), but it is stored in every table, so the runtime never assumes a value.
+/// It is the compiler's default: a team whose on-board wind estimate is better (or worse) sets its own
+/// with [`compile_with`] (`planner-host compile --min-wind-mps`). It is not a scenario setting and not
+/// part of the fingerprint, because it does not change the plan, only when the flight code declines to
+/// use it; it is stored in every table, so the runtime never assumes a value.
 pub const MIN_WIND_MPS: f32 = 0.5;
+
+/// What the compiler lets the user choose (none of it changes the solved plan).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompileOptions {
+    /// The table's calm-wind threshold, m/s (see [`MIN_WIND_MPS`]); finite and ≥ 0.
+    pub min_wind_mps: f32,
+}
+
+impl Default for CompileOptions {
+    fn default() -> Self {
+        CompileOptions { min_wind_mps: MIN_WIND_MPS }
+    }
+}
+
+impl CompileOptions {
+    /// Checks the options (the runtime would refuse such a table too, but this names the setting).
+    pub fn validate(&self) -> Result<(), CompileError> {
+        let m = self.min_wind_mps;
+        if m.is_finite() && m >= 0.0 && (m * m).is_finite() {
+            Ok(())
+        } else {
+            Err(CompileError::MinWind(m))
+        }
+    }
+}
 
 /// A compiled table and the facts about it that the commands print.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -124,6 +151,9 @@ pub enum CompileError {
         /// Its action.
         action: u8,
     },
+    /// The calm-wind threshold is negative or not finite.
+    #[error("--min-wind-mps: the calm-wind threshold must be a finite number ≥ 0 m/s (got {0})")]
+    MinWind(f32),
     /// The scenario could not be written as TOML for the fingerprint.
     #[error("the scenario cannot be written as TOML for the input fingerprint")]
     Fingerprint,
@@ -184,8 +214,15 @@ fn used_actions(geometry: &Geometry, policy: &[Option<u8>]) -> Result<[bool; MDP
     Ok(used)
 }
 
-/// Compiles a solved plan into a policy table image (see the module doc for the steps).
+/// Compiles a solved plan into a policy table image (see the module doc for the steps), with the
+/// default [`CompileOptions`].
 pub fn compile(plan: &Plan) -> Result<CompiledTable, CompileError> {
+    compile_with(plan, &CompileOptions::default())
+}
+
+/// [`compile`] with the user's options.
+pub fn compile_with(plan: &Plan, options: &CompileOptions) -> Result<CompiledTable, CompileError> {
+    options.validate()?;
     let geometry = &plan.geometry;
     let policy = &plan.solution.policy;
     let used = used_actions(geometry, policy)?;
@@ -204,7 +241,7 @@ pub fn compile(plan: &Plan) -> Result<CompiledTable, CompileError> {
         fingerprint,
         grid: geometry.grid,
         goal: geometry.goal,
-        min_wind_mps: MIN_WIND_MPS,
+        min_wind_mps: options.min_wind_mps,
         alphabet: alphabet.commands.clone(),
         bits_per_entry: bits,
         entries: &entries,

@@ -136,3 +136,35 @@ fn summary_counts_every_state_once() {
     assert_eq!(s.fingerprint, fingerprint::hex(&compiled.fingerprint));
     assert_eq!(s.alphabet_len, compiled.alphabet_len);
 }
+
+/// The calm-wind threshold is the user's: stored in the table, enforced by the runtime at exactly that
+/// speed, and outside the fingerprint (the plan is the same). Impossible values name the setting.
+#[test]
+fn the_calm_wind_threshold_is_chosen_at_compile_time() {
+    let plan = small_plan(Mode::ThreeD);
+    let default = compile(&plan).unwrap();
+    let chosen = compile_with(&plan, &CompileOptions { min_wind_mps: 0.25 }).unwrap();
+    let policy = Policy::from_bytes(&chosen.bytes).unwrap();
+    assert_eq!(policy.table().min_wind_mps, 0.25);
+    assert_eq!(chosen.fingerprint, default.fingerprint);
+    assert_ne!(chosen.bytes, default.bytes);
+    let obs = |speed_mps: f32| Observation {
+        position: Position::LatLon {
+            lat_deg: plan.scenario.grid.center_lat_deg,
+            lon_deg: plan.scenario.grid.center_lon_deg,
+        },
+        alt_m: plan.scenario.grid.station_alt_m as f32,
+        wind_east_mps: speed_mps,
+        wind_north_mps: 0.0,
+    };
+    assert_eq!(policy.decide(&obs(0.24)), Err(policy_runtime::DecideError::CalmWind));
+    assert!(policy.decide(&obs(0.26)).is_ok());
+    // Below the default 0.5 m/s, the default table declines where this one decides.
+    let default_policy = Policy::from_bytes(&default.bytes).unwrap();
+    assert_eq!(default_policy.decide(&obs(0.26)), Err(policy_runtime::DecideError::CalmWind));
+    for bad in [-0.1, f32::NAN, f32::INFINITY, 1e20] {
+        let e = compile_with(&plan, &CompileOptions { min_wind_mps: bad }).unwrap_err();
+        assert!(matches!(e, CompileError::MinWind(_)), "{bad}: {e}");
+        assert!(e.to_string().contains("--min-wind-mps"), "{e}");
+    }
+}
