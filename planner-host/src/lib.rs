@@ -15,6 +15,7 @@ pub mod compile;
 pub mod export;
 pub mod grid;
 pub mod mdp;
+pub mod memory;
 pub mod pipeline;
 pub mod plot;
 pub mod scenario;

@@ -9,6 +9,17 @@ use crate::wind::{SoundingError, WindModel};
 use serde::Serialize;
 use std::time::Instant;
 
+/// Why a plan could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// The soundings could not be read or do not cover the grid.
+    #[error(transparent)]
+    Wind(#[from] SoundingError),
+    /// The MDP would not fit in this machine's memory.
+    #[error(transparent)]
+    TooLarge(#[from] crate::memory::TooLarge),
+}
+
 /// Wall time of each stage, seconds.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Timings {
@@ -59,15 +70,12 @@ fn bar(progress: Progress, len: u64, what: &str) -> Option<indicatif::ProgressBa
 }
 
 impl Plan {
-    /// Builds the wind model and the MDP of `scenario` in `mode` for `objective`, and solves it.
-    pub fn run(
-        scenario: &Scenario,
-        mode: Mode,
-        objective: Objective,
-        progress: Progress,
-    ) -> Result<Plan, SoundingError> {
+    /// Builds the wind model and the MDP of `scenario` in `mode` for `objective`, and solves it; first
+    /// checks that it fits in memory ([`crate::memory::check`]).
+    pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, progress: Progress) -> Result<Plan, PlanError> {
         let t0 = Instant::now();
         let geometry = Geometry::new(scenario, mode);
+        crate::memory::check(scenario, &geometry, crate::memory::machine_bytes())?;
         let wind = WindModel::build(scenario, &geometry)?;
         let t1 = Instant::now();
         let build_bar = bar(progress, geometry.cells() as u64, "transitions");

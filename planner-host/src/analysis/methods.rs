@@ -81,6 +81,9 @@ pub enum AnalysisError {
     /// The soundings could not be used.
     #[error(transparent)]
     Sounding(#[from] SoundingError),
+    /// A plan could not be made.
+    #[error(transparent)]
+    Plan(#[from] crate::pipeline::PlanError),
     /// The policy could not be compiled.
     #[error("compiling the {method} policy: {reason}")]
     Compile {
