@@ -135,6 +135,9 @@ impl Setup {
     /// Builds the world (3D geometry and wind) and solves and compiles every MDP method.
     pub fn new(scenario: &Scenario, methods: &[Method]) -> Result<Setup, AnalysisError> {
         let geometry = Geometry::new(scenario, Mode::ThreeD);
+        // Refuse an impossible grid before the world's wind is built (each plan checks again).
+        crate::memory::check(scenario, &geometry, crate::memory::machine_bytes())
+            .map_err(crate::pipeline::PlanError::from)?;
         let wind = WindModel::build(scenario, &geometry)?;
         let mut prepared = Vec::new();
         for &method in methods {
