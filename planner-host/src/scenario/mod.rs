@@ -84,6 +84,24 @@ pub struct WindSpec {
     pub kappa: f64,
     /// Speed standard deviation as a fraction of the mean speed, ρ (Eq. 7).
     pub rho: f64,
+    /// What the soundings' `height_m` column is (radiosondes report geopotential height). Files written
+    /// before this key existed all used radiosonde soundings, so it defaults to geopotential.
+    #[serde(default)]
+    pub heights: SoundingHeights,
+}
+
+/// What the `height_m` column of a soundings file measures. The grid's altitudes are geometric metres
+/// above sea level (DESIGN.md §2), the flight computer's too; radiosonde archives give geopotential
+/// metres, 35–98 m less between 15 and 25 km.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SoundingHeights {
+    /// Geopotential metres `H` (radiosondes): converted to geometric height `z = R·H/(R − H)`,
+    /// `R` = [`crate::wind::sounding::EARTH_RADIUS_M`], before the height interpolation (Eq. 4).
+    #[default]
+    Geopotential,
+    /// Geometric metres above sea level (e.g. an empirical model such as HWM93): used as they are.
+    Geometric,
 }
 
 /// `[platform]`: what the aerostat can do.

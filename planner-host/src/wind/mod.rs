@@ -26,6 +26,10 @@ impl WindModel {
     pub fn build(scenario: &Scenario, geometry: &Geometry) -> Result<WindModel, SoundingError> {
         let w = &scenario.wind;
         let soundings = Soundings::load(&w.soundings, scenario.base_dir.as_deref(), &w.stations)?;
+        let soundings = match w.heights {
+            crate::scenario::SoundingHeights::Geopotential => soundings.to_geometric(),
+            crate::scenario::SoundingHeights::Geometric => soundings,
+        };
         WindModel::from_soundings(soundings, geometry, w.kappa, w.rho)
     }
 

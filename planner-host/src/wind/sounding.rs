@@ -104,6 +104,19 @@ pub struct Soundings {
     pub stations: Vec<Station>,
 }
 
+/// The Earth radius of the geopotential-to-geometric height conversion, m (the value of the US Standard
+/// Atmosphere 1976, also used to convert the soundings of `shared/data`).
+pub const EARTH_RADIUS_M: f64 = 6_356_766.0;
+
+/// The largest height a soundings row may give, m (in either sign): 1 000 km.
+pub const MAX_HEIGHT_M: f64 = 1.0e6;
+
+/// Geometric height above sea level, m, of the geopotential height `geopotential_m` (gpm):
+/// `z = R·H/(R − H)`. At 20 000 gpm it is 20 063 m.
+pub fn geometric_from_geopotential_m(geopotential_m: f64) -> f64 {
+    EARTH_RADIUS_M * geopotential_m / (EARTH_RADIUS_M - geopotential_m)
+}
+
 /// Converts a meteorological report (speed, direction FROM) to the (east, north) vector the air moves along:
 /// `east = −speed·sin(from)`, `north = −speed·cos(from)` (DESIGN.md §2).
 pub fn wind_from_report(speed_mps: f64, from_deg: f64) -> Vector2<f64> {
@@ -143,6 +156,17 @@ impl Soundings {
         Soundings::parse(&origin, text, stations)
     }
 
+    /// The same soundings with every level's height converted from geopotential to geometric metres
+    /// ([`geometric_from_geopotential_m`]; the conversion is increasing, so the order of the levels stays).
+    pub fn to_geometric(mut self) -> Soundings {
+        for station in &mut self.stations {
+            for level in &mut station.levels {
+                level.height_m = geometric_from_geopotential_m(level.height_m);
+            }
+        }
+        self
+    }
+
     /// Parses CSV text; `origin` names it in errors.
     pub fn parse(origin: &str, text: String, keep: &[String]) -> Result<Soundings, SoundingError> {
         let bad = |line: usize, reason: String| SoundingError::BadRow { file: origin.to_string(), line, reason };
@@ -180,6 +204,10 @@ impl Soundings {
             let [lat, lon, height, speed, dir] = nums;
             if lat.abs() > 90.0 || lon.abs() > 180.0 {
                 return Err(bad(line, format!("lat/lon ({lat}, {lon}) out of range")));
+            }
+            // Far beyond any sounding, and it keeps the geopotential conversion's R − H positive.
+            if !(-MAX_HEIGHT_M..=MAX_HEIGHT_M).contains(&height) {
+                return Err(bad(line, format!("height_m must be within ±{MAX_HEIGHT_M} m ({height})")));
             }
             if speed < 0.0 {
                 return Err(bad(line, format!("wind_speed_mps is negative ({speed})")));

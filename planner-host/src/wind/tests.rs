@@ -190,3 +190,50 @@ fn unit_at_bits_equals_the_quantile_of_the_same_uniform() {
         }
     }
 }
+
+/// Geopotential metres become geometric ones by z = R·H/(R − H): +63 m at 20 km (the figure of the
+/// data's README), nothing at sea level, order kept; a height beyond 1 000 km is refused with its line.
+#[test]
+fn geopotential_heights_are_converted_to_geometric_metres() {
+    use super::sounding::geometric_from_geopotential_m;
+    assert_eq!(geometric_from_geopotential_m(0.0), 0.0);
+    assert!((geometric_from_geopotential_m(20_000.0) - 20_063.1).abs() < 0.05);
+    assert!((geometric_from_geopotential_m(15_000.0) - 15_035.5).abs() < 0.05);
+    let s = parse("A,35,-97,19000,10,270\nA,35,-97,20000,20,270\n").unwrap();
+    let z = s.clone().to_geometric();
+    let heights: Vec<f64> = z.stations[0].levels.iter().map(|l| l.height_m).collect();
+    assert_eq!(heights, [geometric_from_geopotential_m(19_000.0), geometric_from_geopotential_m(20_000.0)]);
+    // The wind at a geometric height is the sounding's at the matching geopotential height (up to the
+    // conversion's slight curvature between two levels).
+    let at = geometric_from_geopotential_m(19_500.0);
+    assert!((z.stations[0].wind_at(at).unwrap() - s.stations[0].wind_at(19_500.0).unwrap()).norm() < 1e-3);
+    let e = parse("A,35,-97,2e6,10,270\n").unwrap_err();
+    assert_eq!(e.to_string(), "test.csv:2: height_m must be within ±1000000 m (2000000)");
+}
+
+/// The scenario's `wind.heights` decides whether the soundings are converted: the default (radiosondes,
+/// geopotential) gives the wind of the converted profile, `"geometric"` the file's numbers as they are.
+#[test]
+fn the_scenario_says_what_the_sounding_heights_are() {
+    use crate::grid::Geometry;
+    use crate::scenario::{Mode, Scenario, SoundingHeights};
+    let mut s = Scenario::default_scenario();
+    assert_eq!(s.wind.heights, SoundingHeights::Geopotential);
+    let g = Geometry::new(&s, Mode::ThreeD);
+    let raw = Soundings::load(super::sounding::BUILTIN_PLAINS, None, &s.wind.stations).unwrap();
+    let converted = super::WindModel::build(&s, &g).unwrap();
+    let expected = super::WindModel::from_soundings(raw.clone().to_geometric(), &g, s.wind.kappa, s.wind.rho).unwrap();
+    assert!(converted.cells.iter().zip(&expected.cells).all(|(a, b)| a.mean_mps == b.mean_mps));
+    s.wind.heights = SoundingHeights::Geometric;
+    let as_is = super::WindModel::build(&s, &g).unwrap();
+    let plain = super::WindModel::from_soundings(raw, &g, s.wind.kappa, s.wind.rho).unwrap();
+    assert!(as_is.cells.iter().zip(&plain.cells).all(|(a, b)| a.mean_mps == b.mean_mps));
+    let moved = converted.cells.iter().zip(&as_is.cells).filter(|(a, b)| a.mean_mps != b.mean_mps).count();
+    assert_eq!(moved, converted.cells.len(), "a 60 m shift changes the wind of every cell");
+    let bad = Scenario::from_toml(
+        &crate::scenario::DEFAULT_TOML.replace("heights = \"geopotential\"", "heights = \"pressure\""),
+        "bad",
+    )
+    .unwrap_err();
+    assert!(bad.to_string().contains("pressure"), "{bad}");
+}
