@@ -36,8 +36,8 @@ use std::fmt;
 /// velocity, each good to a few tenths of a m/s; below about 0.5 m/s the direction of the difference is
 /// mostly that error, so its sector (a part of the MDP state) is a guess. The MDP itself never models a
 /// calm either: it draws the speed from Normal(mean, (ρ·mean)²) about means of metres per second (the
-/// slowest mean wind of the default scenario is about 1.0 m/s, in its quasi-zero wind layer; 0.5 m/s is
-/// ≈ 2.6 σ below it there, and far below everywhere else). It is 10 % of the default u_max.
+/// slowest mean wind of the default scenario is about 1.1 m/s, in its quasi-zero wind layer; 0.5 m/s is
+/// ≈ 2.8 σ below it there, and far below everywhere else). It is 10 % of the default u_max.
 ///
 /// It is the compiler's default: a team whose on-board wind estimate is better (or worse) sets its own
 /// with [`compile_with`] (`planner-host compile --min-wind-mps`). It is not a scenario setting and not
