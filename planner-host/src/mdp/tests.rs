@@ -200,7 +200,7 @@ fn normal_quantile_and_cdf_match_tables() {
     }
 }
 
-/// The key-histogram count (portable and, where the CPU has it, AVX2) equals the plain per-draw count
+/// The key count (as built, and in every vector variant the CPU has) equals the plain per-draw count
 /// with the flight code's `sector_of`, on random winds and on the boundary cases: exact zeros, exact
 /// diagonals and ground speed exactly zero.
 #[test]
@@ -229,7 +229,14 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
         }
         let expected = expected.map(|c| f64::from(c) / n as f64);
         assert_eq!(draws.movement(thrust), expected, "trial {trial}");
-        assert_eq!(draws.count_movement(thrust), expected, "trial {trial} (portable)");
+        for level in [transitions::Simd::Baseline, transitions::Simd::Avx2, transitions::Simd::Avx512] {
+            let counted = transitions::with_simd_at(
+                level,
+                #[inline(always)]
+                || draws.count_movement(thrust),
+            );
+            assert_eq!(counted, expected, "trial {trial} ({level:?}, available: {})", level.available());
+        }
     }
 }
 

@@ -101,10 +101,10 @@ impl Draws {
     /// key. The count finds the few distinct keys of a block first and counts each with a vectorised
     /// compare (faster than a histogram, whose increments of the same key wait on each other).
     ///
-    /// On x86-64 CPUs with AVX2 the same code is compiled a second time for AVX2 (twice the lanes) and
-    /// chosen at run time; IEEE arithmetic without fused multiply-adds gives the same keys either way.
+    /// On x86-64 the same code is also compiled for AVX2 and AVX-512 and the widest the CPU has is chosen
+    /// at run time ([`with_simd`]); IEEE arithmetic without fused multiply-adds gives the same keys.
     pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
-        with_avx2(
+        with_simd(
             #[inline(always)]
             || self.count_movement(thrust),
         )
@@ -143,20 +143,71 @@ impl Draws {
     }
 }
 
-/// Runs `f` compiled a second time for AVX2 when the CPU has it (checked once, then a cached flag), else
-/// as built; `f` must be `#[inline(always)]` to be compiled into the AVX2 variant. Only for pure arithmetic: IEEE operations without fused multiply-adds (Rust never fuses on
-/// its own) give bit-identical results in either variant, so the MDP does not depend on the CPU.
+/// A vector instruction set the transition build can be compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Simd {
+    /// As built (SSE2's 4 lanes of `f32` on x86-64).
+    Baseline,
+    /// AVX2, 8 lanes.
+    Avx2,
+    /// AVX-512 F and BW, 16 lanes.
+    Avx512,
+}
+
+impl Simd {
+    /// Whether this CPU can run `self` (checked once, then a cached flag).
+    pub fn available(self) -> bool {
+        match self {
+            Simd::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512bw")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The widest this CPU has.
+    pub fn best() -> Simd {
+        [Simd::Avx512, Simd::Avx2].into_iter().find(|s| s.available()).unwrap_or(Simd::Baseline)
+    }
+}
+
+/// Runs `f` compiled for the widest vector unit the CPU has ([`Simd::best`]); see [`with_simd_at`].
 #[inline(always)]
-fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
+fn with_simd<R>(f: impl FnOnce() -> R) -> R {
+    with_simd_at(Simd::best(), f)
+}
+
+/// Runs `f` compiled for `level` if the CPU has it, else as built. `f` must be `#[inline(always)]` to be
+/// compiled into the variants. Only for pure arithmetic: IEEE operations without fused multiply-adds
+/// (Rust never fuses on its own) give bit-identical results in every variant, so the MDP does not
+/// depend on the CPU (a test compares them all).
+#[inline(always)]
+pub(crate) fn with_simd_at<R>(level: Simd, f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    {
+        #[target_feature(enable = "avx512f,avx512bw")]
+        unsafe fn avx512<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
         #[target_feature(enable = "avx2")]
         unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
             f()
         }
-        // SAFETY: `avx2` only needs AVX2, which the CPU was just seen to have.
-        return unsafe { avx2(f) };
+        if level == Simd::Avx512 && level.available() {
+            // SAFETY: `avx512` only needs AVX-512 F and BW, which the CPU was just seen to have.
+            return unsafe { avx512(f) };
+        }
+        if level == Simd::Avx2 && level.available() {
+            // SAFETY: `avx2` only needs AVX2, which the CPU was just seen to have.
+            return unsafe { avx2(f) };
+        }
     }
+    let _ = level;
     f()
 }
 
