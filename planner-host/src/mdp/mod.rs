@@ -184,11 +184,7 @@ impl Mdp {
     #[inline(always)]
     fn future(&self, prob: &[f32; 8], column: usize, layer: u8, w: &CellValues) -> f64 {
         let g = &w.gathered[usize::from(layer) * self.geometry.columns() + column];
-        let mut sum = 0.0;
-        for d in 0..8 {
-            sum += f64::from(prob[d]) * g[d];
-        }
-        sum
+        dot8(&prob.map(f64::from), g)
     }
 
     /// The best allowed action of `s` and its value (ties go to the lowest action index), from the cell
@@ -213,7 +209,7 @@ impl Mdp {
                 }
                 if layer != last_layer {
                     let g = &w.gathered[usize::from(layer) * columns + column];
-                    future = (0..8).map(|d| prob[d] * g[d]).sum();
+                    future = dot8(&prob, g);
                     last_layer = layer;
                 }
                 let q = f64::from(rewards[a]) + gamma * future;
@@ -224,4 +220,12 @@ impl Mdp {
         }
         best
     }
+}
+
+/// `Σ_d p_d·g_d` over the 8 neighbours, summed pairwise (`((0+1)+(2+3)) + ((4+5)+(6+7))`): the same
+/// order everywhere, so equal inputs give equal values, and four independent products at a time.
+#[inline(always)]
+fn dot8(p: &[f64; 8], g: &[f64; 8]) -> f64 {
+    let m: [f64; 8] = std::array::from_fn(|d| p[d] * g[d]);
+    ((m[0] + m[1]) + (m[2] + m[3])) + ((m[4] + m[5]) + (m[6] + m[7]))
 }
