@@ -102,7 +102,7 @@ impl Draws {
     /// compare (faster than a histogram, whose increments of the same key wait on each other).
     ///
     /// On x86-64 the same code is also compiled for AVX2 and AVX-512 and the widest the CPU has is chosen
-    /// at run time ([`with_simd`]); IEEE arithmetic without fused multiply-adds gives the same keys.
+    /// at run time ([`Simd`]); IEEE arithmetic without fused multiply-adds gives the same keys.
     pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
         with_simd(
             #[inline(always)]
