@@ -126,6 +126,44 @@ fn bad_scenarios_exit_1_naming_the_key() {
 }
 
 #[test]
+fn a_grid_too_large_for_the_machine_exits_1_before_building_anything() {
+    let dir = temp_dir("too-large");
+    let path = write_scenario(&dir, &[("nx = 21", "nx = 3001"), ("ny = 21", "ny = 3001")]);
+    // About 440 GiB: refused wherever the machine's memory is known and smaller (checked here as the
+    // planner reads it, so the test never makes a machine with more memory build it).
+    let mem_kib: Option<u64> = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| t.lines().find(|l| l.starts_with("MemTotal:"))?.split_whitespace().nth(1)?.parse().ok());
+    if !mem_kib.is_some_and(|kib| kib < 400 << 20) {
+        return;
+    }
+    let out = run(&["plan", "--scenario", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let line = stderr_line(&out);
+    assert!(
+        line.contains("grid: the MDP of 792528088 states needs about 441.4 GiB, more than") && line.contains("GiB"),
+        "{line}"
+    );
+}
+
+#[test]
+fn sounding_heights_must_be_geopotential_or_geometric() {
+    let dir = temp_dir("heights");
+    let json = |heights: &str| {
+        let path = write_scenario(&dir, &[("heights = \"geopotential\"", heights)]);
+        run(&["plan", "--mode", "2d", "--scenario", path.to_str().unwrap(), "--json"])
+    };
+    let geometric = json("heights = \"geometric\"");
+    let geopotential = json("heights = \"geopotential\"");
+    assert!(geometric.status.success() && geopotential.status.success());
+    assert_ne!(geometric.stdout, geopotential.stdout, "the 60 m shift changes the plan");
+    let bad = json("heights = \"pressure\"");
+    assert_eq!(bad.status.code(), Some(1));
+    let line = stderr_line(&bad);
+    assert!(line.contains("pressure") && line.contains("geometric") && line.contains("scenario.toml"), "{line}");
+}
+
+#[test]
 fn bad_usage_exits_2() {
     assert_eq!(run(&["plan", "--mode", "4d"]).status.code(), Some(2));
     assert_eq!(run(&["no-such-command"]).status.code(), Some(2));
