@@ -134,7 +134,7 @@ fn a_grid_too_large_for_the_machine_exits_1_before_building_anything() {
     let mem_kib: Option<u64> = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|t| t.lines().find(|l| l.starts_with("MemTotal:"))?.split_whitespace().nth(1)?.parse().ok());
-    if !mem_kib.is_some_and(|kib| kib < 400 << 20) {
+    if mem_kib.is_none_or(|kib| kib >= 400 << 20) {
         return;
     }
     let out = run(&["plan", "--scenario", path.to_str().unwrap()]);
