@@ -59,6 +59,18 @@ pub struct Table<'a> {
     pub entries: &'a [u8],
 }
 
+/// The rule for a table's `min_wind_mps` (m/s): finite, ≥ 0, and with a finite square (the decision
+/// compares squared speeds), else [`TableError::BadMinWind`]. Public so that the planner checks a
+/// user's threshold by the flight code's own rule before it solves anything.
+pub fn check_min_wind(min_wind_mps: f32) -> Result<(), TableError> {
+    let w = min_wind_mps;
+    if w.is_finite() && w >= 0.0 && (w * w).is_finite() {
+        Ok(())
+    } else {
+        Err(TableError::BadMinWind)
+    }
+}
+
 impl<'a> Table<'a> {
     /// Full validation; after `Ok`, every index [`Policy`](crate::Policy) can form is in bounds.
     ///
@@ -82,10 +94,7 @@ impl<'a> Table<'a> {
         if self.goal.0 >= self.grid.nx || self.goal.1 >= self.grid.ny {
             return Err(TableError::BadGoal);
         }
-        let w = self.min_wind_mps;
-        if !(w.is_finite() && w >= 0.0 && (w * w).is_finite()) {
-            return Err(TableError::BadMinWind);
-        }
+        check_min_wind(self.min_wind_mps)?;
         if self.alphabet.is_empty() || self.alphabet.len() > MAX_ALPHABET {
             return Err(TableError::BadAlphabet);
         }

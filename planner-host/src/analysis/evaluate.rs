@@ -144,23 +144,22 @@ pub fn evaluate(setup: &Setup, trials: u32, settings: &SimSettings) -> Result<Ve
     Ok(rows)
 }
 
-/// Fills the model columns of `rows` (as [`evaluate`] returned them for `setup`): for every MDP method,
-/// the arrival DP of its plan with the mission limit `limit_h` (the methods in parallel).
+/// Fills the model columns of the `rows` of `setup` (matched by start name and method): for every MDP
+/// method, the arrival DP of its plan with the mission limit `limit_h` (the methods in parallel).
 pub fn add_model_predictions(setup: &Setup, limit_h: f64, rows: &mut [Row]) {
     let models: Vec<Option<(&crate::pipeline::Plan, Arrival)>> = setup
         .methods
         .par_iter()
         .map(|m| m.plan.as_ref().map(|p| (p, arrival(&p.mdp, &p.solution.policy, limit_h, limit_h))))
         .collect();
-    let per_start = rows.chunks_mut(setup.methods.len().max(1));
-    for (start, rows) in setup.scenario.starts.iter().zip(per_start) {
-        for (r, model) in rows.iter_mut().zip(&models) {
-            if let Some((plan, arrival)) = model {
-                let g = &plan.geometry;
-                let cell = g.cell(g.column(start.cell[0], start.cell[1]), usize::from(g.station_layer));
-                r.model_aft_h = arrival.expected_h(cell);
-                r.model_success_rate = Some(arrival.within_limit[cell]);
-            }
+    for r in rows.iter_mut() {
+        let model = setup.methods.iter().zip(&models).find(|(m, _)| m.method.name() == r.method);
+        let start = setup.scenario.starts.iter().find(|s| s.name == r.start);
+        if let (Some((_, Some((plan, arrival)))), Some(start)) = (model, start) {
+            let g = &plan.geometry;
+            let cell = g.cell(g.column(start.cell[0], start.cell[1]), usize::from(g.station_layer));
+            r.model_aft_h = arrival.expected_h(cell);
+            r.model_success_rate = Some(arrival.within_limit[cell]);
         }
     }
 }

@@ -59,14 +59,10 @@ impl Default for CompileOptions {
 }
 
 impl CompileOptions {
-    /// Checks the options (the runtime would refuse such a table too, but this names the setting).
+    /// Checks the options by the runtime's own rule ([`policy_runtime::check_min_wind`]); the error
+    /// names the setting.
     pub fn validate(&self) -> Result<(), CompileError> {
-        let m = self.min_wind_mps;
-        if m.is_finite() && m >= 0.0 && (m * m).is_finite() {
-            Ok(())
-        } else {
-            Err(CompileError::MinWind(m))
-        }
+        policy_runtime::check_min_wind(self.min_wind_mps).map_err(|_| CompileError::MinWind(self.min_wind_mps))
     }
 }
 
