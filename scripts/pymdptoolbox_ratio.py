@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Solve time of pymdptoolbox's ValueIteration against ours on the default MDP (issue 6). A benchmark,
+"""Solve time of pymdptoolbox's ValueIteration against ours on the default MDP. A benchmark,
 not part of CI. Needs python3 with numpy, scipy and pymdptoolbox (`pip install numpy scipy pymdptoolbox`).
 
     cargo build --release -p planner-host && python3 scripts/pymdptoolbox_ratio.py [--mode 2d|3d]

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Scaling table of the planner (issue 6): build + solve time, sweeps and peak memory from the default
+"""Scaling table of the planner: build + solve time, sweeps and peak memory from the default
 size up to the large scenario, with the large scenario's settings (quadrature transitions, modified
 policy iteration) on the same real soundings and the same 505 km square.
 

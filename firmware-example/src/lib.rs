@@ -1,5 +1,5 @@
 //! The flight policy on an emulated Cortex-M4F flight computer: a flight replay and table uplinks
-//! done the way flight software does them (issue 4).
+//! done the way flight software does them.
 //!
 //! The binary (`src/main.rs`, built with `cargo fw`) runs on QEMU's `mps2-an386` board (a Cortex-M4
 //! with FPU). It boots on the default scenario's compiled 3D table, replays a flight — sensor

@@ -11,7 +11,7 @@
 //! ```
 //!
 //! A frame is one GNSS fix (latitude, longitude, altitude above sea level) and the wind measured on
-//! board as `(east, north)` m/s, the way the air moves (DESIGN.md §2). An uplink record carries the
+//! board as `(east, north)` m/s, the way the air moves (docs/architecture.md §2). An uplink record carries the
 //! table image exactly as the radio delivered it, damage included: the firmware must find out on
 //! its own whether it is good. The file ends after a complete record; anything else is an error.
 

@@ -1,5 +1,5 @@
 //! Benchmark of the closed-loop evaluation on the default scenario: 5 start points × 4 methods × 100
-//! trials, in each simulator (the plans are solved and compiled once, outside the timing). The issue's
+//! trials, in each simulator (the plans are solved and compiled once, outside the timing). The
 //! budget is 10 s per run in a release build.
 
 use criterion::{criterion_group, criterion_main, Criterion};

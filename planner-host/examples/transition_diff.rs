@@ -1,6 +1,6 @@
 //! How far the quadrature transitions are from the paper's Monte Carlo (N from the scenario, 1000 by
 //! default) on the default 3D scenario: the largest and the mean absolute difference of `P(d | s, h)`
-//! over every allowed (state, horizontal action) and movement sector. Quoted in the README (issue 6).
+//! over every allowed (state, horizontal action) and movement sector. Quoted in the README (speed section).
 //!
 //! `cargo run --release -p planner-host --example transition_diff [-- SCENARIO.toml]`
 

@@ -1,5 +1,5 @@
 //! Writing output files atomically: into a temporary file beside the target, then a rename, so that a
-//! failure never leaves a half-written file behind (DESIGN.md §2).
+//! failure never leaves a half-written file behind (docs/architecture.md §2).
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};

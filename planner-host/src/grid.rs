@@ -2,13 +2,13 @@
 //! flight-side [`policy_runtime::Grid`] that quantises positions the same way on the ground and in flight.
 //!
 //! Indices: a column is `iy·nx + ix`; a cell (column and layer) is `iz·nx·ny + column`; a state is
-//! `cell·8 + sector`, the table's order (DESIGN.md §2).
+//! `cell·8 + sector`, the table's order (docs/architecture.md §2).
 
 use crate::scenario::{Mode, Scenario};
 use nalgebra::Vector2;
 use policy_runtime::{Grid, SECTORS};
 
-/// Neighbour offsets `(dx, dy)` of the 8 movement sectors, clockwise from north (DESIGN.md §2).
+/// Neighbour offsets `(dx, dy)` of the 8 movement sectors, clockwise from north (docs/architecture.md §2).
 pub const NEIGHBOUR: [(i32, i32); 8] = [(0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1)];
 
 /// Unit vector `(east, north)` of movement sector `d` (bearing `d·45°`).

@@ -1,4 +1,4 @@
-//! Analysis (issue 5): reachability, simulators, methods and evaluation on winds with known answers,
+//! Analysis: reachability, simulators, methods and evaluation on winds with known answers,
 //! and the CLI commands end to end.
 //!
 //! Small scenarios are written to a temporary folder: a single synthetic station whose wind is the same

@@ -33,7 +33,7 @@ pub enum Ballonet {
 
 impl Ballonet {
     /// Ballonet command for the MDP's vertical action `v` (0 = rapid descent, 1 = descent,
-    /// 2 = level, 3 = climb, 4 = rapid climb; DESIGN.md §3), or `None` if `v > 4`.
+    /// 2 = level, 3 = climb, 4 = rapid climb; docs/architecture.md §3), or `None` if `v > 4`.
     pub const fn from_vertical(v: u8) -> Option<Ballonet> {
         match v {
             0 => Some(Ballonet::FanRapid),
@@ -67,7 +67,7 @@ impl Command {
     /// The station-keeping command stored at the goal: no thrust, hold the level.
     pub const STATION_KEEPING: Command = Command { action: NO_ACTION, throttle: [0.0; 4], ballonet: Ballonet::Hold };
 
-    /// The canonical command for MDP action `h·5 + v` (DESIGN.md §3): `h = 0` no thrust,
+    /// The canonical command for MDP action `h·5 + v` (docs/architecture.md §3): `h = 0` no thrust,
     /// `h = 1..=8` full thrust toward sector `h − 1` (a diagonal on two units at 1/√2), `v` the
     /// vertical rate. `None` if `action ≥ 45`.
     pub const fn from_action(action: u8) -> Option<Command> {

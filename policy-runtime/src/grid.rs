@@ -1,5 +1,5 @@
 //! Grid geometry: projection of GNSS latitude/longitude into the local frame, and quantisation of
-//! a local position and altitude into cell and layer indices (DESIGN.md §2).
+//! a local position and altitude into cell and layer indices (docs/architecture.md §2).
 //!
 //! The host's simulators and the flight runtime must quantise identically, or the policy would be
 //! evaluated on different states than it is flown on. So the host calls these same methods, and
@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{DecideError, TableError};
 use crate::limits::{EARTH_RADIUS_M, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, SECTORS};
 
-/// Grid geometry (DESIGN.md §2): `nx × ny` square cells of `cell_m` centred on
+/// Grid geometry (docs/architecture.md §2): `nx × ny` square cells of `cell_m` centred on
 /// (`center_lat_deg`, `center_lon_deg`), `ix` growing east and `iy` north; `nz` layers, layer `iz`
 /// at `lowest_layer_alt_m + iz · layer_spacing_m` (metres above sea level).
 ///
@@ -280,7 +280,7 @@ impl Quantiser {
 mod tests {
     use super::*;
 
-    /// The default scenario's grid (DESIGN.md §5).
+    /// The default scenario's grid (docs/architecture.md §5).
     fn grid() -> Grid {
         Grid {
             center_lat_deg: 35.6,

@@ -14,7 +14,7 @@ pub const MAGIC: [u8; 4] = *b"AERO";
 /// field type or meaning; a runtime rejects every version but its own.
 pub const FORMAT_VERSION: u16 = 1;
 
-/// Number of wind / movement direction sectors (45° each, clockwise from north, DESIGN.md §2).
+/// Number of wind / movement direction sectors (45° each, clockwise from north, docs/architecture.md §2).
 pub const SECTORS: u8 = 8;
 
 /// Number of MDP actions: 9 horizontal choices (none + 8 sectors) × 5 vertical rates.

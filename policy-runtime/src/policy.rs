@@ -16,7 +16,7 @@ use crate::Command;
 /// Where the vehicle is: in the grid's local frame, or as a GNSS fix.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Position {
-    /// Local frame about the grid centre, metres east and north (DESIGN.md §2).
+    /// Local frame about the grid centre, metres east and north (docs/architecture.md §2).
     Local {
         /// Metres east of the grid centre.
         east_m: f32,
@@ -39,7 +39,7 @@ pub struct Observation {
     pub position: Position,
     /// Altitude, metres above sea level.
     pub alt_m: f32,
-    /// Measured wind toward east, m/s (the way the air moves, DESIGN.md §2).
+    /// Measured wind toward east, m/s (the way the air moves, docs/architecture.md §2).
     pub wind_east_mps: f32,
     /// Measured wind toward north, m/s.
     pub wind_north_mps: f32,

@@ -1,4 +1,4 @@
-//! Direction sectors: which of the 8 sectors of 45° a vector points **toward** (DESIGN.md §2).
+//! Direction sectors: which of the 8 sectors of 45° a vector points **toward** (docs/architecture.md §2).
 //!
 //! This runs on every decision, so it avoids `atan2` (a libm call of a few hundred cycles on a
 //! Cortex-M4F). Sector `k` covers bearings `[45k − 22.5°, 45k + 22.5°)`; rotating the vector by

@@ -1,4 +1,4 @@
-//! Guards the host ↔ runtime agreement (issue 3): for the default scenario in 2D and in 3D, every state
+//! Guards the host ↔ runtime agreement (docs/architecture.md §4): for the default scenario in 2D and in 3D, every state
 //! (each cell, layer and wind sector) is decided by policy-runtime from the compiled bytes — at the cell
 //! centre, at the layer's altitude, with a wind in the middle of the sector, given both as local metres
 //! and as latitude/longitude — and must be the host's policy: 100 %. Also: the default 3D table fits the
@@ -12,7 +12,7 @@ use policy_runtime::{Command, DecideError, Grid, Observation, Policy, Position};
 use proptest::prelude::*;
 use std::sync::OnceLock;
 
-/// Budget of the default 3D table (issue 3).
+/// Budget of the default 3D table (32 KiB, one flash slot).
 const TABLE_BUDGET_BYTES: usize = 32 * 1024;
 
 /// The default scenario's plan and table in `mode`, built once per test binary.

@@ -1,4 +1,4 @@
-//! The flight computer (issue 4): the firmware in QEMU decides exactly what policy-runtime decides on
+//! The flight computer: the firmware in QEMU decides exactly what policy-runtime decides on
 //! the host, uplinks are accepted or rejected as they should be, and the committed tables are what the
 //! planner compiles.
 //!

@@ -1,4 +1,4 @@
-//! Guards reproducibility (issue 3): the same scenario compiles to byte-identical tables in two runs —
+//! Guards reproducibility: the same scenario compiles to byte-identical tables in two runs —
 //! two independent plans of the default scenario in 2D, and in 3D one plan built on a single thread
 //! against one on the default thread pool (the solver and the Monte Carlo transitions promise results
 //! independent of the thread count). The fingerprint is a pure function of the inputs, and mode and

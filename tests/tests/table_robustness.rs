@@ -1,4 +1,4 @@
-//! Guards the flight side against bad table images and the quantisation at edges (issue 3), on a real
+//! Guards the flight side against bad table images and the quantisation at edges, on a real
 //! table (the default scenario in 2D, quick to build): every single-bit flip is rejected; every
 //! truncation is rejected; random byte strings, random mutations, truncations and extensions never panic
 //! the decoder (10 000 proptest cases each) and the damaged ones are rejected; positions near cell edges
@@ -13,7 +13,7 @@ use proptest::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
-/// Proptest cases for the decoder properties (the issue asks for at least 10 000 in CI).
+/// Proptest cases for the decoder properties (at least 10 000 in CI).
 const DECODER_CASES: u32 = 10_000;
 
 /// The default scenario's 2D plan and its table image, built once per test binary.

@@ -1,6 +1,6 @@
 //! Policy → table bytes: the solved policy, encoded through policy-runtime's own types
 //! ([`policy_runtime::Table`], [`policy_runtime::pack_entries`], [`Table::encode`]), so the host has no
-//! second copy of the wire format (DESIGN.md §4, `policy-runtime/table-format.md`).
+//! second copy of the wire format (docs/architecture.md §4, `policy-runtime/table-format.md`).
 //!
 //! [`compile`] does, in order:
 //! 1. checks the policy against the geometry: one entry per state, `None` exactly in the goal cell (at

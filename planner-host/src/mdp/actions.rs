@@ -1,4 +1,4 @@
-//! The 45 actions `a = h·5 + v` (paper §4.3.2, DESIGN.md §3).
+//! The 45 actions `a = h·5 + v` (paper §4.3.2, docs/architecture.md §3).
 //!
 //! `h = 0` is no thrust; `h = 1..=8` is thrust `u_max` toward movement sector `h − 1` (a diagonal runs two
 //! adjacent units at 1/√2 each, so the resultant is `u_max` in every direction). `v` indexes the vertical

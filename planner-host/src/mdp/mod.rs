@@ -1,4 +1,4 @@
-//! The MDP of paper §4.3 with the observed wind sector in the state (DESIGN.md §3).
+//! The MDP of paper §4.3 with the observed wind sector in the state (docs/architecture.md §3).
 //!
 //! A state is `(cell, k)`: column, layer and the sector `k` of the wind measured on board. The goal
 //! column (any layer, any sector) is absorbing with value 0; leaving the grid is absorbing failure, its
@@ -116,7 +116,7 @@ impl Mdp {
 
     /// `W(j) = Σ_k P(k | j)·V(j, k)` for every cell, then gathered per cell as the 8 neighbours' `W` at
     /// the same layer (0 off the grid: the failure is already in the reward), so that each backup reads
-    /// 8 contiguous numbers (DESIGN.md §3, issue 6).
+    /// 8 contiguous numbers (docs/architecture.md §3).
     pub fn cell_values(&self, value: &[f64], out: &mut CellValues) {
         use rayon::prelude::*;
         out.w.par_iter_mut().enumerate().with_min_len(512).for_each(|(cell, w)| {

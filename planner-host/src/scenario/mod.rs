@@ -1,7 +1,7 @@
 //! The scenario file: grid, goal, start points, wind source and uncertainty, platform limits, solver and
 //! evaluation settings (TOML, read with serde).
 //!
-//! The embedded default ([`DEFAULT_TOML`], DESIGN.md §5) is the single source of the defaults: there is no
+//! The embedded default ([`DEFAULT_TOML`], docs/architecture.md §5) is the single source of the defaults: there is no
 //! second copy in Rust. Every table rejects unknown keys, and [`Scenario::validate`] rejects impossible
 //! values with one line that names the key (`grid.nz: ...`).
 
@@ -30,7 +30,7 @@ pub struct Scenario {
     pub platform: Platform,
     /// Solver settings.
     pub solver: SolverSpec,
-    /// Evaluation settings (issue 5).
+    /// Evaluation settings (`reach`, `paths`, `evaluate`).
     pub evaluation: Evaluation,
     /// Folder that relative paths in the file are resolved against (not part of the file).
     #[serde(skip)]
@@ -91,7 +91,7 @@ pub struct WindSpec {
 }
 
 /// What the `height_m` column of a soundings file measures. The grid's altitudes are geometric metres
-/// above sea level (DESIGN.md §2), the flight computer's too; radiosonde archives give geopotential
+/// above sea level (docs/architecture.md §2), the flight computer's too; radiosonde archives give geopotential
 /// metres, 35–98 m less between 15 and 25 km.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -1,4 +1,4 @@
-//! Station soundings: the CSV of `shared/data` (`station,lat_deg,lon_deg,height_m,wind_speed_mps,wind_dir_deg`,
+//! Station soundings: the radiosonde CSV of `planner-host/data` (`station,lat_deg,lon_deg,height_m,wind_speed_mps,wind_dir_deg`,
 //! direction the wind blows FROM, clockwise from north) and the per-station height interpolation (Eq. 4).
 //!
 //! The format has six plain columns and no quoting, so it is read line by line: that keeps every error
@@ -105,7 +105,7 @@ pub struct Soundings {
 }
 
 /// The Earth radius of the geopotential-to-geometric height conversion, m (the value of the US Standard
-/// Atmosphere 1976, also used to convert the soundings of `shared/data`).
+/// Atmosphere 1976, the value radiosonde archives use for geopotential height).
 pub const EARTH_RADIUS_M: f64 = 6_356_766.0;
 
 /// The largest height a soundings row may give, m (in either sign): 1 000 km.
@@ -118,7 +118,7 @@ pub fn geometric_from_geopotential_m(geopotential_m: f64) -> f64 {
 }
 
 /// Converts a meteorological report (speed, direction FROM) to the (east, north) vector the air moves along:
-/// `east = −speed·sin(from)`, `north = −speed·cos(from)` (DESIGN.md §2).
+/// `east = −speed·sin(from)`, `north = −speed·cos(from)` (docs/architecture.md §2).
 pub fn wind_from_report(speed_mps: f64, from_deg: f64) -> Vector2<f64> {
     let from = from_deg.to_radians();
     Vector2::new(-speed_mps * from.sin(), -speed_mps * from.cos())

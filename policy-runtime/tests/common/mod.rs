@@ -5,7 +5,7 @@ use policy_runtime::{
     bits_for, heapless, pack_entries, packed_len, sector_of, Command, Grid, Table, FORMAT_VERSION, MAGIC, MDP_ACTIONS,
 };
 
-/// The default scenario's grid (DESIGN.md §5): 21 × 21 cells of 20 km about 35.6 N, 96.3 W;
+/// The default scenario's grid (docs/architecture.md §5): 21 × 21 cells of 20 km about 35.6 N, 96.3 W;
 /// 11 layers 19 400 ± 1000 m.
 pub fn default_grid() -> Grid {
     Grid {

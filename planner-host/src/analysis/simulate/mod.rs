@@ -1,4 +1,4 @@
-//! Closed-loop flight simulators (issue 5 §3): the "true" world, the wind each flight meets, and the two
+//! Closed-loop flight simulators (docs/architecture.md §7): the "true" world, the wind each flight meets, and the two
 //! ways of moving the vehicle through it.
 //!
 //! **The world.** The truth is the scenario's 3D geometry (every layer of the band) and its uncertain
