@@ -7,6 +7,10 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     quiet_on_broken_pipe();
+    if let Err(e) = planner_host::atomic::remove_temporaries_on_signal() {
+        eprintln!("planner-host: error: cannot install the signal handler: {e}");
+        return ExitCode::from(1);
+    }
     let cli = cli::Cli::parse(); // bad usage exits 2 (clap's own)
     match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,

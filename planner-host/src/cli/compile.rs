@@ -1,7 +1,7 @@
 //! `planner-host compile`: solves the plan, encodes the policy table and writes it atomically.
 
 use super::common::PlanArgs;
-use planner_host::atomic::write_atomically;
+use planner_host::atomic::{check_target, write_atomically};
 use planner_host::compile::fingerprint::{hex, mode_name, objective_name};
 use planner_host::compile::{compile_with, CompileOptions, MIN_WIND_MPS};
 use planner_host::pipeline::{Plan, Progress};
@@ -30,6 +30,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let (scenario, mode, objective) = args.plan.resolve()?;
     let options = CompileOptions { min_wind_mps: args.min_wind_mps };
     options.validate()?; // before the plan is solved
+                         // A bad output path is refused before the plan is solved.
+    check_target(&args.output).map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
     let table = compile_with(&plan, &options)?;
     write_atomically(&args.output, |out| out.write_all(&table.bytes))

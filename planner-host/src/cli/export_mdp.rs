@@ -1,7 +1,7 @@
 //! `planner-host export-mdp`: the MDP and our solution as a numpy `.npz` (format in `export::npz`).
 
 use super::common::PlanArgs;
-use planner_host::atomic::write_atomically;
+use planner_host::atomic::{check_target, write_atomically};
 use planner_host::pipeline::{Plan, Progress};
 use std::path::PathBuf;
 
@@ -20,6 +20,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let (mut scenario, mode, objective) = args.plan.resolve()?;
     // The exported solution follows the documented semantics: plain synchronous value iteration.
     scenario.solver.evaluation_sweeps = 0;
+    // A bad output path is refused before the plan is solved.
+    check_target(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
     let rule = scenario.solver.convergence(objective);
     write_atomically(&args.output, |out| planner_host::export::npz::write(out, &plan.mdp, rule, &plan.solution))
