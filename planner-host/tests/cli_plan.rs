@@ -128,7 +128,11 @@ fn bad_scenarios_exit_1_naming_the_key() {
 #[test]
 fn a_grid_too_large_for_the_machine_exits_1_before_building_anything() {
     let dir = temp_dir("too-large");
-    let path = write_scenario(&dir, &[("nx = 21", "nx = 3001"), ("ny = 21", "ny = 3001")]);
+    // 1 km cells, so that the grid (3000 km a side) stays clear of the poles.
+    let path = write_scenario(
+        &dir,
+        &[("nx = 21", "nx = 3001"), ("ny = 21", "ny = 3001"), ("cell_m = 20000.0", "cell_m = 1000.0")],
+    );
     // About 440 GiB: refused wherever the machine's memory is known and smaller (checked here as the
     // planner reads it, so the test never makes a machine with more memory build it).
     let mem_kib: Option<u64> = std::fs::read_to_string("/proc/meminfo")

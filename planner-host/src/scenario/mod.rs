@@ -5,6 +5,7 @@
 //! second copy in Rust. Every table rejects unknown keys, and [`Scenario::validate`] rejects impossible
 //! values with one line that names the key (`grid.nz: ...`).
 
+mod exact;
 mod validate;
 
 use serde::{Deserialize, Serialize};
@@ -58,6 +59,7 @@ pub struct GridSpec {
     /// Layers across the band in 3D mode (odd).
     pub nz: u16,
     /// Goal cell `(ix, iy)`.
+    #[serde(deserialize_with = "exact::cell")]
     pub goal: [u16; 2],
 }
 
@@ -68,6 +70,7 @@ pub struct StartPoint {
     /// Name shown in reports (e.g. `SP1`).
     pub name: String,
     /// Cell `(ix, iy)`; the start layer is the station altitude.
+    #[serde(deserialize_with = "exact::cell")]
     pub cell: [u16; 2],
 }
 
@@ -172,7 +175,9 @@ pub struct SolverSpec {
     /// Quadrature: lattice nodes per state (see `mdp::transitions::Draws::quadrature`).
     #[serde(default = "default_quadrature_points")]
     pub quadrature_points: u32,
-    /// Seed of all randomness.
+    /// Seed of all randomness: any u64 (TOML integers stop at 2⁶³ − 1, so larger seeds are written as
+    /// a string of digits).
+    #[serde(with = "exact::seed")]
     pub seed: u64,
     /// Policy-evaluation sweeps after each Bellman sweep (modified policy iteration); 0 is plain value
     /// iteration, the paper's method.
@@ -235,6 +240,7 @@ impl Scenario {
 
     /// Parses and validates a scenario. `origin` names the source in error messages.
     pub fn from_toml(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        ScenarioError::control_characters(origin, text)?;
         let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::parse(origin, text, &e))?;
         scenario.validate().map_err(|e| e.in_file(origin))?;
         Ok(scenario)

@@ -68,3 +68,79 @@ fn type_errors_are_one_line_with_the_key() {
     let line = e.to_string();
     assert!(line.contains("line") && !line.contains('\n'), "{line}");
 }
+
+#[test]
+fn cells_have_exactly_two_elements() {
+    for (from, to) in [
+        ("goal = [10, 10]", "goal = [10, 10, 99]"),
+        ("goal = [10, 10]", "goal = [10, 10, \"x\"]"),
+        ("goal = [10, 10]", "goal = [10]"),
+        ("cell = [3, 15]", "cell = [3, 15, 7, 8]"),
+    ] {
+        let line = error_of(&with(from, to)).to_string();
+        assert!(line.starts_with("test.toml: line ") && line.contains("exactly two"), "{to}: {line}");
+    }
+}
+
+#[test]
+fn every_u64_seed_is_accepted_and_round_trips() {
+    let big = Scenario::from_toml(&with("seed = 1", "seed = \"18446744073709551615\""), "t").unwrap();
+    assert_eq!(big.solver.seed, u64::MAX);
+    assert_eq!(Scenario::from_toml(&big.to_toml(), "round-trip").unwrap(), big);
+    let line = error_of(&with("seed = 1", "seed = 18446744073709551615")).to_string();
+    assert!(line.contains("seed = \"18446744073709551615\""), "{line}");
+    for bad in ["seed = -1", "seed = \"12a\"", "seed = \"\"", "seed = \"18446744073709551616\""] {
+        let line = error_of(&with("seed = 1", bad)).to_string();
+        assert!(line.contains("a seed"), "{bad}: {line}");
+    }
+}
+
+#[test]
+fn a_control_character_is_named_with_its_place() {
+    let line = error_of(&with("nx = 21", "nx = 21 # a\0comment")).to_string();
+    assert!(line.contains("column 12: control character U+0000"), "{line}");
+}
+
+#[test]
+fn values_beyond_what_the_planner_can_hold_are_refused() {
+    let cases = [
+        ("cell_m = 20000.0", "cell_m = 1e39", "grid.cell_m"),
+        ("cell_m = 20000.0", "cell_m = 5e-324", "grid.cell_m"),
+        ("band_m = 1000.0", "band_m = 1e308", "grid.band_m"),
+        ("station_alt_m = 19400.0", "station_alt_m = 3.4e38", "grid.station_alt_m"),
+        ("umax_mps = 5.0", "umax_mps = 1e39", "platform.umax_mps"),
+        ("min_ground_speed_mps = 0.5", "min_ground_speed_mps = 1e308", "platform.min_ground_speed_mps"),
+        ("kappa = 8.2", "kappa = 1e9", "wind.kappa"),
+        ("samples = 1000", "samples = 4294967295", "solver.samples"),
+        ("trials = 100", "trials = 2000000000", "evaluation.trials"),
+        ("reach_deadline_h = 20.0", "reach_deadline_h = 1e9", "evaluation.reach_deadline_h"),
+        ("mission_limit_h = 30.0", "mission_limit_h = 1e9", "evaluation.mission_limit_h"),
+        ("station_alt_m = 19400.0", "station_alt_m = 99500.0", "grid.band_m"),
+    ];
+    for (from, to, key) in cases {
+        let e = error_of(&with(from, to));
+        assert_eq!(e.key, key, "{to}: {e}");
+    }
+}
+
+#[test]
+fn a_grid_past_a_pole_is_refused() {
+    let text =
+        with("center_lat_deg = 35.6", "center_lat_deg = 85.0").replacen("cell_m = 20000.0", "cell_m = 100000.0", 1);
+    let e = error_of(&text);
+    assert_eq!(e.key, "grid.ny", "{e}");
+    assert!(e.to_string().contains("°"), "{e}");
+    // The same grid near the equator is fine.
+    Scenario::from_toml(&with("cell_m = 20000.0", "cell_m = 100000.0"), "t").unwrap();
+}
+
+#[test]
+fn a_duplicate_start_name_is_found_among_many() {
+    let mut text = DEFAULT_TOML.to_string();
+    for i in 0..60_000 {
+        text.push_str(&format!("\n[[start]]\nname = \"P{i}\"\ncell = [1, 1]\n"));
+    }
+    text.push_str("\n[[start]]\nname = \"P17\"\ncell = [1, 1]\n");
+    let e = error_of(&text);
+    assert_eq!(e.key, "start[60005].name", "{e}");
+}

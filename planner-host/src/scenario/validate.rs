@@ -43,10 +43,40 @@ impl ScenarioError {
         ScenarioError { origin: Some(origin.to_string()), key: String::new(), message: format!("cannot read: {e}") }
     }
 
+    /// TOML allows no control characters but tab, LF and CR, and the parser's message for one in a
+    /// comment is empty: name the character and where it is instead.
+    pub(super) fn control_characters(origin: &str, text: &str) -> Result<(), ScenarioError> {
+        for (n, line) in text.split('\n').enumerate() {
+            if let Some((col, c)) =
+                line.chars().enumerate().find(|&(_, c)| c.is_ascii_control() && c != '\t' && c != '\r')
+            {
+                return Err(ScenarioError {
+                    origin: Some(origin.to_string()),
+                    key: String::new(),
+                    message: format!(
+                        "line {}, column {}: control character U+{:04X} is not allowed in TOML",
+                        n + 1,
+                        col + 1,
+                        u32::from(c)
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// A TOML syntax or schema error, on one line with its line number.
     pub(super) fn parse(origin: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
         let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-        let message = e.message().replace('\n', " ");
+        let message = match e.message().trim() {
+            "" => "not valid TOML here".to_string(),
+            m if m.contains("number too large") => format!(
+                "{}: TOML integers are at most 9223372036854775807; write a larger seed as a string of digits, \
+                 e.g. seed = \"18446744073709551615\"",
+                m.replace('\n', " ")
+            ),
+            m => m.replace('\n', " "),
+        };
         let message = match line {
             Some(line) => format!("line {line}: {message}"),
             None => message,
@@ -113,6 +143,8 @@ impl Scenario {
             &format!("{:?} is outside the {}×{} grid", g.goal, g.nx, g.ny),
         )?;
         check(!self.starts.is_empty(), "start", "at least one [[start]] point is needed")?;
+        // A set, not a scan of the earlier names: 60 000 start points must not take seconds.
+        let mut names = std::collections::HashSet::with_capacity(self.starts.len());
         for (i, s) in self.starts.iter().enumerate() {
             let key = format!("start[{i}].cell");
             check(!s.name.trim().is_empty(), &format!("start[{i}].name"), "must not be empty")?;
@@ -121,11 +153,7 @@ impl Scenario {
                 &key,
                 &format!("{:?} ({}) is outside the {}×{} grid", s.cell, s.name, g.nx, g.ny),
             )?;
-            check(
-                !self.starts[..i].iter().any(|o| o.name == s.name),
-                &format!("start[{i}].name"),
-                &format!("{} is used twice", s.name),
-            )?;
+            check(names.insert(s.name.as_str()), &format!("start[{i}].name"), &format!("{} is used twice", s.name))?;
         }
         let w = &self.wind;
         check(!w.soundings.trim().is_empty(), "wind.soundings", "must name a CSV file or a builtin:")?;
@@ -167,7 +195,7 @@ impl Scenario {
         )?;
         positive(e.mission_limit_h, "evaluation.mission_limit_h")?;
         positive(e.decision_period_s, "evaluation.decision_period_s")?;
-        Ok(())
+        self.check_ranges()
     }
 
     /// Checks a thrust override such as `--umax` with the same rule as the file.
@@ -176,4 +204,118 @@ impl Scenario {
         self.platform.umax_mps = umax_mps;
         Ok(())
     }
+
+    /// The physical and computational range of every number (see [`RANGES`]): values the types can
+    /// hold but the planner cannot use — an `f32` grid overflowing to infinity, a grid past a pole, a
+    /// deadline whose time bins cannot be counted — are refused here, before any work.
+    fn check_ranges(&self) -> Result<(), ScenarioError> {
+        let (g, w, p, s, e) = (&self.grid, &self.wind, &self.platform, &self.solver, &self.evaluation);
+        let values = [
+            g.cell_m,
+            g.station_alt_m,
+            g.band_m,
+            w.kappa,
+            w.rho,
+            p.umax_mps,
+            p.rate_normal_mps,
+            p.rate_rapid_mps,
+            p.min_ground_speed_mps,
+            f64::from(s.samples),
+            s.vertical_reward_scale,
+            f64::from(e.trials),
+            e.reach_deadline_h,
+            e.mission_limit_h,
+            e.decision_period_s,
+        ];
+        for (range, value) in RANGES.iter().zip(values) {
+            range.check(value)?;
+        }
+        let low_m = g.station_alt_m - g.band_m;
+        let high_m = g.station_alt_m + g.band_m;
+        check(
+            low_m >= ALTITUDE_MIN_M && high_m <= ALTITUDE_MAX_M,
+            "grid.band_m",
+            &format!(
+                "the band {low_m} … {high_m} m must lie within {ALTITUDE_MIN_M} … {ALTITUDE_MAX_M} m above sea level"
+            ),
+        )?;
+        // The grid's north and south edges on the sphere (the local frame is equirectangular, §2).
+        let half_ns_deg = (f64::from(g.ny) * g.cell_m / 2.0 / EARTH_RADIUS_M).to_degrees();
+        let edge_deg = g.center_lat_deg.abs() + half_ns_deg;
+        check(
+            edge_deg <= MAX_EDGE_LAT_DEG,
+            "grid.ny",
+            &format!(
+                "the grid reaches {edge_deg:.1}° of latitude (centre {}°, {} cells of {} m): its edges must stay \
+                 within ±{MAX_EDGE_LAT_DEG}° (no pole in or near the grid)",
+                g.center_lat_deg, g.ny, g.cell_m
+            ),
+        )?;
+        let half_ew_deg =
+            (f64::from(g.nx) * g.cell_m / 2.0 / (EARTH_RADIUS_M * edge_deg.to_radians().cos())).to_degrees();
+        check(
+            half_ew_deg < 180.0,
+            "grid.nx",
+            &format!("the grid spans {:.0}° of longitude at its poleward edge: at most 360°", 2.0 * half_ew_deg),
+        )
+    }
 }
+
+/// Mean Earth radius of the local frame, m (policy-runtime's, docs/architecture.md §2).
+const EARTH_RADIUS_M: f64 = policy_runtime::EARTH_RADIUS_M;
+/// Lowest and highest altitude of any layer, m above sea level: the Dead Sea shore to the edge of space.
+const ALTITUDE_MIN_M: f64 = -1_000.0;
+const ALTITUDE_MAX_M: f64 = 100_000.0;
+/// How close to a pole a grid edge may come, degrees of latitude: the equirectangular local frame
+/// stretches east–west distances by 1/cos(lat), 11.5× at 85°.
+const MAX_EDGE_LAT_DEG: f64 = 85.0;
+
+/// The accepted range of one number and why it ends there.
+struct Range {
+    key: &'static str,
+    min: f64,
+    max: f64,
+    why: &'static str,
+}
+
+impl Range {
+    fn check(&self, value: f64) -> Result<(), ScenarioError> {
+        check(
+            value.is_finite() && value >= self.min && value <= self.max,
+            self.key,
+            &format!("must be within {} … {} ({}; got {value})", self.min, self.max, self.why),
+        )
+    }
+}
+
+/// The ranges, in the order [`Scenario::check_ranges`] lists the values. Beyond the signs and
+/// positivity of `validate`, each bound keeps a value inside what its type and the planner can hold:
+/// cell sizes and altitudes are `f32` in the flight table, sample and trial counts size arrays, hours
+/// become 0.02 h time bins.
+const RANGES: [Range; 15] = [
+    Range { key: "grid.cell_m", min: 1.0, max: 1_000_000.0, why: "1 m to 1000 km: the flight table stores f32 metres" },
+    Range { key: "grid.station_alt_m", min: ALTITUDE_MIN_M, max: ALTITUDE_MAX_M, why: "metres above sea level" },
+    Range { key: "grid.band_m", min: 0.0, max: 50_000.0, why: "half-width of the altitude band" },
+    Range {
+        key: "wind.kappa",
+        min: 0.0,
+        max: 1.0e7,
+        why: "rad⁻²; beyond it every quadrature node of the sector masses (0.7° apart) underflows to 0",
+    },
+    Range { key: "wind.rho", min: 0.0, max: 10.0, why: "the speed spread as a fraction of the mean" },
+    Range { key: "platform.umax_mps", min: 0.0, max: 100.0, why: "m/s of airspeed" },
+    Range { key: "platform.rate_normal_mps", min: 0.0, max: 100.0, why: "m/s" },
+    Range { key: "platform.rate_rapid_mps", min: 0.0, max: 100.0, why: "m/s" },
+    Range { key: "platform.min_ground_speed_mps", min: 0.0, max: 100.0, why: "m/s" },
+    Range {
+        key: "solver.samples",
+        min: 1.0,
+        max: 1_000_000.0,
+        why: "draws per state: each thread holds 24 bytes a draw, and the paper uses 1000",
+    },
+    Range { key: "solver.vertical_reward_scale", min: 0.0, max: 1_000.0, why: "a factor on Eq. 20–22" },
+    Range { key: "evaluation.trials", min: 1.0, max: 1_000_000.0, why: "flights per start point and method" },
+    Range { key: "evaluation.reach_deadline_h", min: 0.0, max: 1_000.0, why: "hours; 0.02 h time bins" },
+    Range { key: "evaluation.mission_limit_h", min: 0.0, max: 1_000.0, why: "hours; 0.02 h time bins" },
+    Range { key: "evaluation.decision_period_s", min: 0.0, max: 86_400.0, why: "seconds, at most a day" },
+];

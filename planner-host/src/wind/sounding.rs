@@ -108,6 +108,10 @@ pub struct Soundings {
 /// Atmosphere 1976, the value radiosonde archives use for geopotential height).
 pub const EARTH_RADIUS_M: f64 = 6_356_766.0;
 
+/// The largest wind speed a soundings row may give, m/s: twice the strongest jet stream ever measured
+/// (about 110 m/s), and far inside what the planner's arithmetic (squares of speeds) can hold.
+pub const MAX_WIND_SPEED_MPS: f64 = 250.0;
+
 /// The largest height a soundings row may give, m (in either sign): 1 000 km.
 pub const MAX_HEIGHT_M: f64 = 1.0e6;
 
@@ -170,7 +174,9 @@ impl Soundings {
     /// Parses CSV text; `origin` names it in errors.
     pub fn parse(origin: &str, text: String, keep: &[String]) -> Result<Soundings, SoundingError> {
         let bad = |line: usize, reason: String| SoundingError::BadRow { file: origin.to_string(), line, reason };
-        let mut lines = text.lines().enumerate();
+        // A UTF-8 byte-order mark (as spreadsheet programs write) is not part of the header.
+        let body = text.strip_prefix('\u{feff}').unwrap_or(&text);
+        let mut lines = body.lines().enumerate();
         match lines.next() {
             Some((_, h)) if h.trim_end() == HEADER => {}
             _ => return Err(SoundingError::BadHeader { file: origin.to_string() }),
@@ -209,8 +215,8 @@ impl Soundings {
             if !(-MAX_HEIGHT_M..=MAX_HEIGHT_M).contains(&height) {
                 return Err(bad(line, format!("height_m must be within ±{MAX_HEIGHT_M} m ({height})")));
             }
-            if speed < 0.0 {
-                return Err(bad(line, format!("wind_speed_mps is negative ({speed})")));
+            if !(0.0..=MAX_WIND_SPEED_MPS).contains(&speed) {
+                return Err(bad(line, format!("wind_speed_mps must be within 0 … {MAX_WIND_SPEED_MPS} m/s ({speed})")));
             }
             if !(0.0..=360.0).contains(&dir) {
                 return Err(bad(line, format!("wind_dir_deg must be in [0, 360] ({dir})")));

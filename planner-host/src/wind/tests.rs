@@ -59,7 +59,8 @@ fn malformed_rows_name_file_and_line() {
     let cases = [
         ("A,35,-97,1000,10\n", 2, "6 columns"),
         ("A,35,-97,1000,10,270\nA,35,-97,abc,10,270\n", 3, "height_m"),
-        ("A,35,-97,1000,-1,270\n", 2, "negative"),
+        ("A,35,-97,1000,-1,270\n", 2, "wind_speed_mps must be within 0"),
+        ("A,35,-97,1000,1e308,270\n", 2, "wind_speed_mps must be within 0"),
         ("A,35,-97,1000,10,400\n", 2, "wind_dir_deg"),
         ("A,35,-97,2000,10,270\nA,35,-97,1000,10,270\n", 3, "increase"),
         ("A,95,-97,1000,10,270\n", 2, "out of range"),
@@ -70,6 +71,9 @@ fn malformed_rows_name_file_and_line() {
         let text = e.to_string();
         assert!(text.starts_with(&format!("test.csv:{line}: ")) && text.contains(needle), "{body:?}: {text}");
     }
+    // A UTF-8 byte-order mark before the header is not part of it.
+    let bom = Soundings::parse("bom.csv", format!("\u{feff}{HEADER}A,35,-97,1000,10,270\n"), &[]).unwrap();
+    assert_eq!(bom.stations.len(), 1);
     let header = Soundings::parse("h.csv", "a,b\n".into(), &[]).unwrap_err();
     assert!(header.to_string().starts_with("h.csv:1:"));
 }
