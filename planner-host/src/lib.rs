@@ -8,6 +8,10 @@
 //! [`export`]; [`pipeline`] runs them in order and times each stage. Units are in the names (`_m`, `_mps`,
 //! `_deg`, `_h`); wind inputs are meteorological (FROM), inside the code a wind is (east, north) in m/s,
 //! the way the air moves.
+//!
+//! `unsafe` is denied except in [`mdp::simd`], the run-time choice of vector instructions.
+
+#![deny(unsafe_code)]
 
 pub mod analysis;
 pub mod atomic;

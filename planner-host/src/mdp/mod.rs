@@ -13,7 +13,12 @@
 //! Neighbour columns are implicit in the geometry.
 
 pub mod actions;
+mod movement;
+pub mod quadrature;
 pub mod reward;
+pub mod sampling;
+#[allow(unsafe_code)]
+pub mod simd;
 pub mod transitions;
 
 #[cfg(test)]

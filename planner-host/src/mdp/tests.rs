@@ -1,4 +1,5 @@
 use super::actions::{action, ACTIONS, HORIZONTAL, LEVEL, VERTICAL};
+use super::simd::Simd;
 use super::*;
 use crate::grid::Geometry;
 use crate::scenario::{Mode, Objective, Scenario};
@@ -189,17 +190,6 @@ fn quadrature_transitions_agree_with_monte_carlo() {
     assert!(sum / (n as f64) < 0.005, "mean |ΔP| = {}", sum / n as f64);
 }
 
-#[test]
-fn normal_quantile_and_cdf_match_tables() {
-    use crate::wind::uncertain::{normal_cdf, normal_quantile};
-    for (p, z) in
-        [(0.5, 0.0), (0.975, 1.959_963_985), (0.1, -1.281_551_566), (0.001, -3.090_232_306), (0.9999, 3.719_016_485)]
-    {
-        assert!((normal_quantile(p) - z).abs() < 1e-7, "Φ⁻¹({p})");
-        assert!((normal_cdf(z) - p).abs() < 2e-7, "Φ({z})");
-    }
-}
-
 /// The key count (as built, and in every vector variant the CPU has) equals the plain per-draw count
 /// with the flight code's `sector_of`, on random winds and on the boundary cases: exact zeros, exact
 /// diagonals and ground speed exactly zero.
@@ -220,7 +210,7 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
         let east: Vec<f32> = (0..n).map(|_| pick(&mut rng)).collect();
         let north: Vec<f32> = (0..n).map(|_| pick(&mut rng)).collect();
         let sector = rng.random_range(0..8u8);
-        let draws = transitions::Draws { east, north, mean_mps: nalgebra::Vector2::zeros(), sector };
+        let draws = sampling::Draws { east, north, mean_mps: nalgebra::Vector2::zeros(), sector };
         let thrust = nalgebra::Vector2::new(f64::from(pick(&mut rng)), f64::from(pick(&mut rng)));
         let mut expected = [0u32; 8];
         for (&e, &nn) in draws.east.iter().zip(&draws.north) {
@@ -229,14 +219,16 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
         }
         let expected = expected.map(|c| f64::from(c) / n as f64);
         assert_eq!(draws.movement(thrust), expected, "trial {trial}");
-        for level in [transitions::Simd::Baseline, transitions::Simd::Avx2, transitions::Simd::Avx512] {
-            let counted = transitions::with_simd_at(
-                level,
-                #[inline(always)]
-                || draws.count_movement(thrust),
-            );
-            assert_eq!(counted, expected, "trial {trial} ({level:?}, available: {})", level.available());
+        for level in Simd::ALL {
+            // `None` exactly when the CPU lacks the variant (reported once below): never the baseline again.
+            assert_eq!(draws.movement_at(level, thrust).is_some(), level.available(), "{level:?}");
+            if let Some(counted) = draws.movement_at(level, thrust) {
+                assert_eq!(counted, expected, "trial {trial} ({level:?})");
+            }
         }
+    }
+    for level in Simd::ALL.into_iter().filter(|l| !l.available()) {
+        eprintln!("movement_counts_equal_the_per_draw_sector_rule: {level:?} skipped: CPU lacks it");
     }
 }
 

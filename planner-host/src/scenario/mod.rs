@@ -169,7 +169,7 @@ pub struct SolverSpec {
     pub transitions: TransitionMethod,
     /// Monte Carlo wind samples per (state, horizontal action).
     pub samples: u32,
-    /// Quadrature: lattice nodes per state (see `mdp::transitions::Draws::quadrature`).
+    /// Quadrature: lattice nodes per state (see `mdp::quadrature`).
     #[serde(default = "default_quadrature_points")]
     pub quadrature_points: u32,
     /// Seed of all randomness.

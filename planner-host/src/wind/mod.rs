@@ -1,6 +1,7 @@
 //! Soundings → gridded mean wind (Eq. 4–5) → uncertain wind per cell (Eq. 6–7, 13).
 
 pub mod field;
+pub mod normal;
 pub mod sounding;
 pub mod uncertain;
 

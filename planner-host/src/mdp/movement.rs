@@ -1,0 +1,73 @@
+//! Counting the draws of one state into movement sectors (paper Eq. 15): `P(d | s, h)` is the share of
+//! the ground velocities `v_n = w_n + u_h` whose sector (`policy_runtime::sector_of`, the flight code's
+//! own rule) is `d`. A sample with zero ground velocity counts in the sector of its drawn wind direction,
+//! which is the observed sector.
+//!
+//! This is the hot loop of the transition build (38.8 M draws × 9 actions on the default scenario); it
+//! is compiled once per vector instruction set ([`Simd`]) and the widest the CPU has runs. The bench
+//! `cargo bench -p planner-host --bench mdp` times each variant (`movement/*`), and the test
+//! `movement_counts_equal_the_per_draw_sector_rule` compares each with the per-draw rule.
+
+use super::sampling::Draws;
+use super::simd::{with_simd, with_simd_at, Simd};
+use nalgebra::Vector2;
+
+impl Draws {
+    /// Probability of each movement sector under thrust `thrust` (Eq. 15).
+    ///
+    /// The flight code's rule is applied as its two halves: `sector_key` for a block of draws (a
+    /// branch-free loop the compiler vectorises), then a count of keys, then `sector_of_key` once per
+    /// key. The count finds the few distinct keys of a block first and counts each with a vectorised
+    /// compare (faster than a histogram, whose increments of the same key wait on each other).
+    ///
+    /// On x86-64 the same code is also compiled for AVX2 and AVX-512 and the widest the CPU has is chosen
+    /// at run time ([`Simd::best`]); IEEE arithmetic without fused multiply-adds gives the same keys.
+    pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
+        with_simd(
+            #[inline(always)]
+            || self.count_movement(thrust),
+        )
+    }
+
+    /// [`Self::movement`] compiled for `level`, or `None` if this CPU lacks it (never a silent fallback
+    /// to another variant, so a test or bench of `level` measures `level`).
+    pub fn movement_at(&self, level: Simd, thrust: Vector2<f64>) -> Option<[f64; 8]> {
+        with_simd_at(
+            level,
+            #[inline(always)]
+            || self.count_movement(thrust),
+        )
+    }
+
+    /// The body of [`Self::movement`], inlined into each instruction-set variant.
+    #[inline(always)]
+    fn count_movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
+        const BLOCK: usize = 256;
+        let (ue, un) = (thrust.x as f32, thrust.y as f32);
+        let mut counts = [0u32; 64];
+        let mut keys = [0u8; BLOCK];
+        for (east, north) in self.east.chunks(BLOCK).zip(self.north.chunks(BLOCK)) {
+            let keys = &mut keys[..east.len()];
+            for ((key, &e), &n) in keys.iter_mut().zip(east).zip(north) {
+                *key = policy_runtime::sector_key(e + ue, n + un);
+            }
+            // The draws of one state point into a few sectors, so a block holds few distinct keys: find
+            // them (an OR of one-hot words), then count each with a vectorised compare.
+            let mut present = keys.iter().fold(0u64, |m, &k| m | 1 << (k & 63));
+            while present != 0 {
+                let key = present.trailing_zeros() as u8;
+                present &= present - 1;
+                counts[usize::from(key)] += u32::from(keys.iter().map(|&k| u16::from(k == key)).sum::<u16>());
+            }
+        }
+        let mut sectors = [0u32; 8];
+        for (key, &c) in (0..64u8).zip(&counts) {
+            if c > 0 {
+                let d = policy_runtime::sector_of_key(key).unwrap_or(self.sector);
+                sectors[usize::from(d) & 7] += c;
+            }
+        }
+        let total = self.east.len() as f64;
+        sectors.map(|c| f64::from(c) / total)
+    }
+}
