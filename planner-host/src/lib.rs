@@ -5,7 +5,8 @@
 //! Aerostats Under Complex Constraints", Drones 2026, §3–4, with the measured wind sector in the state.
 //!
 //! The modules follow the pipeline: [`scenario`] → [`wind`] → [`mdp`] → [`solve`] → [`analysis`] /
-//! [`export`]; [`pipeline`] runs them in order and times each stage. Units are in the names (`_m`, `_mps`,
+//! [`export`]; [`compile`] turns a policy into flight-table bytes and [`report`] describes such bytes for
+//! people; [`pipeline`] runs them in order and times each stage. Units are in the names (`_m`, `_mps`,
 //! `_deg`, `_h`); wind inputs are meteorological (FROM), inside the code a wind is (east, north) in m/s,
 //! the way the air moves.
 //!
@@ -22,6 +23,7 @@ pub mod mdp;
 pub mod memory;
 pub mod pipeline;
 pub mod plot;
+pub mod report;
 pub mod scenario;
 pub mod solve;
 pub mod wind;

@@ -20,7 +20,8 @@
 //! randomness is keyed by `(seed, s, i, cell)`, never by the thread that runs it.
 
 use super::flight::{Pilot, TablePilot};
-use super::methods::{AnalysisError, Greedy, Method, Setup};
+use super::greedy::Greedy;
+use super::methods::{AnalysisError, Method, Setup};
 use super::reach::{arrival, Arrival};
 use super::simulate::{fly, Flight, SimSettings, WindDraws, World};
 use crate::scenario::StartPoint;

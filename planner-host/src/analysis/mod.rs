@@ -7,12 +7,14 @@
 //! * [`reach`]: reachability within a deadline by exact DP over (state, time bin) (Table 2).
 //! * [`flight`]: the pilots: the flight runtime flying the compiled table bytes.
 //! * [`simulate`]: the true world, common random numbers, and the `grid` and `continuous` simulators.
-//! * [`methods`]: `3d-mdp`, `3d-mdp-time`, `2d-mdp` and the `greedy` baseline.
+//! * [`methods`]: `3d-mdp`, `3d-mdp-time`, `2d-mdp` and the `greedy` baseline, each ready to fly.
+//! * [`greedy`]: the `greedy` baseline's pilot.
 //! * [`evaluate`]: AFT, σ and success rate per start point and method (Table 5).
 
 pub mod evaluate;
 pub mod expected;
 pub mod flight;
+pub mod greedy;
 pub mod launch;
 pub mod methods;
 pub mod paths;

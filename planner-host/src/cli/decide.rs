@@ -2,7 +2,7 @@
 //! policy-runtime from the table file (the same `decide()` that flies).
 
 use super::inspect::{load, read};
-use planner_host::compile::summary::Decision;
+use planner_host::report::Decision;
 use policy_runtime::{Observation, Position};
 use std::path::PathBuf;
 

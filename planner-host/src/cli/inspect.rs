@@ -1,7 +1,7 @@
 //! `planner-host inspect`: loads a table with policy-runtime (the flight side's own checks) and prints its
 //! header and alphabet; an invalid table is one line naming the file and the reason, exit 1.
 
-use planner_host::compile::summary::{rejection, TableSummary};
+use planner_host::report::{rejection, TableSummary};
 use policy_runtime::Policy;
 use std::path::{Path, PathBuf};
 

@@ -18,7 +18,6 @@
 //! The output is a pure function of the plan: the same plan gives byte-identical tables.
 
 pub mod fingerprint;
-pub mod summary;
 
 use crate::grid::Geometry;
 use crate::pipeline::Plan;

@@ -74,7 +74,7 @@ fn goal_decides_station_keeping() {
         wind_north_mps: -1.0,
     };
     assert_eq!(policy.decide(&obs), Ok(Command::STATION_KEEPING));
-    let d = summary::Decision::new(&policy, &obs).unwrap();
+    let d = crate::report::Decision::new(&policy, &obs).unwrap();
     assert!(d.goal && d.command.station_keeping && d.entry == 0);
     assert_eq!((d.cell, d.layer, d.sector), ([3, 3], 1, 2));
 }
@@ -126,7 +126,7 @@ fn summary_counts_every_state_once() {
     let plan = small_plan(Mode::ThreeD);
     let compiled = compile(&plan).unwrap();
     let policy = Policy::from_bytes(&compiled.bytes).unwrap();
-    let s = summary::TableSummary::new(&policy, compiled.bytes.len());
+    let s = crate::report::TableSummary::new(&policy, compiled.bytes.len());
     assert_eq!(s.alphabet.iter().map(|a| a.states).sum::<usize>(), compiled.states);
     // The goal column: 3 layers × 8 sectors of station keeping.
     assert_eq!(s.alphabet[0].states, 24);

@@ -1,10 +1,14 @@
 //! Reading a table back for people: the header and alphabet of a loaded [`Policy`] (for `inspect`), and
-//! one decision with the state it was quantised to (for `decide`), as plain serialisable structs.
+//! one decision with the state it was quantised to (for `decide`), as plain serialisable structs and
+//! their text.
 //!
-//! Everything here reads through policy-runtime ([`Policy::from_bytes`] has already validated the
-//! image); nothing re-parses the bytes.
+//! This is the opposite direction of [`compile`](crate::compile) (policy → bytes) and needs nothing of
+//! it but the fingerprint's hex form: it starts from bytes that policy-runtime has loaded, so it can
+//! describe any table, also one compiled elsewhere or received over an uplink. Everything here reads
+//! through policy-runtime ([`Policy::from_bytes`] has already validated the image); nothing re-parses
+//! the bytes.
 
-use super::fingerprint::hex;
+use crate::compile::fingerprint::hex;
 use policy_runtime::{
     Ballonet, Command, DecideError, Observation, Policy, TableError, FORMAT_VERSION, NO_ACTION, VERTICAL_RATES,
 };
