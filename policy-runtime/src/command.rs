@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::TableError;
+use crate::error::{Rule, TableError};
 use crate::limits::{MDP_ACTIONS, NO_ACTION};
 
 /// Number of vertical rates per horizontal choice in the MDP action index `h·5 + v`.
@@ -95,20 +95,42 @@ impl Command {
         Some(Command { action, throttle, ballonet })
     }
 
-    /// Checks the command: action < 45 or [`NO_ACTION`] ([`TableError::BadAction`]); throttles
-    /// finite and in [0, 1], at most two non-zero, never N+S or E+W ([`TableError::BadThrottle`]).
-    pub fn check(&self) -> Result<(), TableError> {
-        if self.action >= MDP_ACTIONS && self.action != NO_ACTION {
-            return Err(TableError::BadAction);
+    /// The command an action index stands for: [`Command::from_action`] for an MDP action,
+    /// [`Command::STATION_KEEPING`] for [`NO_ACTION`], `None` for any other index.
+    pub const fn canonical(action: u8) -> Option<Command> {
+        if action == NO_ACTION {
+            Some(Command::STATION_KEEPING)
+        } else {
+            Command::from_action(action)
         }
+    }
+
+    /// Checks the command: action < 45 or [`NO_ACTION`] ([`TableError::BadAction`]); throttles
+    /// finite and in [0, 1], at most two non-zero, never N+S or E+W ([`TableError::BadThrottle`]);
+    /// and the whole command bit for bit the [`Command::canonical`] command of its action
+    /// ([`Rule::CommandMismatch`]).
+    ///
+    /// The last rule is why the action index is stored at all: a flight log or a host cross-check
+    /// reads the action, the actuators read the throttles and ballonet, and the two must not tell
+    /// different stories. Comparing bits (not `==`) also rejects `-0.0` throttles, so a command
+    /// has exactly one encoding.
+    pub fn check(&self) -> Result<(), TableError> {
+        let Some(canonical) = Command::canonical(self.action) else {
+            return Err(TableError::BadAction);
+        };
         let [n, e, s, w] = self.throttle;
         let in_range = self.throttle.iter().all(|t| (0.0..=1.0).contains(t));
         let non_zero = self.throttle.iter().filter(|t| **t != 0.0).count();
         let opposite = (n != 0.0 && s != 0.0) || (e != 0.0 && w != 0.0);
-        if in_range && non_zero <= 2 && !opposite {
+        if !(in_range && non_zero <= 2 && !opposite) {
+            return Err(TableError::BadThrottle);
+        }
+        let same_throttle =
+            self.throttle.iter().zip(canonical.throttle.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
+        if same_throttle && self.ballonet == canonical.ballonet {
             Ok(())
         } else {
-            Err(TableError::BadThrottle)
+            Err(TableError::Invalid(Rule::CommandMismatch))
         }
     }
 }
@@ -174,7 +196,24 @@ mod tests {
             let c = Command { action, ..ok };
             assert_eq!(c.check(), Err(TableError::BadAction));
         }
-        let partial = Command { action: 12, throttle: [0.0, 0.3, 0.2, -0.0], ..ok };
-        assert_eq!(partial.check(), Ok(()));
+    }
+
+    #[test]
+    fn check_rejects_a_command_that_contradicts_its_action() {
+        let mismatch = Err(TableError::Invalid(Rule::CommandMismatch));
+        let north_level = Command::from_action(7).unwrap();
+        // Valid throttles, but not those of action 12 (NE, level).
+        let partial = Command { action: 12, throttle: [0.0, 0.3, 0.2, -0.0], ..north_level };
+        assert_eq!(partial.check(), mismatch);
+        // Right throttles, wrong ballonet; right everything but a negative zero.
+        assert_eq!(Command { ballonet: Ballonet::FanRapid, ..north_level }.check(), mismatch);
+        assert_eq!(Command { throttle: [1.0, -0.0, 0.0, 0.0], ..north_level }.check(), mismatch);
+        // Station keeping with thrust, or with the ballonet working.
+        let sk = Command::STATION_KEEPING;
+        assert_eq!(Command { throttle: [0.0, 1.0, 0.0, 0.0], ..sk }.check(), mismatch);
+        assert_eq!(Command { ballonet: Ballonet::ValveNormal, ..sk }.check(), mismatch);
+        assert_eq!(Command::canonical(NO_ACTION), Some(sk));
+        assert_eq!(Command::canonical(7), Some(north_level));
+        assert_eq!(Command::canonical(45), None);
     }
 }

@@ -1,5 +1,6 @@
-//! The two error types: [`TableError`] when a table image is loaded, encoded or packed, and
-//! [`DecideError`] when one observation cannot be turned into a command.
+//! The error types: [`TableError`] when a table image is loaded, encoded or packed (with [`Rule`]
+//! naming which semantic rule of a well-formed table was broken), and [`DecideError`] when one
+//! observation cannot be turned into a command.
 //!
 //! Both are flat, `Copy` and `#[non_exhaustive]` (new checks may add variants without breaking
 //! firmware that matches with a `_` arm), and both have a hand-written [`Display`] over
@@ -27,9 +28,8 @@ pub enum TableError {
     BufferTooSmall,
     /// Bytes follow the CRC: the image was extended or concatenated.
     TrailingBytes,
-    /// Grid geometry is unusable: a zero size, a sector count other than 8, a state count that
-    /// overflows `usize`, or a cell size, layer spacing, altitude or centre that is not finite or
-    /// out of range.
+    /// Grid shape is unusable: a zero size, a sector count other than 8, or a state count that
+    /// overflows `usize`. (Physical ranges of the geometry are [`Rule`]s.)
     BadGeometry,
     /// The goal cell lies outside the grid.
     BadGoal,
@@ -50,6 +50,64 @@ pub enum TableError {
     NonZeroPadding,
     /// An entry is not a valid alphabet index (or a value to pack does not fit in `bits`).
     EntryOutOfRange,
+    /// The table decodes, its CRC matches and every size is consistent, but it breaks a semantic
+    /// rule of `table-format.md` ("Valid tables"): one variant for all of them, so that new rules
+    /// extend [`Rule`] instead of this enum.
+    Invalid(Rule),
+}
+
+/// A semantic rule of a valid table (`table-format.md`, "Valid tables"). A CRC only proves that
+/// the bytes are the ones the sender computed it over; these rules catch a table that is intact but
+/// wrong (a buggy or foreign encoder, an edited image with a recomputed CRC).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Rule {
+    /// The image is longer than the canonical encoding of the table it decodes to (an overlong
+    /// varint): every table has exactly one image.
+    NonCanonical,
+    /// The grid centre is not finite, or |lat| > [`MAX_CENTER_LAT_DEG`](crate::MAX_CENTER_LAT_DEG)
+    /// or |lon| > [`MAX_CENTER_LON_DEG`](crate::MAX_CENTER_LON_DEG).
+    Centre,
+    /// `cell_m` is not within [`MIN_CELL_M`](crate::MIN_CELL_M)..=[`MAX_CELL_M`](crate::MAX_CELL_M).
+    CellSize,
+    /// `layer_spacing_m` is not within
+    /// [`MIN_LAYER_SPACING_M`](crate::MIN_LAYER_SPACING_M)..=[`MAX_LAYER_SPACING_M`](crate::MAX_LAYER_SPACING_M).
+    LayerSpacing,
+    /// The accepted altitude band `[lowest − Δz/2, highest + Δz/2]` is not within
+    /// [`MIN_ALT_M`](crate::MIN_ALT_M)..=[`MAX_ALT_M`](crate::MAX_ALT_M).
+    AltitudeBand,
+    /// The grid's north or south edge lies beyond a pole (|latitude| > 90°).
+    PoleCrossing,
+    /// The grid is wider than 360° of longitude at its centre latitude (it would overlap itself).
+    LongitudeWrap,
+    /// A command is not exactly (bit for bit) the canonical command of its action index
+    /// ([`Command::from_action`](crate::Command::from_action), or
+    /// [`Command::STATION_KEEPING`](crate::Command::STATION_KEEPING) for `NO_ACTION`).
+    CommandMismatch,
+    /// Alphabet entry 0 is not station keeping.
+    StationKeepingFirst,
+    /// Two alphabet commands have the same action index.
+    DuplicateCommand,
+    /// An entry of the goal cell (some layer or sector) is not alphabet index 0, station keeping.
+    GoalNotStationKeeping,
+}
+
+impl Display for Rule {
+    fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::NonCanonical => "image is not the canonical encoding (overlong varint)",
+            Self::Centre => "grid centre latitude or longitude out of range",
+            Self::CellSize => "cell size outside 1 m to 1000 km",
+            Self::LayerSpacing => "layer spacing outside 1 m to 101 km",
+            Self::AltitudeBand => "altitude band outside -1000 m to 100 000 m",
+            Self::PoleCrossing => "grid extends beyond a pole",
+            Self::LongitudeWrap => "grid wider than 360 degrees of longitude",
+            Self::CommandMismatch => "command differs from the canonical command of its action",
+            Self::StationKeepingFirst => "alphabet entry 0 is not station keeping",
+            Self::DuplicateCommand => "two alphabet commands have the same action",
+            Self::GoalNotStationKeeping => "a goal-cell entry is not station keeping",
+        })
+    }
 }
 
 impl Display for TableError {
@@ -75,6 +133,7 @@ impl Display for TableError {
             Self::SizeMismatch => f.write_str("packed entries have the wrong length"),
             Self::NonZeroPadding => f.write_str("padding bits of the last entry byte are not zero"),
             Self::EntryOutOfRange => f.write_str("entry outside the command alphabet"),
+            Self::Invalid(rule) => write!(f, "invalid table: {rule}"),
         }
     }
 }

@@ -13,8 +13,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{DecideError, TableError};
-use crate::limits::{EARTH_RADIUS_M, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, SECTORS};
+use crate::error::{DecideError, Rule, TableError};
+use crate::limits::{
+    EARTH_RADIUS_M, MAX_ALT_M, MAX_CELL_M, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, MAX_LAYER_SPACING_M, MIN_ALT_M,
+    MIN_CELL_M, MIN_LAYER_SPACING_M, SECTORS,
+};
 
 /// Grid geometry (docs/architecture.md §2): `nx × ny` square cells of `cell_m` centred on
 /// (`center_lat_deg`, `center_lon_deg`), `ix` growing east and `iy` north; `nz` layers, layer `iz`
@@ -38,13 +41,13 @@ pub struct Grid {
     pub ny: u16,
     /// Number of altitude layers (≥ 1).
     pub nz: u16,
-    /// Side of one square cell, metres (finite, > 0).
+    /// Side of one square cell, metres (1 m … 1000 km).
     #[serde(with = "crate::wire::f32_le")]
     pub cell_m: f32,
-    /// Altitude of layer 0, metres above sea level.
+    /// Altitude of layer 0, metres above sea level (the band must lie within −1 000 … 100 000 m).
     #[serde(with = "crate::wire::f32_le")]
     pub lowest_layer_alt_m: f32,
-    /// Altitude step between layers (Δz), metres (finite, > 0).
+    /// Altitude step between layers (Δz), metres (1 m … 101 km).
     #[serde(with = "crate::wire::f32_le")]
     pub layer_spacing_m: f32,
     /// Number of wind sectors; must be [`SECTORS`] (8).
@@ -178,36 +181,73 @@ impl Grid {
             .wrapping_add(usize::from(sector))
     }
 
-    /// Checks the geometry: sizes ≥ 1, `sectors == 8`, a state count that fits `usize`, cell size
-    /// and layer spacing finite, normal and > 0, grid extent and highest layer finite, centre
-    /// finite with |lat| ≤ 89° and |lon| ≤ 180°. Any failure is [`TableError::BadGeometry`].
+    /// Checks the geometry (`table-format.md`, "Valid tables"), in this order:
+    ///
+    /// - sizes ≥ 1, `sectors == 8`, a state count that fits `usize`, else
+    ///   [`TableError::BadGeometry`] (the shape itself is unusable);
+    /// - then the physical ranges, each its own [`TableError::Invalid`] rule: the centre is finite
+    ///   with |lat| ≤ 89° and |lon| ≤ 180° ([`Rule::Centre`]); 1 m ≤ `cell_m` ≤ 1000 km
+    ///   ([`Rule::CellSize`]); 1 m ≤ `layer_spacing_m` ≤ 101 km ([`Rule::LayerSpacing`]); the
+    ///   accepted band `[lowest − Δz/2, highest + Δz/2]` within −1 000 … 100 000 m
+    ///   ([`Rule::AltitudeBand`]); the north and south edges within ±90° ([`Rule::PoleCrossing`]);
+    ///   the east–west extent at most 360° of longitude at the centre latitude
+    ///   ([`Rule::LongitudeWrap`]).
+    ///
+    /// A NaN fails every range test, so non-finite values need no test of their own. The ranges
+    /// also keep every `f32` the quantiser derives (grid extent, band edges) finite and normal.
     pub fn check(&self) -> Result<(), TableError> {
-        let ok = self.nx >= 1
+        let shape_ok = self.nx >= 1
             && self.ny >= 1
             && self.nz >= 1
             && self.sectors == SECTORS
-            && self.checked_state_count().is_some()
-            && positive_normal(self.cell_m)
-            && positive_normal(self.layer_spacing_m)
-            && (f32::from(self.nx.max(self.ny)) * self.cell_m).is_finite()
-            && self.lowest_layer_alt_m.is_finite()
-            && (self.layer_alt_m(self.nz.saturating_sub(1)) + self.layer_spacing_m).is_finite()
-            && self.lowest_layer_alt_m - self.layer_spacing_m > f32::NEG_INFINITY
-            && self.center_lat_deg.is_finite()
-            && self.center_lat_deg.abs() <= MAX_CENTER_LAT_DEG
-            && self.center_lon_deg.is_finite()
-            && self.center_lon_deg.abs() <= MAX_CENTER_LON_DEG;
-        if ok {
-            Ok(())
-        } else {
-            Err(TableError::BadGeometry)
+            && self.checked_state_count().is_some();
+        if !shape_ok {
+            return Err(TableError::BadGeometry);
         }
+        let (lat, lon) = (self.center_lat_deg, self.center_lon_deg);
+        let rule = if !(lat.abs() <= MAX_CENTER_LAT_DEG && lon.abs() <= MAX_CENTER_LON_DEG) {
+            Rule::Centre
+        } else if !(MIN_CELL_M..=MAX_CELL_M).contains(&self.cell_m) {
+            Rule::CellSize
+        } else if !(MIN_LAYER_SPACING_M..=MAX_LAYER_SPACING_M).contains(&self.layer_spacing_m) {
+            Rule::LayerSpacing
+        } else if !self.band_within_altitude_range() {
+            Rule::AltitudeBand
+        } else if !self.within_the_poles() {
+            Rule::PoleCrossing
+        } else if !self.within_one_turn_of_longitude() {
+            Rule::LongitudeWrap
+        } else {
+            return Ok(());
+        };
+        Err(TableError::Invalid(rule))
     }
-}
 
-/// `x` is finite, normal (not subnormal) and positive.
-fn positive_normal(x: f32) -> bool {
-    x.is_normal() && x > 0.0
+    /// The accepted band `[lowest − Δz/2, highest + Δz/2]` lies within [`MIN_ALT_M`]..=[`MAX_ALT_M`]
+    /// (computed in `f64`, exact for `f32` inputs of these magnitudes; false for NaN).
+    fn band_within_altitude_range(&self) -> bool {
+        let (lowest, dz) = (f64::from(self.lowest_layer_alt_m), f64::from(self.layer_spacing_m));
+        let bottom = lowest - dz / 2.0;
+        let top = lowest + f64::from(self.nz.saturating_sub(1)) * dz + dz / 2.0;
+        bottom >= f64::from(MIN_ALT_M) && top <= f64::from(MAX_ALT_M)
+    }
+
+    /// The north edge is at most 90° N and the south edge at least 90° S: beyond a pole the
+    /// equirectangular frame folds over and cells would name places twice.
+    fn within_the_poles(&self) -> bool {
+        let north_m_per_deg = EARTH_RADIUS_M * (core::f64::consts::PI / 180.0);
+        let half_deg = f64::from(self.ny) * f64::from(self.cell_m) / 2.0 / north_m_per_deg;
+        self.center_lat_deg.abs() + half_deg <= 90.0
+    }
+
+    /// The grid spans at most 360° of longitude at the centre latitude, with the projection's own
+    /// metres per degree: [`Grid::project`] wraps Δlon into ±180°, so cells further east or west
+    /// could never be reached from a GNSS fix.
+    fn within_one_turn_of_longitude(&self) -> bool {
+        let (east_m_per_deg, _) = self.metres_per_deg();
+        let half_deg = f64::from(self.nx) * f64::from(self.cell_m) / 2.0 / f64::from(east_m_per_deg);
+        half_deg <= 180.0
+    }
 }
 
 /// The quantisation constants of a grid. [`Grid::cell_of`] and [`Grid::layer_of`] build one per
@@ -450,30 +490,65 @@ mod tests {
     fn check_accepts_default_and_rejects_bad_geometry() {
         let g = grid();
         assert_eq!(g.check(), Ok(()));
-        let bad = [
-            Grid { nx: 0, ..g },
-            Grid { ny: 0, ..g },
-            Grid { nz: 0, ..g },
-            Grid { sectors: 4, ..g },
-            Grid { cell_m: 0.0, ..g },
-            Grid { cell_m: -1.0, ..g },
-            Grid { cell_m: f32::NAN, ..g },
-            Grid { cell_m: f32::INFINITY, ..g },
-            Grid { cell_m: 1e-40, ..g },
-            Grid { cell_m: 1e38, ..g },
-            Grid { layer_spacing_m: 0.0, ..g },
-            Grid { layer_spacing_m: f32::NAN, ..g },
-            Grid { layer_spacing_m: 1e35, nz: 60_000, ..g },
-            Grid { lowest_layer_alt_m: f32::INFINITY, ..g },
-            Grid { lowest_layer_alt_m: f32::NAN, ..g },
-            Grid { center_lat_deg: 89.5, ..g },
-            Grid { center_lat_deg: -90.0, ..g },
-            Grid { center_lat_deg: f64::NAN, ..g },
-            Grid { center_lon_deg: 180.5, ..g },
-            Grid { center_lon_deg: f64::INFINITY, ..g },
-        ];
-        for b in bad {
+        let bad_shape = [Grid { nx: 0, ..g }, Grid { ny: 0, ..g }, Grid { nz: 0, ..g }, Grid { sectors: 4, ..g }];
+        for b in bad_shape {
             assert_eq!(b.check(), Err(TableError::BadGeometry), "{b:?}");
         }
+        let bad_ranges = [
+            (Rule::CellSize, Grid { cell_m: 0.0, ..g }),
+            (Rule::CellSize, Grid { cell_m: -1.0, ..g }),
+            (Rule::CellSize, Grid { cell_m: f32::NAN, ..g }),
+            (Rule::CellSize, Grid { cell_m: f32::INFINITY, ..g }),
+            (Rule::CellSize, Grid { cell_m: 1e-40, ..g }),
+            (Rule::CellSize, Grid { cell_m: 1e38, ..g }),
+            (Rule::LayerSpacing, Grid { layer_spacing_m: 0.0, ..g }),
+            (Rule::LayerSpacing, Grid { layer_spacing_m: f32::NAN, ..g }),
+            (Rule::LayerSpacing, Grid { layer_spacing_m: 1e35, nz: 60_000, ..g }),
+            (Rule::AltitudeBand, Grid { lowest_layer_alt_m: f32::INFINITY, ..g }),
+            (Rule::AltitudeBand, Grid { lowest_layer_alt_m: f32::NAN, ..g }),
+            (Rule::Centre, Grid { center_lat_deg: 89.5, ..g }),
+            (Rule::Centre, Grid { center_lat_deg: -90.0, ..g }),
+            (Rule::Centre, Grid { center_lat_deg: f64::NAN, ..g }),
+            (Rule::Centre, Grid { center_lon_deg: 180.5, ..g }),
+            (Rule::Centre, Grid { center_lon_deg: f64::INFINITY, ..g }),
+        ];
+        for (rule, b) in bad_ranges {
+            assert_eq!(b.check(), Err(TableError::Invalid(rule)), "{b:?}");
+        }
+    }
+
+    #[test]
+    fn range_limits_are_inclusive() {
+        let g = grid();
+        // 1 m and 1000 km cells (a 1-cell grid: 21 cells of 1000 km would cross a pole).
+        for cell_m in [MIN_CELL_M, MAX_CELL_M] {
+            assert_eq!(Grid { cell_m, nx: 1, ny: 1, center_lat_deg: 0.0, ..g }.check(), Ok(()));
+        }
+        // A band touching both ends of the altitude range exactly.
+        let band = Grid { nz: 1, lowest_layer_alt_m: 49_500.0, layer_spacing_m: MAX_LAYER_SPACING_M, ..g };
+        assert_eq!(band.check(), Ok(()));
+        assert_eq!(Grid { lowest_layer_alt_m: 49_501.0, ..band }.check(), Err(TableError::Invalid(Rule::AltitudeBand)));
+        assert_eq!(Grid { layer_spacing_m: MIN_LAYER_SPACING_M, ..g }.check(), Ok(()));
+    }
+
+    #[test]
+    fn the_grid_must_stay_between_the_poles_and_within_a_turn_of_longitude() {
+        let g = grid();
+        // 21 cells of 20 km span 1.89° of latitude each side of the centre.
+        let half_deg = 21.0 * 10_000.0 / (EARTH_RADIUS_M * core::f64::consts::PI / 180.0);
+        let at_the_edge = 90.0 - half_deg;
+        assert_eq!(Grid { center_lat_deg: at_the_edge - 1e-9, ..g }.check(), Ok(()));
+        assert_eq!(
+            Grid { center_lat_deg: at_the_edge + 1e-6, ..g }.check(),
+            Err(TableError::Invalid(Rule::PoleCrossing))
+        );
+        assert_eq!(
+            Grid { center_lat_deg: -at_the_edge - 1e-6, ..g }.check(),
+            Err(TableError::Invalid(Rule::PoleCrossing))
+        );
+        // At 60° N one degree of longitude is ~55.6 km: 360° is ~20 015 km, i.e. ~1000 cells of 20 km.
+        let wide = Grid { center_lat_deg: 60.0, nx: 1_000, ny: 1, ..g };
+        assert_eq!(wide.check(), Ok(()));
+        assert_eq!(Grid { nx: 1_002, ..wide }.check(), Err(TableError::Invalid(Rule::LongitudeWrap)));
     }
 }

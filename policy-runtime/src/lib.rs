@@ -45,7 +45,9 @@
 //!
 //! # Constants
 //! [`MAGIC`], [`FORMAT_VERSION`], [`SECTORS`], [`MDP_ACTIONS`], [`MAX_ALPHABET`], [`NO_ACTION`],
-//! [`MAX_BITS_PER_ENTRY`], [`EARTH_RADIUS_M`], [`MAX_CENTER_LAT_DEG`], [`MAX_CENTER_LON_DEG`].
+//! [`MAX_BITS_PER_ENTRY`], [`EARTH_RADIUS_M`], [`MAX_CENTER_LAT_DEG`], [`MAX_CENTER_LON_DEG`],
+//! [`MIN_CELL_M`], [`MAX_CELL_M`], [`MIN_LAYER_SPACING_M`], [`MAX_LAYER_SPACING_M`], [`MIN_ALT_M`],
+//! [`MAX_ALT_M`].
 
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs, unsafe_code)]
@@ -73,11 +75,12 @@ mod table;
 mod wire;
 
 pub use command::{Ballonet, Command, DIAGONAL_THROTTLE, VERTICAL_RATES};
-pub use error::{DecideError, TableError};
+pub use error::{DecideError, Rule, TableError};
 pub use grid::Grid;
 pub use limits::{
-    EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_BITS_PER_ENTRY, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG,
-    MDP_ACTIONS, NO_ACTION, SECTORS,
+    EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_ALT_M, MAX_BITS_PER_ENTRY, MAX_CELL_M, MAX_CENTER_LAT_DEG,
+    MAX_CENTER_LON_DEG, MAX_LAYER_SPACING_M, MDP_ACTIONS, MIN_ALT_M, MIN_CELL_M, MIN_LAYER_SPACING_M, NO_ACTION,
+    SECTORS,
 };
 pub use pack::{bits_for, pack_entries, packed_len, unpack_entry};
 pub use policy::{Observation, Policy, Position, Quantised};

@@ -42,6 +42,30 @@ pub const MAX_CENTER_LAT_DEG: f64 = 89.0;
 /// Largest accepted |longitude| of the grid centre, in degrees.
 pub const MAX_CENTER_LON_DEG: f64 = 180.0;
 
+/// Smallest accepted cell side, metres. A GNSS fix is good to a few metres, so a smaller cell
+/// could not be told from its neighbours; it also keeps `nx·cell/2` far from `f32` underflow.
+pub const MIN_CELL_M: f32 = 1.0;
+
+/// Largest accepted cell side, metres (1000 km). A cell is one hop of the aerostat (hours of
+/// drift); anything larger is not a plan but a unit error, and it keeps the grid extent finite.
+pub const MAX_CELL_M: f32 = 1_000_000.0;
+
+/// Lowest altitude the accepted band may reach, metres above sea level. The lowest land is the Dead
+/// Sea shore at about −430 m; 1000 m leaves room for a barometric altitude's error.
+pub const MIN_ALT_M: f32 = -1_000.0;
+
+/// Highest altitude the accepted band may reach, metres above sea level (the Kármán line):
+/// aerostats float below 50 km, so a higher layer is a corrupt or mis-scaled table.
+pub const MAX_ALT_M: f32 = 100_000.0;
+
+/// Smallest accepted layer spacing, metres: below the altimeter's resolution, layers could not be
+/// told apart.
+pub const MIN_LAYER_SPACING_M: f32 = 1.0;
+
+/// Largest accepted layer spacing, metres: the whole altitude range [`MIN_ALT_M`]..[`MAX_ALT_M`]
+/// (101 km), since even a single layer's band (± Δz/2) must fit in it.
+pub const MAX_LAYER_SPACING_M: f32 = MAX_ALT_M - MIN_ALT_M;
+
 // An entry is a `u8` alphabet index, so the alphabet must be indexable by one.
 const _: () = assert!(MAX_ALPHABET <= 256);
 // The packed entry width for the largest alphabet must fit the format's limit.
@@ -49,3 +73,5 @@ const _: () = assert!(crate::pack::bits_for(MAX_ALPHABET) <= MAX_BITS_PER_ENTRY)
 // NO_ACTION must not collide with a real MDP action index.
 const _: () = assert!((MDP_ACTIONS as usize) < (NO_ACTION as usize));
 const _: () = assert!(MAX_ALPHABET == MDP_ACTIONS as usize + 1);
+// The duplicate-command rule keeps one bit per action (45 MDP actions and NO_ACTION) in a u64.
+const _: () = assert!(MAX_ALPHABET <= 64);

@@ -5,7 +5,7 @@
 //! `get` rather than indexing: the proof lives in `check()`, and a second, local guard costs a
 //! compare and keeps the "never panics" promise independent of it.
 
-use crate::error::{DecideError, TableError};
+use crate::error::{DecideError, Rule, TableError};
 use crate::grid::Quantiser;
 use crate::limits::{FORMAT_VERSION, MAGIC, SECTORS};
 use crate::pack::unpack_entry;
@@ -94,8 +94,11 @@ impl<'a> Policy<'a> {
     /// read before the rest, since a different version may lay out the rest differently; then
     /// postcard decodes the table, reading the CRC-32 (CRC-32/ISO-HDLC, 4 bytes little-endian)
     /// that follows it ([`TableError::Truncated`], [`TableError::Decode`],
-    /// [`TableError::BadCrc`]); nothing may follow the CRC ([`TableError::TrailingBytes`]); and
-    /// finally [`Table::check`].
+    /// [`TableError::BadCrc`]); nothing may follow the CRC ([`TableError::TrailingBytes`]); the
+    /// image is the canonical encoding of the decoded table, i.e. exactly
+    /// [`Table::encoded_len`] bytes ([`Rule::NonCanonical`]: postcard accepts overlong varints
+    /// such as `95 00` for 21, which would give one table several images); and finally
+    /// [`Table::check`].
     ///
     /// Postcard checks the CRC after decoding, so damage can surface as `Decode` or `Truncated`
     /// rather than `BadCrc`: all are rejections.
@@ -114,6 +117,9 @@ impl<'a> Policy<'a> {
             postcard::take_from_bytes_crc32::<Table<'a>>(bytes, CRC32.digest()).map_err(decode_error)?;
         if !rest.is_empty() {
             return Err(TableError::TrailingBytes);
+        }
+        if bytes.len() != table.encoded_len() {
+            return Err(TableError::Invalid(Rule::NonCanonical));
         }
         table.check()?;
         // Decoding succeeded with nothing left over, so the image ends with the CRC.
@@ -144,6 +150,16 @@ impl<'a> Policy<'a> {
     /// Whether cell `(ix, iy)` is the goal cell (at any layer the goal is reached).
     pub fn is_goal(&self, ix: u16, iy: u16) -> bool {
         (ix, iy) == self.table.goal
+    }
+
+    /// The command stored at the goal cell, the same at every layer and for every measured sector:
+    /// alphabet entry 0, which validation proved is [`Command::STATION_KEEPING`]
+    /// ([`Rule::StationKeepingFirst`], [`Rule::GoalNotStationKeeping`]). Read from the table, so a
+    /// tool that describes a table (e.g. the host's `inspect`) reports what the flight computer
+    /// will do rather than what the format promises.
+    pub fn goal_command(&self) -> Command {
+        // The alphabet of a checked table is never empty; the fallback is the same command.
+        self.table.alphabet.first().copied().unwrap_or(Command::STATION_KEEPING)
     }
 
     /// Alphabet index stored for `state`; [`DecideError::IndexOutOfRange`] if

@@ -11,9 +11,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::command::Command;
-use crate::error::TableError;
+use crate::error::{Rule, TableError};
 use crate::grid::Grid;
-use crate::limits::{FORMAT_VERSION, MAGIC, MAX_ALPHABET};
+use crate::limits::{FORMAT_VERSION, MAGIC, MAX_ALPHABET, MDP_ACTIONS, NO_ACTION, SECTORS};
 use crate::pack::{bits_for, packed_len, unpack_entry};
 
 /// CRC-32 used for table images: CRC-32/ISO-HDLC (the zlib / Ethernet / PNG CRC-32: reflected
@@ -72,16 +72,23 @@ pub fn check_min_wind(min_wind_mps: f32) -> Result<(), TableError> {
 }
 
 impl<'a> Table<'a> {
-    /// Full validation; after `Ok`, every index [`Policy`](crate::Policy) can form is in bounds.
+    /// Full validation (`table-format.md`, "Valid tables"); after `Ok`, every index
+    /// [`Policy`](crate::Policy) can form is in bounds and the table means what it says.
     ///
     /// In order: magic ([`TableError::BadMagic`]), version ([`TableError::BadVersion`]), grid
-    /// ([`Grid::check`], [`TableError::BadGeometry`]), goal inside the grid
-    /// ([`TableError::BadGoal`]), `min_wind_mps` finite, ≥ 0 and with a finite square
-    /// ([`TableError::BadMinWind`]), alphabet 1..=46 commands ([`TableError::BadAlphabet`]),
-    /// each command valid ([`Command::check`]), `bits_per_entry == bits_for(alphabet.len())`
+    /// ([`Grid::check`]: [`TableError::BadGeometry`] and the geometry [`Rule`]s), goal inside the
+    /// grid ([`TableError::BadGoal`]), `min_wind_mps` ([`check_min_wind`]), alphabet 1..=46
+    /// commands ([`TableError::BadAlphabet`]), each command valid and canonical for its action
+    /// ([`Command::check`]), entry 0 station keeping ([`Rule::StationKeepingFirst`]), no action
+    /// twice ([`Rule::DuplicateCommand`]), `bits_per_entry == bits_for(alphabet.len())`
     /// ([`TableError::BadBits`]), `entries.len() == packed_len(states, bits)`
-    /// ([`TableError::SizeMismatch`]), zero padding ([`TableError::NonZeroPadding`]), and every
-    /// entry `< alphabet.len()` ([`TableError::EntryOutOfRange`]).
+    /// ([`TableError::SizeMismatch`]), zero padding ([`TableError::NonZeroPadding`]), every entry
+    /// `< alphabet.len()` ([`TableError::EntryOutOfRange`]), and every entry of the goal cell 0
+    /// ([`Rule::GoalNotStationKeeping`]).
+    ///
+    /// One pass over the entries, O(table size); run once at load, never per decision. The
+    /// canonical-encoding rule ([`Rule::NonCanonical`]) is about an image, not a `Table`, so
+    /// [`Policy::from_bytes`](crate::Policy::from_bytes) checks it.
     pub fn check(&self) -> Result<(), TableError> {
         if self.magic != MAGIC {
             return Err(TableError::BadMagic);
@@ -98,9 +105,7 @@ impl<'a> Table<'a> {
         if self.alphabet.is_empty() || self.alphabet.len() > MAX_ALPHABET {
             return Err(TableError::BadAlphabet);
         }
-        for command in &self.alphabet {
-            command.check()?;
-        }
+        self.check_alphabet()?;
         let bits = self.bits_per_entry;
         if bits != bits_for(self.alphabet.len()) {
             return Err(TableError::BadBits);
@@ -124,7 +129,82 @@ impl<'a> Table<'a> {
                 _ => return Err(TableError::EntryOutOfRange),
             }
         }
+        self.check_goal_entries()
+    }
+
+    /// Every command valid and canonical ([`Command::check`]), entry 0 station keeping, and no
+    /// action index twice. Commands are canonical for their action, so "the same action" and
+    /// "the same command" coincide; one bit per action (bit 45 for `NO_ACTION`) finds a repeat in
+    /// one pass.
+    fn check_alphabet(&self) -> Result<(), TableError> {
+        let mut seen: u64 = 0;
+        for command in &self.alphabet {
+            command.check()?;
+            let bit = if command.action == NO_ACTION { MDP_ACTIONS } else { command.action };
+            let mask = 1u64.checked_shl(u32::from(bit)).unwrap_or(0);
+            if seen & mask != 0 {
+                return Err(TableError::Invalid(Rule::DuplicateCommand));
+            }
+            seen |= mask;
+        }
+        match self.alphabet.first() {
+            Some(first) if first.action == NO_ACTION => Ok(()),
+            _ => Err(TableError::Invalid(Rule::StationKeepingFirst)),
+        }
+    }
+
+    /// The goal is absorbing: at the goal cell, at every layer and for every measured sector, the
+    /// entry must be 0 (station keeping). Called after the sizes are checked, so every state index
+    /// formed here is in range; a missing entry would still be an error, not a panic.
+    fn check_goal_entries(&self) -> Result<(), TableError> {
+        let (ix, iy) = self.goal;
+        for iz in 0..self.grid.nz {
+            for sector in 0..SECTORS {
+                let state = self.grid.state_index(ix, iy, iz, sector);
+                if unpack_entry(self.entries, self.bits_per_entry, state) != Some(0) {
+                    return Err(TableError::Invalid(Rule::GoalNotStationKeeping));
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// Length of this table's canonical image in bytes: what [`Table::encode`] writes (data and
+    /// CRC). Postcard's decoder also accepts overlong varints (`95 00` for 21), so
+    /// [`Policy::from_bytes`](crate::Policy::from_bytes) requires the image to have exactly this
+    /// length ([`Rule::NonCanonical`]): every other field is fixed width, so an image is canonical
+    /// exactly when it is not longer than this.
+    ///
+    /// Counted field by field, not by running postcard's serializer, because the serializer's
+    /// varint writer keeps a bounds-check panic path the flight image must not link. The count
+    /// follows the declaration order of [`Table`], [`Grid`] and [`Command`] (`table-format.md`,
+    /// "Layout"); the tests compare it with the encoder's output on every table they build.
+    pub fn encoded_len(&self) -> usize {
+        /// magic and fingerprint.
+        const FIXED_HEADER: usize = 4 + 32;
+        /// Centre (two f64), cell, lowest layer, spacing (three f32), sectors (u8).
+        const FIXED_GRID: usize = 2 * 8 + 3 * 4 + 1;
+        /// `min_wind_mps` and `bits_per_entry`.
+        const FIXED_TAIL: usize = 4 + 1;
+        /// action (u8), four f32 throttles, and the ballonet discriminant: a varint of a value
+        /// below 5, always one byte.
+        const COMMAND: usize = 1 + 4 * 4 + 1;
+        let g = &self.grid;
+        let varints = [
+            u64::from(self.version),
+            u64::from(g.nx),
+            u64::from(g.ny),
+            u64::from(g.nz),
+            u64::from(self.goal.0),
+            u64::from(self.goal.1),
+            self.alphabet.len() as u64,
+            self.entries.len() as u64,
+        ];
+        let varint_bytes: usize = varints.iter().map(|v| varint_len(*v)).fold(0, usize::saturating_add);
+        (FIXED_HEADER + FIXED_GRID + FIXED_TAIL + CRC_LEN)
+            .saturating_add(varint_bytes)
+            .saturating_add(self.alphabet.len().saturating_mul(COMMAND))
+            .saturating_add(self.entries.len())
     }
 
     /// [`Table::check`], then postcard-encodes the table followed by its CRC-32 into `buf`;
@@ -140,23 +220,17 @@ impl<'a> Table<'a> {
         })
     }
 
-    /// A buffer size that always suffices for [`Table::encode`]: every varint at its longest,
-    /// plus the entries and the CRC. Exceeds the real size by at most a few tens of bytes.
+    /// A buffer size that always suffices for [`Table::encode`]: the exact image length,
+    /// [`Table::encoded_len`] (kept under this name for callers that size a buffer before the
+    /// table is checked).
     pub fn encoded_len_bound(&self) -> usize {
-        /// Longest varint of a u16.
-        const U16_MAX_LEN: usize = 3;
-        /// Longest varint of a usize (u64 on 64-bit hosts).
-        const USIZE_MAX_LEN: usize = 10;
-        /// Longest encoding of one command: action, four f32 throttles, ballonet discriminant.
-        const COMMAND_MAX_LEN: usize = 1 + 4 * 4 + 5;
-        /// magic, version, fingerprint.
-        const HEADER_LEN: usize = 4 + U16_MAX_LEN + 32;
-        /// Two f64, three u16, three f32, one u8.
-        const GRID_MAX_LEN: usize = 2 * 8 + 3 * U16_MAX_LEN + 3 * 4 + 1;
-        /// goal, min_wind_mps.
-        const GOAL_WIND_MAX_LEN: usize = 2 * U16_MAX_LEN + 4;
-        const FIXED: usize =
-            HEADER_LEN + GRID_MAX_LEN + GOAL_WIND_MAX_LEN + USIZE_MAX_LEN + 1 + USIZE_MAX_LEN + CRC_LEN;
-        FIXED.saturating_add(self.alphabet.len().saturating_mul(COMMAND_MAX_LEN)).saturating_add(self.entries.len())
+        self.encoded_len()
     }
+}
+
+/// Bytes of the unsigned LEB128 varint of `v` as postcard writes it: one per started group of 7
+/// bits, at least one.
+fn varint_len(v: u64) -> usize {
+    let bits = u64::BITS.wrapping_sub((v | 1).leading_zeros());
+    (bits.wrapping_add(6) / 7) as usize
 }

@@ -2,22 +2,8 @@
 
 mod common;
 
-use common::{encode, encode_unchecked, realistic_entries, realistic_table, small_entries, small_table};
-use policy_runtime::{Ballonet, Command, Grid, Policy, Table, TableError, FORMAT_VERSION};
-
-/// Applies `mutate` to a copy of the small table and expects `check()` (and `encode`, and
-/// decoding of an unchecked encoding) to fail with `expected`.
-fn rejects(expected: TableError, mutate: impl Fn(&mut Table<'_>)) {
-    let entries = small_entries();
-    let mut table = small_table(&entries);
-    mutate(&mut table);
-    assert_eq!(table.check(), Err(expected), "check: {table:?}");
-    let mut buf = vec![0u8; table.encoded_len_bound() + 64];
-    assert_eq!(table.encode(&mut buf), Err(expected));
-    // The same table, encoded without the check, is rejected on load too.
-    let image = encode_unchecked(&table);
-    assert_eq!(Policy::from_bytes(&image).err(), Some(expected));
-}
+use common::{encode, encode_unchecked, realistic_entries, realistic_table, rejects, small_entries, small_table};
+use policy_runtime::{Ballonet, Command, Grid, Policy, Rule, TableError, FORMAT_VERSION};
 
 #[test]
 fn valid_tables_pass() {
@@ -36,23 +22,9 @@ fn rejects_magic_and_version() {
 }
 
 #[test]
-fn rejects_bad_geometry() {
-    let cases: [fn(&mut Grid); 14] = [
-        |g| g.nx = 0,
-        |g| g.ny = 0,
-        |g| g.nz = 0,
-        |g| g.sectors = 7,
-        |g| g.sectors = 0,
-        |g| g.cell_m = 0.0,
-        |g| g.cell_m = -20_000.0,
-        |g| g.cell_m = f32::NAN,
-        |g| g.layer_spacing_m = 0.0,
-        |g| g.layer_spacing_m = f32::INFINITY,
-        |g| g.lowest_layer_alt_m = f32::NAN,
-        |g| g.center_lat_deg = 89.01,
-        |g| g.center_lat_deg = f64::NAN,
-        |g| g.center_lon_deg = -180.01,
-    ];
+fn rejects_bad_grid_shape() {
+    // The physical ranges of the geometry are rules, tested one by one in `rules.rs`.
+    let cases: [fn(&mut Grid); 5] = [|g| g.nx = 0, |g| g.ny = 0, |g| g.nz = 0, |g| g.sectors = 7, |g| g.sectors = 0];
     for mutate in cases {
         rejects(TableError::BadGeometry, |t| mutate(&mut t.grid));
     }
@@ -90,6 +62,8 @@ fn rejects_bad_alphabet() {
 fn rejects_bad_commands() {
     rejects(TableError::BadAction, |t| t.alphabet[1].action = 45);
     rejects(TableError::BadAction, |t| t.alphabet[0].action = 254);
+    // Partial but in-range throttles: valid throttles, not those of the action.
+    rejects(TableError::Invalid(Rule::CommandMismatch), |t| t.alphabet[2].throttle = [0.0, 0.3, 0.2, 0.0]);
     rejects(TableError::BadThrottle, |t| t.alphabet[2].throttle[0] = f32::NAN);
     rejects(TableError::BadThrottle, |t| t.alphabet[2].throttle[1] = 1.5);
     rejects(TableError::BadThrottle, |t| t.alphabet[2].throttle[3] = -0.5);

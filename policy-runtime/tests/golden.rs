@@ -3,9 +3,9 @@
 
 use policy_runtime::{Ballonet, Command, Observation, Policy, Position, Table, NO_ACTION};
 
-/// The 1×1×1 example image, byte for byte as in `table-format.md`.
+/// The 2×1×1 example image, byte for byte as in `table-format.md`.
 #[rustfmt::skip]
-const EXAMPLE: [u8; 119] = [
+const EXAMPLE: [u8; 120] = [
     // 0: magic "AERO"
     0x41, 0x45, 0x52, 0x4F,
     // 4: version 1 (varint)
@@ -17,8 +17,8 @@ const EXAMPLE: [u8; 119] = [
     0xCD, 0xCC, 0xCC, 0xCC, 0xCC, 0xCC, 0x41, 0x40,
     // 45: center_lon_deg -96.3 (f64 LE)
     0x33, 0x33, 0x33, 0x33, 0x33, 0x13, 0x58, 0xC0,
-    // 53: nx, ny, nz = 1 (varints)
-    0x01, 0x01, 0x01,
+    // 53: nx = 2, ny = 1, nz = 1 (varints)
+    0x02, 0x01, 0x01,
     // 56: cell_m 20000.0 (f32 LE)
     0x00, 0x40, 0x9C, 0x46,
     // 60: lowest_layer_alt_m 19400.0
@@ -43,10 +43,11 @@ const EXAMPLE: [u8; 119] = [
     0x00,
     // 112: bits_per_entry 1
     0x01,
-    // 113: entries: length 1 (varint), then 0b0001_0000 (sector 4 -> command 1)
-    0x01, 0x10,
-    // 115: CRC-32/ISO-HDLC of bytes 0..115, little-endian (0x8BC90252)
-    0x52, 0x02, 0xC9, 0x8B,
+    // 113: entries: length 2 (varint), then the goal cell (0, 0): 0x00 (station keeping in every
+    // sector), then cell (1, 0): 0b0001_0000 (sector 4 -> command 1)
+    0x02, 0x00, 0x10,
+    // 116: CRC-32/ISO-HDLC of bytes 0..116, little-endian (0xF30A155F)
+    0x5F, 0x15, 0x0A, 0xF3,
 ];
 
 /// Bitwise CRC-32/ISO-HDLC (reflected 0xEDB88320, init and xorout all ones), written from the
@@ -65,7 +66,7 @@ fn crc32_iso_hdlc(data: &[u8]) -> u32 {
 #[test]
 fn crc_algorithm_is_iso_hdlc() {
     assert_eq!(crc32_iso_hdlc(b"123456789"), 0xCBF4_3926);
-    assert_eq!(crc32_iso_hdlc(&EXAMPLE[..115]), 0x8BC9_0252);
+    assert_eq!(crc32_iso_hdlc(&EXAMPLE[..116]), 0xF30A_155F);
 }
 
 #[test]
@@ -78,7 +79,7 @@ fn decodes_the_spec_example_field_by_field() {
     assert_eq!(t.fingerprint[..], fingerprint[..]);
     assert_eq!(t.grid.center_lat_deg, 35.6);
     assert_eq!(t.grid.center_lon_deg, -96.3);
-    assert_eq!((t.grid.nx, t.grid.ny, t.grid.nz), (1, 1, 1));
+    assert_eq!((t.grid.nx, t.grid.ny, t.grid.nz), (2, 1, 1));
     assert_eq!(t.grid.cell_m, 20_000.0);
     assert_eq!(t.grid.lowest_layer_alt_m, 19_400.0);
     assert_eq!(t.grid.layer_spacing_m, 200.0);
@@ -89,13 +90,13 @@ fn decodes_the_spec_example_field_by_field() {
     assert_eq!(t.alphabet[0], Command { action: NO_ACTION, throttle: [0.0; 4], ballonet: Ballonet::Hold });
     assert_eq!(t.alphabet[1], Command { action: 7, throttle: [1.0, 0.0, 0.0, 0.0], ballonet: Ballonet::Hold });
     assert_eq!(t.bits_per_entry, 1);
-    assert_eq!(t.entries, &[0x10]);
+    assert_eq!(t.entries, &[0x00, 0x10]);
     // Zero copy: the entries point into the image.
     assert!(core::ptr::eq(t.entries.as_ptr(), &EXAMPLE[114]));
-    assert_eq!(policy.crc32(), 0x8BC9_0252);
-    for sector in 0..8 {
-        let expected = if sector == 4 { 1 } else { 0 };
-        assert_eq!(policy.entry(sector), Ok(expected));
+    assert_eq!(policy.crc32(), 0xF30A_155F);
+    for state in 0..16 {
+        let expected = if state == 8 + 4 { 1 } else { 0 };
+        assert_eq!(policy.entry(state), Ok(expected), "state {state}");
     }
 }
 
@@ -104,7 +105,7 @@ fn encoder_reproduces_the_spec_example() {
     let policy = Policy::from_bytes(&EXAMPLE).unwrap();
     let table: &Table<'_> = policy.table();
     let mut buf = [0u8; 256];
-    assert!(table.encoded_len_bound() >= EXAMPLE.len());
+    assert_eq!(table.encoded_len(), EXAMPLE.len());
     let encoded = table.encode(&mut buf).unwrap();
     assert_eq!(encoded, &EXAMPLE[..]);
 }
@@ -112,8 +113,9 @@ fn encoder_reproduces_the_spec_example() {
 #[test]
 fn spec_example_decisions() {
     let policy = Policy::from_bytes(&EXAMPLE).unwrap();
+    // 10 km east of the centre: the middle of cell (1, 0).
     let mut obs = Observation {
-        position: Position::LatLon { lat_deg: 35.6, lon_deg: -96.3 },
+        position: Position::Local { east_m: 10_000.0, north_m: 0.0 },
         alt_m: 19_450.0,
         wind_east_mps: 0.0,
         wind_north_mps: -2.0, // blowing toward south: sector 4
@@ -121,6 +123,10 @@ fn spec_example_decisions() {
     assert_eq!(policy.decide(&obs).unwrap().action, 7);
     obs.wind_north_mps = 2.0;
     assert_eq!(policy.decide(&obs).unwrap().action, NO_ACTION);
+    // The goal cell (0, 0), 10 km west of the centre: station keeping in sector 4 too.
+    obs.wind_north_mps = -2.0;
+    obs.position = Position::Local { east_m: -10_000.0, north_m: 0.0 };
+    assert_eq!(policy.decide(&obs), Ok(policy.goal_command()));
     obs.alt_m = 19_500.0;
     assert_eq!(policy.decide(&obs), Err(policy_runtime::DecideError::OutsideBand));
 }

@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use policy_runtime::{
-    bits_for, heapless, pack_entries, packed_len, sector_of, Command, Grid, Table, FORMAT_VERSION, MAGIC, MDP_ACTIONS,
+    bits_for, heapless, pack_entries, packed_len, sector_of, Command, Grid, Policy, Table, TableError, FORMAT_VERSION,
+    MAGIC, MDP_ACTIONS,
 };
 
 /// The default scenario's grid (docs/architecture.md §5): 21 × 21 cells of 20 km about 35.6 N, 96.3 W;
@@ -88,9 +89,24 @@ pub fn small_grid() -> Grid {
     Grid { nx: 3, ny: 2, nz: 2, ..default_grid() }
 }
 
-/// Entries of the small table ([`small_table`]): alphabet of 3, 2 bits each.
+/// Goal cell of the small table.
+pub const SMALL_GOAL: (u16, u16) = (1, 1);
+
+/// Entries of the small table ([`small_table`]): alphabet of 3, 2 bits each; every command occurs,
+/// and the goal cell is station keeping (index 0) at every layer and sector, as a valid table needs.
 pub fn small_entries() -> Vec<u8> {
-    let values: Vec<u8> = (0..small_grid().state_count()).map(|i| (i % 3) as u8).collect();
+    let grid = small_grid();
+    let values: Vec<u8> = (0..grid.state_count())
+        .map(|i| {
+            let cell = i / 8 % (usize::from(grid.nx) * usize::from(grid.ny));
+            let at_goal = cell == usize::from(SMALL_GOAL.1) * usize::from(grid.nx) + usize::from(SMALL_GOAL.0);
+            if at_goal {
+                0
+            } else {
+                (i % 3) as u8
+            }
+        })
+        .collect();
     pack(&values, 3)
 }
 
@@ -105,7 +121,7 @@ pub fn small_table(entries: &[u8]) -> Table<'_> {
         version: FORMAT_VERSION,
         fingerprint: [0x11; 32],
         grid: small_grid(),
-        goal: (1, 1),
+        goal: SMALL_GOAL,
         min_wind_mps: 0.5,
         alphabet,
         bits_per_entry: 2,
@@ -121,11 +137,27 @@ pub fn encode(table: &Table<'_>) -> Vec<u8> {
     buf
 }
 
-/// Encodes any table, valid or not, bypassing `Table::check` (for decode-side rejection tests).
+/// Encodes any table, valid or not, bypassing `Table::check` (for decode-side rejection tests):
+/// a well-formed image with a correct CRC, so only the runtime's semantic checks can refuse it.
 pub fn encode_unchecked(table: &Table<'_>) -> Vec<u8> {
     let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
     let mut buf = vec![0u8; table.encoded_len_bound() + 64];
     let len = postcard::to_slice_crc32(table, &mut buf, crc.digest()).unwrap().len();
     buf.truncate(len);
     buf
+}
+
+/// Applies `mutate` to a copy of the small table and expects `check()`, `encode`, and the loading
+/// of the same table encoded without the check (a well-formed image with a correct CRC) to fail
+/// with `expected`.
+pub fn rejects(expected: TableError, mutate: impl Fn(&mut Table<'_>)) {
+    let entries = small_entries();
+    let mut table = small_table(&entries);
+    mutate(&mut table);
+    assert_eq!(table.check(), Err(expected), "check: {table:?}");
+    let mut buf = vec![0u8; table.encoded_len_bound() + 64];
+    assert_eq!(table.encode(&mut buf), Err(expected));
+    let image = encode_unchecked(&table);
+    assert_eq!(image.len(), table.encoded_len(), "canonical length");
+    assert_eq!(Policy::from_bytes(&image).err(), Some(expected));
 }
