@@ -321,7 +321,8 @@ mod tests {
         let mut alphabet = heapless::Vec::new();
         alphabet.push(Command::STATION_KEEPING).unwrap();
         alphabet.push(Command::from_action(action).unwrap()).unwrap();
-        let entries = vec![0x10u8; usize::from(nx)];
+        // Sector 4 of every cell → the action, except at the goal: station keeping there.
+        let entries: Vec<u8> = (0..nx).map(|ix| if ix == goal.0 { 0x00 } else { 0x10 }).collect();
         let table = Table {
             magic: MAGIC,
             version: FORMAT_VERSION,

@@ -85,7 +85,7 @@ pub use limits::{
 pub use pack::{bits_for, pack_entries, packed_len, unpack_entry};
 pub use policy::{Observation, Policy, Position, Quantised};
 pub use sector::{sector_key, sector_of, sector_of_key};
-pub use table::{check_min_wind, Table, CRC_LEN};
+pub use table::{check_min_wind, crc32, Table, CRC_LEN};
 
 /// Re-export of the `heapless` version used by [`Table::alphabet`], so the host builds the
 /// alphabet with the exact same type.

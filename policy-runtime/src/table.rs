@@ -26,6 +26,14 @@ pub(crate) static CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_H
 /// Bytes of the CRC-32 that follows the postcard data.
 pub const CRC_LEN: usize = 4;
 
+/// The table format's CRC-32 (CRC-32/ISO-HDLC) of `data`: an image ends with
+/// `crc32(image[..len − 4])`, little-endian. Public so that tools and tests that patch an image
+/// (e.g. to check that the semantic rules, not the CRC, refuse it) checksum it exactly as the
+/// runtime does.
+pub fn crc32(data: &[u8]) -> u32 {
+    CRC32.checksum(data)
+}
+
 /// The wire format: postcard-encoded in this field order (magic and version first, because
 /// postcard is not self-describing), followed by the CRC-32 of all preceding bytes, little-endian.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,8 +87,8 @@ impl<'a> Table<'a> {
     /// ([`Grid::check`]: [`TableError::BadGeometry`] and the geometry [`Rule`]s), goal inside the
     /// grid ([`TableError::BadGoal`]), `min_wind_mps` ([`check_min_wind`]), alphabet 1..=46
     /// commands ([`TableError::BadAlphabet`]), each command valid and canonical for its action
-    /// ([`Command::check`]), entry 0 station keeping ([`Rule::StationKeepingFirst`]), no action
-    /// twice ([`Rule::DuplicateCommand`]), `bits_per_entry == bits_for(alphabet.len())`
+    /// ([`Command::check`]), no action twice ([`Rule::DuplicateCommand`]), entry 0 station
+    /// keeping ([`Rule::StationKeepingFirst`]), `bits_per_entry == bits_for(alphabet.len())`
     /// ([`TableError::BadBits`]), `entries.len() == packed_len(states, bits)`
     /// ([`TableError::SizeMismatch`]), zero padding ([`TableError::NonZeroPadding`]), every entry
     /// `< alphabet.len()` ([`TableError::EntryOutOfRange`]), and every entry of the goal cell 0
@@ -132,8 +140,8 @@ impl<'a> Table<'a> {
         self.check_goal_entries()
     }
 
-    /// Every command valid and canonical ([`Command::check`]), entry 0 station keeping, and no
-    /// action index twice. Commands are canonical for their action, so "the same action" and
+    /// Every command valid and canonical ([`Command::check`]), no action index twice, and entry 0
+    /// station keeping. Commands are canonical for their action, so "the same action" and
     /// "the same command" coincide; one bit per action (bit 45 for `NO_ACTION`) finds a repeat in
     /// one pass.
     fn check_alphabet(&self) -> Result<(), TableError> {

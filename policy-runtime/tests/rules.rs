@@ -6,7 +6,10 @@
 
 mod common;
 
-use common::{encode, encode_unchecked, pack, rejects, small_entries, small_grid, small_table, SMALL_GOAL};
+use common::{
+    encode, encode_unchecked, pack, recrc, rejects, small_entries, small_grid, small_table, stretch_varint,
+    ALPHABET_LEN_AT, NX_AT, SMALL_GOAL, VERSION_AT,
+};
 use policy_runtime::{
     unpack_entry, Ballonet, Command, Grid, Policy, Rule, Table, TableError, MAX_CELL_M, MIN_CELL_M, NO_ACTION,
 };
@@ -16,31 +19,6 @@ const COMMITTED: [&[u8]; 2] = [
     include_bytes!("../../firmware-example/tables/default-3d.bin"),
     include_bytes!("../../firmware-example/tables/default-2d.bin"),
 ];
-
-/// Byte offsets in a table image of the fields the canonical-encoding tests stretch
-/// (`table-format.md`, "Layout"; both committed tables and the small table share them because
-/// every varint before the alphabet is one byte long).
-const VERSION_AT: usize = 4;
-const NX_AT: usize = 53;
-const ALPHABET_LEN_AT: usize = 75;
-
-/// `image` with a new CRC-32/ISO-HDLC over everything but its last four bytes.
-fn recrc(mut image: Vec<u8>) -> Vec<u8> {
-    let n = image.len() - 4;
-    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&image[..n]);
-    image[n..].copy_from_slice(&crc.to_le_bytes());
-    image
-}
-
-/// `image` with the one-byte varint at `at` rewritten in two bytes (`v | 0x80`, `0x00`): the same
-/// value, overlong; CRC recomputed.
-fn stretch_varint(image: &[u8], at: usize) -> Vec<u8> {
-    assert!(image[at] < 0x80, "not a one-byte varint at {at}");
-    let mut out = image[..at].to_vec();
-    out.extend_from_slice(&[image[at] | 0x80, 0x00]);
-    out.extend_from_slice(&image[at + 1..]);
-    recrc(out)
-}
 
 #[test]
 fn the_committed_tables_are_valid_and_canonical() {

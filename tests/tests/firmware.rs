@@ -214,7 +214,7 @@ fn frames(rng: &mut Rng, policy: &Policy<'_>, count: usize) -> Vec<Frame> {
         .collect()
 }
 
-/// A valid table for another mission: the worked example of `table-format.md` (one cell).
+/// A valid table for another mission: the worked example of `table-format.md` (two cells).
 fn other_mission_table() -> Vec<u8> {
     use policy_runtime::{heapless, Grid, Table, FORMAT_VERSION, MAGIC, SECTORS};
     let mut alphabet = heapless::Vec::new();
@@ -227,7 +227,7 @@ fn other_mission_table() -> Vec<u8> {
         grid: Grid {
             center_lat_deg: 35.6,
             center_lon_deg: -96.3,
-            nx: 1,
+            nx: 2,
             ny: 1,
             nz: 1,
             cell_m: 20_000.0,
@@ -239,7 +239,7 @@ fn other_mission_table() -> Vec<u8> {
         min_wind_mps: 0.5,
         alphabet,
         bits_per_entry: 1,
-        entries: &[0x10],
+        entries: &[0x00, 0x10],
     };
     let mut buf = vec![0u8; table.encoded_len_bound()];
     let n = table.encode(&mut buf).unwrap().len();

@@ -47,9 +47,11 @@ pub extern "C" fn _start() -> ! {
         sum = sum.wrapping_add(p.entry(black_box(7)).map_or(0, u32::from));
         sum = sum.wrapping_add(p.crc32() ^ p.state_count() as u32);
         sum = sum.wrapping_add(u32::from(p.is_goal(black_box(1), black_box(1))));
+        sum = sum.wrapping_add(u32::from(p.goal_command().action));
         let t = black_box(p.table());
         sum = sum.wrapping_add(u32::from(t.check().is_ok()));
         sum = sum.wrapping_add(t.encoded_len_bound() as u32);
+        sum = sum.wrapping_add(t.encoded_len() as u32);
         let g = t.grid;
         let (e, n) = g.project(black_box(1.0), black_box(2.0));
         sum = sum.wrapping_add(g.cell_of(e, n).map_or(0, |(a, b)| u32::from(a ^ b)));

@@ -2,8 +2,8 @@
 #![allow(dead_code)]
 
 use policy_runtime::{
-    bits_for, heapless, pack_entries, packed_len, sector_of, Command, Grid, Policy, Table, TableError, FORMAT_VERSION,
-    MAGIC, MDP_ACTIONS,
+    bits_for, crc32, heapless, pack_entries, packed_len, sector_of, Command, Grid, Policy, Table, TableError,
+    FORMAT_VERSION, MAGIC, MDP_ACTIONS,
 };
 
 /// The default scenario's grid (docs/architecture.md §5): 21 × 21 cells of 20 km about 35.6 N, 96.3 W;
@@ -160,4 +160,30 @@ pub fn rejects(expected: TableError, mutate: impl Fn(&mut Table<'_>)) {
     let image = encode_unchecked(&table);
     assert_eq!(image.len(), table.encoded_len(), "canonical length");
     assert_eq!(Policy::from_bytes(&image).err(), Some(expected));
+}
+
+/// Byte offsets in a table image of one-byte varints that tests stretch (`table-format.md`,
+/// "Layout"; the same in every table whose nx, ny, nz and goal are below 128).
+pub const VERSION_AT: usize = 4;
+/// Offset of `nx`.
+pub const NX_AT: usize = 53;
+/// Offset of the alphabet length.
+pub const ALPHABET_LEN_AT: usize = 75;
+
+/// `image` with the runtime's CRC-32 recomputed over everything but its last four bytes.
+pub fn recrc(mut image: Vec<u8>) -> Vec<u8> {
+    let n = image.len() - 4;
+    let crc = crc32(&image[..n]);
+    image[n..].copy_from_slice(&crc.to_le_bytes());
+    image
+}
+
+/// `image` with the one-byte varint at `at` rewritten in two bytes (`v | 0x80`, `0x00`): the same
+/// value, overlong; CRC recomputed, so the image still decodes and checks.
+pub fn stretch_varint(image: &[u8], at: usize) -> Vec<u8> {
+    assert!(image[at] < 0x80, "not a one-byte varint at {at}");
+    let mut out = image[..at].to_vec();
+    out.extend_from_slice(&[image[at] | 0x80, 0x00]);
+    out.extend_from_slice(&image[at + 1..]);
+    recrc(out)
 }
