@@ -1,14 +1,18 @@
 //! Guards the flight side against bad table images and the quantisation at edges, on a real
 //! table (the default scenario in 2D, quick to build): every single-bit flip is rejected; every
 //! truncation is rejected; random byte strings, random mutations, truncations and extensions never panic
-//! the decoder (10 000 proptest cases each) and the damaged ones are rejected; positions near cell edges
+//! the decoder (10 000 proptest cases each) and the damaged ones are rejected; an accepted image always
+//! re-encodes to the same bytes, and one with an overlong varint (CRC recomputed) is refused as
+//! non-canonical; positions near cell edges
 //! and winds near sector edges quantise to the cell and sector an f64 reference computes, and a calm wind
 //! is refused.
 
 use planner_host::compile::{compile, MIN_WIND_MPS};
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::{Mode, Scenario};
-use policy_runtime::{Command, DecideError, Observation, Policy, Position, TableError, FORMAT_VERSION, MAGIC};
+use policy_runtime::{
+    crc32, Command, DecideError, Observation, Policy, Position, Rule, TableError, CRC_LEN, FORMAT_VERSION, MAGIC,
+};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
@@ -45,11 +49,31 @@ fn exercise(policy: &Policy<'_>) {
     }
 }
 
-/// Decodes `bytes`; if they load, exercises the policy. Never panics (the property under test).
+/// Decodes `bytes`; if they load, checks that they are the canonical image of the table they decode
+/// to (re-encoding gives the same bytes; panics otherwise, which fails the property) and exercises
+/// the policy. Never panics on a rejection.
 fn decode(bytes: &[u8]) -> Result<(), TableError> {
     let policy = Policy::from_bytes(bytes)?;
+    let mut again = vec![0u8; policy.table().encoded_len()];
+    let len = policy.table().encode(&mut again).expect("an accepted table encodes").len();
+    assert_eq!(&again[..len], bytes, "an accepted image re-encodes to the same bytes");
     exercise(&policy);
     Ok(())
+}
+
+/// Offsets of the real table's varints that are one byte long and come before the alphabet's
+/// commands: version, nx, ny, nz, goal (ix, iy), alphabet length (`table-format.md`, "Layout").
+const HEADER_VARINTS_AT: [usize; 7] = [4, 53, 54, 55, 69, 70, 75];
+
+/// `bytes` with the one-byte varint at `at` written in two bytes (same value, overlong), and the CRC
+/// recomputed by the runtime's own routine.
+fn stretched(bytes: &[u8], at: usize) -> Vec<u8> {
+    let mut out = bytes[..at].to_vec();
+    out.extend_from_slice(&[bytes[at] | 0x80, 0x00]);
+    out.extend_from_slice(&bytes[at + 1..bytes.len() - CRC_LEN]);
+    let crc = crc32(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
 }
 
 #[test]
@@ -58,6 +82,22 @@ fn the_real_table_loads() {
     let policy = Policy::from_bytes(bytes).unwrap();
     assert_eq!(policy.state_count(), plan.solution.policy.len());
     assert!(bytes.len() > 1000, "{} bytes", bytes.len());
+}
+
+#[test]
+fn the_real_table_is_canonical_and_keeps_station_keeping_at_the_goal() {
+    let (_, bytes) = real();
+    assert_eq!(decode(bytes), Ok(()));
+    let policy = Policy::from_bytes(bytes).unwrap();
+    assert_eq!(policy.goal_command(), Command::STATION_KEEPING);
+    let (gx, gy) = policy.table().goal;
+    for sector in 0..8 {
+        assert_eq!(policy.command_at(gx, gy, 0, sector), Ok(policy.goal_command()));
+    }
+    // The same stretch of every header varint is refused, and the untouched image is not.
+    for at in HEADER_VARINTS_AT {
+        assert_eq!(decode(&stretched(bytes, at)), Err(TableError::Invalid(Rule::NonCanonical)), "varint at {at}");
+    }
 }
 
 #[test]
@@ -124,6 +164,20 @@ proptest! {
         } else {
             prop_assert!(result.is_err(), "mutation {:?} accepted", edits);
         }
+    }
+
+    /// The real table with a header varint, or one command's ballonet discriminant, stretched to an
+    /// overlong form of the same value and the CRC recomputed: refused as non-canonical (decoding
+    /// alone would accept it).
+    #[test]
+    fn overlong_varints_are_refused(header in any::<prop::sample::Index>(), command in any::<prop::sample::Index>(), in_header in any::<bool>()) {
+        let (_, good) = real();
+        let policy = Policy::from_bytes(good).unwrap();
+        // A command is 18 bytes (action, four f32 throttles, ballonet) after the alphabet length at 75.
+        let ballonet_at = 76 + 18 * command.index(policy.table().alphabet.len()) + 17;
+        let at = if in_header { HEADER_VARINTS_AT[header.index(HEADER_VARINTS_AT.len())] } else { ballonet_at };
+        prop_assert!(good[at] < 0x80, "one-byte varint at {}", at);
+        prop_assert_eq!(decode(&stretched(good, at)), Err(TableError::Invalid(Rule::NonCanonical)));
     }
 
     /// The real table cut short anywhere: rejected, never a panic.
