@@ -12,7 +12,7 @@ use common::{
 };
 use policy_runtime::{
     bits_for, heapless, Ballonet, Command, DecideError, Grid, Observation, Policy, Position, Rule, Table, TableError,
-    FORMAT_VERSION, MAGIC, MAX_ALPHABET, MDP_ACTIONS, NO_ACTION, SECTORS,
+    MAX_ALPHABET, MDP_ACTIONS, NO_ACTION, SECTORS,
 };
 use proptest::prelude::*;
 use std::sync::OnceLock;
@@ -259,16 +259,15 @@ proptest! {
         // Mostly inside the grid (one in nx + 1 chances outside along each axis).
         let goal = (goal.0 % (grid.nx.saturating_add(1)), goal.1 % (grid.ny.saturating_add(1)));
         let entries = entries_for(&grid, goal, alphabet.len(), &values, zero_goal);
+        // Magic, version and fingerprint of the small table; everything else random.
         let table = Table {
-            magic: MAGIC,
-            version: FORMAT_VERSION,
-            fingerprint: [0x33; 32],
             grid,
             goal,
             min_wind_mps,
             bits_per_entry: bits_for(alphabet.len()),
             alphabet,
             entries: &entries,
+            ..small_table(&entries)
         };
         let image = encode_unchecked(&table);
         prop_assert_eq!(image.len(), table.encoded_len());
