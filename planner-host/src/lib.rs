@@ -16,6 +16,7 @@ pub mod export;
 pub mod grid;
 pub mod mdp;
 pub mod memory;
+pub mod names;
 pub mod pipeline;
 pub mod plot;
 pub mod scenario;

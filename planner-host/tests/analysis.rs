@@ -201,7 +201,7 @@ fn the_two_simulators_agree_on_a_straight_line_flight() {
         let scenario = small.load(&format!("straight{umax}"));
         let setup = Setup::new(&scenario, &[method]).unwrap();
         let world = setup.world();
-        let pilot = TablePilot::new(setup.methods[0].table.as_ref().unwrap(), &scenario.platform).unwrap();
+        let pilot = TablePilot::new(&setup.methods[0].mdp.as_ref().unwrap().table, &scenario.platform).unwrap();
         let start = setup.geometry.column(1, 1);
         let grid = SimSettings::from_scenario(&scenario, SimMode::Grid);
         let continuous = SimSettings::from_scenario(&scenario, SimMode::Continuous);
@@ -253,7 +253,7 @@ fn evaluate_and_reach_are_reproducible_for_a_seed_whatever_the_threads() {
         other.solver.seed = 8;
         let other_setup = Setup::new(&other, &[Method::Greedy]).unwrap();
         let o = evaluate(&other_setup, 40, &settings).unwrap();
-        let g: Vec<&Row> = first.iter().filter(|r| r.method == "greedy").collect();
+        let g: Vec<&Row> = first.iter().filter(|r| r.method == Method::Greedy).collect();
         assert!(o.iter().zip(&g).any(|(a, b)| a.aft_h != b.aft_h), "{sim:?}: seed 8 should differ");
     }
     let plan = Plan::run(&scenario, Mode::ThreeD, Objective::Paper, Progress::Hidden).unwrap();
@@ -310,7 +310,7 @@ fn in_the_grid_simulator_the_time_mdp_costs_no_more_than_greedy() {
     let mut total = [0.0; 2];
     for pair in rows.chunks(2) {
         let (mdp, greedy) = (&pair[0], &pair[1]);
-        assert_eq!((mdp.method, greedy.method), ("3d-mdp-time", "greedy"));
+        assert_eq!((mdp.method, greedy.method), (Method::Mdp3dTime, Method::Greedy));
         // The grid simulator flies the model's hops with fresh winds: it lands near the model's E[T].
         let model_h = mdp.model_aft_h.unwrap();
         assert!(

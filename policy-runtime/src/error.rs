@@ -3,7 +3,9 @@
 //!
 //! Both are flat, `Copy` and `#[non_exhaustive]` (new checks may add variants without breaking
 //! firmware that matches with a `_` arm), and both have a hand-written [`Display`] over
-//! `core::fmt`, so the flight software can log them without `std`.
+//! `core::fmt`, so the flight software can log them without `std`. Both implement
+//! [`core::error::Error`], so a host program can keep them as the typed `source()` of its own errors
+//! instead of turning them into strings.
 
 use core::fmt::{self, Display, Formatter};
 
@@ -79,6 +81,8 @@ impl Display for TableError {
     }
 }
 
+impl core::error::Error for TableError {}
+
 /// Why one observation could not be turned into a command. The flight software chooses its own
 /// fallback for each (hold the last command, station-keep, ...): the runtime never guesses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -107,3 +111,5 @@ impl Display for DecideError {
         })
     }
 }
+
+impl core::error::Error for DecideError {}

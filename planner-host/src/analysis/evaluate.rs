@@ -32,8 +32,8 @@ use serde::Serialize;
 pub struct Row {
     /// Start point name.
     pub start: String,
-    /// Method name.
-    pub method: &'static str,
+    /// Method (serialized and printed by its name).
+    pub method: Method,
     /// Mean flight time of successful flights, h.
     pub aft_h: f64,
     /// Standard deviation of the successful flight times, h.
@@ -70,7 +70,7 @@ pub fn row(start: &str, method: Method, flights: &[Flight]) -> Row {
     let trials = flights.len() as u32;
     Row {
         start: start.to_string(),
-        method: method.name(),
+        method,
         aft_h,
         std_h,
         success_rate: n as f64 / flights.len().max(1) as f64,
@@ -112,25 +112,24 @@ pub fn fly_all(
 /// Evaluates the prepared methods of `setup` from every start point of its scenario.
 pub fn evaluate(setup: &Setup, trials: u32, settings: &SimSettings) -> Result<Vec<Row>, AnalysisError> {
     let world = setup.world();
-    let mut table_pilots = Vec::new();
-    for m in &setup.methods {
-        if let Some(bytes) = &m.table {
-            let pilot = TablePilot::new(bytes, &setup.scenario.platform)
-                .map_err(|e| AnalysisError::Table { method: m.method.name(), reason: e.to_string() })?;
-            table_pilots.push((m.method, pilot));
-        }
-    }
+    // One entry per method, in order: the table's pilot for an MDP method, `None` for greedy.
+    let table_pilots = setup
+        .methods
+        .iter()
+        .map(|m| {
+            m.mdp
+                .as_ref()
+                .map(|solved| TablePilot::new(&solved.table, &setup.scenario.platform))
+                .transpose()
+                .map_err(|source| AnalysisError::Table { method: m.method, source })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let greedy = Greedy::new(&world, settings.mode, settings.decision_period_s);
     let pilots: Vec<(Method, &dyn Pilot)> = setup
         .methods
         .iter()
-        .map(|m| match m.method {
-            Method::Greedy => (m.method, &greedy as &dyn Pilot),
-            method => {
-                let p = table_pilots.iter().find(|(tm, _)| *tm == method).map(|(_, p)| p as &dyn Pilot);
-                (method, p.expect("every MDP method has a table"))
-            }
-        })
+        .zip(&table_pilots)
+        .map(|(m, table)| (m.method, table.as_ref().map_or(&greedy as &dyn Pilot, |p| p as &dyn Pilot)))
         .collect();
     let only: Vec<&dyn Pilot> = pilots.iter().map(|(_, p)| *p).collect();
     let starts = &setup.scenario.starts;
@@ -150,10 +149,10 @@ pub fn add_model_predictions(setup: &Setup, limit_h: f64, rows: &mut [Row]) {
     let models: Vec<Option<(&crate::pipeline::Plan, Arrival)>> = setup
         .methods
         .par_iter()
-        .map(|m| m.plan.as_ref().map(|p| (p, arrival(&p.mdp, &p.solution.policy, limit_h, limit_h))))
+        .map(|m| m.mdp.as_ref().map(|s| (&s.plan, arrival(&s.plan.mdp, &s.plan.solution.policy, limit_h, limit_h))))
         .collect();
     for r in rows.iter_mut() {
-        let model = setup.methods.iter().zip(&models).find(|(m, _)| m.method.name() == r.method);
+        let model = setup.methods.iter().zip(&models).find(|(m, _)| m.method == r.method);
         let start = setup.scenario.starts.iter().find(|s| s.name == r.start);
         if let (Some((_, Some((plan, arrival)))), Some(start)) = (model, start) {
             let g = &plan.geometry;
@@ -203,7 +202,7 @@ mod tests {
         let flights =
             [flight(End::Goal, 2.0), flight(End::Goal, 4.0), flight(End::OffGrid, 1.0), flight(End::TimeLimit, 30.0)];
         let r = row("SP1", Method::Greedy, &flights);
-        assert_eq!((r.start.as_str(), r.method, r.trials, r.successes), ("SP1", "greedy", 4, 2));
+        assert_eq!((r.start.as_str(), r.method, r.trials, r.successes), ("SP1", Method::Greedy, 4, 2));
         assert_eq!(r.aft_h, 3.0);
         assert!((r.std_h - 2f64.sqrt()).abs() < 1e-12, "sample standard deviation");
         assert_eq!(r.success_rate, 0.5);

@@ -25,45 +25,25 @@ use crate::pipeline::{Plan, Progress};
 use crate::scenario::{Mode, Objective, Scenario};
 use crate::wind::{SoundingError, WindModel};
 use nalgebra::Vector2;
-use policy_runtime::DecideError;
-use serde::Serialize;
+use policy_runtime::{DecideError, TableError};
 use thiserror::Error;
 
-/// A method of the evaluation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
-pub enum Method {
-    /// The 3D MDP with the paper's reward.
-    #[value(name = "3d-mdp")]
-    #[serde(rename = "3d-mdp")]
-    Mdp3d,
-    /// The 3D MDP with the expected-time reward.
-    #[value(name = "3d-mdp-time")]
-    #[serde(rename = "3d-mdp-time")]
-    Mdp3dTime,
-    /// The paper's MDP at the station altitude only.
-    #[value(name = "2d-mdp")]
-    #[serde(rename = "2d-mdp")]
-    Mdp2d,
-    /// Nearest-to-goal after one step, no look-ahead.
-    #[value(name = "greedy")]
-    #[serde(rename = "greedy")]
-    Greedy,
+crate::names::named_enum! {
+    /// A method of the evaluation; [`Method::ALL`] is the report order.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum Method {
+        /// The 3D MDP with the paper's reward.
+        Mdp3d = "3d-mdp",
+        /// The 3D MDP with the expected-time reward.
+        Mdp3dTime = "3d-mdp-time",
+        /// The paper's MDP at the station altitude only.
+        Mdp2d = "2d-mdp",
+        /// Nearest-to-goal after one step, no look-ahead.
+        Greedy = "greedy",
+    }
 }
 
 impl Method {
-    /// All methods, in report order.
-    pub const ALL: [Method; 4] = [Method::Mdp3d, Method::Mdp3dTime, Method::Mdp2d, Method::Greedy];
-
-    /// The name in reports and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Mdp3d => "3d-mdp",
-            Method::Mdp3dTime => "3d-mdp-time",
-            Method::Mdp2d => "2d-mdp",
-            Method::Greedy => "greedy",
-        }
-    }
-
     /// The MDP a method flies, or `None` for the greedy baseline.
     pub fn plan(self) -> Option<(Mode, Objective)> {
         match self {
@@ -75,7 +55,8 @@ impl Method {
     }
 }
 
-/// Errors preparing the methods.
+/// Errors preparing or flying the methods. Causes are kept typed as the `source()` (the compiler's
+/// [`CompileError`](crate::compile::CompileError), policy-runtime's [`TableError`]), not as text.
 #[derive(Debug, Error)]
 pub enum AnalysisError {
     /// The soundings could not be used.
@@ -85,31 +66,40 @@ pub enum AnalysisError {
     #[error(transparent)]
     Plan(#[from] crate::pipeline::PlanError),
     /// The policy could not be compiled.
-    #[error("compiling the {method} policy: {reason}")]
+    #[error("compiling the {method} policy")]
     Compile {
         /// Method.
-        method: &'static str,
+        method: Method,
         /// Why.
-        reason: String,
+        #[source]
+        source: crate::compile::CompileError,
     },
     /// The compiled table was rejected by the flight runtime.
-    #[error("the {method} table was rejected by policy-runtime: {reason}")]
+    #[error("the {method} table was rejected by policy-runtime")]
     Table {
         /// Method.
-        method: &'static str,
+        method: Method,
         /// Why.
-        reason: String,
+        #[source]
+        source: TableError,
     },
 }
 
-/// A method ready to fly: its plan and compiled table (none for greedy).
+/// A method ready to fly.
 pub struct Prepared {
     /// Which method.
     pub method: Method,
-    /// The solved plan (MDP methods).
-    pub plan: Option<Plan>,
-    /// The compiled table bytes (MDP methods).
-    pub table: Option<Vec<u8>>,
+    /// Its solved plan and compiled table, for an MDP method; `None` for the greedy baseline. One
+    /// `Option` for both, so a method cannot have a plan without its table or the reverse.
+    pub mdp: Option<Solved>,
+}
+
+/// An MDP method's plan and the table compiled from it.
+pub struct Solved {
+    /// The solved plan.
+    pub plan: Plan,
+    /// The compiled table bytes.
+    pub table: Vec<u8>,
 }
 
 /// The world and the methods of an evaluation.
@@ -128,7 +118,7 @@ pub struct Setup {
 pub fn compile_table(plan: &Plan, method: Method) -> Result<Vec<u8>, AnalysisError> {
     crate::compile::compile(plan)
         .map(|t| t.bytes)
-        .map_err(|e| AnalysisError::Compile { method: method.name(), reason: e.to_string() })
+        .map_err(|source| AnalysisError::Compile { method, source })
 }
 
 impl Setup {
@@ -141,15 +131,15 @@ impl Setup {
         let wind = WindModel::build(scenario, &geometry)?;
         let mut prepared = Vec::new();
         for &method in methods {
-            let (plan, table) = match method.plan() {
+            let mdp = match method.plan() {
                 Some((mode, objective)) => {
                     let plan = Plan::run(scenario, mode, objective, Progress::Hidden)?;
                     let table = compile_table(&plan, method)?;
-                    (Some(plan), Some(table))
+                    Some(Solved { plan, table })
                 }
-                None => (None, None),
+                None => None,
             };
-            prepared.push(Prepared { method, plan, table });
+            prepared.push(Prepared { method, mdp });
         }
         Ok(Setup { scenario: scenario.clone(), geometry, wind, methods: prepared })
     }

@@ -2,7 +2,7 @@
 
 use super::common::PlanArgs;
 use planner_host::atomic::write_atomically;
-use planner_host::compile::fingerprint::{hex, mode_name, objective_name};
+use planner_host::compile::fingerprint::hex;
 use planner_host::compile::{compile_with, CompileOptions, MIN_WIND_MPS};
 use planner_host::pipeline::{Plan, Progress};
 use std::io::Write;
@@ -68,7 +68,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     } else {
         format!("NOT CONVERGED after {} sweeps (residual {:.3e})", sol.sweeps, sol.residual)
     };
-    println!("  mode {}, objective {}, value iteration {verdict}", mode_name(mode), objective_name(objective));
+    println!("  mode {}, objective {}, value iteration {verdict}", mode, objective);
     println!("  fingerprint {}", hex(&table.fingerprint));
     Ok(())
 }

@@ -4,7 +4,6 @@
 use super::common::ScenarioArg;
 use planner_host::analysis::launch::{path_rows, ranking, PathRow};
 use planner_host::analysis::paths::PathEnd;
-use planner_host::compile::fingerprint::objective_name;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::{Mode, Objective};
 
@@ -66,7 +65,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     println!(
         "most likely paths and expected flight times, objective {} (E[T] = mean time of the flights arriving \
          within the mission limit, on the MDP's chain; P = probability of arriving within the deadline or the limit)",
-        objective_name(objective)
+        objective
     );
     println!();
     println!(

@@ -2,7 +2,6 @@
 
 use super::common::ScenarioArg;
 use planner_host::analysis::reach::{reach_map, ReachMap, BIN_H};
-use planner_host::compile::fingerprint::objective_name;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::{Mode, Objective, Scenario};
 
@@ -107,7 +106,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     println!(
         "reachability, {mode}, objective {}: cells at the station altitude ({} m) from which the policy reaches \
          the goal ({}, {}) within {} h with probability ≥ {}",
-        objective_name(study.objective),
+        study.objective,
         g.station_alt_m,
         g.goal[0],
         g.goal[1],

@@ -1,15 +1,18 @@
 //! The fingerprint stored in a table: SHA-256 of the planner's inputs, so a flight log (which records
 //! the table's fingerprint) names the exact scenario, wind data and settings the policy was solved for.
+//! The byte sequence is the project's own (specified with a worked example in
+//! `policy-runtime/table-format.md`, "The input fingerprint"), never a crate's output format, so a
+//! dependency upgrade cannot change a fingerprint.
 //!
-//! # The hashed byte sequence (version 1)
+//! # The hashed byte sequence (version 2)
 //! Five fields, each written as its length in bytes (`u64`, little-endian) followed by the bytes, so no
 //! two different inputs can produce the same sequence (no field can run into the next):
 //!
-//! 1. the domain tag [`FINGERPRINT_TAG`] (`aerostat-policy-fingerprint/v1`),
-//! 2. the effective scenario as TOML ([`Scenario::to_toml`]: the file's settings after overrides such
-//!    as `--umax`, without comments or formatting, so re-formatting a file does not change it),
-//! 3. the mode, `2d` or `3d` (the spelling of `--mode`),
-//! 4. the objective, `paper` or `time` (the spelling of `--objective`),
+//! 1. the domain tag [`FINGERPRINT_TAG`] (`aerostat-policy-fingerprint/v2`),
+//! 2. the effective scenario in the [canonical text](super::canonical) (the file's settings after
+//!    overrides such as `--umax`; comments, formatting and key order of the file do not enter),
+//! 3. the mode, `2d` or `3d` ([`Mode::name`], the spelling of `--mode`),
+//! 4. the objective, `paper` or `time` ([`Objective::name`], the spelling of `--objective`),
 //! 5. the exact text of the soundings CSV the wind model was built from (the file's bytes, or the
 //!    embedded copy for `builtin:` soundings).
 //!
@@ -17,43 +20,34 @@
 //! machine, the time, and the program version. The same inputs give the same fingerprint anywhere; a
 //! change of the planner's code that changes the policy shows in the table's CRC, not here.
 
+use super::canonical::{canonical_text, CanonicalError};
 use crate::scenario::{Mode, Objective, Scenario};
 use sha2::{Digest, Sha256};
 
-/// Domain tag hashed first; bump its version if the sequence above ever changes.
-pub const FINGERPRINT_TAG: &str = "aerostat-policy-fingerprint/v1";
+/// Domain tag hashed first; its version is bumped whenever the sequence above changes (v1 hashed the
+/// scenario as written by the `toml` crate).
+pub const FINGERPRINT_TAG: &str = "aerostat-policy-fingerprint/v2";
 
-/// The spelling of a mode in the fingerprint (and on the command line).
-pub fn mode_name(mode: Mode) -> &'static str {
-    match mode {
-        Mode::TwoD => "2d",
-        Mode::ThreeD => "3d",
-    }
-}
-
-/// The spelling of an objective in the fingerprint (and on the command line).
-pub fn objective_name(objective: Objective) -> &'static str {
-    match objective {
-        Objective::Paper => "paper",
-        Objective::Time => "time",
-    }
-}
-
-/// SHA-256 over the length-prefixed sequence of the module doc, from the parts as given.
-pub fn fingerprint_of(scenario_toml: &str, mode: Mode, objective: Objective, soundings_csv: &str) -> [u8; 32] {
+/// SHA-256 over the length-prefixed sequence of the module doc, from the parts as given
+/// (`scenario_text` already in canonical form).
+pub fn fingerprint_of(scenario_text: &str, mode: Mode, objective: Objective, soundings_csv: &str) -> [u8; 32] {
     let mut hash = Sha256::new();
-    for field in [FINGERPRINT_TAG, scenario_toml, mode_name(mode), objective_name(objective), soundings_csv] {
+    for field in [FINGERPRINT_TAG, scenario_text, mode.name(), objective.name(), soundings_csv] {
         hash.update((field.len() as u64).to_le_bytes());
         hash.update(field.as_bytes());
     }
     hash.finalize().into()
 }
 
-/// The fingerprint of `scenario` (its effective TOML) solved in `mode` for `objective` with the wind
-/// of `soundings_csv`; `None` if the scenario cannot be written as TOML (never for a validated one).
-pub fn fingerprint(scenario: &Scenario, mode: Mode, objective: Objective, soundings_csv: &str) -> Option<[u8; 32]> {
-    let toml = scenario.to_toml();
-    (!toml.is_empty()).then(|| fingerprint_of(&toml, mode, objective, soundings_csv))
+/// The fingerprint of `scenario` (its canonical text) solved in `mode` for `objective` with the wind of
+/// `soundings_csv`. Fails only if the scenario's serde form held a map, which it does not.
+pub fn fingerprint(
+    scenario: &Scenario,
+    mode: Mode,
+    objective: Objective,
+    soundings_csv: &str,
+) -> Result<[u8; 32], CanonicalError> {
+    Ok(fingerprint_of(&canonical_text(scenario)?, mode, objective, soundings_csv))
 }
 
 /// Lower-case hexadecimal of a fingerprint (64 characters).
@@ -66,20 +60,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn known_value_of_the_byte_sequence() {
-        // The sequence for empty parts, hashed independently: tag length 30, the tag, then four zero lengths.
-        let mut expected = Vec::new();
-        expected.extend_from_slice(&30u64.to_le_bytes());
-        expected.extend_from_slice(FINGERPRINT_TAG.as_bytes());
-        expected.extend_from_slice(&0u64.to_le_bytes());
-        expected.extend_from_slice(&2u64.to_le_bytes());
-        expected.extend_from_slice(b"2d");
-        expected.extend_from_slice(&5u64.to_le_bytes());
-        expected.extend_from_slice(b"paper");
-        expected.extend_from_slice(&0u64.to_le_bytes());
-        let direct: [u8; 32] = Sha256::digest(&expected).into();
-        assert_eq!(fingerprint_of("", Mode::TwoD, Objective::Paper, ""), direct);
-        assert_eq!(FINGERPRINT_TAG.len(), 30);
+    fn known_value_of_a_fixed_small_input() {
+        // The worked example of policy-runtime/table-format.md: scenario text "grid.nx=i:21\n", mode 2d,
+        // objective paper, CSV "a,b\n". Its 94 bytes, hashed independently with
+        //   printf '1e00000000000000%s0d00000000000000%s0200000000000000%s0500000000000000%s0400000000000000%s' \
+        //     "$(printf 'aerostat-policy-fingerprint/v2' | xxd -p)" "$(printf 'grid.nx=i:21\n' | xxd -p)" \
+        //     "$(printf 2d | xxd -p)" "$(printf paper | xxd -p)" "$(printf 'a,b\n' | xxd -p)" | xxd -r -p | sha256sum
+        let expected = "b2c6f949d3677f84ec84b7216c4590816dd892dc9a23ad967686e8f50809e2d4";
+        assert_eq!(hex(&fingerprint_of("grid.nx=i:21\n", Mode::TwoD, Objective::Paper, "a,b\n")), expected);
+        assert_eq!(FINGERPRINT_TAG.len(), 0x1e);
     }
 
     #[test]
@@ -106,8 +95,28 @@ mod tests {
         moved.base_dir = Some("/somewhere/else".into());
         assert_eq!(a, fingerprint(&moved, Mode::ThreeD, Objective::Paper, csv).unwrap());
         let mut faster = scenario.clone();
-        faster.set_umax(6.0).unwrap();
+        faster.platform.umax_mps = 6.0;
         assert_ne!(a, fingerprint(&faster, Mode::ThreeD, Objective::Paper, csv).unwrap());
         assert_eq!(hex(&[0x00, 0xab, 0x10]), "00ab10");
+    }
+
+    const FIRST_LINES: [&str; 4] = [
+        "evaluation.decision_period_s=f:4082c00000000000",
+        "evaluation.mission_limit_h=f:403e000000000000",
+        "evaluation.reach_deadline_h=f:4034000000000000",
+        "evaluation.reach_probability=f:3fe0000000000000",
+    ];
+
+    #[test]
+    fn the_default_scenario_text_is_the_documented_one() {
+        // The first lines and the size of the default scenario's canonical text, as table-format.md
+        // shows them; a field added to the scenario (or a changed default) changes this on purpose.
+        let text = canonical_text(&Scenario::default_scenario()).unwrap();
+        let first: Vec<&str> = text.lines().take(4).collect();
+        assert_eq!(first, FIRST_LINES);
+        assert_eq!(text.lines().count(), 66, "{text}");
+        assert!(text.contains("platform.umax_mps=f:4014000000000000\n"), "{text}");
+        assert!(text.contains("solver.objective=s:5:paper\n"), "{text}");
+        assert!(!text.contains("base_dir"), "the folder is not a setting");
     }
 }

@@ -17,10 +17,12 @@
 //!
 //! The output is a pure function of the plan: the same plan gives byte-identical tables.
 
+pub mod canonical;
 pub mod fingerprint;
 pub mod summary;
 
 use crate::grid::Geometry;
+use canonical::CanonicalError;
 use crate::pipeline::Plan;
 use policy_runtime::{
     bits_for, heapless, pack_entries, packed_len, Command, Policy, Table, TableError, FORMAT_VERSION, MAGIC,
@@ -113,7 +115,9 @@ impl fmt::Display for StateAt {
 }
 
 /// Why a plan could not be compiled. Every variant is a defect of the plan handed in (or of the
-/// planner), not of user input: a plan built by [`Plan::run`] always compiles.
+/// planner), not of user input: a plan built by [`Plan::run`] always compiles. A cause from elsewhere
+/// (policy-runtime's [`TableError`], the canonical encoding) is kept as the typed `source()`, not
+/// copied into the message, so a caller can match on it and a reporter prints it once.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum CompileError {
@@ -150,15 +154,37 @@ pub enum CompileError {
     /// The calm-wind threshold is negative or not finite.
     #[error("--min-wind-mps: the calm-wind threshold must be a finite number ≥ 0 m/s (got {0})")]
     MinWind(f32),
-    /// The scenario could not be written as TOML for the fingerprint.
-    #[error("the scenario cannot be written as TOML for the input fingerprint")]
-    Fingerprint,
+    /// The scenario has no canonical text for the input fingerprint.
+    #[error("the scenario cannot be encoded for the input fingerprint")]
+    Fingerprint(#[source] CanonicalError),
     /// policy-runtime rejected the table while packing or encoding it.
-    #[error("policy-runtime rejected the table: {0}")]
-    Table(TableError),
-    /// The encoded bytes do not load with policy-runtime, or load to a different policy.
-    #[error("the encoded table does not read back as the policy: {0}")]
-    Verify(String),
+    #[error("policy-runtime rejected the table")]
+    Table(#[source] TableError),
+    /// The encoded bytes do not load with policy-runtime's loader.
+    #[error("the encoded table does not load with policy-runtime")]
+    Reload(#[source] TableError),
+    /// The encoded bytes load, but to a different table than the one encoded.
+    #[error("the encoded table does not read back as the policy: the decoded table differs from the one encoded")]
+    Differs,
+    /// A state's entry of the loaded table cannot be read.
+    #[error("the encoded table does not read back as the policy: state {state} cannot be read")]
+    Entry {
+        /// The state.
+        state: usize,
+        /// policy-runtime's reason.
+        #[source]
+        source: policy_runtime::DecideError,
+    },
+    /// A state's entry of the loaded table is not the policy's command.
+    #[error("the encoded table does not read back as the policy: state {state} reads back as entry {entry}, not {action:?}")]
+    Readback {
+        /// The state.
+        state: usize,
+        /// The alphabet index read.
+        entry: u8,
+        /// The policy's action (`None`: station keeping at the goal).
+        action: Option<u8>,
+    },
 }
 
 /// The command alphabet of a policy and the alphabet index of each action.
@@ -230,7 +256,7 @@ pub fn compile_with(plan: &Plan, options: &CompileOptions) -> Result<CompiledTab
     pack_entries(policy.iter().map(|&a| alphabet.index(a)), bits, &mut entries).map_err(CompileError::Table)?;
     let fingerprint =
         fingerprint::fingerprint(&plan.scenario, geometry.mode, plan.mdp.objective, &plan.wind.soundings.text)
-            .ok_or(CompileError::Fingerprint)?;
+            .map_err(CompileError::Fingerprint)?;
     let table = Table {
         magic: MAGIC,
         version: FORMAT_VERSION,
@@ -253,19 +279,19 @@ pub fn compile_with(plan: &Plan, options: &CompileOptions) -> Result<CompiledTab
 /// stored command is the policy's (the canonical command of its action, or station keeping at the goal);
 /// returns the image's CRC-32.
 fn verify(bytes: &[u8], table: &Table<'_>, policy: &[Option<u8>]) -> Result<u32, CompileError> {
-    let loaded = Policy::from_bytes(bytes).map_err(|e| CompileError::Verify(e.to_string()))?;
+    let loaded = Policy::from_bytes(bytes).map_err(CompileError::Reload)?;
     if loaded.table() != table {
-        return Err(CompileError::Verify("the decoded table differs from the one encoded".into()));
+        return Err(CompileError::Differs);
     }
     let alphabet = &loaded.table().alphabet;
     for (state, &action) in policy.iter().enumerate() {
-        let entry = loaded.entry(state).map_err(|e| CompileError::Verify(format!("state {state}: {e}")))?;
+        let entry = loaded.entry(state).map_err(|source| CompileError::Entry { state, source })?;
         let expected = match action {
             Some(a) => Command::from_action(a),
             None => Some(Command::STATION_KEEPING),
         };
         if alphabet.get(usize::from(entry)) != expected.as_ref() {
-            return Err(CompileError::Verify(format!("state {state} reads back as entry {entry}, not {action:?}")));
+            return Err(CompileError::Readback { state, entry, action });
         }
     }
     Ok(loaded.crc32())

@@ -33,7 +33,7 @@ fn table_holds_the_policy_and_the_inputs() {
         assert_eq!(compiled.crc32, policy.crc32());
         assert_eq!(compiled.fingerprint, t.fingerprint);
         let expected_fp = fingerprint::fingerprint(&plan.scenario, mode, Objective::Paper, &plan.wind.soundings.text);
-        assert_eq!(Some(compiled.fingerprint), expected_fp);
+        assert_eq!(Ok(compiled.fingerprint), expected_fp);
         // Alphabet: station keeping first, then strictly ascending actions, each the canonical command.
         assert_eq!(t.alphabet[0], Command::STATION_KEEPING);
         let actions: Vec<u8> = t.alphabet.iter().skip(1).map(|c| c.action).collect();

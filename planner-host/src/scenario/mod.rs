@@ -120,14 +120,15 @@ pub struct Platform {
     pub min_ground_speed_mps: f64,
 }
 
-/// What the MDP rewards.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Objective {
-    /// The paper's reward, Eq. 16–22.
-    Paper,
-    /// Expected hop time in hours as a cost (a stochastic shortest path; values read as hours).
-    Time,
+crate::names::named_enum! {
+    /// What the MDP rewards.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum Objective {
+        /// The paper's reward, Eq. 16–22.
+        Paper = "paper",
+        /// Expected hop time in hours as a cost (a stochastic shortest path; values read as hours).
+        Time = "time",
+    }
 }
 
 /// How the transition probabilities `P(d | s, h)` are estimated.
@@ -212,18 +213,15 @@ pub struct Evaluation {
     pub decision_period_s: f64,
 }
 
-/// 2D (one layer at the station altitude, no vertical actions) or 3D.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Mode {
-    /// One layer at the station altitude.
-    #[value(name = "2d")]
-    #[serde(rename = "2d")]
-    TwoD,
-    /// `nz` layers across the band.
-    #[value(name = "3d")]
-    #[serde(rename = "3d")]
-    ThreeD,
+crate::names::named_enum! {
+    /// 2D (one layer at the station altitude, no vertical actions) or 3D.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum Mode {
+        /// One layer at the station altitude.
+        TwoD = "2d",
+        /// `nz` layers across the band.
+        ThreeD = "3d",
+    }
 }
 
 impl Scenario {
@@ -249,9 +247,10 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// The scenario as TOML (the effective settings, e.g. for the fingerprint).
-    pub fn to_toml(&self) -> String {
-        toml::to_string(self).unwrap_or_default()
+    /// The scenario as TOML (the effective settings, without comments). The fingerprint does not use it:
+    /// it hashes the project's canonical text (`compile::canonical`), which no `toml` release can change.
+    pub fn to_toml(&self) -> Result<String, toml::ser::Error> {
+        toml::to_string(self)
     }
 
     /// Index of the station-altitude layer in `mode`.

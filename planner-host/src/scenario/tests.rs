@@ -22,7 +22,7 @@ fn default_scenario_parses_and_matches_design() {
 #[test]
 fn printed_toml_round_trips() {
     let s = Scenario::default_scenario();
-    let back = Scenario::from_toml(&s.to_toml(), "round-trip").unwrap();
+    let back = Scenario::from_toml(&s.to_toml().unwrap(), "round-trip").unwrap();
     assert_eq!(s, back);
 }
 

@@ -37,23 +37,14 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::collections::HashMap;
 
-/// Which simulator.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum SimMode {
-    /// Cell-centre hops (the paper's simulator).
-    Grid,
-    /// Metres and seconds, fixed time step, periodic decisions.
-    Continuous,
-}
-
-impl SimMode {
-    /// The spelling on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            SimMode::Grid => "grid",
-            SimMode::Continuous => "continuous",
-        }
+crate::names::named_enum! {
+    /// Which simulator.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum SimMode {
+        /// Cell-centre hops (the paper's simulator).
+        Grid = "grid",
+        /// Metres and seconds, fixed time step, periodic decisions.
+        Continuous = "continuous",
     }
 }
 
