@@ -305,3 +305,30 @@ fn exported_mdp_is_the_one_we_solve() {
     assert_eq!(out.status.code(), Some(1));
     assert!(!bad.exists());
 }
+
+#[test]
+fn a_full_stdout_is_one_error_line_and_exit_1_not_a_panic() {
+    // /dev/full accepts the open and fails every write with ENOSPC: the command must report it.
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").expect("/dev/full");
+    let out = Command::new(BIN).arg("scenario").stdout(full).output().expect("run planner-host");
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let line = stderr_line(&out);
+    assert!(line.starts_with("planner-host: error: cannot write to standard output: "), "{line}");
+    assert!(!line.contains("panicked"), "{line}");
+}
+
+#[test]
+fn a_reader_that_went_away_ends_the_command_quietly() {
+    // The read end of the pipe is closed before the child writes anything, so its first write meets
+    // EPIPE (Rust ignores SIGPIPE, so it is an error, not a signal): a normal end, like ripgrep's.
+    let mut child = Command::new(BIN)
+        .arg("scenario")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run planner-host");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait for planner-host");
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "", "no message, no panic");
+}

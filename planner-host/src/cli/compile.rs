@@ -27,6 +27,7 @@ pub struct Args {
 
 /// Plans, compiles, writes (temporary file, then rename) and prints what was written.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let (scenario, mode, objective) = args.plan.resolve()?;
     let options = CompileOptions { min_wind_mps: args.min_wind_mps };
     options.validate()?; // before the plan is solved
@@ -36,7 +37,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         .map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
     let sol = &plan.solution;
     if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "output": args.output.display().to_string(),
             "size_bytes": table.bytes.len(),
             "states": table.states,
@@ -51,10 +52,10 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "sweeps": sol.sweeps,
             "converged": sol.converged,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        out.json(&json)?;
         return Ok(());
     }
-    println!(
+    writeln!(out, 
         "{}: {} bytes, {} states, {} bits per entry, alphabet of {} commands, CRC-32 0x{:08x}",
         args.output.display(),
         table.bytes.len(),
@@ -62,13 +63,13 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         table.bits_per_entry,
         table.alphabet_len,
         table.crc32
-    );
+    )?;
     let verdict = if sol.converged {
         format!("converged in {} sweeps", sol.sweeps)
     } else {
         format!("NOT CONVERGED after {} sweeps (residual {:.3e})", sol.sweeps, sol.residual)
     };
-    println!("  mode {}, objective {}, value iteration {verdict}", mode, objective);
-    println!("  fingerprint {}", hex(&table.fingerprint));
+    writeln!(out, "  mode {}, objective {}, value iteration {verdict}", mode, objective)?;
+    writeln!(out, "  fingerprint {}", hex(&table.fingerprint))?;
     Ok(())
 }

@@ -44,6 +44,7 @@ pub struct Args {
 
 /// Loads the table, decides and prints.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let bytes = read(&args.file)?;
     let policy = load(&args.file, &bytes)?;
     let position = match (args.east_m, args.north_m, args.lat_deg, args.lon_deg) {
@@ -60,17 +61,17 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     };
     let d = Decision::new(&policy, &obs).map_err(|e| format!("{}: no decision: {e}", args.file.display()))?;
     if args.json {
-        let mut out = serde_json::to_value(&d)?;
-        out["file"] = serde_json::Value::String(args.file.display().to_string());
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        let mut json = serde_json::to_value(&d)?;
+        json["file"] = serde_json::Value::String(args.file.display().to_string());
+        out.json(&json)?;
         return Ok(());
     }
     let alt = policy.table().grid.layer_alt_m(d.layer);
     let goal = if d.goal { ", the goal" } else { "" };
-    println!(
+    writeln!(out, 
         "state    cell ({}, {}){goal}, layer {} ({alt} m), wind sector {} (toward {}); state {}",
         d.cell[0], d.cell[1], d.layer, d.sector, d.wind_toward, d.state
-    );
-    println!("command  {} [alphabet entry {}]", d.command, d.entry);
+    )?;
+    writeln!(out, "command  {} [alphabet entry {}]", d.command, d.entry)?;
     Ok(())
 }

@@ -36,6 +36,7 @@ pub struct Args {
 
 /// Evaluates and prints.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let mut scenario = args.scenario.load()?;
     let mut settings = SimSettings::from_scenario(&scenario, args.sim);
     if let Some(h) = args.max_hours {
@@ -69,7 +70,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     add_model_predictions(&setup, settings.mission_limit_h, &mut rows);
     let t3 = Instant::now();
     if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "sim": settings.mode,
             "trials": trials,
             "mission_limit_h": settings.mission_limit_h,
@@ -84,7 +85,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             },
             "rows": rows,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        out.json(&json)?;
         return Ok(());
     }
     let sim = match settings.mode {
@@ -94,14 +95,14 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             settings.dt_s, settings.decision_period_s
         ),
     };
-    println!(
+    writeln!(out, 
         "{trials} flights per start point and method, {sim}, mission limit {} h, u_max {} m/s, seed {}",
         settings.mission_limit_h, scenario.platform.umax_mps, scenario.solver.seed
-    );
-    println!();
-    print!("{}", markdown(&rows));
-    println!();
-    println!(
+    )?;
+    writeln!(out)?;
+    write!(out, "{}", markdown(&rows))?;
+    writeln!(out)?;
+    writeln!(out, 
         "AFT and σ over the successful flights; SR = share reaching the goal within the limit; mean cost = hours \
          + 200 per failure (the time objective). Model AFT and SR: what the method's own MDP predicts for the \
          same start and limit (exact arrival-time DP of its policy). Wall time: plans {:.2} s, flights {:.2} s, \
@@ -109,6 +110,6 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         (t1 - t0).as_secs_f64(),
         (t2 - t1).as_secs_f64(),
         (t3 - t2).as_secs_f64()
-    );
+    )?;
     Ok(())
 }

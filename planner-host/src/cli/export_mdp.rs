@@ -17,6 +17,7 @@ pub struct Args {
 
 /// Builds, solves and writes the `.npz` atomically.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let (mut scenario, mode, objective) = args.plan.resolve()?;
     // The exported solution follows the documented semantics: plain synchronous value iteration.
     scenario.solver.evaluation_sweeps = 0;
@@ -24,12 +25,12 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let rule = scenario.solver.convergence(objective);
     write_atomically(&args.output, |out| planner_host::export::npz::write(out, &plan.mdp, rule, &plan.solution))
         .map_err(|e| format!("{}: {e}", args.output.display()))?;
-    println!(
+    writeln!(out, 
         "{}: {} states + 1 failure state, 45 actions, 64 slots; {} sweeps, converged: {}",
         args.output.display(),
         plan.mdp.states(),
         plan.solution.sweeps,
         plan.solution.converged
-    );
+    )?;
     Ok(())
 }

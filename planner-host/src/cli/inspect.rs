@@ -35,45 +35,46 @@ fn hemisphere(value: f64, positive: char, negative: char) -> String {
 
 /// Loads and prints.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let bytes = read(&args.file)?;
     let policy = load(&args.file, &bytes)?;
     let s = TableSummary::new(&policy, bytes.len());
     if args.json {
-        let mut out = serde_json::to_value(&s)?;
-        out["file"] = serde_json::Value::String(args.file.display().to_string());
-        out["crc32_hex"] = serde_json::Value::String(format!("{:08x}", s.crc32));
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        let mut json = serde_json::to_value(&s)?;
+        json["file"] = serde_json::Value::String(args.file.display().to_string());
+        json["crc32_hex"] = serde_json::Value::String(format!("{:08x}", s.crc32));
+        out.json(&json)?;
         return Ok(());
     }
     let g = &s.grid;
     let band_low = g.lowest_layer_alt_m - g.layer_spacing_m / 2.0;
     let band_high = g.lowest_layer_alt_m + (f32::from(g.nz) - 0.5) * g.layer_spacing_m;
-    println!(
+    writeln!(out, 
         "{}: valid policy table, format version {}, {} bytes, CRC-32 0x{:08x}",
         args.file.display(),
         s.version,
         s.size_bytes,
         s.crc32
-    );
-    println!("fingerprint  {}", s.fingerprint);
-    println!(
+    )?;
+    writeln!(out, "fingerprint  {}", s.fingerprint)?;
+    writeln!(out, 
         "grid         {} × {} cells of {} m centred on {}, {}",
         g.nx,
         g.ny,
         g.cell_m,
         hemisphere(g.center_lat_deg, 'N', 'S'),
         hemisphere(g.center_lon_deg, 'E', 'W')
-    );
-    println!(
+    )?;
+    writeln!(out, 
         "layers       {} from {} m every {} m (accepted altitudes {band_low}–{band_high} m); {} wind sectors",
         g.nz, g.lowest_layer_alt_m, g.layer_spacing_m, g.sectors
-    );
-    println!("goal         cell ({}, {}), every layer: station keeping", s.goal[0], s.goal[1]);
-    println!("calm wind    below {} m/s: no decision (CalmWind)", s.min_wind_mps);
-    println!("entries      {} states × {} bits = {} bytes", s.states, s.bits_per_entry, s.entries_bytes);
-    println!("alphabet     {} commands (index: states using it, command):", s.alphabet_len);
+    )?;
+    writeln!(out, "goal         cell ({}, {}), every layer: station keeping", s.goal[0], s.goal[1])?;
+    writeln!(out, "calm wind    below {} m/s: no decision (CalmWind)", s.min_wind_mps)?;
+    writeln!(out, "entries      {} states × {} bits = {} bytes", s.states, s.bits_per_entry, s.entries_bytes)?;
+    writeln!(out, "alphabet     {} commands (index: states using it, command):", s.alphabet_len)?;
     for a in &s.alphabet {
-        println!("  {:>2}: {:>6}  {}", a.index, a.states, a.command);
+        writeln!(out, "  {:>2}: {:>6}  {}", a.index, a.states, a.command)?;
     }
     Ok(())
 }

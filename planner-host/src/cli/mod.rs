@@ -52,11 +52,53 @@ pub enum Command {
     Plot(plot::Args),
 }
 
-/// An error for the user: one line, exit code 1.
+/// An error for the user: one line (the error and its `source()` chain), exit code 1.
 pub type CliError = Box<dyn std::error::Error>;
 
-/// Runs the parsed command.
+/// The program's standard output, locked. Every report goes through it with `write!`/`writeln!`
+/// (its inherent `write_fmt` is what those macros call), so a failed write is a [`StdoutError`] in
+/// the command's `Result`, never a panic as with `println!`: `main` can then tell a reader that went
+/// away (a broken pipe, a normal end) from a real failure such as a full disk.
+pub struct Out {
+    inner: std::io::StdoutLock<'static>,
+}
+
+impl Out {
+    /// Locks standard output for one command.
+    pub fn lock() -> Out {
+        Out { inner: std::io::stdout().lock() }
+    }
+
+    /// Writes formatted text (the target of `write!(out, ...)`).
+    pub fn write_fmt(&mut self, args: std::fmt::Arguments<'_>) -> Result<(), StdoutError> {
+        std::io::Write::write_fmt(&mut self.inner, args).map_err(StdoutError)
+    }
+
+    /// Writes `value` as pretty-printed JSON and a newline (the `--json` output of every command).
+    pub fn json(&mut self, value: &serde_json::Value) -> Result<(), CliError> {
+        let text = serde_json::to_string_pretty(value)?;
+        Ok(writeln!(self, "{text}")?)
+    }
+
+    /// Writes out anything still buffered.
+    pub fn flush(&mut self) -> Result<(), StdoutError> {
+        std::io::Write::flush(&mut self.inner).map_err(StdoutError)
+    }
+}
+
+/// Standard output could not be written; the `io::Error` is the source (its kind tells a closed pipe
+/// from a full disk).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write to standard output")]
+pub struct StdoutError(#[source] pub std::io::Error);
+
+/// Runs the parsed command, then flushes standard output so that a late write error is reported too.
 pub fn run(cli: Cli) -> Result<(), CliError> {
+    dispatch(cli)?;
+    Ok(Out::lock().flush()?)
+}
+
+fn dispatch(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Scenario(a) => scenario::run(a),
         Command::Wind(a) => wind::run(a),

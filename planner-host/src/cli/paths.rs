@@ -28,6 +28,7 @@ pub struct Args {
 
 /// Plans and prints.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let base = args.scenario.load()?;
     let objective = args.objective.unwrap_or(base.solver.objective);
     let deadline_h = base.evaluation.reach_deadline_h;
@@ -52,26 +53,26 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let rows_3d: Vec<PathRow> = rows.iter().filter(|r| r.config == label_3d).cloned().collect();
     let ranks = ranking(&rows_3d);
     if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "objective": objective,
             "deadline_h": deadline_h,
             "mission_limit_h": limit_h,
             "rows": rows,
             "ranking": { "config": label_3d, "order": ranks },
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        out.json(&json)?;
         return Ok(());
     }
-    println!(
+    writeln!(out, 
         "most likely paths and expected flight times, objective {} (E[T] = mean time of the flights arriving \
          within the mission limit, on the MDP's chain; P = probability of arriving within the deadline or the limit)",
         objective
-    );
-    println!();
-    println!(
+    )?;
+    writeln!(out)?;
+    writeln!(out, 
         "| start | plan | nodes | altitude changes | path time (h) | path ends | E[T] (h) | P(≤ {deadline_h} h) | P(≤ {limit_h} h) |"
-    );
-    println!("|---|---|---:|---:|---:|---|---:|---:|---:|");
+    )?;
+    writeln!(out, "|---|---|---:|---:|---:|---|---:|---:|---:|")?;
     let mut order: Vec<&PathRow> = rows.iter().collect();
     order.sort_by_key(|r| base.starts.iter().position(|s| s.name == r.start));
     for r in &order {
@@ -81,7 +82,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             PathEnd::Loop => "loops",
         };
         let expected = r.expected_h.map_or("–".to_string(), |t| format!("{t:.2}"));
-        println!(
+        writeln!(out, 
             "| {} | {} | {} | {} | {:.2} | {} | {} | {:.2} | {:.2} |",
             r.start,
             r.config,
@@ -92,20 +93,20 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             expected,
             r.prob_within_deadline,
             r.prob_within_limit
-        );
+        )?;
     }
-    println!();
-    println!("launch-point ranking ({label_3d}, shortest expected flight time first):");
+    writeln!(out)?;
+    writeln!(out, "launch-point ranking ({label_3d}, shortest expected flight time first):")?;
     for k in &ranks {
         let expected = k.expected_h.map_or("never arrives".to_string(), |t| format!("{t:.2} h"));
-        println!("  {}. {}: {expected} (P(≤ {deadline_h} h) = {:.2})", k.rank, k.start, k.prob_within_deadline);
+        writeln!(out, "  {}. {}: {expected} (P(≤ {deadline_h} h) = {:.2})", k.rank, k.start, k.prob_within_deadline)?;
     }
     if args.nodes {
-        println!();
+        writeln!(out)?;
         for r in &order {
             let nodes: Vec<String> =
                 r.path.nodes.iter().map(|n| format!("({},{})/{}", n.cell[0], n.cell[1], n.layer)).collect();
-            println!("{} {}: {}", r.start, r.config, nodes.join(" → "));
+            writeln!(out, "{} {}: {}", r.start, r.config, nodes.join(" → "))?;
         }
     }
     Ok(())

@@ -42,6 +42,7 @@ impl StartReport {
 
 /// Plans and prints.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let (scenario, mode, objective) = args.plan.resolve()?;
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
     let rule = scenario.solver.convergence(objective);
@@ -53,7 +54,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         .collect();
     let sol = &plan.solution;
     if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "mode": mode,
             "objective": objective,
             "umax_mps": scenario.platform.umax_mps,
@@ -70,11 +71,11 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "seconds": plan.seconds,
             "starts": starts,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        out.json(&json)?;
         return Ok(());
     }
     let g = &plan.geometry;
-    println!(
+    writeln!(out, 
         "mode {:?}, objective {:?}, u_max {} m/s: {} states ({}×{} cells × {} layers × 8 wind sectors), 45 actions",
         mode,
         objective,
@@ -83,7 +84,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         g.grid.nx,
         g.grid.ny,
         g.layers()
-    );
+    )?;
     let verdict = if sol.converged {
         format!("converged (residual < ε = {})", rule.epsilon)
     } else {
@@ -94,25 +95,25 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     } else {
         String::new()
     };
-    println!("value iteration: {} sweeps{evaluations}, final residual {:.3e}, {verdict}", sol.sweeps, sol.residual);
-    println!(
+    writeln!(out, "value iteration: {} sweeps{evaluations}, final residual {:.3e}, {verdict}", sol.sweeps, sol.residual)?;
+    writeln!(out, 
         "wall time: wind {:.3} s, transitions {:.3} s, solve {:.3} s",
         plan.seconds.wind, plan.seconds.transitions, plan.seconds.solve
-    );
-    println!("most likely paths (cell ix,iy / layer; layer {} is the station altitude):", layer);
+    )?;
+    writeln!(out, "most likely paths (cell ix,iy / layer; layer {} is the station altitude):", layer)?;
     for s in &starts {
         let end = match s.end {
             PathEnd::Goal => "reaches the goal".to_string(),
             PathEnd::OffGrid => "leaves the grid".to_string(),
             PathEnd::Loop => "loops without reaching the goal".to_string(),
         };
-        println!(
+        writeln!(out, 
             "  {}: {end} in {:.2} h, {} hops, {} altitude changes",
             s.name,
             s.hours,
             s.cells.len() - 1,
             s.altitude_changes
-        );
+        )?;
         let nodes: Vec<String> = s
             .cells
             .iter()
@@ -126,7 +127,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
                 }
             })
             .collect();
-        println!("    {}", nodes.join(" → "));
+        writeln!(out, "    {}", nodes.join(" → "))?;
     }
     Ok(())
 }

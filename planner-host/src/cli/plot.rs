@@ -35,6 +35,7 @@ fn label(u: f64) -> String {
 
 /// Plans, draws and lists the files written.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let base = args.scenario.load()?;
     let objective = args.objective.unwrap_or(base.solver.objective);
     let deadline_h = base.evaluation.reach_deadline_h;
@@ -113,7 +114,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         &curves,
     )?);
     for path in &written {
-        println!("{}", path.display());
+        writeln!(out, "{}", path.display())?;
     }
     Ok(())
 }

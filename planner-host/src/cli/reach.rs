@@ -79,6 +79,7 @@ pub fn maps(study: &Study, mode: Mode, umax: &[f64]) -> Result<Vec<ReachMap>, su
 
 /// Computes and prints.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     if args.umax.is_empty() {
         return Err("--umax: give at least one value".into());
     }
@@ -86,7 +87,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let maps = maps(&study, args.mode, &args.umax)?;
     let rows: Vec<_> = maps.iter().map(ReachMap::row).collect();
     if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "mode": args.mode,
             "objective": study.objective,
             "deadline_h": study.deadline_h,
@@ -95,7 +96,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "rows": rows,
             "maps": maps,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        out.json(&json)?;
         return Ok(());
     }
     let g = &study.scenario.grid;
@@ -103,7 +104,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         Mode::TwoD => "2D",
         Mode::ThreeD => "3D",
     };
-    println!(
+    writeln!(out, 
         "reachability, {mode}, objective {}: cells at the station altitude ({} m) from which the policy reaches \
          the goal ({}, {}) within {} h with probability ≥ {}",
         study.objective,
@@ -112,14 +113,14 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         g.goal[1],
         study.deadline_h,
         study.probability
-    );
-    println!("(exact DP over (state, {BIN_H} h time bin) on the MDP's chain; E[T] = mean time of the flights arriving within the mission limit)");
-    println!();
-    println!("| u_max (m/s) | reachable cells | share (%) | mean E[T] of reachable (h) | max E[T] of reachable (h) |");
-    println!("|---:|---:|---:|---:|---:|");
+    )?;
+    writeln!(out, "(exact DP over (state, {BIN_H} h time bin) on the MDP's chain; E[T] = mean time of the flights arriving within the mission limit)")?;
+    writeln!(out)?;
+    writeln!(out, "| u_max (m/s) | reachable cells | share (%) | mean E[T] of reachable (h) | max E[T] of reachable (h) |")?;
+    writeln!(out, "|---:|---:|---:|---:|---:|")?;
     let num = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "–".to_string() };
     for r in &rows {
-        println!(
+        writeln!(out, 
             "| {} | {} / {} | {:.1} | {} | {} |",
             r.umax_mps,
             r.reachable,
@@ -127,15 +128,15 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             100.0 * r.share,
             num(r.mean_expected_h),
             num(r.max_expected_h)
-        );
+        )?;
     }
     if args.cells {
         for m in &maps {
-            println!();
-            println!(
+            writeln!(out)?;
+            writeln!(out, 
                 "u_max {} m/s: E[T] per cell, hours (north up; * reachable, · no arrival within the mission limit, G goal)",
                 m.umax_mps
-            );
+            )?;
             for iy in (0..m.ny).rev() {
                 let line: Vec<String> = (0..m.nx)
                     .map(|ix| {
@@ -150,7 +151,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
                         }
                     })
                     .collect();
-                println!("{:>3} {}", iy, line.join(""));
+                writeln!(out, "{:>3} {}", iy, line.join(""))?;
             }
         }
     }

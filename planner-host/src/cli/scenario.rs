@@ -6,6 +6,7 @@ pub struct Args {}
 
 /// Prints the default scenario TOML, comments included.
 pub fn run(_: Args) -> Result<(), super::CliError> {
-    print!("{}", planner_host::scenario::DEFAULT_TOML);
+    let mut out = super::Out::lock();
+    write!(out, "{}", planner_host::scenario::DEFAULT_TOML)?;
     Ok(())
 }

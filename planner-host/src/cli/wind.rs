@@ -33,6 +33,7 @@ struct CellRow {
 
 /// Prints the wind.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let scenario = args.scenario.load()?;
     let geometry = Geometry::new(&scenario, args.mode);
     let model = WindModel::build(&scenario, &geometry)?;
@@ -55,7 +56,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         })
         .collect();
     if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "soundings": model.soundings.origin,
             "stations": model.soundings.stations.iter().map(|s| s.id.clone()).collect::<Vec<_>>(),
             "kappa": scenario.wind.kappa,
@@ -63,21 +64,21 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "sectors": ["N", "NE", "E", "SE", "S", "SW", "W", "NW"],
             "cells": rows,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        out.json(&json)?;
         return Ok(());
     }
-    println!(
+    writeln!(out, 
         "# mean wind from {} ({} stations), κ = {}, ρ = {}; east/north = where the air moves, from = where it blows from",
         model.soundings.origin,
         model.soundings.stations.len(),
         scenario.wind.kappa,
         scenario.wind.rho
-    );
-    println!("# sector masses P(k|cell) of the direction the air moves toward: N NE E SE S SW W NW");
-    println!("  ix  iy  iz    alt_m  east_mps north_mps speed_mps from_deg  P(N)  P(NE)  P(E)  P(SE)  P(S)  P(SW)  P(W)  P(NW)");
+    )?;
+    writeln!(out, "# sector masses P(k|cell) of the direction the air moves toward: N NE E SE S SW W NW")?;
+    writeln!(out, "  ix  iy  iz    alt_m  east_mps north_mps speed_mps from_deg  P(N)  P(NE)  P(E)  P(SE)  P(S)  P(SW)  P(W)  P(NW)")?;
     for r in rows {
         let masses: Vec<String> = r.sector_mass.iter().map(|m| format!("{m:.3}")).collect();
-        println!(
+        writeln!(out, 
             "{:4} {:3} {:3} {:8.0} {:9.3} {:9.3} {:9.3} {:8.1}  {}",
             r.ix,
             r.iy,
@@ -88,7 +89,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             r.speed_mps,
             r.from_deg,
             masses.join(" ")
-        );
+        )?;
     }
     Ok(())
 }
