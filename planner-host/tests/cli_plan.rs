@@ -332,3 +332,18 @@ fn a_reader_that_went_away_ends_the_command_quietly() {
     assert_eq!(out.status.code(), Some(0), "{out:?}");
     assert_eq!(String::from_utf8_lossy(&out.stderr), "", "no message, no panic");
 }
+
+#[test]
+fn overrides_out_of_range_exit_1_naming_the_flag() {
+    for (args, flag) in [
+        (&["reach", "--deadline=-1"][..], "--deadline: must be a finite number > 0 (got -1)"),
+        (&["reach", "--probability", "1.5"][..], "--probability: must be in (0, 1] (got 1.5)"),
+        (&["evaluate", "--max-hours", "0"][..], "--max-hours: must be a finite number > 0 (got 0)"),
+        (&["evaluate", "--trials", "0"][..], "--trials: must be at least 1"),
+        (&["plan", "--umax=-2"][..], "--umax: must be a finite number ≥ 0 (got -2)"),
+    ] {
+        let out = run(args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {out:?}");
+        assert_eq!(stderr_line(&out).trim_end(), format!("planner-host: error: {flag}"), "{args:?}");
+    }
+}

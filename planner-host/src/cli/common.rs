@@ -1,6 +1,6 @@
 //! Flags shared by the subcommands that plan.
 
-use planner_host::scenario::{Mode, Objective, Scenario};
+use planner_host::scenario::{Mode, Objective, Scenario, Setting};
 use std::path::PathBuf;
 
 /// `--scenario FILE`.
@@ -42,7 +42,7 @@ impl PlanArgs {
     pub fn resolve(&self) -> Result<(Scenario, Mode, Objective), super::CliError> {
         let mut scenario = self.scenario.load()?;
         if let Some(u) = self.umax {
-            scenario.set_umax(u).map_err(|e| format!("--umax: {}", e.message))?;
+            scenario.set_by_flag("--umax", Setting::UmaxMps(u))?;
         }
         let objective = self.objective.unwrap_or(scenario.solver.objective);
         Ok((scenario, self.mode, objective))

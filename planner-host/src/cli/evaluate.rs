@@ -1,6 +1,7 @@
 //! `planner-host evaluate`: closed-loop Monte Carlo evaluation of the methods (paper Table 5).
 
 use super::common::ScenarioArg;
+use planner_host::scenario::Setting;
 use planner_host::analysis::evaluate::{add_model_predictions, evaluate, markdown};
 use planner_host::analysis::methods::{Method, Setup};
 use planner_host::analysis::simulate::{SimMode, SimSettings, DEFAULT_DT_S};
@@ -38,21 +39,18 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
     let mut scenario = args.scenario.load()?;
-    let mut settings = SimSettings::from_scenario(&scenario, args.sim);
     if let Some(h) = args.max_hours {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(format!("--max-hours: must be a finite number > 0 (got {h})").into());
-        }
-        settings.mission_limit_h = h;
+        scenario.set_by_flag("--max-hours", Setting::MissionLimitH(h))?;
     }
+    if let Some(n) = args.trials {
+        scenario.set_by_flag("--trials", Setting::Trials(n))?;
+    }
+    let trials = scenario.evaluation.trials;
+    let mut settings = SimSettings::from_scenario(&scenario, args.sim);
     if !(args.dt.is_finite() && args.dt > 0.0) {
         return Err(format!("--dt: must be a finite number > 0 (got {})", args.dt).into());
     }
     settings.dt_s = args.dt;
-    let trials = args.trials.unwrap_or(scenario.evaluation.trials);
-    if trials == 0 {
-        return Err("--trials: must be at least 1".into());
-    }
     if let Some(seed) = args.seed {
         scenario.solver.seed = seed;
     }

@@ -5,7 +5,7 @@ use super::common::ScenarioArg;
 use planner_host::analysis::launch::{path_rows, ranking, PathRow};
 use planner_host::analysis::paths::PathEnd;
 use planner_host::pipeline::{Plan, Progress};
-use planner_host::scenario::{Mode, Objective};
+use planner_host::scenario::{Mode, Objective, Setting};
 
 /// Flags.
 #[derive(clap::Args, Debug)]
@@ -39,7 +39,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut label_3d = String::new();
     for (mode, u) in configs {
         let mut scenario = base.clone();
-        scenario.set_umax(u).map_err(|e| format!("--umax-2d: {}", e.message))?;
+        scenario.set_by_flag("--umax-2d", Setting::UmaxMps(u))?;
         let label = match mode {
             Mode::TwoD => format!("2D u_max {u}"),
             Mode::ThreeD => format!("3D u_max {u}"),

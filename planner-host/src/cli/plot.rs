@@ -4,7 +4,7 @@ use super::common::ScenarioArg;
 use planner_host::analysis::reach::reach_map;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::plot::{self, figures, Curve};
-use planner_host::scenario::{Mode, Objective};
+use planner_host::scenario::{Mode, Objective, Setting};
 use std::path::PathBuf;
 
 /// Flags.
@@ -43,7 +43,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: cannot create: {e}", args.out.display()))?;
     let plan_at = |mode: Mode, u: f64| -> Result<Plan, super::CliError> {
         let mut s = base.clone();
-        s.set_umax(u).map_err(|e| format!("--umax: {}", e.message))?;
+        s.set_by_flag("--umax", Setting::UmaxMps(u))?;
         Ok(Plan::run(&s, mode, objective, Progress::Terminal)?)
     };
     let mut written = Vec::new();

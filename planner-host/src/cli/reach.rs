@@ -3,7 +3,7 @@
 use super::common::ScenarioArg;
 use planner_host::analysis::reach::{reach_map, ReachMap, BIN_H};
 use planner_host::pipeline::{Plan, Progress};
-use planner_host::scenario::{Mode, Objective, Scenario};
+use planner_host::scenario::{Mode, Objective, Scenario, Setting};
 
 /// Flags.
 #[derive(clap::Args, Debug)]
@@ -52,16 +52,15 @@ pub fn study(
     deadline: Option<f64>,
     probability: Option<f64>,
 ) -> Result<Study, super::CliError> {
-    let scenario = scenario.load()?;
-    let deadline_h = deadline.unwrap_or(scenario.evaluation.reach_deadline_h);
-    if !(deadline_h.is_finite() && deadline_h > 0.0) {
-        return Err(format!("--deadline: must be a finite number > 0 (got {deadline_h})").into());
+    let mut scenario = scenario.load()?;
+    if let Some(h) = deadline {
+        scenario.set_by_flag("--deadline", Setting::ReachDeadlineH(h))?;
     }
-    let probability = probability.unwrap_or(scenario.evaluation.reach_probability);
-    if !(probability > 0.0 && probability <= 1.0) {
-        return Err(format!("--probability: must be in (0, 1] (got {probability})").into());
+    if let Some(p) = probability {
+        scenario.set_by_flag("--probability", Setting::ReachProbability(p))?;
     }
     let objective = objective.unwrap_or(scenario.solver.objective);
+    let (deadline_h, probability) = (scenario.evaluation.reach_deadline_h, scenario.evaluation.reach_probability);
     Ok(Study { scenario, objective, deadline_h, probability })
 }
 
@@ -70,7 +69,7 @@ pub fn maps(study: &Study, mode: Mode, umax: &[f64]) -> Result<Vec<ReachMap>, su
     let mut out = Vec::new();
     for &u in umax {
         let mut scenario = study.scenario.clone();
-        scenario.set_umax(u).map_err(|e| format!("--umax: {}", e.message))?;
+        scenario.set_by_flag("--umax", Setting::UmaxMps(u))?;
         let plan = Plan::run(&scenario, mode, study.objective, Progress::Terminal)?;
         out.push(reach_map(&plan, study.deadline_h, study.probability).0);
     }

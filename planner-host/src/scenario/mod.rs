@@ -10,7 +10,7 @@ mod validate;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-pub use validate::ScenarioError;
+pub use validate::{ScenarioError, Setting};
 
 /// The embedded default scenario, as printed by `planner-host scenario`.
 pub const DEFAULT_TOML: &str = include_str!("default.toml");

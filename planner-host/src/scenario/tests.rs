@@ -68,3 +68,31 @@ fn type_errors_are_one_line_with_the_key() {
     let line = e.to_string();
     assert!(line.contains("line") && !line.contains('\n'), "{line}");
 }
+
+#[test]
+fn a_flag_override_is_checked_by_the_file_rule_and_named_by_its_flag() {
+    let s = Scenario::default_scenario();
+    for (setting, bad) in [
+        (Setting::UmaxMps(2.5), Setting::UmaxMps(-1.0)),
+        (Setting::ReachDeadlineH(12.0), Setting::ReachDeadlineH(0.0)),
+        (Setting::ReachProbability(0.9), Setting::ReachProbability(1.5)),
+        (Setting::MissionLimitH(40.0), Setting::MissionLimitH(f64::NAN)),
+        (Setting::Trials(7), Setting::Trials(0)),
+    ] {
+        let mut set = s.clone();
+        set.set_by_flag("--x", setting).unwrap();
+        assert_ne!(set, s, "{setting:?} changed nothing");
+        // The same value in a file is accepted too: one rule for both.
+        let mut file_rule = s.clone();
+        file_rule.set(setting).unwrap();
+        assert_eq!(set, file_rule);
+
+        let mut kept = s.clone();
+        let e = kept.set_by_flag("--x", bad).unwrap_err();
+        assert_eq!(kept, s, "{bad:?}: a refused value leaves the scenario as it was");
+        assert_eq!(e.key, "--x", "{bad:?}: {e}");
+        assert!(e.to_string().starts_with("--x: must be"), "{e}");
+        // Without a flag the error names the file key.
+        assert_eq!(s.clone().set(bad).unwrap_err().key, bad.key());
+    }
+}

@@ -163,17 +163,75 @@ impl Scenario {
         check(
             e.reach_probability.is_finite() && e.reach_probability > 0.0 && e.reach_probability <= 1.0,
             "evaluation.reach_probability",
-            "must be in (0, 1]",
+            &format!("must be in (0, 1] (got {})", e.reach_probability),
         )?;
         positive(e.mission_limit_h, "evaluation.mission_limit_h")?;
         positive(e.decision_period_s, "evaluation.decision_period_s")?;
         Ok(())
     }
 
-    /// Checks a thrust override such as `--umax` with the same rule as the file.
-    pub fn set_umax(&mut self, umax_mps: f64) -> Result<(), ScenarioError> {
-        non_negative(umax_mps, "platform.umax_mps")?;
-        self.platform.umax_mps = umax_mps;
+    /// Changes one setting and checks the result with [`Scenario::validate`], the file's own rules (there
+    /// is no second rule for a value that comes from a flag). On error the scenario is left unchanged.
+    pub fn set(&mut self, setting: Setting) -> Result<(), ScenarioError> {
+        let mut next = self.clone();
+        setting.apply(&mut next);
+        next.validate()?;
+        *self = next;
         Ok(())
+    }
+
+    /// [`Scenario::set`] for a value given on the command line as `flag`: an error in the setting's key
+    /// is reported under the flag (`--deadline: must be a finite number > 0 (got -1)`), the name the
+    /// user typed.
+    pub fn set_by_flag(&mut self, flag: &str, setting: Setting) -> Result<(), ScenarioError> {
+        self.set(setting).map_err(|mut e| {
+            if e.key == setting.key() {
+                e.key = flag.to_string();
+            }
+            e
+        })
+    }
+
+    /// Sets `platform.umax_mps` (checked as in the file), e.g. for each thrust level of a study.
+    pub fn set_umax(&mut self, umax_mps: f64) -> Result<(), ScenarioError> {
+        self.set(Setting::UmaxMps(umax_mps))
+    }
+}
+
+/// A scenario setting that a command-line flag may override, with its new value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Setting {
+    /// `platform.umax_mps`.
+    UmaxMps(f64),
+    /// `evaluation.reach_deadline_h`.
+    ReachDeadlineH(f64),
+    /// `evaluation.reach_probability`.
+    ReachProbability(f64),
+    /// `evaluation.mission_limit_h`.
+    MissionLimitH(f64),
+    /// `evaluation.trials`.
+    Trials(u32),
+}
+
+impl Setting {
+    /// The dotted key of the setting, as in the file and in [`ScenarioError::key`].
+    pub fn key(self) -> &'static str {
+        match self {
+            Setting::UmaxMps(_) => "platform.umax_mps",
+            Setting::ReachDeadlineH(_) => "evaluation.reach_deadline_h",
+            Setting::ReachProbability(_) => "evaluation.reach_probability",
+            Setting::MissionLimitH(_) => "evaluation.mission_limit_h",
+            Setting::Trials(_) => "evaluation.trials",
+        }
+    }
+
+    fn apply(self, s: &mut Scenario) {
+        match self {
+            Setting::UmaxMps(v) => s.platform.umax_mps = v,
+            Setting::ReachDeadlineH(v) => s.evaluation.reach_deadline_h = v,
+            Setting::ReachProbability(v) => s.evaluation.reach_probability = v,
+            Setting::MissionLimitH(v) => s.evaluation.mission_limit_h = v,
+            Setting::Trials(v) => s.evaluation.trials = v,
+        }
     }
 }
