@@ -101,7 +101,17 @@ mod tests {
     /// variant through each of them.
     fn round_trips<T>(all: &[T], names: &[&str])
     where
-        T: Copy + PartialEq + Debug + Display + FromStr + ValueEnum + Serialize + DeserializeOwned + Send + Sync + 'static,
+        T: Copy
+            + PartialEq
+            + Debug
+            + Display
+            + FromStr
+            + ValueEnum
+            + Serialize
+            + DeserializeOwned
+            + Send
+            + Sync
+            + 'static,
     {
         assert_eq!(all.len(), names.len());
         for (&v, &name) in all.iter().zip(names) {

@@ -5,31 +5,16 @@
 //! 32 KiB budget, and in 3D, points near cell, layer and sector edges reach the state an f64 reference
 //! computes, with the host's command for it.
 
-use planner_host::compile::{compile, CompiledTable, MIN_WIND_MPS};
-use planner_host::pipeline::{Plan, Progress};
-use planner_host::scenario::{Mode, Scenario};
+use planner_host::compile::MIN_WIND_MPS;
+use planner_host::pipeline::Plan;
+use planner_host::scenario::Mode;
 use policy_runtime::{Command, DecideError, Grid, Observation, Policy, Position};
 use proptest::prelude::*;
-use std::sync::OnceLock;
 
 /// Budget of the default 3D table (32 KiB, one flash slot).
 const TABLE_BUDGET_BYTES: usize = 32 * 1024;
 
-/// The default scenario's plan and table in `mode`, built once per test binary.
-fn compiled(mode: Mode) -> &'static (Plan, CompiledTable) {
-    static PLANS: [OnceLock<(Plan, CompiledTable)>; 2] = [OnceLock::new(), OnceLock::new()];
-    let slot = match mode {
-        Mode::TwoD => &PLANS[0],
-        Mode::ThreeD => &PLANS[1],
-    };
-    slot.get_or_init(|| {
-        let scenario = Scenario::default_scenario();
-        let objective = scenario.solver.objective;
-        let plan = Plan::run(&scenario, mode, objective, Progress::Hidden).expect("default scenario plans");
-        let table = compile(&plan).expect("default plan compiles");
-        (plan, table)
-    })
-}
+use tests::default_compiled as compiled;
 
 /// The command the host's policy gives state `s`: its action's canonical command, or station keeping at
 /// the goal (where the policy has no action).

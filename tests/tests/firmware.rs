@@ -30,15 +30,11 @@ const TABLE_2D: &[u8] = include_bytes!("../../firmware-example/tables/default-2d
 
 mod committed_tables {
     use super::*;
-    use planner_host::compile::compile;
-    use planner_host::pipeline::{Plan, Progress};
-    use planner_host::scenario::{Mode, Scenario};
+    use planner_host::scenario::Mode;
 
-    fn compile_default(mode: Mode) -> Vec<u8> {
-        let scenario = Scenario::default_scenario();
-        let objective = scenario.solver.objective;
-        let plan = Plan::run(&scenario, mode, objective, Progress::Hidden).unwrap();
-        compile(&plan).unwrap().bytes
+    /// A fresh compile of the default scenario in `mode` (the shared fixture).
+    fn compile_default(mode: Mode) -> &'static [u8] {
+        &tests::default_compiled(mode).1.bytes
     }
 
     /// Fails unless `committed` is `fresh`; with `UPDATE_TABLES=1` in the environment it writes
@@ -65,13 +61,13 @@ mod committed_tables {
     #[test]
     fn the_3d_table_in_bank_a_is_a_fresh_compile_of_the_default_scenario() {
         assert_eq!(DEFAULT_TABLE, TABLE_3D);
-        assert_same(TABLE_3D, &compile_default(Mode::ThreeD), "default-3d.bin", "3d");
+        assert_same(TABLE_3D, compile_default(Mode::ThreeD), "default-3d.bin", "3d");
     }
 
     #[test]
     fn the_2d_uplink_table_is_a_fresh_compile_of_the_default_scenario() {
         assert_eq!(UPLINK_TABLE, TABLE_2D);
-        assert_same(TABLE_2D, &compile_default(Mode::TwoD), "default-2d.bin", "2d");
+        assert_same(TABLE_2D, compile_default(Mode::TwoD), "default-2d.bin", "2d");
     }
 }
 

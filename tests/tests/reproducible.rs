@@ -5,13 +5,11 @@
 //! objective are part of it.
 
 use planner_host::compile::fingerprint::fingerprint;
-use planner_host::compile::{compile, CompiledTable};
-use planner_host::pipeline::{Plan, Progress};
-use planner_host::scenario::{Mode, Objective, Scenario};
+use planner_host::compile::CompiledTable;
+use planner_host::scenario::{Mode, Objective};
 
 fn compile_default(mode: Mode, objective: Objective) -> CompiledTable {
-    let plan = Plan::run(&Scenario::default_scenario(), mode, objective, Progress::Hidden).unwrap();
-    let table = compile(&plan).unwrap();
+    let (plan, table) = tests::compile_default(mode, objective);
     let expected = fingerprint(&plan.scenario, mode, objective, &plan.wind.soundings.text).unwrap();
     assert_eq!(table.fingerprint, expected);
     table

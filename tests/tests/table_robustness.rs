@@ -5,26 +5,20 @@
 //! and winds near sector edges quantise to the cell and sector an f64 reference computes, and a calm wind
 //! is refused.
 
-use planner_host::compile::{compile, MIN_WIND_MPS};
-use planner_host::pipeline::{Plan, Progress};
-use planner_host::scenario::{Mode, Scenario};
+use planner_host::compile::MIN_WIND_MPS;
+use planner_host::pipeline::Plan;
+use planner_host::scenario::Mode;
 use policy_runtime::{Command, DecideError, Observation, Policy, Position, TableError, FORMAT_VERSION, MAGIC};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
-use std::sync::OnceLock;
 
 /// Proptest cases for the decoder properties (at least 10 000 in CI).
 const DECODER_CASES: u32 = 10_000;
 
-/// The default scenario's 2D plan and its table image, built once per test binary.
-fn real() -> &'static (Plan, Vec<u8>) {
-    static REAL: OnceLock<(Plan, Vec<u8>)> = OnceLock::new();
-    REAL.get_or_init(|| {
-        let scenario = Scenario::default_scenario();
-        let plan = Plan::run(&scenario, Mode::TwoD, scenario.solver.objective, Progress::Hidden).unwrap();
-        let bytes = compile(&plan).unwrap().bytes;
-        (plan, bytes)
-    })
+/// The default scenario's 2D plan and its table image (the shared fixture, built once per test binary).
+fn real() -> (&'static Plan, &'static Vec<u8>) {
+    let (plan, table) = tests::default_compiled(Mode::TwoD);
+    (plan, &table.bytes)
 }
 
 fn host_command(plan: &Plan, s: usize) -> Command {

@@ -116,9 +116,7 @@ pub struct Setup {
 
 /// Compiles a plan's policy into table bytes with the project's compiler.
 pub fn compile_table(plan: &Plan, method: Method) -> Result<Vec<u8>, AnalysisError> {
-    crate::compile::compile(plan)
-        .map(|t| t.bytes)
-        .map_err(|source| AnalysisError::Compile { method, source })
+    crate::compile::compile(plan).map(|t| t.bytes).map_err(|source| AnalysisError::Compile { method, source })
 }
 
 impl Setup {

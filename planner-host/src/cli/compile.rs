@@ -55,7 +55,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         out.json(&json)?;
         return Ok(());
     }
-    writeln!(out, 
+    writeln!(
+        out,
         "{}: {} bytes, {} states, {} bits per entry, alphabet of {} commands, CRC-32 0x{:08x}",
         args.output.display(),
         table.bytes.len(),

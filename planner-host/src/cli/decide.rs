@@ -68,7 +68,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     }
     let alt = policy.table().grid.layer_alt_m(d.layer);
     let goal = if d.goal { ", the goal" } else { "" };
-    writeln!(out, 
+    writeln!(
+        out,
         "state    cell ({}, {}){goal}, layer {} ({alt} m), wind sector {} (toward {}); state {}",
         d.cell[0], d.cell[1], d.layer, d.sector, d.wind_toward, d.state
     )?;

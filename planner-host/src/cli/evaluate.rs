@@ -1,10 +1,10 @@
 //! `planner-host evaluate`: closed-loop Monte Carlo evaluation of the methods (paper Table 5).
 
 use super::common::ScenarioArg;
-use planner_host::scenario::Setting;
 use planner_host::analysis::evaluate::{add_model_predictions, evaluate, markdown};
 use planner_host::analysis::methods::{Method, Setup};
 use planner_host::analysis::simulate::{SimMode, SimSettings, DEFAULT_DT_S};
+use planner_host::scenario::Setting;
 use std::time::Instant;
 
 /// Flags.
@@ -93,14 +93,16 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             settings.dt_s, settings.decision_period_s
         ),
     };
-    writeln!(out, 
+    writeln!(
+        out,
         "{trials} flights per start point and method, {sim}, mission limit {} h, u_max {} m/s, seed {}",
         settings.mission_limit_h, scenario.platform.umax_mps, scenario.solver.seed
     )?;
     writeln!(out)?;
     write!(out, "{}", markdown(&rows))?;
     writeln!(out)?;
-    writeln!(out, 
+    writeln!(
+        out,
         "AFT and σ over the successful flights; SR = share reaching the goal within the limit; mean cost = hours \
          + 200 per failure (the time objective). Model AFT and SR: what the method's own MDP predicts for the \
          same start and limit (exact arrival-time DP of its policy). Wall time: plans {:.2} s, flights {:.2} s, \

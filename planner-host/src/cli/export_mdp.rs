@@ -25,7 +25,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let rule = scenario.solver.convergence(objective);
     write_atomically(&args.output, |out| planner_host::export::npz::write(out, &plan.mdp, rule, &plan.solution))
         .map_err(|e| format!("{}: {e}", args.output.display()))?;
-    writeln!(out, 
+    writeln!(
+        out,
         "{}: {} states + 1 failure state, 45 actions, 64 slots; {} sweeps, converged: {}",
         args.output.display(),
         plan.mdp.states(),

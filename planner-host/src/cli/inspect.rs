@@ -49,7 +49,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let g = &s.grid;
     let band_low = g.lowest_layer_alt_m - g.layer_spacing_m / 2.0;
     let band_high = g.lowest_layer_alt_m + (f32::from(g.nz) - 0.5) * g.layer_spacing_m;
-    writeln!(out, 
+    writeln!(
+        out,
         "{}: valid policy table, format version {}, {} bytes, CRC-32 0x{:08x}",
         args.file.display(),
         s.version,
@@ -57,7 +58,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         s.crc32
     )?;
     writeln!(out, "fingerprint  {}", s.fingerprint)?;
-    writeln!(out, 
+    writeln!(
+        out,
         "grid         {} × {} cells of {} m centred on {}, {}",
         g.nx,
         g.ny,
@@ -65,7 +67,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         hemisphere(g.center_lat_deg, 'N', 'S'),
         hemisphere(g.center_lon_deg, 'E', 'W')
     )?;
-    writeln!(out, 
+    writeln!(
+        out,
         "layers       {} from {} m every {} m (accepted altitudes {band_low}–{band_high} m); {} wind sectors",
         g.nz, g.lowest_layer_alt_m, g.layer_spacing_m, g.sectors
     )?;

@@ -63,13 +63,14 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         out.json(&json)?;
         return Ok(());
     }
-    writeln!(out, 
+    writeln!(
+        out,
         "most likely paths and expected flight times, objective {} (E[T] = mean time of the flights arriving \
          within the mission limit, on the MDP's chain; P = probability of arriving within the deadline or the limit)",
         objective
     )?;
     writeln!(out)?;
-    writeln!(out, 
+    writeln!(out,
         "| start | plan | nodes | altitude changes | path time (h) | path ends | E[T] (h) | P(≤ {deadline_h} h) | P(≤ {limit_h} h) |"
     )?;
     writeln!(out, "|---|---|---:|---:|---:|---|---:|---:|---:|")?;
@@ -82,7 +83,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             PathEnd::Loop => "loops",
         };
         let expected = r.expected_h.map_or("–".to_string(), |t| format!("{t:.2}"));
-        writeln!(out, 
+        writeln!(
+            out,
             "| {} | {} | {} | {} | {:.2} | {} | {} | {:.2} | {:.2} |",
             r.start,
             r.config,

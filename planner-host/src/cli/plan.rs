@@ -75,7 +75,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         return Ok(());
     }
     let g = &plan.geometry;
-    writeln!(out, 
+    writeln!(
+        out,
         "mode {:?}, objective {:?}, u_max {} m/s: {} states ({}×{} cells × {} layers × 8 wind sectors), 45 actions",
         mode,
         objective,
@@ -95,8 +96,13 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     } else {
         String::new()
     };
-    writeln!(out, "value iteration: {} sweeps{evaluations}, final residual {:.3e}, {verdict}", sol.sweeps, sol.residual)?;
-    writeln!(out, 
+    writeln!(
+        out,
+        "value iteration: {} sweeps{evaluations}, final residual {:.3e}, {verdict}",
+        sol.sweeps, sol.residual
+    )?;
+    writeln!(
+        out,
         "wall time: wind {:.3} s, transitions {:.3} s, solve {:.3} s",
         plan.seconds.wind, plan.seconds.transitions, plan.seconds.solve
     )?;
@@ -107,7 +113,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             PathEnd::OffGrid => "leaves the grid".to_string(),
             PathEnd::Loop => "loops without reaching the goal".to_string(),
         };
-        writeln!(out, 
+        writeln!(
+            out,
             "  {}: {end} in {:.2} h, {} hops, {} altitude changes",
             s.name,
             s.hours,

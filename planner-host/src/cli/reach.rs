@@ -103,23 +103,23 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         Mode::TwoD => "2D",
         Mode::ThreeD => "3D",
     };
-    writeln!(out, 
+    writeln!(
+        out,
         "reachability, {mode}, objective {}: cells at the station altitude ({} m) from which the policy reaches \
          the goal ({}, {}) within {} h with probability ≥ {}",
-        study.objective,
-        g.station_alt_m,
-        g.goal[0],
-        g.goal[1],
-        study.deadline_h,
-        study.probability
+        study.objective, g.station_alt_m, g.goal[0], g.goal[1], study.deadline_h, study.probability
     )?;
     writeln!(out, "(exact DP over (state, {BIN_H} h time bin) on the MDP's chain; E[T] = mean time of the flights arriving within the mission limit)")?;
     writeln!(out)?;
-    writeln!(out, "| u_max (m/s) | reachable cells | share (%) | mean E[T] of reachable (h) | max E[T] of reachable (h) |")?;
+    writeln!(
+        out,
+        "| u_max (m/s) | reachable cells | share (%) | mean E[T] of reachable (h) | max E[T] of reachable (h) |"
+    )?;
     writeln!(out, "|---:|---:|---:|---:|---:|")?;
     let num = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "–".to_string() };
     for r in &rows {
-        writeln!(out, 
+        writeln!(
+            out,
             "| {} | {} / {} | {:.1} | {} | {} |",
             r.umax_mps,
             r.reachable,
@@ -132,7 +132,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     if args.cells {
         for m in &maps {
             writeln!(out)?;
-            writeln!(out, 
+            writeln!(out,
                 "u_max {} m/s: E[T] per cell, hours (north up; * reachable, · no arrival within the mission limit, G goal)",
                 m.umax_mps
             )?;

@@ -67,7 +67,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         out.json(&json)?;
         return Ok(());
     }
-    writeln!(out, 
+    writeln!(out,
         "# mean wind from {} ({} stations), κ = {}, ρ = {}; east/north = where the air moves, from = where it blows from",
         model.soundings.origin,
         model.soundings.stations.len(),
@@ -78,7 +78,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     writeln!(out, "  ix  iy  iz    alt_m  east_mps north_mps speed_mps from_deg  P(N)  P(NE)  P(E)  P(SE)  P(S)  P(SW)  P(W)  P(NW)")?;
     for r in rows {
         let masses: Vec<String> = r.sector_mass.iter().map(|m| format!("{m:.3}")).collect();
-        writeln!(out, 
+        writeln!(
+            out,
             "{:4} {:3} {:3} {:8.0} {:9.3} {:9.3} {:9.3} {:8.1}  {}",
             r.ix,
             r.iy,

@@ -22,8 +22,8 @@ pub mod fingerprint;
 pub mod summary;
 
 use crate::grid::Geometry;
-use canonical::CanonicalError;
 use crate::pipeline::Plan;
+use canonical::CanonicalError;
 use policy_runtime::{
     bits_for, heapless, pack_entries, packed_len, Command, Policy, Table, TableError, FORMAT_VERSION, MAGIC,
     MAX_ALPHABET, MDP_ACTIONS, SECTORS,
@@ -176,7 +176,9 @@ pub enum CompileError {
         source: policy_runtime::DecideError,
     },
     /// A state's entry of the loaded table is not the policy's command.
-    #[error("the encoded table does not read back as the policy: state {state} reads back as entry {entry}, not {action:?}")]
+    #[error(
+        "the encoded table does not read back as the policy: state {state} reads back as entry {entry}, not {action:?}"
+    )]
     Readback {
         /// The state.
         state: usize,
