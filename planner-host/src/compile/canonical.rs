@@ -115,6 +115,15 @@ impl Compound<'_> {
     }
 }
 
+/// Every integer width up to 64 bits (and `i128`) is written by [`Leaf::int`], the same way.
+macro_rules! int_methods {
+    ($($method:ident: $ty:ty),+ $(,)?) => {$(
+        fn $method(self, v: $ty) -> Result<(), CanonicalError> {
+            self.int(v.into())
+        }
+    )+};
+}
+
 impl<'a> ser::Serializer for Leaf<'a> {
     type Ok = ();
     type Error = CanonicalError;
@@ -129,32 +138,16 @@ impl<'a> ser::Serializer for Leaf<'a> {
     fn serialize_bool(self, v: bool) -> Result<(), CanonicalError> {
         self.push(format!("b:{v}"))
     }
-    fn serialize_i8(self, v: i8) -> Result<(), CanonicalError> {
-        self.int(v.into())
-    }
-    fn serialize_i16(self, v: i16) -> Result<(), CanonicalError> {
-        self.int(v.into())
-    }
-    fn serialize_i32(self, v: i32) -> Result<(), CanonicalError> {
-        self.int(v.into())
-    }
-    fn serialize_i64(self, v: i64) -> Result<(), CanonicalError> {
-        self.int(v.into())
-    }
-    fn serialize_i128(self, v: i128) -> Result<(), CanonicalError> {
-        self.int(v)
-    }
-    fn serialize_u8(self, v: u8) -> Result<(), CanonicalError> {
-        self.int(v.into())
-    }
-    fn serialize_u16(self, v: u16) -> Result<(), CanonicalError> {
-        self.int(v.into())
-    }
-    fn serialize_u32(self, v: u32) -> Result<(), CanonicalError> {
-        self.int(v.into())
-    }
-    fn serialize_u64(self, v: u64) -> Result<(), CanonicalError> {
-        self.int(v.into())
+    int_methods! {
+        serialize_i8: i8,
+        serialize_i16: i16,
+        serialize_i32: i32,
+        serialize_i64: i64,
+        serialize_i128: i128,
+        serialize_u8: u8,
+        serialize_u16: u16,
+        serialize_u32: u32,
+        serialize_u64: u64,
     }
     fn serialize_u128(self, v: u128) -> Result<(), CanonicalError> {
         // Wider than any setting; written in the same decimal form.
@@ -233,79 +226,42 @@ impl<'a> ser::Serializer for Leaf<'a> {
     }
     fn serialize_struct_variant(
         self,
-        _: &'static str,
-        _: u32,
+        name: &'static str,
+        index: u32,
         variant: &'static str,
-        _: usize,
+        len: usize,
     ) -> Result<Compound<'a>, CanonicalError> {
-        Ok(self.compound(Some(variant)))
+        // The same compound as a tuple variant; its fields go to `path.variant.key`.
+        self.serialize_tuple_variant(name, index, variant, len)
     }
 }
 
-impl ser::SerializeSeq for Compound<'_> {
-    type Ok = ();
-    type Error = CanonicalError;
-    fn serialize_element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), CanonicalError> {
-        self.next_index(value)
-    }
-    fn end(self) -> Result<(), CanonicalError> {
-        self.finish("[]")
-    }
+/// The serde traits of a sequence-like compound (`method` takes the element) and of a struct-like one
+/// (`method` takes a key and the value) are the same two lines each: generated once here.
+macro_rules! compound_impls {
+    ($($trait:ident :: $method:ident ($($key:ident)?) => $empty:literal;)+) => {$(
+        impl ser::$trait for Compound<'_> {
+            type Ok = ();
+            type Error = CanonicalError;
+            fn $method<T: Serialize + ?Sized>(&mut self, $($key: &'static str,)? value: &T) -> Result<(), CanonicalError> {
+                compound_impls!(@write self, value $(, $key)?)
+            }
+            fn end(self) -> Result<(), CanonicalError> {
+                self.finish($empty)
+            }
+        }
+    )+};
+    (@write $self:ident, $value:ident) => { $self.next_index($value) };
+    (@write $self:ident, $value:ident, $key:ident) => { $self.field($key, $value) };
 }
 
-impl ser::SerializeTuple for Compound<'_> {
-    type Ok = ();
-    type Error = CanonicalError;
-    fn serialize_element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), CanonicalError> {
-        self.next_index(value)
-    }
-    fn end(self) -> Result<(), CanonicalError> {
-        self.finish("[]")
-    }
-}
-
-impl ser::SerializeTupleStruct for Compound<'_> {
-    type Ok = ();
-    type Error = CanonicalError;
-    fn serialize_field<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), CanonicalError> {
-        self.next_index(value)
-    }
-    fn end(self) -> Result<(), CanonicalError> {
-        self.finish("[]")
-    }
-}
-
-impl ser::SerializeTupleVariant for Compound<'_> {
-    type Ok = ();
-    type Error = CanonicalError;
-    fn serialize_field<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), CanonicalError> {
-        self.next_index(value)
-    }
-    fn end(self) -> Result<(), CanonicalError> {
-        self.finish("[]")
-    }
-}
-
-impl ser::SerializeStruct for Compound<'_> {
-    type Ok = ();
-    type Error = CanonicalError;
-    fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) -> Result<(), CanonicalError> {
-        self.field(key, value)
-    }
-    fn end(self) -> Result<(), CanonicalError> {
-        self.finish("{}")
-    }
-}
-
-impl ser::SerializeStructVariant for Compound<'_> {
-    type Ok = ();
-    type Error = CanonicalError;
-    fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) -> Result<(), CanonicalError> {
-        self.field(key, value)
-    }
-    fn end(self) -> Result<(), CanonicalError> {
-        self.finish("{}")
-    }
+compound_impls! {
+    SerializeSeq::serialize_element() => "[]";
+    SerializeTuple::serialize_element() => "[]";
+    SerializeTupleStruct::serialize_field() => "[]";
+    SerializeTupleVariant::serialize_field() => "[]";
+    SerializeStruct::serialize_field(key) => "{}";
+    SerializeStructVariant::serialize_field(key) => "{}";
 }
 
 #[cfg(test)]

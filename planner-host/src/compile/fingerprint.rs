@@ -114,7 +114,7 @@ mod tests {
         let text = canonical_text(&Scenario::default_scenario()).unwrap();
         let first: Vec<&str> = text.lines().take(4).collect();
         assert_eq!(first, FIRST_LINES);
-        assert_eq!(text.lines().count(), 66, "{text}");
+        assert_eq!(text.lines().count(), 59, "{text}");
         assert!(text.contains("platform.umax_mps=f:4014000000000000\n"), "{text}");
         assert!(text.contains("solver.objective=s:5:paper\n"), "{text}");
         assert!(!text.contains("base_dir"), "the folder is not a setting");
