@@ -21,6 +21,7 @@ pub mod export;
 pub mod grid;
 pub mod mdp;
 pub mod memory;
+pub mod names;
 pub mod pipeline;
 pub mod plot;
 pub mod report;

@@ -4,7 +4,7 @@ use super::common::ScenarioArg;
 use planner_host::analysis::reach::reach_map;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::plot::{self, figures, Curve};
-use planner_host::scenario::{Mode, Objective};
+use planner_host::scenario::{Mode, Objective, Setting};
 use std::path::PathBuf;
 
 /// Flags.
@@ -35,6 +35,7 @@ fn label(u: f64) -> String {
 
 /// Plans, draws and lists the files written.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     let base = args.scenario.load()?;
     let objective = args.objective.unwrap_or(base.solver.objective);
     let deadline_h = base.evaluation.reach_deadline_h;
@@ -42,7 +43,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: cannot create: {e}", args.out.display()))?;
     let plan_at = |mode: Mode, u: f64| -> Result<Plan, super::CliError> {
         let mut s = base.clone();
-        s.set_umax(u).map_err(|e| format!("--umax: {}", e.message))?;
+        s.set_by_flag("--umax", Setting::UmaxMps(u))?;
         Ok(Plan::run(&s, mode, objective, Progress::Terminal)?)
     };
     let mut written = Vec::new();
@@ -113,7 +114,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         &curves,
     )?);
     for path in &written {
-        println!("{}", path.display());
+        writeln!(out, "{}", path.display())?;
     }
     Ok(())
 }

@@ -2,9 +2,8 @@
 
 use super::common::ScenarioArg;
 use planner_host::analysis::reach::{reach_map, ReachMap, BIN_H};
-use planner_host::compile::fingerprint::objective_name;
 use planner_host::pipeline::{Plan, Progress};
-use planner_host::scenario::{Mode, Objective, Scenario};
+use planner_host::scenario::{Mode, Objective, Scenario, Setting};
 
 /// Flags.
 #[derive(clap::Args, Debug)]
@@ -53,16 +52,15 @@ pub fn study(
     deadline: Option<f64>,
     probability: Option<f64>,
 ) -> Result<Study, super::CliError> {
-    let scenario = scenario.load()?;
-    let deadline_h = deadline.unwrap_or(scenario.evaluation.reach_deadline_h);
-    if !(deadline_h.is_finite() && deadline_h > 0.0) {
-        return Err(format!("--deadline: must be a finite number > 0 (got {deadline_h})").into());
+    let mut scenario = scenario.load()?;
+    if let Some(h) = deadline {
+        scenario.set_by_flag("--deadline", Setting::ReachDeadlineH(h))?;
     }
-    let probability = probability.unwrap_or(scenario.evaluation.reach_probability);
-    if !(probability > 0.0 && probability <= 1.0) {
-        return Err(format!("--probability: must be in (0, 1] (got {probability})").into());
+    if let Some(p) = probability {
+        scenario.set_by_flag("--probability", Setting::ReachProbability(p))?;
     }
     let objective = objective.unwrap_or(scenario.solver.objective);
+    let (deadline_h, probability) = (scenario.evaluation.reach_deadline_h, scenario.evaluation.reach_probability);
     Ok(Study { scenario, objective, deadline_h, probability })
 }
 
@@ -71,7 +69,7 @@ pub fn maps(study: &Study, mode: Mode, umax: &[f64]) -> Result<Vec<ReachMap>, su
     let mut out = Vec::new();
     for &u in umax {
         let mut scenario = study.scenario.clone();
-        scenario.set_umax(u).map_err(|e| format!("--umax: {}", e.message))?;
+        scenario.set_by_flag("--umax", Setting::UmaxMps(u))?;
         let plan = Plan::run(&scenario, mode, study.objective, Progress::Terminal)?;
         out.push(reach_map(&plan, study.deadline_h, study.probability).0);
     }
@@ -80,6 +78,7 @@ pub fn maps(study: &Study, mode: Mode, umax: &[f64]) -> Result<Vec<ReachMap>, su
 
 /// Computes and prints.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    let mut out = super::Out::lock();
     if args.umax.is_empty() {
         return Err("--umax: give at least one value".into());
     }
@@ -87,7 +86,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let maps = maps(&study, args.mode, &args.umax)?;
     let rows: Vec<_> = maps.iter().map(ReachMap::row).collect();
     if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "mode": args.mode,
             "objective": study.objective,
             "deadline_h": study.deadline_h,
@@ -96,7 +95,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "rows": rows,
             "maps": maps,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        out.json(&json)?;
         return Ok(());
     }
     let g = &study.scenario.grid;
@@ -104,23 +103,23 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         Mode::TwoD => "2D",
         Mode::ThreeD => "3D",
     };
-    println!(
+    writeln!(
+        out,
         "reachability, {mode}, objective {}: cells at the station altitude ({} m) from which the policy reaches \
          the goal ({}, {}) within {} h with probability ≥ {}",
-        objective_name(study.objective),
-        g.station_alt_m,
-        g.goal[0],
-        g.goal[1],
-        study.deadline_h,
-        study.probability
-    );
-    println!("(exact DP over (state, {BIN_H} h time bin) on the MDP's chain; E[T] = mean time of the flights arriving within the mission limit)");
-    println!();
-    println!("| u_max (m/s) | reachable cells | share (%) | mean E[T] of reachable (h) | max E[T] of reachable (h) |");
-    println!("|---:|---:|---:|---:|---:|");
+        study.objective, g.station_alt_m, g.goal[0], g.goal[1], study.deadline_h, study.probability
+    )?;
+    writeln!(out, "(exact DP over (state, {BIN_H} h time bin) on the MDP's chain; E[T] = mean time of the flights arriving within the mission limit)")?;
+    writeln!(out)?;
+    writeln!(
+        out,
+        "| u_max (m/s) | reachable cells | share (%) | mean E[T] of reachable (h) | max E[T] of reachable (h) |"
+    )?;
+    writeln!(out, "|---:|---:|---:|---:|---:|")?;
     let num = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "–".to_string() };
     for r in &rows {
-        println!(
+        writeln!(
+            out,
             "| {} | {} / {} | {:.1} | {} | {} |",
             r.umax_mps,
             r.reachable,
@@ -128,15 +127,15 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             100.0 * r.share,
             num(r.mean_expected_h),
             num(r.max_expected_h)
-        );
+        )?;
     }
     if args.cells {
         for m in &maps {
-            println!();
-            println!(
+            writeln!(out)?;
+            writeln!(out,
                 "u_max {} m/s: E[T] per cell, hours (north up; * reachable, · no arrival within the mission limit, G goal)",
                 m.umax_mps
-            );
+            )?;
             for iy in (0..m.ny).rev() {
                 let line: Vec<String> = (0..m.nx)
                     .map(|ix| {
@@ -151,7 +150,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
                         }
                     })
                     .collect();
-                println!("{:>3} {}", iy, line.join(""));
+                writeln!(out, "{:>3} {}", iy, line.join(""))?;
             }
         }
     }

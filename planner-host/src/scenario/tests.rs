@@ -22,7 +22,7 @@ fn default_scenario_parses_and_matches_design() {
 #[test]
 fn printed_toml_round_trips() {
     let s = Scenario::default_scenario();
-    let back = Scenario::from_toml(&s.to_toml(), "round-trip").unwrap();
+    let back = Scenario::from_toml(&s.to_toml().unwrap(), "round-trip").unwrap();
     assert_eq!(s, back);
 }
 
@@ -143,4 +143,32 @@ fn a_duplicate_start_name_is_found_among_many() {
     text.push_str("\n[[start]]\nname = \"P17\"\ncell = [1, 1]\n");
     let e = error_of(&text);
     assert_eq!(e.key, "start[60005].name", "{e}");
+}
+
+#[test]
+fn a_flag_override_is_checked_by_the_file_rule_and_named_by_its_flag() {
+    let s = Scenario::default_scenario();
+    for (setting, bad) in [
+        (Setting::UmaxMps(2.5), Setting::UmaxMps(-1.0)),
+        (Setting::ReachDeadlineH(12.0), Setting::ReachDeadlineH(0.0)),
+        (Setting::ReachProbability(0.9), Setting::ReachProbability(1.5)),
+        (Setting::MissionLimitH(40.0), Setting::MissionLimitH(f64::NAN)),
+        (Setting::Trials(7), Setting::Trials(0)),
+    ] {
+        let mut set = s.clone();
+        set.set_by_flag("--x", setting).unwrap();
+        assert_ne!(set, s, "{setting:?} changed nothing");
+        // The same value in a file is accepted too: one rule for both.
+        let mut file_rule = s.clone();
+        file_rule.set(setting).unwrap();
+        assert_eq!(set, file_rule);
+
+        let mut kept = s.clone();
+        let e = kept.set_by_flag("--x", bad).unwrap_err();
+        assert_eq!(kept, s, "{bad:?}: a refused value leaves the scenario as it was");
+        assert_eq!(e.key, "--x", "{bad:?}: {e}");
+        assert!(e.to_string().starts_with("--x: must be"), "{e}");
+        // Without a flag the error names the file key.
+        assert_eq!(s.clone().set(bad).unwrap_err().key, bad.key());
+    }
 }
