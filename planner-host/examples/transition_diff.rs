@@ -25,10 +25,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut worst_hop = 0.0f64;
     for s in 0..mc.states() {
         for h in 0..HORIZONTAL {
-            if !mc.is_valid(s, action(h, LEVEL)) {
+            let level = action(h, LEVEL);
+            let (Some(step_mc), Some(step_quad)) = (mc.step(s, level), quad.step(s, level)) else {
                 continue;
-            }
-            let (a, b) = (&mc.prob[s * HORIZONTAL + h], &quad.prob[s * HORIZONTAL + h]);
+            };
+            let (a, b) = (step_mc.prob, step_quad.prob);
             for d in 0..8 {
                 let diff = (f64::from(a[d]) - f64::from(b[d])).abs();
                 if diff > worst && std::env::var("DIFF_DEBUG").is_ok() {
@@ -45,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 sum += diff;
                 n += 1;
             }
-            let (ha, hb) = (f64::from(mc.hop_h[s * HORIZONTAL + h]), f64::from(quad.hop_h[s * HORIZONTAL + h]));
+            let (ha, hb) = (f64::from(step_mc.hop_h), f64::from(step_quad.hop_h));
             worst_hop = worst_hop.max((ha - hb).abs() / ha);
         }
     }

@@ -14,6 +14,7 @@ pub mod atomic;
 pub mod compile;
 pub mod export;
 pub mod grid;
+pub mod limits;
 pub mod mdp;
 pub mod memory;
 pub mod pipeline;

@@ -19,8 +19,7 @@
 //! Both are solved by Gauss–Seidel sweeps from `P = M = 0` (monotone increasing to the solution), until
 //! the largest change is below [`TOLERANCE`] or after [`MAX_SWEEPS`] sweeps.
 
-use crate::mdp::actions::{split, ACTIONS, HORIZONTAL};
-use crate::mdp::{Mdp, OFF_GRID};
+use crate::mdp::Mdp;
 use serde::Serialize;
 
 /// Stop when no value changes by more than this in a sweep.
@@ -59,7 +58,7 @@ impl PolicyEval {
 
 /// Evaluates `policy` (one action per state, `None` at terminal states) on `mdp`.
 pub fn evaluate_policy(mdp: &Mdp, policy: &[Option<u8>]) -> PolicyEval {
-    let g = &mdp.geometry;
+    let g = mdp.geometry();
     let columns = g.columns();
     let cells = g.cells();
     let mut reach = vec![0.0; cells * 8];
@@ -67,7 +66,7 @@ pub fn evaluate_policy(mdp: &Mdp, policy: &[Option<u8>]) -> PolicyEval {
     let mut cell_reach = vec![0.0; cells];
     let mut cell_mass = vec![0.0; cells];
     for cell in 0..cells {
-        if mdp.goal_column[cell % columns] {
+        if mdp.is_goal_column(cell % columns) {
             cell_reach[cell] = 1.0;
             reach[cell * 8..cell * 8 + 8].fill(1.0);
         }
@@ -77,37 +76,23 @@ pub fn evaluate_policy(mdp: &Mdp, policy: &[Option<u8>]) -> PolicyEval {
         sweeps += 1;
         let mut change: f64 = 0.0;
         for cell in 0..cells {
-            let column = cell % columns;
-            if mdp.goal_column[column] {
+            if mdp.is_goal_column(cell % columns) {
                 continue;
             }
             let (mut wp, mut wm) = (0.0, 0.0);
             for k in 0..8 {
                 let s = cell * 8 + k;
-                let (p, m) = match policy[s] {
-                    Some(a) => {
-                        let a = usize::from(a);
-                        let (h, _) = split(a);
-                        let prob = &mdp.prob[s * HORIZONTAL + h];
-                        let hop = f64::from(mdp.hop_h[s * HORIZONTAL + h]);
-                        let base = usize::from(mdp.next_layer[s * ACTIONS + a]) * columns;
-                        let (mut p, mut m) = (0.0, 0.0);
-                        for (d, &n) in mdp.neighbour[column].iter().enumerate() {
-                            if n != OFF_GRID && prob[d] != 0.0 {
-                                let j = base + n as usize;
-                                let q = f64::from(prob[d]);
-                                p += q * cell_reach[j];
-                                m += q * (hop * cell_reach[j] + cell_mass[j]);
-                            }
-                        }
-                        (p, m)
+                let (p, m) = match mdp.policy_step(s, policy) {
+                    Some(step) => {
+                        let hop = f64::from(step.hop_h);
+                        (step.expect(|j| cell_reach[j]), step.expect(|j| hop * cell_reach[j] + cell_mass[j]))
                     }
                     None => (0.0, 0.0),
                 };
                 change = change.max((p - reach[s]).abs()).max((m - mass[s]).abs());
                 reach[s] = p;
                 mass[s] = m;
-                let w = mdp.sector_mass[cell][k];
+                let w = mdp.sector_mass(cell)[k];
                 wp += w * p;
                 wm += w * m;
             }

@@ -7,8 +7,7 @@
 //! The walk stops at the goal, off the grid, or when it would revisit a state (the most likely path then
 //! loops forever and never arrives).
 
-use crate::mdp::actions::{split, HORIZONTAL};
-use crate::mdp::{Mdp, OFF_GRID};
+use crate::mdp::{most_probable, Mdp};
 use crate::solve::Solution;
 use serde::Serialize;
 
@@ -57,19 +56,9 @@ impl LikelyPath {
     }
 }
 
-fn argmax(values: impl IntoIterator<Item = f64>) -> usize {
-    let mut best = (0, f64::NEG_INFINITY);
-    for (i, v) in values.into_iter().enumerate() {
-        if v > best.1 {
-            best = (i, v);
-        }
-    }
-    best.0
-}
-
 /// The most likely path from `start` (ix, iy) at `layer`.
 pub fn most_likely_path(mdp: &Mdp, solution: &Solution, start: [u16; 2], layer: u16) -> LikelyPath {
-    let g = &mdp.geometry;
+    let g = mdp.geometry();
     let mut column = g.column(start[0], start[1]);
     let mut layer = usize::from(layer);
     let mut nodes = Vec::new();
@@ -77,27 +66,27 @@ pub fn most_likely_path(mdp: &Mdp, solution: &Solution, start: [u16; 2], layer: 
     let mut hours = 0.0;
     loop {
         let cell = g.cell(column, layer);
-        let sector = argmax(mdp.sector_mass[cell]);
+        let sector = most_probable(mdp.sector_mass(cell));
         let s = cell * 8 + sector;
         let (ix, iy) = g.column_xy(column);
         let mut node = Node { cell: [ix, iy], layer: layer as u16, sector: sector as u8, action: None, hop_h: 0.0 };
-        if mdp.goal_column[column] || seen[s] {
-            let end = if mdp.goal_column[column] { PathEnd::Goal } else { PathEnd::Loop };
+        let goal = mdp.is_goal_column(column);
+        if goal || seen[s] {
             nodes.push(node);
-            return LikelyPath { nodes, hours, end };
+            return LikelyPath { nodes, hours, end: if goal { PathEnd::Goal } else { PathEnd::Loop } };
         }
         seen[s] = true;
-        let a = solution.policy[s].map(usize::from).unwrap_or(0);
-        let (h, _) = split(a);
-        let d = argmax(mdp.prob[s * HORIZONTAL + h].iter().map(|&p| f64::from(p)));
-        node.action = Some(a as u8);
-        node.hop_h = f64::from(mdp.hop_h[s * HORIZONTAL + h]);
+        // The solver gives every non-terminal state an allowed action (level flight without thrust is
+        // always allowed), so the chain always has a step here.
+        let step = mdp.policy_step(s, &solution.policy).expect("a solved policy acts in every non-terminal state");
+        let d = most_probable(step.prob);
+        node.action = solution.policy[s];
+        node.hop_h = f64::from(step.hop_h);
         hours += node.hop_h;
         nodes.push(node);
-        layer = usize::from(mdp.next_layer[s * crate::mdp::actions::ACTIONS + a]);
-        match mdp.neighbour[column][d] {
-            OFF_GRID => return LikelyPath { nodes, hours, end: PathEnd::OffGrid },
-            n => column = n as usize,
+        match step.next_cell(d) {
+            None => return LikelyPath { nodes, hours, end: PathEnd::OffGrid },
+            Some(next) => (column, layer) = g.cell_parts(next),
         }
     }
 }

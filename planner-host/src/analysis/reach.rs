@@ -23,8 +23,7 @@
 //! R(cell, k)`, and likewise the time mass. A cell is *reachable* when `P(cell) ≥ reach_probability`
 //! within the deadline; the share is over the `nx·ny − 1` cells other than the goal.
 
-use crate::mdp::actions::{split, ACTIONS, HORIZONTAL};
-use crate::mdp::{Mdp, OFF_GRID};
+use crate::mdp::Mdp;
 use crate::pipeline::Plan;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -55,74 +54,85 @@ impl Arrival {
     }
 }
 
-/// Runs the DP of the module doc for `policy` on `mdp`.
-pub fn arrival(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64, limit_h: f64) -> Arrival {
-    let g = &mdp.geometry;
-    let columns = g.columns();
-    let cells = g.cells();
+/// Hop length of each state under `policy`, in bins of [`BIN_H`]: δt̂ rounded, at least one bin (0 for
+/// terminal states).
+fn hop_bins(mdp: &Mdp, policy: &[Option<u8>]) -> Vec<usize> {
+    (0..mdp.states())
+        .map(|s| mdp.policy_step(s, policy).map_or(0, |step| ((f64::from(step.hop_h) / BIN_H).round() as usize).max(1)))
+        .collect()
+}
+
+/// The bins of the DP for a deadline and a mission limit: `(deadline, limit, last bin)`.
+pub fn bins(deadline_h: f64, limit_h: f64) -> (usize, usize, usize) {
     let deadline_bins = (deadline_h / BIN_H).round().max(0.0) as usize;
     let limit_bins = (limit_h / BIN_H).round().max(0.0) as usize;
-    let bins = deadline_bins.max(limit_bins);
-    // Per state: hop length in bins (0 for terminal states or no action).
-    let hop_bins: Vec<usize> = (0..cells * 8)
-        .map(|s| match policy[s] {
-            Some(a) => {
-                let (h, _) = split(usize::from(a));
-                ((f64::from(mdp.hop_h[s * HORIZONTAL + h]) / BIN_H).round() as usize).max(1)
-            }
-            None => 0,
-        })
-        .collect();
-    // history[n][cell] = Σ_k P(k|cell) R_n(cell, k).
-    let mut history: Vec<Vec<f64>> = Vec::with_capacity(bins + 1);
+    (deadline_bins, limit_bins, deadline_bins.max(limit_bins))
+}
+
+/// Rows of per-cell values the DP keeps at once for its longest hop `longest_bins` over `bins` bins:
+/// `R_n` reads `R_{n−b}` for `1 ≤ b ≤ longest`, so `longest + 1` rows (a ring) are enough, whatever the
+/// horizon; never more than the `bins + 1` of the whole history. (At least two once there is a second
+/// bin: the time mass reads row `n − 1` after row `n` is written.)
+pub fn ring_rows(longest_bins: usize, bins: usize) -> usize {
+    longest_bins.max(1).min(bins) + 1
+}
+
+/// Runs the DP of the module doc for `policy` on `mdp`. It keeps per-cell rows `Σ_k P(k|cell) R_n(cell,
+/// k)` only for the last `longest hop + 1` bins ([`ring_rows`]), row `n` in slot `n mod rows`, so its
+/// memory does not grow with the deadline or the mission limit; the arithmetic is that of the full
+/// history, so are the numbers.
+pub fn arrival(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64, limit_h: f64) -> Arrival {
+    let g = mdp.geometry();
+    let columns = g.columns();
+    let cells = g.cells();
+    let (deadline_bins, limit_bins, bins) = bins(deadline_h, limit_h);
+    let hop_bins = hop_bins(mdp, policy);
+    let rows = ring_rows(hop_bins.iter().copied().max().unwrap_or(0), bins);
+    // ring[n % rows][cell] = Σ_k P(k|cell) R_n(cell, k).
+    let mut ring: Vec<Vec<f64>> = vec![vec![0.0; cells]; rows];
     let mut state_now = vec![0.0; cells * 8];
     let mut time_mass = vec![0.0; cells];
     let mut within_deadline = vec![0.0; cells];
+    let mut within_limit = vec![0.0; cells];
     for n in 0..=bins {
+        let ring_ref = &ring;
         state_now.par_chunks_mut(8).enumerate().with_min_len(64).for_each(|(cell, out)| {
-            let column = cell % columns;
-            if mdp.goal_column[column] {
+            if mdp.is_goal_column(cell % columns) {
                 out.fill(1.0);
                 return;
             }
             for (k, r) in out.iter_mut().enumerate() {
                 let s = cell * 8 + k;
                 let b = hop_bins[s];
-                *r = match policy[s] {
-                    Some(a) if b <= n => {
-                        let a = usize::from(a);
-                        let (h, _) = split(a);
-                        let prob = &mdp.prob[s * HORIZONTAL + h];
-                        let base = usize::from(mdp.next_layer[s * ACTIONS + a]) * columns;
-                        let w = &history[n - b];
-                        let mut r = 0.0;
-                        for (d, &nb) in mdp.neighbour[column].iter().enumerate() {
-                            if nb != OFF_GRID && prob[d] != 0.0 {
-                                r += f64::from(prob[d]) * w[base + nb as usize];
-                            }
-                        }
-                        r
+                *r = match mdp.policy_step(s, policy) {
+                    Some(step) if b <= n => {
+                        let w = &ring_ref[(n - b) % rows];
+                        step.expect(|j| w[j])
                     }
                     _ => 0.0,
                 };
             }
         });
-        let cell_now: Vec<f64> =
-            (0..cells).map(|cell| (0..8).map(|k| mdp.sector_mass[cell][k] * state_now[cell * 8 + k]).sum()).collect();
-        if n > 0 && n <= limit_bins {
+        let now = n % rows;
+        let before = n.checked_sub(1).map(|m| m % rows);
+        for cell in 0..cells {
+            ring[now][cell] = (0..8).map(|k| mdp.sector_mass(cell)[k] * state_now[cell * 8 + k]).sum();
+        }
+        if let Some(before) = before.filter(|_| n <= limit_bins) {
             let t = n as f64 * BIN_H;
             for cell in 0..cells {
-                if !mdp.goal_column[cell % columns] {
-                    time_mass[cell] += t * (cell_now[cell] - history[n - 1][cell]);
+                if !mdp.is_goal_column(cell % columns) {
+                    time_mass[cell] += t * (ring[now][cell] - ring[before][cell]);
                 }
             }
         }
         if n == deadline_bins {
-            within_deadline.clone_from(&cell_now);
+            within_deadline.clone_from(&ring[now]);
         }
-        history.push(cell_now);
+        if n == limit_bins {
+            within_limit.clone_from(&ring[now]);
+        }
     }
-    let within_limit = history[limit_bins].clone();
     Arrival { deadline_h, limit_h, within_deadline, within_limit, time_mass_h: time_mass }
 }
 

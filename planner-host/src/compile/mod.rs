@@ -229,7 +229,7 @@ pub fn compile_with(plan: &Plan, options: &CompileOptions) -> Result<CompiledTab
     let mut entries = vec![0u8; len];
     pack_entries(policy.iter().map(|&a| alphabet.index(a)), bits, &mut entries).map_err(CompileError::Table)?;
     let fingerprint =
-        fingerprint::fingerprint(&plan.scenario, geometry.mode, plan.mdp.objective, &plan.wind.soundings.text)
+        fingerprint::fingerprint(&plan.scenario, geometry.mode, plan.mdp.objective(), &plan.wind.soundings.text)
             .ok_or(CompileError::Fingerprint)?;
     let table = Table {
         magic: MAGIC,

@@ -23,8 +23,8 @@
 //! over non-terminal `s`, terminal states 0; stop when `max |V_{n+1} − V_n| < ε` or `n = max_iter`; the
 //! policy is the argmax of the last sweep (ties to the lowest index).
 
-use crate::mdp::actions::{ACTIONS, HORIZONTAL, VERTICAL};
-use crate::mdp::{Mdp, OFF_GRID};
+use crate::mdp::actions::ACTIONS;
+use crate::mdp::Mdp;
 use crate::scenario::Convergence;
 use crate::solve::Solution;
 use ndarray::{arr0, Array1, Array2, Array3};
@@ -59,37 +59,31 @@ pub fn dense(mdp: &Mdp) -> Dense {
     let mut valid = Array2::<bool>::from_elem((s_all, ACTIONS), false);
     let mut terminal = Array1::<bool>::from_elem(s_all, false);
     terminal[n] = true;
-    let g = &mdp.geometry;
     for s in 0..n {
         if mdp.is_terminal(s) {
             terminal[s] = true;
             continue;
         }
-        let column = (s / 8) % g.columns();
         for a in 0..ACTIONS {
-            if !mdp.is_valid(s, a) {
+            let Some(step) = mdp.step(s, a) else {
                 continue;
-            }
+            };
             valid[[s, a]] = true;
-            reward[[s, a]] = f64::from(mdp.reward[s * ACTIONS + a]);
-            let layer = usize::from(mdp.next_layer[s * ACTIONS + a]);
-            let p = &mdp.prob[s * HORIZONTAL + a / VERTICAL];
-            for d in 0..8 {
-                if p[d] == 0.0 {
+            reward[[s, a]] = f64::from(step.reward);
+            for (d, &p) in step.prob.iter().enumerate() {
+                if p == 0.0 {
                     continue;
                 }
-                match mdp.neighbour[column][d] {
-                    OFF_GRID => {
+                match step.next_cell(d) {
+                    None => {
                         succ[[s, a, d * 8]] = failure;
-                        prob[[s, a, d * 8]] = f64::from(p[d]);
+                        prob[[s, a, d * 8]] = f64::from(p);
                     }
-                    j => {
-                        let cell = g.cell(j as usize, layer);
-                        for k in 0..8 {
-                            let m = mdp.sector_mass[cell][k];
+                    Some(cell) => {
+                        for (k, &m) in mdp.sector_mass(cell).iter().enumerate() {
                             if m > 0.0 {
                                 succ[[s, a, d * 8 + k]] = (cell * 8 + k) as i32;
-                                prob[[s, a, d * 8 + k]] = f64::from(p[d]) * m;
+                                prob[[s, a, d * 8 + k]] = f64::from(p) * m;
                             }
                         }
                     }

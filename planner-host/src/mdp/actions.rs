@@ -17,6 +17,34 @@ pub const ACTIONS: usize = HORIZONTAL * VERTICAL;
 /// The vertical index of level flight.
 pub const LEVEL: usize = 2;
 
+// The numbering `a = h·5 + v` is also the flight runtime's (`policy_runtime::Command::from_action`
+// decodes it, and the table stores it): tie the two at compile time, so that neither side can change
+// it alone (docs/architecture.md §4).
+const _: () = assert!(VERTICAL == policy_runtime::VERTICAL_RATES as usize, "vertical rates per h");
+const _: () = assert!(ACTIONS == policy_runtime::MDP_ACTIONS as usize, "MDP actions");
+const _: () = assert!(HORIZONTAL == 1 + policy_runtime::SECTORS as usize, "no thrust + one per sector");
+const _: () = assert!(ACTIONS < policy_runtime::NO_ACTION as usize, "an action index is never NO_ACTION");
+const _: () = {
+    // Every action decodes on the runtime side with the same meaning: level flight to `Hold`, and
+    // `h = 0` to no thrust.
+    let mut a = 0;
+    while a < ACTIONS {
+        let (h, v) = split(a);
+        let Some(command) = policy_runtime::Command::from_action(a as u8) else {
+            panic!("an MDP action the runtime does not know");
+        };
+        assert!(command.action as usize == a);
+        let hold = matches!(command.ballonet, policy_runtime::Ballonet::Hold);
+        assert!((v == LEVEL) == hold, "level flight, and only level flight, holds the ballonet");
+        let zero = command.throttle[0] == 0.0
+            && command.throttle[1] == 0.0
+            && command.throttle[2] == 0.0
+            && command.throttle[3] == 0.0;
+        assert!((h == 0) == zero, "h = 0 is no thrust, and only h = 0");
+        a += 1;
+    }
+};
+
 /// Action index of `(h, v)`.
 pub const fn action(h: usize, v: usize) -> usize {
     h * VERTICAL + v

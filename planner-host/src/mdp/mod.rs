@@ -26,30 +26,80 @@ use actions::{ACTIONS, HORIZONTAL};
 
 /// Marks an action that is not allowed in `next_layer`.
 pub const INVALID: u8 = u8::MAX;
-/// Largest layer count the compact layout supports.
-pub const MAX_LAYERS: usize = 250;
+pub use crate::limits::MAX_LAYERS;
+const _: () = assert!(MAX_LAYERS < INVALID as usize, "a layer index must fit in u8 beside INVALID");
 
-/// The built MDP.
+/// The built MDP. Its arrays are private to `mdp/`: the layout (per (state, h), per (state, a), per
+/// column, per cell; docs/architecture.md §3) is read through [`Mdp::step`], [`Step`] and the accessors
+/// below, so that it can change without touching the analyses.
 #[derive(Clone, Debug)]
 pub struct Mdp {
     /// The discretised space.
-    pub geometry: Geometry,
+    geometry: Geometry,
     /// The reward used.
-    pub objective: Objective,
+    objective: Objective,
     /// Per (state, h): probability of moving into each of the 8 neighbour sectors.
-    pub prob: Vec<[f32; 8]>,
+    prob: Vec<[f32; 8]>,
     /// Per (state, h): expected hop time δt̂, hours (Eq. 17).
-    pub hop_h: Vec<f32>,
+    hop_h: Vec<f32>,
     /// Per (state, a): layer after the action, or [`INVALID`].
-    pub next_layer: Vec<u8>,
+    next_layer: Vec<u8>,
     /// Per (state, a): expected immediate reward.
-    pub reward: Vec<f32>,
-    /// Per column: neighbour column in each sector, `u32::MAX` off the grid.
-    pub neighbour: Vec<[u32; 8]>,
+    reward: Vec<f32>,
+    /// Per column: neighbour column in each sector, [`OFF_GRID`] off the grid.
+    neighbour: Vec<[u32; 8]>,
     /// Per cell: `P(k | cell)`.
-    pub sector_mass: Vec<[f64; 8]>,
+    sector_mass: Vec<[f64; 8]>,
     /// Per column: whether it is the goal.
-    pub goal_column: Vec<bool>,
+    goal_column: Vec<bool>,
+}
+
+/// One allowed action `a = (h, v)` of one state `s`, as the Markov chain sees it: the movement
+/// probabilities `P(d | s, h)` (Eq. 15), the expected hop time δt̂ (Eq. 17), the reward (Eq. 16–22)
+/// and the layer it reaches; [`Step::next_cell`] and [`Step::successors`] name the cells it moves to.
+#[derive(Clone, Copy, Debug)]
+pub struct Step<'a> {
+    /// `P(d | s, h)` per movement sector `d`.
+    pub prob: &'a [f32; 8],
+    /// Expected hop time δt̂, hours.
+    pub hop_h: f32,
+    /// Expected immediate reward.
+    pub reward: f32,
+    /// The layer after the action.
+    pub layer: usize,
+    /// `layer · columns`: the first cell of that layer.
+    base: usize,
+    /// The neighbour columns of the state's column.
+    neighbour: &'a [u32; 8],
+}
+
+impl Step<'_> {
+    /// The cell the hop reaches in movement sector `d` (at [`Step::layer`]), `None` off the grid.
+    #[inline]
+    pub fn next_cell(&self, d: usize) -> Option<usize> {
+        match self.neighbour[d] {
+            OFF_GRID => None,
+            n => Some(self.base + n as usize),
+        }
+    }
+
+    /// `(P(d | s, h), next cell)` of every sector `d` with a non-zero probability that stays on the grid,
+    /// in sector order: the chain's successor cells (the rest of the mass leaves the grid and fails).
+    #[inline]
+    pub fn successors(&self) -> impl Iterator<Item = (f64, usize)> + '_ {
+        (0..8).filter(|&d| self.prob[d] != 0.0).filter_map(|d| Some((f64::from(self.prob[d]), self.next_cell(d)?)))
+    }
+
+    /// `Σ_d P(d | s, h) · f(j_d)` over [`Step::successors`], summed in sector order: the one-hop
+    /// expectation of a per-cell quantity on the policy's chain (0 for the off-grid mass).
+    #[inline]
+    pub fn expect(&self, mut f: impl FnMut(usize) -> f64) -> f64 {
+        let mut sum = 0.0;
+        for (p, j) in self.successors() {
+            sum += p * f(j);
+        }
+        sum
+    }
 }
 
 /// The cell values of one sweep: `W` per cell and, per cell, its 8 neighbours' `W` at the same layer.
@@ -98,10 +148,58 @@ impl Mdp {
         self.geometry.states()
     }
 
+    /// The discretised space the MDP is built on.
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
+    }
+
+    /// The reward it was built with.
+    pub fn objective(&self) -> Objective {
+        self.objective
+    }
+
+    /// `P(k | cell)`: the distribution of the sector observed in `cell` (docs/architecture.md §3).
+    pub fn sector_mass(&self, cell: usize) -> &[f64; 8] {
+        &self.sector_mass[cell]
+    }
+
+    /// Whether `column` is the goal (absorbing at every layer).
+    pub fn is_goal_column(&self, column: usize) -> bool {
+        self.goal_column[column]
+    }
+
     /// Whether state `s` is terminal (its column is the goal).
     pub fn is_terminal(&self, s: usize) -> bool {
         let (column, _) = self.geometry.cell_parts(s / 8);
         self.goal_column[column]
+    }
+
+    /// Action `a` of state `s` as the chain sees it, or `None` if it is not allowed there (terminal
+    /// states allow none).
+    #[inline]
+    pub fn step(&self, s: usize, a: usize) -> Option<Step<'_>> {
+        let layer = self.next_layer[s * ACTIONS + a];
+        if layer == INVALID {
+            return None;
+        }
+        let (h, _) = actions::split(a);
+        let columns = self.geometry.columns();
+        let layer = usize::from(layer);
+        Some(Step {
+            prob: &self.prob[s * HORIZONTAL + h],
+            hop_h: self.hop_h[s * HORIZONTAL + h],
+            reward: self.reward[s * ACTIONS + a],
+            layer,
+            base: layer * columns,
+            neighbour: &self.neighbour[(s / 8) % columns],
+        })
+    }
+
+    /// The step of `policy`'s action in `s` (one action per state, `None` at terminal states): the
+    /// policy's Markov chain, which the analyses walk (docs/architecture.md §7).
+    #[inline]
+    pub fn policy_step(&self, s: usize, policy: &[Option<u8>]) -> Option<Step<'_>> {
+        self.step(s, usize::from(policy[s]?))
     }
 
     /// Whether action `a` is allowed in state `s`.
@@ -220,6 +318,19 @@ impl Mdp {
         }
         best
     }
+}
+
+/// The index of the largest of 8 probabilities, ties to the lowest index: the most probable sector of
+/// a distribution over the 8 sectors (`P(k | cell)` or `P(d | s, h)`), the rule of the most likely path
+/// and of the figures' arrows.
+pub fn most_probable<T: Copy + PartialOrd>(p: &[T; 8]) -> usize {
+    let mut best = 0;
+    for (k, v) in p.iter().enumerate() {
+        if *v > p[best] {
+            best = k;
+        }
+    }
+    best
 }
 
 /// `Σ_d p_d·g_d` over the 8 neighbours, summed pairwise (`((0+1)+(2+3)) + ((4+5)+(6+7))`): the same

@@ -4,17 +4,8 @@ use super::{HeatMap, Trace};
 use crate::analysis::paths::{most_likely_path, LikelyPath};
 use crate::analysis::reach::Arrival;
 use crate::mdp::actions::{split, thrust_mps};
+use crate::mdp::most_probable;
 use crate::pipeline::Plan;
-
-fn argmax(values: &[f64; 8]) -> usize {
-    let mut best = 0;
-    for (k, &v) in values.iter().enumerate() {
-        if v > values[best] {
-            best = k;
-        }
-    }
-    best
-}
 
 /// The heat map of `layer` of a plan: `E[T | T ≤ mission limit]` from `arrival` where the flight
 /// arrives within the mission limit with probability at least `probability` (grey elsewhere: a mean
@@ -38,7 +29,7 @@ pub fn heat_map(plan: &Plan, arrival: &Arrival, layer: usize, probability: f64, 
     for column in 0..g.columns() {
         let cell = g.cell(column, layer);
         let wind = plan.wind.cells[cell].mean_mps;
-        let k = argmax(&plan.mdp.sector_mass[cell]);
+        let k = most_probable(plan.mdp.sector_mass(cell));
         let arrow = plan.solution.policy[cell * 8 + k].map(|a| {
             let (h, _) = split(usize::from(a));
             wind + thrust_mps(&plan.scenario.platform, h)

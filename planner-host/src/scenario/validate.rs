@@ -150,9 +150,9 @@ impl Scenario {
         check(s.samples >= 1, "solver.samples", "must be at least 1")?;
         check((1..=100_000).contains(&s.quadrature_points), "solver.quadrature_points", "must be in 1..=100000")?;
         check(
-            usize::from(g.nz) <= crate::mdp::MAX_LAYERS,
+            usize::from(g.nz) <= crate::limits::MAX_LAYERS,
             "grid.nz",
-            &format!("at most {} layers", crate::mdp::MAX_LAYERS),
+            &format!("at most {} layers", crate::limits::MAX_LAYERS),
         )?;
         non_negative(s.vertical_reward_scale, "solver.vertical_reward_scale")?;
         convergence(&s.paper, "solver.paper")?;
