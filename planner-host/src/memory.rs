@@ -1,18 +1,36 @@
-//! How much memory a plan will take, checked before any of it is built.
+//! How much memory a command will take, checked before any of it is built.
 //!
 //! A grid a few times too fine is an easy typo (`nx = 3001` for `301`), and the planner would otherwise
-//! spend minutes building a wind field for it before the operating system kills it. [`check`] compares
-//! the estimate with the machine's physical memory first and refuses with the numbers.
+//! spend minutes building a wind field for it before the operating system kills it. Every command that
+//! allocates per-state or per-cell arrays compares its estimate with the machine's physical memory first
+//! and refuses with the numbers, in one line ([`TooLarge`]).
 //!
-//! The estimate counts the arrays that live through the whole solve, per state (see [`crate::mdp`] for
-//! the layout): movement probabilities and hop times per horizontal action, next layer and reward per
-//! action, two value vectors and the policy, the policy-evaluation rows when modified policy iteration
-//! is on, and per cell the uncertain wind, its sector masses and the gathered cell values. On the large
-//! scenario it is 1.01 GiB against a measured peak RSS of 1.02 GiB.
+//! The estimates follow the arrays' layouts term by term (docs/architecture.md §8):
+//!
+//! * **plan** ([`estimate_bytes`], `plan`, `compile`): the arrays that live through the whole solve, per
+//!   state (see [`crate::mdp`] for the layout): movement probabilities and hop times per horizontal
+//!   action, next layer and reward per action, two value vectors and the policy, the policy-evaluation
+//!   rows when modified policy iteration is on, and per cell the uncertain wind, its sector masses and
+//!   the gathered cell values. On the large scenario it is 1.01 GiB against a measured peak RSS of
+//!   1.02 GiB.
+//! * **arrival-time DP** ([`arrival_bytes`], on top of its plan): per state the hop length in bins and the
+//!   state values of the current bin; per cell the ring of `longest hop + 1` rows
+//!   ([`crate::analysis::reach::ring_rows`]) with the longest hop bounded by the longest hop distance over
+//!   `platform.min_ground_speed_mps` (Eq. 17 never divides by less), and the four result rows. It does
+//!   not grow with the deadline or the mission limit.
+//! * **reach, plot** ([`Work::Reach`], [`Work::Plot`]): one plan at a time and its DP; **paths**
+//!   ([`Work::Paths`]) also the visited flag per state of the most likely path.
+//! * **export-mdp** ([`Work::ExportMdp`]): the plan and the dense arrays of [`crate::export::npz`]:
+//!   `succ` (i32) and `prob` (f64) per (state + 1, action, slot), `reward` (f64) and `valid` (bool) per
+//!   (state + 1, action), `terminal` (bool), `value` (f64) and `policy` (i32) per state + 1.
+//! * **evaluate** ([`check_evaluate`]): the 3D world's wind, and for every MDP method its plan, its table
+//!   (at most a byte a state) and its DP, all alive at once (the model predictions run in parallel).
+//! * **wind** ([`check_wind`]): per cell the uncertain wind and the caller's printed row.
 
+use crate::analysis::reach::{ring_rows, BIN_H};
 use crate::grid::Geometry;
 use crate::mdp::actions::{ACTIONS, HORIZONTAL};
-use crate::scenario::Scenario;
+use crate::scenario::{Mode, Objective, Scenario};
 use std::mem::size_of;
 
 /// Bytes per state of the MDP and the solver.
@@ -27,12 +45,91 @@ const PER_STATE_EVALUATION: usize = size_of::<[f32; 8]>() + size_of::<u8>() + si
 const PER_CELL: usize =
     size_of::<crate::wind::CellWind>() + size_of::<[f64; 8]>() + size_of::<f64>() + size_of::<[f64; 8]>();
 
+/// Bytes per state of the arrival-time DP: hop length in bins, the state values of the current bin.
+const ARRIVAL_PER_STATE: usize = size_of::<usize>() + size_of::<f64>();
+/// Bytes per cell of the arrival-time DP besides its ring: time mass, within deadline, within limit, and
+/// the row being summed.
+const ARRIVAL_PER_CELL: usize = 4 * size_of::<f64>();
+/// Bytes per state of the most likely path: its visited flags.
+const PATH_PER_STATE: usize = size_of::<bool>();
+/// Bytes per (state + 1) of the dense export: `succ` and `prob` per (action, slot), `reward` and `valid`
+/// per action, `terminal`, `value` and `policy`.
+const EXPORT_PER_STATE: usize = ACTIONS * crate::export::npz::K * (size_of::<i32>() + size_of::<f64>())
+    + ACTIONS * (size_of::<f64>() + size_of::<bool>())
+    + size_of::<bool>()
+    + size_of::<f64>()
+    + size_of::<i32>();
+
 /// Estimated peak memory of planning `scenario` on `geometry`, bytes.
 pub fn estimate_bytes(scenario: &Scenario, geometry: &Geometry) -> u64 {
     let per_state = PER_STATE + if scenario.solver.evaluation_sweeps > 0 { PER_STATE_EVALUATION } else { 0 };
     (geometry.states() as u64)
         .saturating_mul(per_state as u64)
         .saturating_add((geometry.cells() as u64).saturating_mul(PER_CELL as u64))
+}
+
+/// The longest hop any policy can take, in bins of [`BIN_H`]: the longest hop distance (a diagonal) over
+/// the slowest mean ground speed Eq. 17 divides by, rounded up, plus one for the `f32` rounding of δt̂.
+pub fn longest_hop_bins(scenario: &Scenario, geometry: &Geometry) -> usize {
+    let longest_m = (0..8).map(|d| geometry.hop_m(d)).fold(0.0, f64::max);
+    let hop_h = longest_m / scenario.platform.min_ground_speed_mps / 3600.0;
+    if hop_h.is_finite() {
+        (hop_h / BIN_H).ceil() as usize + 1
+    } else {
+        usize::MAX / 2
+    }
+}
+
+/// Estimated memory of the arrival-time DP of one policy on `geometry` (besides its plan), bytes.
+pub fn arrival_bytes(scenario: &Scenario, geometry: &Geometry) -> u64 {
+    let rows = ring_rows(longest_hop_bins(scenario, geometry), usize::MAX / 2) as u64;
+    let per_cell = rows.saturating_mul(size_of::<f64>() as u64).saturating_add(ARRIVAL_PER_CELL as u64);
+    (geometry.states() as u64)
+        .saturating_mul(ARRIVAL_PER_STATE as u64)
+        .saturating_add((geometry.cells() as u64).saturating_mul(per_cell))
+}
+
+/// A command whose peak is one plan and what it computes from it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Work {
+    /// `plan`, `compile`: the plan alone.
+    Plan,
+    /// `reach`: the plan and its arrival-time DP.
+    Reach,
+    /// `paths`: the plan, its DP and the most likely path.
+    Paths,
+    /// `plot`: the plan, its DP and the most likely paths.
+    Plot,
+    /// `export-mdp`: the plan and the dense arrays.
+    ExportMdp,
+}
+
+impl Work {
+    /// The command's name, as the refusal shows it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Work::Plan => "plan",
+            Work::Reach => "reach",
+            Work::Paths => "paths",
+            Work::Plot => "plot",
+            Work::ExportMdp => "export-mdp",
+        }
+    }
+
+    /// Estimated peak memory of the command on `geometry`, bytes (see the module doc).
+    pub fn bytes(self, scenario: &Scenario, geometry: &Geometry) -> u64 {
+        let states = geometry.states() as u64;
+        let plan = estimate_bytes(scenario, geometry);
+        let extra = match self {
+            Work::Plan => 0,
+            Work::Reach => arrival_bytes(scenario, geometry),
+            Work::Paths | Work::Plot => {
+                arrival_bytes(scenario, geometry).saturating_add(states.saturating_mul(PATH_PER_STATE as u64))
+            }
+            Work::ExportMdp => (states + 1).saturating_mul(EXPORT_PER_STATE as u64),
+        };
+        plan.saturating_add(extra)
+    }
 }
 
 /// Physical memory of this machine, bytes (`MemTotal` of `/proc/meminfo`); `None` where that cannot
@@ -44,15 +141,17 @@ pub fn machine_bytes() -> Option<u64> {
     kib.checked_mul(1024)
 }
 
-/// The plan does not fit in memory.
+/// The command does not fit in memory.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "grid: the MDP of {states} states needs about {:.1} GiB, more than this machine's {:.1} GiB \
+    "grid: {what} needs about {:.1} GiB, more than this machine's {:.1} GiB \
      (reduce grid.nx, grid.ny or grid.nz, or plan in 2d)",
     *need_bytes as f64 / GIB, *have_bytes as f64 / GIB
 )]
 pub struct TooLarge {
-    /// States of the MDP.
+    /// What needs the memory: `the MDP of N states`, and for a command other than `plan` what it adds.
+    pub what: String,
+    /// States of the MDP (cells for `wind`).
     pub states: usize,
     /// The estimate, bytes.
     pub need_bytes: u64,
@@ -62,22 +161,83 @@ pub struct TooLarge {
 
 const GIB: f64 = (1u64 << 30) as f64;
 
-/// Refuses a plan whose estimate exceeds `have_bytes` (the machine's memory, if known).
-pub fn check(scenario: &Scenario, geometry: &Geometry, have_bytes: Option<u64>) -> Result<(), TooLarge> {
-    let need_bytes = estimate_bytes(scenario, geometry);
+/// Refuses `need_bytes` above `have_bytes` (the machine's memory, if known); `what` names it.
+fn refuse_above(
+    need_bytes: u64,
+    have_bytes: Option<u64>,
+    states: usize,
+    what: impl FnOnce() -> String,
+) -> Result<(), TooLarge> {
     match have_bytes {
-        Some(have_bytes) if need_bytes > have_bytes => {
-            Err(TooLarge { states: geometry.states(), need_bytes, have_bytes })
-        }
+        Some(have_bytes) if need_bytes > have_bytes => Err(TooLarge { what: what(), states, need_bytes, have_bytes }),
         _ => Ok(()),
     }
+}
+
+/// Refuses a plan whose estimate exceeds `have_bytes` (the machine's memory, if known).
+pub fn check(scenario: &Scenario, geometry: &Geometry, have_bytes: Option<u64>) -> Result<(), TooLarge> {
+    check_work(Work::Plan, scenario, geometry, have_bytes)
+}
+
+/// Refuses `work` on `geometry` if its estimate ([`Work::bytes`]) exceeds `have_bytes`.
+pub fn check_work(
+    work: Work,
+    scenario: &Scenario,
+    geometry: &Geometry,
+    have_bytes: Option<u64>,
+) -> Result<(), TooLarge> {
+    let states = geometry.states();
+    refuse_above(work.bytes(scenario, geometry), have_bytes, states, || match work {
+        Work::Plan => format!("the MDP of {states} states"),
+        Work::Reach => format!("reach on the MDP of {states} states (the plan and its arrival-time DP)"),
+        Work::Paths | Work::Plot => {
+            format!("{} on the MDP of {states} states (the plan, its arrival-time DP and paths)", work.name())
+        }
+        Work::ExportMdp => format!("export-mdp of the MDP of {states} states (the plan and its dense arrays)"),
+    })
+}
+
+/// Estimated peak memory of `evaluate` with the MDP methods that plan in `plans`, bytes (module doc).
+pub fn evaluate_bytes(scenario: &Scenario, plans: &[(Mode, Objective)]) -> u64 {
+    let world = Geometry::new(scenario, Mode::ThreeD);
+    let wind = (world.cells() as u64).saturating_mul(size_of::<crate::wind::CellWind>() as u64);
+    plans.iter().fold(wind, |total, &(mode, _)| {
+        let g = Geometry::new(scenario, mode);
+        let table = g.states() as u64;
+        total
+            .saturating_add(estimate_bytes(scenario, &g))
+            .saturating_add(table)
+            .saturating_add(arrival_bytes(scenario, &g))
+    })
+}
+
+/// Refuses `evaluate` with the MDP methods that plan in `plans` if its estimate exceeds `have_bytes`.
+pub fn check_evaluate(
+    scenario: &Scenario,
+    plans: &[(Mode, Objective)],
+    have_bytes: Option<u64>,
+) -> Result<(), TooLarge> {
+    let states = Geometry::new(scenario, Mode::ThreeD).states();
+    refuse_above(evaluate_bytes(scenario, plans), have_bytes, states, || {
+        format!("evaluate on the MDP of {states} states ({} plans, their tables and arrival-time DPs)", plans.len())
+    })
+}
+
+/// Estimated peak memory of `wind` on `geometry` with `row_bytes` per printed cell, bytes.
+pub fn wind_bytes(geometry: &Geometry, row_bytes: usize) -> u64 {
+    (geometry.cells() as u64).saturating_mul((size_of::<crate::wind::CellWind>() + row_bytes) as u64)
+}
+
+/// Refuses `wind` on `geometry` with `row_bytes` per printed cell if its estimate exceeds `have_bytes`.
+pub fn check_wind(geometry: &Geometry, row_bytes: usize, have_bytes: Option<u64>) -> Result<(), TooLarge> {
+    let cells = geometry.cells();
+    refuse_above(wind_bytes(geometry, row_bytes), have_bytes, cells, || format!("the wind of {cells} cells"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::pipeline::{Plan, PlanError, Progress};
-    use crate::scenario::{Mode, Objective};
 
     #[test]
     fn the_estimate_counts_the_layout_and_refuses_what_does_not_fit() {
@@ -95,6 +255,95 @@ mod tests {
         let e = check(&scenario, &g, Some(need - 1)).unwrap_err();
         assert_eq!((e.states, e.need_bytes, e.have_bytes), (38_808, need, need - 1));
         assert!(e.to_string().starts_with("grid: the MDP of 38808 states needs about 0.0 GiB"), "{e}");
+    }
+
+    #[test]
+    fn each_command_adds_its_own_arrays_to_the_plan() {
+        let scenario = Scenario::default_scenario();
+        let g = Geometry::new(&scenario, Mode::ThreeD);
+        let plan = estimate_bytes(&scenario, &g);
+        // The longest hop: a 20 km diagonal at 0.5 m/s is 15.71 h, 786 bins rounded up, plus one.
+        assert_eq!(longest_hop_bins(&scenario, &g), 787);
+        // 788 ring rows of 8 bytes and 4 result rows a cell; 16 bytes a state.
+        assert_eq!((ARRIVAL_PER_STATE, ARRIVAL_PER_CELL), (16, 32));
+        assert_eq!(arrival_bytes(&scenario, &g), 38_808 * 16 + 4_851 * (788 * 8 + 32));
+        assert_eq!(Work::Plan.bytes(&scenario, &g), plan);
+        assert_eq!(Work::Reach.bytes(&scenario, &g), plan + arrival_bytes(&scenario, &g));
+        assert_eq!(Work::Paths.bytes(&scenario, &g), Work::Reach.bytes(&scenario, &g) + 38_808);
+        assert_eq!(Work::Plot.bytes(&scenario, &g), Work::Paths.bytes(&scenario, &g));
+        // 45·64·(4 + 8) + 45·(8 + 1) + 1 + 8 + 4 bytes per state of the dense export, failure state
+        // included: 1.26 GiB on the default 3D scenario, the bulk of export-mdp.
+        assert_eq!(EXPORT_PER_STATE, 34_978);
+        assert_eq!(Work::ExportMdp.bytes(&scenario, &g), plan + 38_809 * 34_978);
+        // evaluate: the 3D world's wind, and each plan with its table and DP.
+        let g2 = Geometry::new(&scenario, Mode::TwoD);
+        let with_plan = |g: &Geometry| estimate_bytes(&scenario, g) + g.states() as u64 + arrival_bytes(&scenario, g);
+        let methods =
+            [(Mode::ThreeD, Objective::Paper), (Mode::ThreeD, Objective::Time), (Mode::TwoD, Objective::Paper)];
+        let world = 4_851 * size_of::<crate::wind::CellWind>() as u64;
+        assert_eq!(evaluate_bytes(&scenario, &methods), world + 2 * with_plan(&g) + with_plan(&g2));
+        assert_eq!(evaluate_bytes(&scenario, &[]), world, "greedy alone plans nothing");
+        assert_eq!(wind_bytes(&g, 100), 4_851 * (size_of::<crate::wind::CellWind>() as u64 + 100));
+    }
+
+    #[test]
+    fn the_dp_estimate_bounds_the_longest_hop_a_policy_can_take() {
+        // A 0.3 m/s wind without thrust: every mean ground speed is below the 0.5 m/s floor, so the hops
+        // are as long as any can be.
+        let scenario = crate::test_support::tiny(5, 1, [2, 2], 8.2, 0.2, 0.0);
+        let (g, _, mdp) = crate::test_support::build(&scenario, Mode::TwoD, Objective::Time, 0.3, 270.0);
+        let bound = longest_hop_bins(&scenario, &g);
+        let longest = (0..mdp.states())
+            .flat_map(|s| (0..ACTIONS).map(move |a| (s, a)))
+            .filter_map(|(s, a)| mdp.step(s, a))
+            .map(|step| (f64::from(step.hop_h) / BIN_H).round() as usize)
+            .max()
+            .unwrap();
+        assert!(longest <= bound && 10 * longest >= 7 * bound, "longest {longest} bins, bound {bound}");
+    }
+
+    #[test]
+    fn every_command_is_refused_in_one_line_with_its_estimate() {
+        let scenario = Scenario::default_scenario();
+        let g = Geometry::new(&scenario, Mode::ThreeD);
+        for work in [Work::Plan, Work::Reach, Work::Paths, Work::Plot, Work::ExportMdp] {
+            let need = work.bytes(&scenario, &g);
+            assert_eq!(check_work(work, &scenario, &g, Some(need)), Ok(()));
+            assert_eq!(check_work(work, &scenario, &g, None), Ok(()));
+            let e = check_work(work, &scenario, &g, Some(need - 1)).unwrap_err();
+            assert_eq!((e.states, e.need_bytes, e.have_bytes), (38_808, need, need - 1));
+            let line = e.to_string();
+            assert!(!line.contains('\n') && line.starts_with("grid: "), "{line}");
+            assert!(line.contains("of 38808 states") && line.contains(&format!("{:.1} GiB", need as f64 / GIB)));
+            if work != Work::Plan {
+                assert!(line.starts_with(&format!("grid: {} ", work.name())), "{line}");
+            }
+        }
+        let export = check_work(Work::ExportMdp, &scenario, &g, Some(1 << 30)).unwrap_err().to_string();
+        assert!(export.contains("needs about 1.3 GiB, more than this machine's 1.0 GiB"), "{export}");
+        let methods = [(Mode::ThreeD, Objective::Paper), (Mode::TwoD, Objective::Paper)];
+        let need = evaluate_bytes(&scenario, &methods);
+        assert_eq!(check_evaluate(&scenario, &methods, Some(need)), Ok(()));
+        let e = check_evaluate(&scenario, &methods, Some(need - 1)).unwrap_err();
+        assert!(e.to_string().starts_with("grid: evaluate on the MDP of 38808 states (2 plans"), "{e}");
+        let need = wind_bytes(&g, 64);
+        assert_eq!(check_wind(&g, 64, Some(need)), Ok(()));
+        let e = check_wind(&g, 64, Some(need - 1)).unwrap_err();
+        assert!(e.to_string().starts_with("grid: the wind of 4851 cells needs about"), "{e}");
+    }
+
+    #[test]
+    fn the_large_scenario_through_reach_fits_in_2_gib() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/large-101x101x21.toml");
+        let scenario = Scenario::from_file(std::path::Path::new(path)).unwrap();
+        let g = Geometry::new(&scenario, Mode::ThreeD);
+        assert_eq!(g.states(), 101 * 101 * 21 * 8);
+        let need = Work::Reach.bytes(&scenario, &g);
+        // The DP's ring (5 km cells: 199 rows) is a third of the plan, where the whole history of a 30 h
+        // horizon (1 501 rows) would have been 2.6 GB on its own.
+        assert!(arrival_bytes(&scenario, &g) * 2 < estimate_bytes(&scenario, &g), "{need}");
+        assert!(need < 2 << 30, "{need}");
+        assert!(check_work(Work::Reach, &scenario, &g, Some(2 << 30)).is_ok());
     }
 
     #[test]

@@ -3,6 +3,7 @@
 
 use crate::grid::Geometry;
 use crate::mdp::Mdp;
+use crate::memory::Work;
 use crate::scenario::{Mode, Objective, Scenario};
 use crate::solve::{modified_policy_iteration, Solution};
 use crate::wind::{SoundingError, WindModel};
@@ -18,6 +19,14 @@ pub enum PlanError {
     /// The MDP would not fit in this machine's memory.
     #[error(transparent)]
     TooLarge(#[from] crate::memory::TooLarge),
+    /// A u_max of [`Plan::over_umax`] that the scenario rejects.
+    #[error("u_max {umax_mps} m/s: {source}")]
+    Umax {
+        /// The rejected value, m/s.
+        umax_mps: f64,
+        /// Why.
+        source: crate::scenario::ScenarioError,
+    },
 }
 
 /// Wall time of each stage, seconds.
@@ -73,9 +82,21 @@ impl Plan {
     /// Builds the wind model and the MDP of `scenario` in `mode` for `objective`, and solves it; first
     /// checks that it fits in memory ([`crate::memory::check`]).
     pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, progress: Progress) -> Result<Plan, PlanError> {
+        Plan::run_for(Work::Plan, scenario, mode, objective, progress)
+    }
+
+    /// [`Plan::run`] for a command that computes `work` from the plan: refuses before anything is built
+    /// if the plan and that work would not fit in memory ([`crate::memory::check_work`]).
+    pub fn run_for(
+        work: Work,
+        scenario: &Scenario,
+        mode: Mode,
+        objective: Objective,
+        progress: Progress,
+    ) -> Result<Plan, PlanError> {
         let t0 = Instant::now();
         let geometry = Geometry::new(scenario, mode);
-        crate::memory::check(scenario, &geometry, crate::memory::machine_bytes())?;
+        crate::memory::check_work(work, scenario, &geometry, crate::memory::machine_bytes())?;
         let wind = WindModel::build(scenario, &geometry)?;
         let t1 = Instant::now();
         let build_bar = bar(progress, geometry.cells() as u64, "transitions");
@@ -97,5 +118,22 @@ impl Plan {
             solve: (t3 - t2).as_secs_f64(),
         };
         Ok(Plan { scenario: scenario.clone(), geometry, wind, mdp, solution, seconds })
+    }
+
+    /// One plan per `(mode, u_max)` of `configs`, each `base` with `platform.umax_mps` replaced, solved in
+    /// turn (lazily: one plan alive at a time when the caller drops each before the next) and checked
+    /// for `work` first ([`Plan::run_for`]). The loop of the studies over u_max (`reach`, `paths`, `plot`).
+    pub fn over_umax<'a>(
+        work: Work,
+        base: &'a Scenario,
+        objective: Objective,
+        configs: impl IntoIterator<Item = (Mode, f64)> + 'a,
+        progress: Progress,
+    ) -> impl Iterator<Item = Result<Plan, PlanError>> + 'a {
+        configs.into_iter().map(move |(mode, umax_mps)| {
+            let mut scenario = base.clone();
+            scenario.set_umax(umax_mps).map_err(|source| PlanError::Umax { umax_mps, source })?;
+            Plan::run_for(work, &scenario, mode, objective, progress)
+        })
     }
 }

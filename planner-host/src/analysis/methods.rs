@@ -135,8 +135,10 @@ impl Setup {
     /// Builds the world (3D geometry and wind) and solves and compiles every MDP method.
     pub fn new(scenario: &Scenario, methods: &[Method]) -> Result<Setup, AnalysisError> {
         let geometry = Geometry::new(scenario, Mode::ThreeD);
-        // Refuse an impossible grid before the world's wind is built (each plan checks again).
-        crate::memory::check(scenario, &geometry, crate::memory::machine_bytes())
+        // Refuse an impossible grid before the world's wind is built: all the plans, their tables and
+        // their arrival-time DPs are alive at once (each plan checks its own part again).
+        let plans: Vec<(Mode, Objective)> = methods.iter().filter_map(|m| m.plan()).collect();
+        crate::memory::check_evaluate(scenario, &plans, crate::memory::machine_bytes())
             .map_err(crate::pipeline::PlanError::from)?;
         let wind = WindModel::build(scenario, &geometry)?;
         let mut prepared = Vec::new();

@@ -243,6 +243,74 @@ mod tests {
         Plan::run(&scenario, Mode::TwoD, Objective::Time, crate::pipeline::Progress::Hidden).unwrap()
     }
 
+    /// The DP of the module doc with the whole time history `R_n` per state, written from the
+    /// definition: the reference the ring of [`arrival`] must equal bit for bit.
+    fn full_history(mdp: &Mdp, policy: &[Option<u8>], deadline_bins: usize, limit_bins: usize) -> [Vec<f64>; 3] {
+        let g = mdp.geometry();
+        let (states, cells) = (g.states(), g.cells());
+        let goal = |s: usize| mdp.is_goal_column(g.cell_parts(s / 8).0);
+        // cell_r[n][cell] = Σ_k P(k | cell) R_n(cell, k), for every n from 0.
+        let mut cell_r: Vec<Vec<f64>> = Vec::new();
+        for n in 0..=deadline_bins.max(limit_bins) {
+            let r: Vec<f64> = (0..states)
+                .map(|s| {
+                    if goal(s) {
+                        return 1.0;
+                    }
+                    let Some(step) = policy[s].and_then(|a| mdp.step(s, usize::from(a))) else {
+                        return 0.0;
+                    };
+                    let b = ((f64::from(step.hop_h) / BIN_H).round() as usize).max(1);
+                    if b > n {
+                        return 0.0;
+                    }
+                    let mut sum = 0.0;
+                    for d in 0..8 {
+                        if let (true, Some(j)) = (step.prob[d] != 0.0, step.next_cell(d)) {
+                            sum += f64::from(step.prob[d]) * cell_r[n - b][j];
+                        }
+                    }
+                    sum
+                })
+                .collect();
+            cell_r.push((0..cells).map(|c| (0..8).map(|k| mdp.sector_mass(c)[k] * r[c * 8 + k]).sum()).collect());
+        }
+        let mut time_mass = vec![0.0; cells];
+        for (c, mass) in time_mass.iter_mut().enumerate() {
+            if !goal(c * 8) {
+                for n in 1..=limit_bins {
+                    *mass += n as f64 * BIN_H * (cell_r[n][c] - cell_r[n - 1][c]);
+                }
+            }
+        }
+        [cell_r[deadline_bins].clone(), cell_r[limit_bins].clone(), time_mass]
+    }
+
+    #[test]
+    fn the_ring_of_the_longest_hop_gives_the_full_history_numbers_bit_for_bit() {
+        let plan = small_plan();
+        let policy = &plan.solution.policy;
+        let longest = hop_bins(&plan.mdp, policy).into_iter().max().unwrap();
+        for (deadline_h, limit_h) in [(20.0, 30.0), (30.0, 20.0), (0.5, 3.0)] {
+            let (deadline_bins, limit_bins, all) = bins(deadline_h, limit_h);
+            if deadline_h > 1.0 {
+                // The ring wraps many times over such horizons: it is the longest hop, not the horizon.
+                assert!(ring_rows(longest, all) == longest + 1 && 5 * (longest + 1) < all + 1, "{longest} {all}");
+            }
+            let ring = arrival(&plan.mdp, policy, deadline_h, limit_h);
+            let [within_deadline, within_limit, time_mass] = full_history(&plan.mdp, policy, deadline_bins, limit_bins);
+            assert_eq!(ring.within_deadline, within_deadline, "{deadline_h} {limit_h}");
+            assert_eq!(ring.within_limit, within_limit, "{deadline_h} {limit_h}");
+            assert_eq!(ring.time_mass_h, time_mass, "{deadline_h} {limit_h}");
+            if deadline_h > 1.0 {
+                assert!(within_limit.iter().any(|&p| p > 0.0 && p < 1.0), "a case with partial arrival");
+            }
+        }
+        // Shorter horizons than the longest hop keep no more rows than the history has.
+        assert_eq!(ring_rows(longest, 3), 4);
+        assert_eq!(ring_rows(0, 0), 1);
+    }
+
     #[test]
     fn a_long_limit_matches_the_no_deadline_policy_evaluation() {
         let plan = small_plan();

@@ -2,6 +2,7 @@
 
 use super::common::PlanArgs;
 use planner_host::atomic::write_atomically;
+use planner_host::memory::Work;
 use planner_host::pipeline::{Plan, Progress};
 use std::path::PathBuf;
 
@@ -20,7 +21,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let (mut scenario, mode, objective) = args.plan.resolve()?;
     // The exported solution follows the documented semantics: plain synchronous value iteration.
     scenario.solver.evaluation_sweeps = 0;
-    let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
+    let plan = Plan::run_for(Work::ExportMdp, &scenario, mode, objective, Progress::Terminal)?;
     let rule = scenario.solver.convergence(objective);
     write_atomically(&args.output, |out| planner_host::export::npz::write(out, &plan.mdp, rule, &plan.solution))
         .map_err(|e| format!("{}: {e}", args.output.display()))?;

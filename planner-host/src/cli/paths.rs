@@ -5,6 +5,7 @@ use super::common::ScenarioArg;
 use planner_host::analysis::launch::{path_rows, ranking, PathRow};
 use planner_host::analysis::paths::PathEnd;
 use planner_host::compile::fingerprint::objective_name;
+use planner_host::memory::Work;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::{Mode, Objective};
 
@@ -37,14 +38,13 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     configs.push((Mode::ThreeD, base.platform.umax_mps));
     let mut rows: Vec<PathRow> = Vec::new();
     let mut label_3d = String::new();
-    for (mode, u) in configs {
-        let mut scenario = base.clone();
-        scenario.set_umax(u).map_err(|e| format!("--umax-2d: {}", e.message))?;
+    let plans = Plan::over_umax(Work::Paths, &base, objective, configs.clone(), Progress::Terminal);
+    for ((mode, u), plan) in configs.into_iter().zip(plans) {
+        let plan = plan?;
         let label = match mode {
             Mode::TwoD => format!("2D u_max {u}"),
             Mode::ThreeD => format!("3D u_max {u}"),
         };
-        let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
         rows.extend(path_rows(&plan, &label, deadline_h));
         if mode == Mode::ThreeD {
             label_3d = label;

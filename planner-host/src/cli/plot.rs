@@ -2,6 +2,7 @@
 
 use super::common::ScenarioArg;
 use planner_host::analysis::reach::reach_map;
+use planner_host::memory::Work;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::plot::{self, figures, Curve};
 use planner_host::scenario::{Mode, Objective};
@@ -40,11 +41,6 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let deadline_h = base.evaluation.reach_deadline_h;
     let probability = base.evaluation.reach_probability;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: cannot create: {e}", args.out.display()))?;
-    let plan_at = |mode: Mode, u: f64| -> Result<Plan, super::CliError> {
-        let mut s = base.clone();
-        s.set_umax(u).map_err(|e| format!("--umax: {}", e.message))?;
-        Ok(Plan::run(&s, mode, objective, Progress::Terminal)?)
-    };
     let mut written = Vec::new();
     let mut curves = vec![
         Curve { name: "2D (station altitude)".into(), points: Vec::new() },
@@ -55,8 +51,10 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     umax_all.sort_by(f64::total_cmp);
     umax_all.dedup();
     let alt = base.grid.station_alt_m;
-    for &u in &umax_all {
-        let plan = plan_at(Mode::TwoD, u)?;
+    let plans_2d =
+        Plan::over_umax(Work::Plot, &base, objective, umax_all.iter().map(|&u| (Mode::TwoD, u)), Progress::Terminal);
+    for (&u, plan) in umax_all.iter().zip(plans_2d) {
+        let plan = plan?;
         let (map, arrival) = reach_map(&plan, deadline_h, probability);
         if args.umax.contains(&u) {
             curves[0].points.push((u, 100.0 * map.row().share));
@@ -67,12 +65,13 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             written.push(plot::heat_map(&args.out.join(format!("fig13_2d_umax{}.svg", label(u))), &heat)?);
         }
     }
-    for &u in &umax_all {
+    let umax_3d: Vec<f64> =
+        umax_all.iter().copied().filter(|u| args.umax.contains(u) || *u == base.platform.umax_mps).collect();
+    let plans_3d =
+        Plan::over_umax(Work::Plot, &base, objective, umax_3d.iter().map(|&u| (Mode::ThreeD, u)), Progress::Terminal);
+    for (&u, plan) in umax_3d.iter().zip(plans_3d) {
+        let plan = plan?;
         let is_main = u == base.platform.umax_mps;
-        if !(args.umax.contains(&u) || is_main) {
-            continue;
-        }
-        let plan = plan_at(Mode::ThreeD, u)?;
         let (map, arrival) = reach_map(&plan, deadline_h, probability);
         if args.umax.contains(&u) {
             curves[1].points.push((u, 100.0 * map.row().share));

@@ -3,6 +3,7 @@
 use super::common::ScenarioArg;
 use planner_host::analysis::reach::{reach_map, ReachMap, BIN_H};
 use planner_host::compile::fingerprint::objective_name;
+use planner_host::memory::Work;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::{Mode, Objective, Scenario};
 
@@ -68,14 +69,10 @@ pub fn study(
 
 /// Solves one plan per u_max and maps its reachability.
 pub fn maps(study: &Study, mode: Mode, umax: &[f64]) -> Result<Vec<ReachMap>, super::CliError> {
-    let mut out = Vec::new();
-    for &u in umax {
-        let mut scenario = study.scenario.clone();
-        scenario.set_umax(u).map_err(|e| format!("--umax: {}", e.message))?;
-        let plan = Plan::run(&scenario, mode, study.objective, Progress::Terminal)?;
-        out.push(reach_map(&plan, study.deadline_h, study.probability).0);
-    }
-    Ok(out)
+    let configs = umax.iter().map(|&u| (mode, u));
+    Plan::over_umax(Work::Reach, &study.scenario, study.objective, configs, Progress::Terminal)
+        .map(|plan| Ok(reach_map(&plan?, study.deadline_h, study.probability).0))
+        .collect()
 }
 
 /// Computes and prints.

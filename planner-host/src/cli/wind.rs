@@ -18,6 +18,10 @@ pub struct Args {
     json: bool,
 }
 
+/// Bytes a row takes with `--json`, bounded: its pretty-printed text is about 510 bytes on the default
+/// scenario, and the `serde_json` value tree built before it somewhat more.
+const JSON_ROW_BYTES: usize = 2048;
+
 #[derive(Serialize)]
 struct CellRow {
     ix: u16,
@@ -35,6 +39,9 @@ struct CellRow {
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let scenario = args.scenario.load()?;
     let geometry = Geometry::new(&scenario, args.mode);
+    // Per cell: the row, and with --json its value tree and text.
+    let row_bytes = std::mem::size_of::<CellRow>() + if args.json { JSON_ROW_BYTES } else { 0 };
+    planner_host::memory::check_wind(&geometry, row_bytes, planner_host::memory::machine_bytes())?;
     let model = WindModel::build(&scenario, &geometry)?;
     let rows: Vec<CellRow> = (0..geometry.cells())
         .map(|cell| {
