@@ -137,3 +137,29 @@ impl Plan {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn over_umax_plans_each_mode_and_umax_in_order_and_names_a_rejected_umax() {
+        let base = crate::test_support::small(5, 3, [2, 2], [0, 2]);
+        let configs = [(Mode::TwoD, 0.0), (Mode::ThreeD, 2.5), (Mode::TwoD, -1.0), (Mode::TwoD, 1.0)];
+        let plans: Vec<_> =
+            Plan::over_umax(Work::Reach, &base, Objective::Time, configs, Progress::Hidden).take(3).collect();
+        let got: Vec<(usize, f64)> = plans[..2]
+            .iter()
+            .map(|p| p.as_ref().unwrap())
+            .map(|p| (p.geometry.layers(), p.scenario.platform.umax_mps))
+            .collect();
+        assert_eq!(got, [(1, 0.0), (3, 2.5)]);
+        let Err(e @ PlanError::Umax { .. }) = &plans[2] else { panic!("a negative u_max is rejected") };
+        assert!(e.to_string().starts_with("u_max -1 m/s: platform.umax_mps: "), "{e}");
+        // The same plan as planning the edited scenario directly.
+        let mut edited = base.clone();
+        edited.set_umax(2.5).unwrap();
+        let direct = Plan::run(&edited, Mode::ThreeD, Objective::Time, Progress::Hidden).unwrap();
+        assert_eq!(direct.solution.value, plans[1].as_ref().unwrap().solution.value);
+    }
+}

@@ -10,7 +10,10 @@
 //!
 //! Storage is compact on purpose: per (state, h) the 8 movement probabilities and δt̂ (f32); per
 //! (state, a) the next layer (u8, [`INVALID`] when the action is not allowed) and the reward (f32).
-//! Neighbour columns are implicit in the geometry.
+//! Neighbour columns are implicit in the geometry. The layout is private to this module: outside it the
+//! MDP is read through [`Mdp::step`] (one allowed action of one state as the chain sees it, [`Step`]),
+//! [`Mdp::policy_step`] (a policy's chain), and the hot loops of the solver ([`Mdp::best`], [`Mdp::q`],
+//! [`Mdp::cell_values`], [`Mdp::policy_rows`]), which index the arrays directly.
 
 pub mod actions;
 pub mod reward;
