@@ -9,7 +9,7 @@ fuzz_target!(|data: &[u8]| {
     match Scenario::from_toml(text, "fuzz.toml") {
         Ok(scenario) => {
             // What validates must print and read back as the same scenario.
-            let printed = scenario.to_toml();
+            let printed = scenario.to_toml().expect("a valid scenario prints");
             let again = Scenario::from_toml(&printed, "printed").expect("a printed scenario parses");
             assert_eq!(again, scenario);
         }

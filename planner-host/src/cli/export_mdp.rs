@@ -2,6 +2,7 @@
 
 use super::common::PlanArgs;
 use planner_host::atomic::{check_target, write_atomically};
+use planner_host::memory::Work;
 use planner_host::pipeline::{Plan, Progress};
 use std::path::PathBuf;
 
@@ -23,7 +24,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     scenario.solver.evaluation_sweeps = 0;
     // A bad output path is refused before the plan is solved.
     check_target(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
-    let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
+    let plan = Plan::run_for(Work::ExportMdp, &scenario, mode, objective, Progress::Terminal)?;
     let rule = scenario.solver.convergence(objective);
     write_atomically(&args.output, |out| planner_host::export::npz::write(out, &plan.mdp, rule, &plan.solution))
         .map_err(|e| format!("{}: {e}", args.output.display()))?;

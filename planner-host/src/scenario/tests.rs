@@ -86,7 +86,7 @@ fn cells_have_exactly_two_elements() {
 fn every_u64_seed_is_accepted_and_round_trips() {
     let big = Scenario::from_toml(&with("seed = 1", "seed = \"18446744073709551615\""), "t").unwrap();
     assert_eq!(big.solver.seed, u64::MAX);
-    assert_eq!(Scenario::from_toml(&big.to_toml(), "round-trip").unwrap(), big);
+    assert_eq!(Scenario::from_toml(&big.to_toml().unwrap(), "round-trip").unwrap(), big);
     let line = error_of(&with("seed = 1", "seed = 18446744073709551615")).to_string();
     assert!(line.contains("seed = \"18446744073709551615\""), "{line}");
     for bad in ["seed = -1", "seed = \"12a\"", "seed = \"\"", "seed = \"18446744073709551616\""] {
