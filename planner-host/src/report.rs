@@ -37,6 +37,7 @@ pub fn rejection(e: TableError) -> String {
         TableError::Truncated => "truncated: the image ends before the table and its CRC".to_string(),
         TableError::Decode => "corrupt: the image does not decode as a table".to_string(),
         TableError::TrailingBytes => "trailing bytes after the CRC: the image was extended".to_string(),
+        TableError::TooLarge => format!("too large: a table is at most {} bytes", policy_runtime::MAX_IMAGE_BYTES),
         other => format!("inconsistent: {other}"),
     }
 }
@@ -179,6 +180,9 @@ pub struct TableSummary {
     pub grid: GridSummary,
     /// Goal cell `[ix, iy]`.
     pub goal: [u16; 2],
+    /// The command every goal-cell state stores, read from the table (validation makes it station
+    /// keeping).
+    pub goal_command: CommandSummary,
     /// Calm-wind threshold, m/s.
     pub min_wind_mps: f32,
     /// Number of states.
@@ -228,6 +232,7 @@ impl TableSummary {
                 sectors: g.sectors,
             },
             goal: [t.goal.0, t.goal.1],
+            goal_command: CommandSummary::new(&policy.goal_command()),
             min_wind_mps: t.min_wind_mps,
             states: policy.state_count(),
             bits_per_entry: t.bits_per_entry,

@@ -354,3 +354,52 @@ fn compiling_twice_gives_identical_files_and_overwrites_atomically() {
     assert_eq!(report["objective"], "time");
     assert_ne!(report["fingerprint"], table_2d().1["fingerprint"]);
 }
+
+#[test]
+fn values_that_look_like_flags_or_overflow_are_handled() {
+    let (path, _) = table_2d();
+    let file = path.to_str().unwrap();
+    let wind = ["--wind-east-mps", "3", "--wind-north-mps", "1"];
+    // `-inf` and `-1e-45` are values, not flags: the runtime answers them.
+    let line = fails_with_one_line(&run(&[
+        &["decide", file, "--lat-deg", "-inf", "--lon-deg", "-96.3", "--alt-m", "19400"][..],
+        &wind[..],
+    ]
+    .concat()));
+    assert!(line.contains("not finite"), "{line}");
+    let v = json(&run(&[
+        &["decide", file, "--east-m", "-1e-45", "--north-m", "0", "--alt-m", "19400", "--json"][..],
+        &wind[..],
+    ]
+    .concat()));
+    assert_eq!(v["cell"], serde_json::json!([10, 10]));
+    // A finite number beyond f32 is refused as such (usage, exit 2), not reported as "not finite".
+    let out = run(&[&["decide", file, "--east-m", "0", "--north-m", "0", "--alt-m", "1e39"][..], &wind[..]].concat());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("beyond the range"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Longitude wraps any number of turns: 623.7° E is the centre's 96.3° W.
+    let v = json(&run(&[
+        &["decide", file, "--lat-deg", "35.6", "--lon-deg", "623.7", "--alt-m", "19400", "--json"][..],
+        &wind[..],
+    ]
+    .concat()));
+    assert_eq!(v["cell"], serde_json::json!([10, 10]));
+    // A negative thrust is a value the scenario's rule refuses (exit 1 naming the flag), not an unknown flag.
+    let line = fails_with_one_line(&run(&["plan", "--mode", "2d", "--umax", "-1"]));
+    assert!(line.contains("--umax"), "{line}");
+}
+
+#[test]
+fn inspect_reads_a_bounded_prefix_and_names_the_goal_command_from_the_table() {
+    let line = fails_with_one_line(&run(&["inspect", "/dev/zero"]));
+    assert!(line.contains("/dev/zero") && line.contains("too large"), "{line}");
+    let (path, _) = table_2d();
+    let text = String::from_utf8(ok(&run(&["inspect", path.to_str().unwrap()])).stdout.clone()).unwrap();
+    assert!(text.contains("goal         cell (10, 10), every layer and sector: station keeping"), "{text}");
+    let v = json(&run(&["inspect", path.to_str().unwrap(), "--json"]));
+    assert_eq!(v["goal_command"]["station_keeping"], true);
+}

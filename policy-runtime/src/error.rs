@@ -30,6 +30,8 @@ pub enum TableError {
     BufferTooSmall,
     /// Bytes follow the CRC: the image was extended or concatenated.
     TrailingBytes,
+    /// The image (or the table's encoding) is longer than [`MAX_IMAGE_BYTES`](crate::MAX_IMAGE_BYTES).
+    TooLarge,
     /// Grid shape is unusable: a zero size, a sector count other than 8, or a state count that
     /// overflows `usize`. (Physical ranges of the geometry are [`Rule`]s.)
     BadGeometry,
@@ -125,6 +127,7 @@ impl Display for TableError {
             Self::Encode => f.write_str("table could not be encoded"),
             Self::BufferTooSmall => f.write_str("output buffer too small for the table"),
             Self::TrailingBytes => f.write_str("bytes follow the table's CRC"),
+            Self::TooLarge => f.write_str("the image is larger than the format's 64 MiB maximum"),
             Self::BadGeometry => f.write_str("invalid grid geometry"),
             Self::BadGoal => f.write_str("goal cell outside the grid"),
             Self::BadMinWind => f.write_str("invalid minimum wind speed"),

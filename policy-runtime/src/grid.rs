@@ -69,7 +69,7 @@ impl Grid {
     /// Projects a GNSS fix to local `(east_m, north_m)` about the grid centre (equirectangular:
     /// `east = R·cos(lat0)·Δlon`, `north = R·Δlat`, R = 6 371 008.8 m, Δ in radians).
     ///
-    /// Δlon is wrapped into [−180°, 180°] so a grid may straddle the antimeridian. The centre is
+    /// Δlon is wrapped into [−180°, 180°] (any number of turns) so a grid may straddle the antimeridian. The centre is
     /// subtracted in `f64` before converting to `f32`. Non-finite input gives non-finite output
     /// (which [`Grid::cell_of`] then reports as [`DecideError::NotFinite`]).
     pub fn project(&self, lat_deg: f64, lon_deg: f64) -> (f32, f32) {
@@ -88,10 +88,10 @@ impl Grid {
     ) -> (f32, f32) {
         let dlat_deg = (lat_deg - self.center_lat_deg) as f32;
         let mut dlon_deg = lon_deg - self.center_lon_deg;
-        if dlon_deg > 180.0 {
-            dlon_deg -= 360.0;
-        } else if dlon_deg < -180.0 {
-            dlon_deg += 360.0;
+        if !(-180.0..=180.0).contains(&dlon_deg) {
+            // Any number of turns (a longitude of 623.7° is −96.3°); off the common path, so the
+            // usual fix costs nothing extra. NaN stays NaN.
+            dlon_deg -= 360.0 * libm::round(dlon_deg / 360.0);
         }
         (dlon_deg as f32 * east_per_deg, dlat_deg * north_per_deg)
     }
@@ -319,6 +319,19 @@ impl Quantiser {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn longitude_wraps_any_number_of_turns() {
+        let g = grid();
+        let here = g.project(36.0, -96.3 + 0.5);
+        for turns in [-3.0, -2.0, -1.0, 1.0, 2.0, 5.0] {
+            let (east, north) = g.project(36.0, -96.3 + 0.5 + 360.0 * turns);
+            assert!((east - here.0).abs() < 0.5 && north == here.1, "{turns} turns: {east} vs {}", here.0);
+        }
+        // 623.7° E is 263.7° E is 96.3° W, the centre.
+        assert!(g.project(35.6, 623.7).0.abs() < 1.0);
+        assert!(g.project(35.6, f64::NAN).0.is_nan());
+    }
 
     /// The default scenario's grid (docs/architecture.md §5).
     fn grid() -> Grid {

@@ -79,8 +79,8 @@ pub use error::{DecideError, Rule, TableError};
 pub use grid::Grid;
 pub use limits::{
     EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_ALT_M, MAX_BITS_PER_ENTRY, MAX_CELL_M, MAX_CENTER_LAT_DEG,
-    MAX_CENTER_LON_DEG, MAX_LAYER_SPACING_M, MDP_ACTIONS, MIN_ALT_M, MIN_CELL_M, MIN_LAYER_SPACING_M, NO_ACTION,
-    SECTORS,
+    MAX_CENTER_LON_DEG, MAX_IMAGE_BYTES, MAX_LAYER_SPACING_M, MDP_ACTIONS, MIN_ALT_M, MIN_CELL_M, MIN_LAYER_SPACING_M,
+    NO_ACTION, SECTORS,
 };
 pub use pack::{bits_for, pack_entries, packed_len, unpack_entry};
 pub use policy::{Observation, Policy, Position, Quantised};

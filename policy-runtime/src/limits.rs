@@ -66,6 +66,11 @@ pub const MIN_LAYER_SPACING_M: f32 = 1.0;
 /// (101 km), since even a single layer's band (± Δz/2) must fit in it.
 pub const MAX_LAYER_SPACING_M: f32 = MAX_ALT_M - MIN_ALT_M;
 
+/// Largest table image, bytes: 64 MiB. A flight computer's slot is far smaller (the default 3D table
+/// is 30 kB, a 101 × 101 × 21 grid 1.3 MB), and the bound lets every reader of a table file stop after
+/// a fixed number of bytes (`MAX_IMAGE_BYTES + 1` tells "too large" from "exactly the maximum").
+pub const MAX_IMAGE_BYTES: usize = 64 << 20;
+
 // An entry is a `u8` alphabet index, so the alphabet must be indexable by one.
 const _: () = assert!(MAX_ALPHABET <= 256);
 // The packed entry width for the largest alphabet must fit the format's limit.

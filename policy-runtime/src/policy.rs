@@ -7,7 +7,7 @@
 
 use crate::error::{DecideError, Rule, TableError};
 use crate::grid::Quantiser;
-use crate::limits::{FORMAT_VERSION, MAGIC, SECTORS};
+use crate::limits::{FORMAT_VERSION, MAGIC, MAX_IMAGE_BYTES, SECTORS};
 use crate::pack::unpack_entry;
 use crate::sector::sector_of_finite;
 use crate::table::{Table, CRC32, CRC_LEN};
@@ -103,6 +103,9 @@ impl<'a> Policy<'a> {
     /// Postcard checks the CRC after decoding, so damage can surface as `Decode` or `Truncated`
     /// rather than `BadCrc`: all are rejections.
     pub fn from_bytes(bytes: &'a [u8]) -> Result<Policy<'a>, TableError> {
+        if bytes.len() > MAX_IMAGE_BYTES {
+            return Err(TableError::TooLarge);
+        }
         let Some((magic, after_magic)) = bytes.split_first_chunk::<4>() else {
             return Err(if MAGIC.starts_with(bytes) { TableError::Truncated } else { TableError::BadMagic });
         };

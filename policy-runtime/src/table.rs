@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::command::Command;
 use crate::error::{Rule, TableError};
 use crate::grid::Grid;
-use crate::limits::{FORMAT_VERSION, MAGIC, MAX_ALPHABET, MDP_ACTIONS, NO_ACTION, SECTORS};
+use crate::limits::{FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_IMAGE_BYTES, MDP_ACTIONS, NO_ACTION, SECTORS};
 use crate::pack::{bits_for, packed_len, unpack_entry};
 
 /// CRC-32 used for table images: CRC-32/ISO-HDLC (the zlib / Ethernet / PNG CRC-32: reflected
@@ -106,6 +106,9 @@ impl<'a> Table<'a> {
         }
         self.grid.check()?;
         let states = self.grid.checked_state_count().ok_or(TableError::BadGeometry)?;
+        if self.entries.len() > MAX_IMAGE_BYTES {
+            return Err(TableError::TooLarge);
+        }
         if self.goal.0 >= self.grid.nx || self.goal.1 >= self.grid.ny {
             return Err(TableError::BadGoal);
         }

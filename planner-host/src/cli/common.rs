@@ -33,8 +33,19 @@ pub struct PlanArgs {
     #[arg(long, value_enum)]
     pub objective: Option<Objective>,
     /// Override platform.umax_mps (m/s).
-    #[arg(long, value_name = "MPS")]
+    #[arg(long, value_name = "MPS", allow_hyphen_values = true)]
     pub umax: Option<f64>,
+}
+
+/// A value for the flight computer's 32-bit floats: any number the float can hold, including `-inf`
+/// and `NaN` (which the runtime itself answers); a finite number beyond ±3.4e38 is refused here rather
+/// than silently becoming infinite.
+pub fn f32_value(text: &str) -> Result<f32, String> {
+    let value: f64 = text.trim().parse().map_err(|_| format!("{text:?} is not a number"))?;
+    if value.is_finite() && value.abs() > f64::from(f32::MAX) {
+        return Err(format!("{text} is beyond the range of the flight computer's 32-bit floats (±3.4e38)"));
+    }
+    Ok(value as f32)
 }
 
 impl PlanArgs {

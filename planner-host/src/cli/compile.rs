@@ -18,7 +18,7 @@ pub struct Args {
     output: PathBuf,
     /// Calm-wind threshold stored in the table, m/s: the flight code makes no decision from a measured
     /// wind slower than this (its direction is mostly estimation error).
-    #[arg(long, value_name = "MPS", default_value_t = MIN_WIND_MPS)]
+    #[arg(long, value_name = "MPS", default_value_t = MIN_WIND_MPS, allow_hyphen_values = true, value_parser = super::common::f32_value)]
     min_wind_mps: f32,
     /// One JSON object instead of text.
     #[arg(long)]

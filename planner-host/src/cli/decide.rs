@@ -17,25 +17,25 @@ pub struct Args {
     #[arg(value_name = "FILE")]
     file: PathBuf,
     /// Metres east of the grid centre.
-    #[arg(long, value_name = "E", allow_negative_numbers = true, requires = "north_m", conflicts_with_all = ["lat_deg", "lon_deg"])]
+    #[arg(long, value_name = "E", allow_hyphen_values = true, value_parser = super::common::f32_value, requires = "north_m", conflicts_with_all = ["lat_deg", "lon_deg"])]
     east_m: Option<f32>,
     /// Metres north of the grid centre.
-    #[arg(long, value_name = "N", allow_negative_numbers = true, requires = "east_m", conflicts_with_all = ["lat_deg", "lon_deg"])]
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = super::common::f32_value, requires = "east_m", conflicts_with_all = ["lat_deg", "lon_deg"])]
     north_m: Option<f32>,
     /// Latitude, degrees north.
-    #[arg(long, value_name = "LAT", allow_negative_numbers = true, requires = "lon_deg")]
+    #[arg(long, value_name = "LAT", allow_hyphen_values = true, requires = "lon_deg")]
     lat_deg: Option<f64>,
     /// Longitude, degrees east (west negative).
-    #[arg(long, value_name = "LON", allow_negative_numbers = true, requires = "lat_deg")]
+    #[arg(long, value_name = "LON", allow_hyphen_values = true, requires = "lat_deg")]
     lon_deg: Option<f64>,
     /// Altitude, metres above sea level.
-    #[arg(long, value_name = "Z", allow_negative_numbers = true)]
+    #[arg(long, value_name = "Z", allow_hyphen_values = true, value_parser = super::common::f32_value)]
     alt_m: f32,
     /// Measured wind toward east, m/s (the way the air moves).
-    #[arg(long, value_name = "U", allow_negative_numbers = true)]
+    #[arg(long, value_name = "U", allow_hyphen_values = true, value_parser = super::common::f32_value)]
     wind_east_mps: f32,
     /// Measured wind toward north, m/s.
-    #[arg(long, value_name = "V", allow_negative_numbers = true)]
+    #[arg(long, value_name = "V", allow_hyphen_values = true, value_parser = super::common::f32_value)]
     wind_north_mps: f32,
     /// One JSON object instead of text.
     #[arg(long)]

@@ -13,16 +13,16 @@ pub struct Args {
     #[command(flatten)]
     scenario: ScenarioArg,
     /// Flights per start point and method (default: the scenario's evaluation.trials).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     trials: Option<u32>,
     /// Mission limit, hours (default: the scenario's evaluation.mission_limit_h).
-    #[arg(long, value_name = "H")]
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
     max_hours: Option<f64>,
     /// Simulator: grid (cell-centre hops, the paper's) or continuous (metres, fixed time step).
     #[arg(long, value_enum, default_value = "grid")]
     sim: SimMode,
     /// Continuous simulator: integration step, seconds.
-    #[arg(long, value_name = "S", default_value_t = DEFAULT_DT_S)]
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_DT_S, allow_hyphen_values = true)]
     dt: f64,
     /// Methods to compare (comma-separated).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "3d-mdp,3d-mdp-time,2d-mdp,greedy")]

@@ -16,9 +16,16 @@ pub struct Args {
     json: bool,
 }
 
-/// Reads `file`; the error names it.
+/// Reads `file`, at most one byte more than the largest table (so `/dev/zero` or a huge file is
+/// refused after a bounded read, by the runtime's own size rule); the error names the file.
 pub fn read(file: &Path) -> Result<Vec<u8>, super::CliError> {
-    std::fs::read(file).map_err(|e| format!("{}: cannot read: {e}", file.display()).into())
+    use std::io::Read;
+    let cannot = |e: std::io::Error| format!("{}: cannot read: {e}", file.display());
+    let mut bytes = Vec::new();
+    std::fs::File::open(file)
+        .and_then(|f| f.take(policy_runtime::MAX_IMAGE_BYTES as u64 + 1).read_to_end(&mut bytes))
+        .map_err(cannot)?;
+    Ok(bytes)
 }
 
 /// Loads `bytes` (read from `file`) with policy-runtime; an invalid table is one line naming the file and
@@ -72,7 +79,12 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         "layers       {} from {} m every {} m (accepted altitudes {band_low}–{band_high} m); {} wind sectors",
         g.nz, g.lowest_layer_alt_m, g.layer_spacing_m, g.sectors
     )?;
-    writeln!(out, "goal         cell ({}, {}), every layer: station keeping", s.goal[0], s.goal[1])?;
+    // Read from the table (validation makes it station keeping, alphabet entry 0).
+    writeln!(
+        out,
+        "goal         cell ({}, {}), every layer and sector: {}",
+        s.goal[0], s.goal[1], s.goal_command.meaning
+    )?;
     writeln!(out, "calm wind    below {} m/s: no decision (CalmWind)", s.min_wind_mps)?;
     writeln!(out, "entries      {} states × {} bits = {} bytes", s.states, s.bits_per_entry, s.entries_bytes)?;
     writeln!(out, "alphabet     {} commands (index: states using it, command):", s.alphabet_len)?;

@@ -14,7 +14,7 @@ pub struct Args {
     #[command(flatten)]
     scenario: ScenarioArg,
     /// Thrust levels of the 2D plans, m/s (the 3D plan uses the scenario's platform.umax_mps).
-    #[arg(long, value_name = "MPS,...", value_delimiter = ',', default_value = "0,2,5")]
+    #[arg(long, value_name = "MPS,...", value_delimiter = ',', default_value = "0,2,5", allow_hyphen_values = true)]
     umax_2d: Vec<f64>,
     /// Reward: paper or time. Default: the scenario's solver.objective.
     #[arg(long, value_enum)]

@@ -20,10 +20,16 @@ pub struct Args {
     #[arg(long, value_name = "L")]
     layer: Option<u16>,
     /// Thrust levels of the 2D heat maps (Fig. 13), m/s.
-    #[arg(long, value_name = "MPS,...", value_delimiter = ',', default_value = "0,2,5")]
+    #[arg(long, value_name = "MPS,...", value_delimiter = ',', default_value = "0,2,5", allow_hyphen_values = true)]
     umax_2d: Vec<f64>,
     /// Thrust levels of the reachability curves, m/s.
-    #[arg(long, value_name = "MPS,...", value_delimiter = ',', default_value = "0,1,2,3,4,5")]
+    #[arg(
+        long,
+        value_name = "MPS,...",
+        value_delimiter = ',',
+        default_value = "0,1,2,3,4,5",
+        allow_hyphen_values = true
+    )]
     umax: Vec<f64>,
     /// Reward: paper or time. Default: the scenario's solver.objective.
     #[arg(long, value_enum)]

@@ -15,16 +15,16 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "3d")]
     mode: Mode,
     /// Thrust levels u_max to compare, m/s (comma-separated).
-    #[arg(long, value_name = "MPS,...", value_delimiter = ',', default_value = "0,2,5")]
+    #[arg(long, value_name = "MPS,...", value_delimiter = ',', default_value = "0,2,5", allow_hyphen_values = true)]
     umax: Vec<f64>,
     /// Reward: paper or time. Default: the scenario's solver.objective.
     #[arg(long, value_enum)]
     objective: Option<Objective>,
     /// Deadline, hours (default: the scenario's evaluation.reach_deadline_h).
-    #[arg(long, value_name = "H")]
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
     deadline: Option<f64>,
     /// Required probability (default: the scenario's evaluation.reach_probability).
-    #[arg(long, value_name = "P")]
+    #[arg(long, value_name = "P", allow_hyphen_values = true)]
     probability: Option<f64>,
     /// Also print the per-cell map of expected flight times.
     #[arg(long)]
