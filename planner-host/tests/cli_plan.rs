@@ -345,6 +345,25 @@ fn overrides_out_of_range_exit_1_naming_the_flag() {
         (&["evaluate", "--max-hours", "0"][..], "--max-hours: must be a finite number > 0 (got 0)"),
         (&["evaluate", "--trials", "0"][..], "--trials: must be at least 1"),
         (&["plan", "--umax=-2"][..], "--umax: must be a finite number ≥ 0 (got -2)"),
+        (&["plan", "--umax", "-2"][..], "--umax: must be a finite number ≥ 0 (got -2)"),
+        // Sizes derived from input are bounded before anything is allocated (these once aborted or
+        // grew without end).
+        (
+            &["reach", "--mode", "2d", "--deadline", "1e9"][..],
+            "--deadline: must be within 0 … 1000 (hours; 0.02 h time bins; got 1e9)",
+        ),
+        (
+            &["reach", "--deadline", "1e308"][..],
+            "--deadline: must be within 0 … 1000 (hours; 0.02 h time bins; got 1e308)",
+        ),
+        (
+            &["evaluate", "--max-hours", "1e9"][..],
+            "--max-hours: must be within 0 … 1000 (hours; 0.02 h time bins; got 1e9)",
+        ),
+        (
+            &["evaluate", "--methods", "2d-mdp", "--trials", "2000000000"][..],
+            "--trials: must be within 1 … 1000000 (flights per start point and method; got 2e9)",
+        ),
     ] {
         let out = run(args);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {out:?}");

@@ -328,6 +328,15 @@ const ALTITUDE_MAX_M: f64 = 100_000.0;
 /// stretches east–west distances by 1/cos(lat), 11.5× at 85°.
 const MAX_EDGE_LAT_DEG: f64 = 85.0;
 
+/// A number as a person reads it: `1e308`, not its 309 digits.
+fn short(value: f64) -> String {
+    if value.is_finite() && value != 0.0 && !(1e-4..1e7).contains(&value.abs()) {
+        format!("{value:e}")
+    } else {
+        format!("{value}")
+    }
+}
+
 /// The accepted range of one number and why it ends there.
 struct Range {
     key: &'static str,
@@ -341,7 +350,7 @@ impl Range {
         check(
             value.is_finite() && value >= self.min && value <= self.max,
             self.key,
-            &format!("must be within {} … {} ({}; got {value})", self.min, self.max, self.why),
+            &format!("must be within {} … {} ({}; got {})", self.min, self.max, self.why, short(value)),
         )
     }
 }

@@ -241,3 +241,13 @@ fn the_scenario_says_what_the_sounding_heights_are() {
     .unwrap_err();
     assert!(bad.to_string().contains("pressure"), "{bad}");
 }
+
+/// No input makes the speed draw loop forever: a NaN mean (which the scenario's ranges exclude) ends
+/// after the bounded rejection tries.
+#[test]
+fn the_speed_draw_is_bounded_even_for_a_nan_mean() {
+    let wind = CellWind::new(Vector2::new(f64::NAN, 1.0), 8.2, 0.2);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let w = wind.sample_speed(&mut rng);
+    assert_eq!(w, 0.0, "past the bound the inverse CDF of NaN clamps to the truncation point");
+}

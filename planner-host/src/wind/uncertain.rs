@@ -23,6 +23,9 @@ pub const SIMPSON_PANELS: usize = 64;
 /// Inverse-CDF bins per sector for conditional sampling (a power of two: draws read the knot index
 /// off the random bits, [`SectorSampler::unit_at_bits`]).
 pub const SAMPLER_BINS: usize = 128;
+
+/// Rejection tries of [`CellWind::sample_speed`] before it draws from the inverse CDF instead.
+pub const MAX_SPEED_REJECTIONS: usize = 64;
 const _: () = assert!(SAMPLER_BINS.is_power_of_two());
 
 /// First bearing (radians) of sector `k`: `k·45° − 22.5°`.
@@ -129,19 +132,29 @@ impl CellWind {
     }
 
     /// A speed drawn from Normal(mean, (ρ·mean)²) truncated at 0, m/s.
+    ///
+    /// By rejection, at most [`MAX_SPEED_REJECTIONS`] tries: a try is accepted with probability
+    /// `Φ(1/ρ)`, at least 0.54 for the scenario's ρ ≤ 10, so the bound is never reached in practice
+    /// (probability below 1e-17), but no input can make the loop run forever (a NaN mean, say). Past
+    /// the bound the speed comes from the inverse CDF of the same truncated law, so the law is exact
+    /// either way.
     #[inline]
     pub fn sample_speed<R: Rng>(&self, rng: &mut R) -> f64 {
         let sigma = self.rho * self.speed_mps;
         if sigma == 0.0 {
             return self.speed_mps;
         }
-        loop {
+        for _ in 0..MAX_SPEED_REJECTIONS {
             let z: f64 = StandardNormal.sample(rng);
             let w = self.speed_mps + sigma * z;
             if w >= 0.0 {
                 return w;
             }
         }
+        // Φ(−μ/σ) is the truncated mass; a uniform in [Φ(−μ/σ), 1) maps to the accepted part.
+        let below = super::normal::normal_cdf(-self.speed_mps / sigma);
+        let u: f64 = rng.random();
+        (self.speed_mps + sigma * super::normal::normal_quantile(below + u * (1.0 - below))).max(0.0)
     }
 
     /// A sector drawn from `P(k | cell)`.
