@@ -95,6 +95,7 @@ pub fn arrival(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64, limit_h: f64) 
     let mut within_deadline = vec![0.0; cells];
     let mut within_limit = vec![0.0; cells];
     for n in 0..=bins {
+        let now = n % rows;
         let ring_ref = &ring;
         state_now.par_chunks_mut(8).enumerate().with_min_len(64).for_each(|(cell, out)| {
             if mdp.is_goal_column(cell % columns) {
@@ -104,16 +105,17 @@ pub fn arrival(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64, limit_h: f64) 
             for (k, r) in out.iter_mut().enumerate() {
                 let s = cell * 8 + k;
                 let b = hop_bins[s];
-                *r = match mdp.policy_step(s, policy) {
-                    Some(step) if b <= n => {
-                        let w = &ring_ref[(n - b) % rows];
+                // b = 0: no action (terminal); b > n: the hop cannot end within n bins.
+                *r = match (1..=n).contains(&b).then(|| mdp.policy_step(s, policy)).flatten() {
+                    Some(step) => {
+                        // Row n − b is slot (n − b) mod rows, from slot n mod rows without a division.
+                        let w = &ring_ref[if b <= now { now - b } else { now + rows - b }];
                         step.expect(|j| w[j])
                     }
                     _ => 0.0,
                 };
             }
         });
-        let now = n % rows;
         let before = n.checked_sub(1).map(|m| m % rows);
         for cell in 0..cells {
             ring[now][cell] = (0..8).map(|k| mdp.sector_mass(cell)[k] * state_now[cell * 8 + k]).sum();
