@@ -59,7 +59,7 @@ pub struct Mdp {
 
 /// One allowed action `a = (h, v)` of one state `s`, as the Markov chain sees it: the movement
 /// probabilities `P(d | s, h)` (Eq. 15), the expected hop time δt̂ (Eq. 17), the reward (Eq. 16–22)
-/// and the layer it reaches; [`Step::next_cell`] names the cells it moves to, [`Step::expect`] sums over them.
+/// and the layer it reaches; [`Step::next_cell`] and [`Step::successors`] name the cells it moves to.
 #[derive(Clone, Copy, Debug)]
 pub struct Step<'a> {
     /// `P(d | s, h)` per movement sector `d`.
@@ -86,17 +86,20 @@ impl Step<'_> {
         }
     }
 
-    /// `Σ_d P(d | s, h) · f(j_d)` over the sectors `d` with a non-zero probability that stay on the grid
-    /// (the rest of the mass leaves the grid and fails), summed in sector order: the one-hop expectation
-    /// of a per-cell quantity on the chain, the step of every analysis of a policy's chain.
+    /// `(P(d | s, h), next cell)` of every sector `d` with a non-zero probability that stays on the grid,
+    /// in sector order: the chain's successor cells (the rest of the mass leaves the grid and fails).
+    #[inline(always)]
+    pub fn successors(&self) -> impl Iterator<Item = (f64, usize)> + '_ {
+        (0..8).filter(|&d| self.prob[d] != 0.0).filter_map(|d| Some((f64::from(self.prob[d]), self.next_cell(d)?)))
+    }
+
+    /// `Σ_d P(d | s, h) · f(j_d)` over [`Step::successors`], summed in sector order: the one-hop
+    /// expectation of a per-cell quantity on the policy's chain (0 for the off-grid mass).
     #[inline(always)]
     pub fn expect(&self, mut f: impl FnMut(usize) -> f64) -> f64 {
         let mut sum = 0.0;
-        for d in 0..8 {
-            let n = self.neighbour[d];
-            if n != OFF_GRID && self.prob[d] != 0.0 {
-                sum += f64::from(self.prob[d]) * f(self.base + n as usize);
-            }
+        for (p, j) in self.successors() {
+            sum += p * f(j);
         }
         sum
     }
