@@ -1,9 +1,12 @@
 //! Soundings → gridded mean wind (Eq. 4–5) → uncertain wind per cell (Eq. 6–7, 13).
 
 pub mod field;
+pub mod igra2;
 pub mod normal;
 pub mod sounding;
+pub mod station_source;
 pub mod uncertain;
+pub mod wyoming;
 
 #[cfg(test)]
 mod tests;
