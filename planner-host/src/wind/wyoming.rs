@@ -47,8 +47,12 @@ fn required(column: &str, field: &str) -> Result<f64, Fault> {
     number(column, field)?.ok_or_else(|| Fault::NotNumber { column: column.to_string(), text: field.to_string() })
 }
 
-/// One row: its time, position, and level when it has a height and a wind.
-fn row(fields: &[&str], at: &[usize; 6]) -> Result<(UtcTime, (f64, f64), Option<Level>), Fault> {
+/// What one row gives: its time, the position (latitude, longitude), and its level when it has a height
+/// and a wind.
+type Row = (UtcTime, (f64, f64), Option<Level>);
+
+/// One row.
+fn row(fields: &[&str], at: &[usize; 6]) -> Result<Row, Fault> {
     let [t, lon, lat, height, dir, speed] = at.map(|i| fields[i]);
     let format = format_description!("[year]-[month]-[day] [hour]:[minute]:[second]");
     let time = PrimitiveDateTime::parse(t.trim(), &format)
