@@ -134,6 +134,30 @@ impl Grid {
         (centre(ix, self.nx), centre(iy, self.ny))
     }
 
+    /// The inverse of [`Grid::project`]: latitude and longitude, degrees, of the local point
+    /// `(east_m, north_m)`: `lat = lat0 + north/(R·π/180)`, `lon = lon0 + east/(R·cos(lat0)·π/180)`
+    /// with the scale factors of [`Grid::metres_per_deg`], longitude wrapped into [−180°, 180°].
+    /// Projecting the result again gives the point back to `f32` rounding, so it quantises to the
+    /// same cell. No allocation, no panic; non-finite input gives non-finite output.
+    pub fn unproject(&self, east_m: f32, north_m: f32) -> (f64, f64) {
+        let (east_per_deg, north_per_deg) = self.metres_per_deg();
+        let lat_deg = self.center_lat_deg + f64::from(north_m) / f64::from(north_per_deg);
+        let mut lon_deg = self.center_lon_deg + f64::from(east_m) / f64::from(east_per_deg);
+        if lon_deg > 180.0 {
+            lon_deg -= 360.0;
+        } else if lon_deg < -180.0 {
+            lon_deg += 360.0;
+        }
+        (lat_deg, lon_deg)
+    }
+
+    /// Latitude and longitude, degrees, of the centre of cell `(ix, iy)`: [`Grid::unproject`] of
+    /// [`Grid::cell_centre_m`], the point the flight code quantises to that cell.
+    pub fn cell_centre_latlon(&self, ix: u16, iy: u16) -> (f64, f64) {
+        let (east_m, north_m) = self.cell_centre_m(ix, iy);
+        self.unproject(east_m, north_m)
+    }
+
     /// Altitude of layer `iz`, metres above sea level: `lowest_layer_alt_m + iz·layer_spacing_m`.
     pub fn layer_alt_m(&self, iz: u16) -> f32 {
         self.lowest_layer_alt_m + f32::from(iz) * self.layer_spacing_m
@@ -413,6 +437,34 @@ mod tests {
         }
         assert_eq!(g.cell_centre_m(10, 10), (0.0, 0.0));
         assert_eq!(g.cell_centre_m(0, 20), (-200_000.0, 200_000.0));
+    }
+
+    #[test]
+    fn cell_centre_latlon_is_the_inverse_projection_of_the_cell_centre() {
+        let g = grid();
+        assert_eq!(g.cell_centre_latlon(10, 10), (35.6, -96.3));
+        // One cell north is 20 km over R·π/180 m per degree; one cell east scaled by cos(lat0).
+        let deg = EARTH_RADIUS_M * core::f64::consts::PI / 180.0;
+        let (lat, lon) = g.cell_centre_latlon(10, 11);
+        assert!((lat - (35.6 + 20_000.0 / deg)).abs() < 1e-6 && lon == -96.3, "{lat} {lon}");
+        let (lat, lon) = g.cell_centre_latlon(11, 10);
+        let east_deg = 20_000.0 / (deg * 35.6f64.to_radians().cos());
+        assert!(lat == 35.6 && (lon - (-96.3 + east_deg)).abs() < 1e-6, "{lat} {lon}");
+        for ix in 0..g.nx {
+            for iy in 0..g.ny {
+                let (lat, lon) = g.cell_centre_latlon(ix, iy);
+                let (e, n) = g.project(lat, lon);
+                let (ce, cn) = g.cell_centre_m(ix, iy);
+                assert!((e - ce).abs() < 0.05 && (n - cn).abs() < 0.05, "({ix}, {iy}): {e} {n}");
+                assert_eq!(g.cell_of(e, n), Ok((ix, iy)));
+            }
+        }
+        // Across the antimeridian the longitude is wrapped, and projects back east of the centre.
+        let g = Grid { center_lat_deg: 0.0, center_lon_deg: 179.9, ..grid() };
+        let (_, lon) = g.cell_centre_latlon(20, 10);
+        assert!((-179.0..-178.0).contains(&lon), "{lon}");
+        assert_eq!(g.cell_of(g.project(0.0, lon).0, 0.0), Ok((20, 10)));
+        assert!(g.unproject(f32::NAN, 0.0).1.is_nan());
     }
 
     #[test]

@@ -58,6 +58,9 @@ pub extern "C" fn _start() -> ! {
         sum = sum.wrapping_add(g.layer_of(black_box(5.0)).map_or(0, u32::from));
         let (ce, cn) = g.cell_centre_m(black_box(1), black_box(2));
         sum = sum.wrapping_add((ce + cn + g.layer_alt_m(black_box(3))) as u32);
+        let (lat, lon) = g.cell_centre_latlon(black_box(1), black_box(2));
+        let (ulat, ulon) = g.unproject(black_box(1.0), black_box(2.0));
+        sum = sum.wrapping_add((lat + lon + ulat + ulon) as u32);
         sum = sum.wrapping_add(g.state_index(black_box(1), black_box(2), black_box(3), 4) as u32);
         sum = sum.wrapping_add(g.checked_state_count().unwrap_or(0) as u32);
         sum = sum.wrapping_add(u32::from(g.check().is_ok()));
