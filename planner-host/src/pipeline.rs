@@ -120,6 +120,15 @@ impl Plan {
         Ok(Plan { scenario: scenario.clone(), geometry, wind, mdp, solution, seconds })
     }
 
+    /// The plan's label in reports and maps: `2D u_max 2`, `3D u_max 5`.
+    pub fn label(&self) -> String {
+        let mode = match self.geometry.mode {
+            Mode::TwoD => "2D",
+            Mode::ThreeD => "3D",
+        };
+        format!("{mode} u_max {}", self.scenario.platform.umax_mps)
+    }
+
     /// One plan per `(mode, u_max)` of `configs`, each `base` with `platform.umax_mps` replaced, solved in
     /// turn (lazily: one plan alive at a time when the caller drops each before the next) and checked
     /// for `work` first ([`Plan::run_for`]). The loop of the studies over u_max (`reach`, `paths`, `plot`).

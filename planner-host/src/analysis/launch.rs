@@ -4,8 +4,17 @@
 //! altitude changes and summed hop times), and from the arrival DP ([`super::reach`]) the expected flight
 //! time `E[T | T ≤ mission limit]` from the start cell at the station altitude (averaged over the wind
 //! sector observed at launch) and the probabilities of arriving within the mission limit and within the
-//! reach deadline. The ranking orders the start points by expected flight
-//! time, shortest first; start points from which the goal is never reached come last.
+//! reach deadline.
+//!
+//! **The ranking** ([`ranking`]) is for a flight team choosing where to launch: first the probability of
+//! arriving within the reach deadline, highest first, compared in whole percentage points (as printed,
+//! two decimals: closer probabilities are within the Monte Carlo model's own error, whose transition
+//! probabilities have standard errors up to 0.016 at N = 1000, so the time decides between them); then
+//! the expected flight time `E[T | T ≤ mission limit]`, shortest first; then the name. A start that
+//! arrives in 39 % of flights therefore ranks below one that arrives in 81 %, however fast its few
+//! arrivals are: a mean over the flights that arrive says nothing about how many do. (The `time`
+//! objective's expected cost, hours plus 200 per failure, would mix the two with an arbitrary exchange
+//! rate; the lexicographic order needs none, and both of its figures are printed for every start.)
 
 use super::paths::{most_likely_path, LikelyPath, PathEnd};
 use super::reach::arrival;
@@ -78,12 +87,21 @@ pub struct Rank {
     pub prob_within_deadline: f64,
 }
 
-/// Ranks the rows of one plan by expected flight time (shortest first; never-reached last, then by name).
+/// The probability of a row as the ranking compares it: whole percentage points (see the module doc).
+fn percent(p: f64) -> i64 {
+    (100.0 * p).round() as i64
+}
+
+/// Ranks the rows of one plan (see the module doc): higher probability of arriving within the deadline
+/// (in whole percentage points) first, then shorter expected flight time (never-arriving last), then name.
 pub fn ranking(rows: &[PathRow]) -> Vec<Rank> {
     let mut order: Vec<&PathRow> = rows.iter().collect();
     order.sort_by(|a, b| {
-        let key = |r: &PathRow| r.expected_h.unwrap_or(f64::INFINITY);
-        key(a).total_cmp(&key(b)).then_with(|| a.start.cmp(&b.start))
+        let time = |r: &PathRow| r.expected_h.unwrap_or(f64::INFINITY);
+        percent(b.prob_within_deadline)
+            .cmp(&percent(a.prob_within_deadline))
+            .then_with(|| time(a).total_cmp(&time(b)))
+            .then_with(|| a.start.cmp(&b.start))
     });
     order
         .iter()
@@ -95,4 +113,56 @@ pub fn ranking(rows: &[PathRow]) -> Vec<Rank> {
             prob_within_deadline: r.prob_within_deadline,
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row with only the figures the ranking reads.
+    fn row(start: &str, expected_h: Option<f64>, prob_within_deadline: f64) -> PathRow {
+        PathRow {
+            start: start.to_string(),
+            config: "3D u_max 5".to_string(),
+            nodes: 1,
+            altitude_changes: 0,
+            path_h: 0.0,
+            end: PathEnd::Goal,
+            expected_h,
+            prob_within_limit: prob_within_deadline,
+            prob_within_deadline,
+            path: LikelyPath { nodes: Vec::new(), hours: 0.0, end: PathEnd::Goal },
+        }
+    }
+
+    fn names(ranks: &[Rank]) -> Vec<&str> {
+        ranks.iter().map(|r| r.start.as_str()).collect()
+    }
+
+    #[test]
+    fn probability_of_arriving_in_time_ranks_before_the_expected_time() {
+        // The two criteria disagree: FAST's few arrivals are quick, SURE arrives far more often.
+        let rows = [row("FAST", Some(6.0), 0.39), row("SURE", Some(14.0), 0.81), row("NEVER", None, 0.0)];
+        let ranks = ranking(&rows);
+        assert_eq!(names(&ranks), ["SURE", "FAST", "NEVER"]);
+        assert_eq!(ranks.iter().map(|r| r.rank).collect::<Vec<_>>(), [1, 2, 3]);
+        assert_eq!((ranks[0].expected_h, ranks[0].prob_within_deadline), (Some(14.0), 0.81));
+        // The order by expected time alone, the one this replaces, would have put FAST first.
+        let mut by_time = rows.to_vec();
+        by_time.sort_by(|a, b| a.expected_h.unwrap_or(f64::INFINITY).total_cmp(&b.expected_h.unwrap_or(f64::INFINITY)));
+        assert_eq!(by_time[0].start, "FAST");
+    }
+
+    #[test]
+    fn equal_probabilities_to_the_percentage_point_are_ranked_by_expected_time() {
+        // 0.996 and 1.0 both print as 1.00: the faster start wins; 0.984 is a point lower and loses.
+        let rows = [row("A", Some(9.0), 1.0), row("B", Some(7.0), 0.996), row("C", Some(5.0), 0.984)];
+        assert_eq!(names(&ranking(&rows)), ["B", "A", "C"]);
+        // Equal in both: by name.
+        let rows = [row("Y", Some(7.0), 0.5), row("X", Some(7.0), 0.5)];
+        assert_eq!(names(&ranking(&rows)), ["X", "Y"]);
+        // Arriving after the deadline only (probability 0 within it) still ranks by time among equals.
+        let rows = [row("LATE", Some(25.0), 0.0), row("NONE", None, 0.0), row("LATER", Some(28.0), 0.0)];
+        assert_eq!(names(&ranking(&rows)), ["LATE", "LATER", "NONE"]);
+    }
 }

@@ -48,3 +48,44 @@ impl PlanArgs {
         Ok((scenario, self.mode, objective))
     }
 }
+
+/// `--geojson FILE`, `--kml FILE`: the map files of `paths` and `reach`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct MapArgs {
+    /// Also write the map as GeoJSON (RFC 7946: WGS 84, longitude first) to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub geojson: Option<PathBuf>,
+    /// Also write the map as KML 2.2 (Google Earth) to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub kml: Option<PathBuf>,
+}
+
+impl MapArgs {
+    /// Whether any map file is asked for.
+    pub fn wanted(&self) -> bool {
+        self.geojson.is_some() || self.kml.is_some()
+    }
+
+    /// Refuses a path that cannot be written before anything is planned.
+    pub fn check(&self) -> Result<(), super::CliError> {
+        for path in self.geojson.iter().chain(&self.kml) {
+            planner_host::atomic::check_target(path).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+        }
+        Ok(())
+    }
+
+    /// Writes the files asked for, atomically; returns their paths.
+    pub fn write(&self, map: &planner_host::export::map::Map) -> Result<Vec<String>, super::CliError> {
+        use planner_host::export::{geojson, kml};
+        let mut written = Vec::new();
+        let writers: [(&Option<PathBuf>, fn(&std::path::Path, &_) -> std::io::Result<()>); 2] =
+            [(&self.geojson, geojson::write), (&self.kml, kml::write)];
+        for (path, write) in writers {
+            if let Some(path) = path {
+                write(path, map).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+                written.push(path.display().to_string());
+            }
+        }
+        Ok(written)
+    }
+}

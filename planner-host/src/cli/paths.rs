@@ -1,9 +1,10 @@
 //! `planner-host paths`: optimal paths from every start point in 2D at several u_max and in 3D, and the
 //! launch-point ranking (paper Tables 3–4).
 
-use super::common::ScenarioArg;
+use super::common::{MapArgs, ScenarioArg};
 use planner_host::analysis::launch::{path_rows, ranking, PathRow};
 use planner_host::analysis::paths::PathEnd;
+use planner_host::export::map::Map;
 use planner_host::memory::Work;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::{Mode, Objective};
@@ -22,6 +23,8 @@ pub struct Args {
     /// Also print each path's nodes.
     #[arg(long)]
     nodes: bool,
+    #[command(flatten)]
+    map: MapArgs,
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -31,6 +34,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
     let base = args.scenario.load()?;
+    args.map.check()?;
     let objective = args.objective.unwrap_or(base.solver.objective);
     let deadline_h = base.evaluation.reach_deadline_h;
     let limit_h = base.evaluation.mission_limit_h;
@@ -38,18 +42,24 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     configs.push((Mode::ThreeD, base.platform.umax_mps));
     let mut rows: Vec<PathRow> = Vec::new();
     let mut label_3d = String::new();
-    let plans = Plan::over_umax(Work::Paths, &base, objective, configs.clone(), Progress::Terminal);
-    for ((mode, u), plan) in configs.into_iter().zip(plans) {
+    let mut map: Option<Map> = None;
+    for plan in Plan::over_umax(Work::Paths, &base, objective, configs, Progress::Terminal) {
         let plan = plan?;
-        let label = match mode {
-            Mode::TwoD => format!("2D u_max {u}"),
-            Mode::ThreeD => format!("3D u_max {u}"),
-        };
-        rows.extend(path_rows(&plan, &label, deadline_h));
-        if mode == Mode::ThreeD {
+        let label = plan.label();
+        let plan_rows = path_rows(&plan, &label, deadline_h);
+        if args.map.wanted() {
+            let title = format!("aerostat-planner paths, objective {objective}");
+            map.get_or_insert_with(|| Map::new(&plan, &title, deadline_h)).add_paths(&plan, &plan_rows);
+        }
+        rows.extend(plan_rows);
+        if plan.geometry.mode == Mode::ThreeD {
             label_3d = label;
         }
     }
+    let written = match &map {
+        Some(map) => args.map.write(map)?,
+        None => Vec::new(),
+    };
     let rows_3d: Vec<PathRow> = rows.iter().filter(|r| r.config == label_3d).cloned().collect();
     let ranks = ranking(&rows_3d);
     if args.json {
@@ -58,7 +68,12 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "deadline_h": deadline_h,
             "mission_limit_h": limit_h,
             "rows": rows,
-            "ranking": { "config": label_3d, "order": ranks },
+            "ranking": {
+                "config": label_3d,
+                "order_by": ["prob_within_deadline, highest first, in whole percentage points", "expected_h, shortest first", "start"],
+                "order": ranks,
+            },
+            "map_files": written,
         });
         out.json(&json)?;
         return Ok(());
@@ -98,10 +113,20 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         )?;
     }
     writeln!(out)?;
-    writeln!(out, "launch-point ranking ({label_3d}, shortest expected flight time first):")?;
+    writeln!(
+        out,
+        "launch-point ranking ({label_3d}: most likely to arrive within {deadline_h} h first, then shortest expected flight time):"
+    )?;
     for k in &ranks {
         let expected = k.expected_h.map_or("never arrives".to_string(), |t| format!("{t:.2} h"));
-        writeln!(out, "  {}. {}: {expected} (P(≤ {deadline_h} h) = {:.2})", k.rank, k.start, k.prob_within_deadline)?;
+        writeln!(
+            out,
+            "  {}. {}: P(≤ {deadline_h} h) = {:.2}, E[T] = {expected}",
+            k.rank, k.start, k.prob_within_deadline
+        )?;
+    }
+    for file in &written {
+        writeln!(out, "map written: {file}")?;
     }
     if args.nodes {
         writeln!(out)?;

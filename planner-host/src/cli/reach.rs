@@ -1,7 +1,8 @@
 //! `planner-host reach`: regional reachability for several thrust levels (paper Table 2).
 
-use super::common::ScenarioArg;
+use super::common::{MapArgs, ScenarioArg};
 use planner_host::analysis::reach::{reach_map, ReachMap, BIN_H};
+use planner_host::export::map::Map;
 use planner_host::memory::Work;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::{Mode, Objective, Scenario, Setting};
@@ -29,6 +30,8 @@ pub struct Args {
     /// Also print the per-cell map of expected flight times.
     #[arg(long)]
     cells: bool,
+    #[command(flatten)]
+    map: MapArgs,
     /// One JSON object instead of text (includes the per-cell maps).
     #[arg(long)]
     json: bool,
@@ -65,12 +68,26 @@ pub fn study(
     Ok(Study { scenario, objective, deadline_h, probability })
 }
 
-/// Solves one plan per u_max and maps its reachability.
-pub fn maps(study: &Study, mode: Mode, umax: &[f64]) -> Result<Vec<ReachMap>, super::CliError> {
+/// Solves one plan per u_max and maps its reachability; with `geo`, also adds each plan's reachable
+/// cells to a map of that title.
+pub fn maps(
+    study: &Study,
+    mode: Mode,
+    umax: &[f64],
+    geo: Option<&str>,
+) -> Result<(Vec<ReachMap>, Option<Map>), super::CliError> {
     let configs = umax.iter().map(|&u| (mode, u));
-    Plan::over_umax(Work::Reach, &study.scenario, study.objective, configs, Progress::Terminal)
-        .map(|plan| Ok(reach_map(&plan?, study.deadline_h, study.probability).0))
-        .collect()
+    let mut maps = Vec::new();
+    let mut geo_map: Option<Map> = None;
+    for plan in Plan::over_umax(Work::Reach, &study.scenario, study.objective, configs, Progress::Terminal) {
+        let plan = plan?;
+        let reach = reach_map(&plan, study.deadline_h, study.probability).0;
+        if let Some(title) = geo {
+            geo_map.get_or_insert_with(|| Map::new(&plan, title, study.deadline_h)).add_reach(&plan, &reach);
+        }
+        maps.push(reach);
+    }
+    Ok((maps, geo_map))
 }
 
 /// Computes and prints.
@@ -80,7 +97,16 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         return Err("--umax: give at least one value".into());
     }
     let study = study(&args.scenario, args.objective, args.deadline, args.probability)?;
-    let maps = maps(&study, args.mode, &args.umax)?;
+    args.map.check()?;
+    let title = format!(
+        "aerostat-planner reachability, objective {}: cells reaching the goal within {} h with probability ≥ {}",
+        study.objective, study.deadline_h, study.probability
+    );
+    let (maps, geo_map) = maps(&study, args.mode, &args.umax, args.map.wanted().then_some(title.as_str()))?;
+    let written = match &geo_map {
+        Some(map) => args.map.write(map)?,
+        None => Vec::new(),
+    };
     let rows: Vec<_> = maps.iter().map(ReachMap::row).collect();
     if args.json {
         let json = serde_json::json!({
@@ -91,6 +117,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "method": format!("exact DP over (state, {BIN_H} h time bin) on the MDP's Markov chain"),
             "rows": rows,
             "maps": maps,
+            "map_files": written,
         });
         out.json(&json)?;
         return Ok(());
@@ -125,6 +152,9 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             num(r.mean_expected_h),
             num(r.max_expected_h)
         )?;
+    }
+    for file in &written {
+        writeln!(out, "map written: {file}")?;
     }
     if args.cells {
         for m in &maps {

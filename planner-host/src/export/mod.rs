@@ -1,3 +1,7 @@
-//! Exports for independent checking: the MDP and our solution as numpy `.npz` ([`npz`]).
+//! Exports: the MDP and our solution as numpy `.npz` for independent checking ([`npz`]); maps of paths
+//! and reachable cells in latitude and longitude ([`map`]) as GeoJSON ([`geojson`]) and KML ([`kml`]).
 
+pub mod geojson;
+pub mod kml;
+pub mod map;
 pub mod npz;
