@@ -334,6 +334,16 @@ fn reach_maps_are_the_reachable_cells_as_closed_counter_clockwise_cells_of_the_f
         }
     }
     assert!(total > 10, "{total}");
+    // `plot --geojson` reads the file back and draws the last plan's cells (u_max 5) and the six points.
+    let figs = dir.join("figs");
+    let (code, out, err) = planner(&["plot", "--geojson", gj.to_str().unwrap(), "--out", figs.to_str().unwrap()]);
+    assert_eq!((code, out.trim()), (0, figs.join("map.svg").to_str().unwrap()), "{err}");
+    let svg = std::fs::read_to_string(figs.join("map.svg")).unwrap();
+    let last = v["maps"][1]["reachable"].as_array().unwrap().iter().filter(|r| r.as_bool().unwrap()).count();
+    assert_eq!(svg.matches("<polygon").count(), last, "one polygon per reachable cell of u_max 5");
+    for name in ["goal", "SP1", "SP5"] {
+        assert!(svg.contains(&format!("\n{name}\n</text>")), "{name}");
+    }
 }
 
 #[test]

@@ -28,6 +28,29 @@ pub struct Args {
     /// Reward: paper or time. Default: the scenario's solver.objective.
     #[arg(long, value_enum)]
     objective: Option<Objective>,
+    /// Instead of planning, draw `map.svg` from GeoJSON maps written by `reach` / `paths --geojson`
+    /// (repeatable: cells of one file, paths of another).
+    #[arg(long, value_name = "FILE")]
+    geojson: Vec<PathBuf>,
+    /// The plan of the maps to draw, e.g. "3D u_max 5" (default: each file's last).
+    #[arg(long, value_name = "LABEL", requires = "geojson")]
+    plan: Option<String>,
+}
+
+/// Draws `map.svg` from the GeoJSON files.
+fn map_from_geojson(args: &Args) -> Result<(), super::CliError> {
+    let mut layers = plot::GeoLayers::default();
+    for file in &args.geojson {
+        let text = std::fs::read_to_string(file).map_err(|e| format!("{}: cannot read: {e}", file.display()))?;
+        layers
+            .add_geojson(&text, args.plan.as_deref())
+            .map_err(|e| format!("{}: not a GeoJSON map: {e}", file.display()))?;
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: cannot create: {e}", args.out.display()))?;
+    let title = "reachable cells (E[T]), most likely paths, goal and start points";
+    let written = plot::map(&args.out.join("map.svg"), title, &layers)?;
+    writeln!(super::Out::lock(), "{}", written.display())?;
+    Ok(())
 }
 
 fn label(u: f64) -> String {
@@ -36,6 +59,9 @@ fn label(u: f64) -> String {
 
 /// Plans, draws and lists the files written.
 pub fn run(args: Args) -> Result<(), super::CliError> {
+    if !args.geojson.is_empty() {
+        return map_from_geojson(&args);
+    }
     let mut out = super::Out::lock();
     let base = args.scenario.load()?;
     let objective = args.objective.unwrap_or(base.solver.objective);

@@ -402,3 +402,105 @@ pub fn reach_curves(path: &Path, title: &str, curves: &[Curve]) -> Result<PathBu
         named_lines(&mut chart, series, 4, SeriesLabelPosition::LowerRight)
     })
 }
+
+/// The features of GeoJSON map files ([`crate::export::geojson`]) that [`map`] draws, in (lon, lat).
+#[derive(Clone, Debug, Default)]
+pub struct GeoLayers {
+    /// Reachable cells: exterior ring and `E[T]`, h.
+    pub cells: Vec<(Vec<(f64, f64)>, Option<f64>)>,
+    /// Paths: name and positions.
+    pub paths: Vec<(String, Vec<(f64, f64)>)>,
+    /// The goal and the start points: name and position.
+    pub points: Vec<(String, (f64, f64))>,
+}
+
+impl GeoLayers {
+    /// Adds the features of one GeoJSON text (parsed with the geojson crate): its cells and paths of
+    /// `plan`, or of the file's last plan when `None` (a `reach` or `paths` map holds several), and its
+    /// goal and start points unless already present.
+    pub fn add_geojson(&mut self, text: &str, plan: Option<&str>) -> Result<(), geojson::Error> {
+        use geojson::GeometryValue;
+        let collection: geojson::FeatureCollection = text.parse()?;
+        let prop = |f: &geojson::Feature, key: &str| f.properties.as_ref().and_then(|p| p.get(key)).cloned();
+        let kind = |f: &geojson::Feature| prop(f, "kind").and_then(|v| v.as_str().map(str::to_string));
+        let last_plan = collection.features.iter().rev().find_map(|f| prop(f, "plan"));
+        let plan = plan.map(|p| serde_json::Value::from(p)).or(last_plan);
+        let xy = |p: &geojson::Position| (p.as_slice()[0], p.as_slice()[1]);
+        for f in &collection.features {
+            let Some(geometry) = &f.geometry else { continue };
+            let of_plan = prop(f, "plan") == plan;
+            match (kind(f).as_deref(), &geometry.value) {
+                (Some("cell"), GeometryValue::Polygon { coordinates }) if of_plan => {
+                    let ring = coordinates.first().map(|r| r.iter().map(xy).collect()).unwrap_or_default();
+                    self.cells.push((ring, prop(f, "expected_h").and_then(|v| v.as_f64())));
+                }
+                (Some("path"), GeometryValue::LineString { coordinates }) if of_plan => {
+                    let name = prop(f, "start").and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+                    self.paths.push((name, coordinates.iter().map(xy).collect()));
+                }
+                (Some("goal" | "start"), GeometryValue::Point { coordinates }) => {
+                    let name = prop(f, "name").and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+                    if !self.points.iter().any(|(n, _)| *n == name) {
+                        self.points.push((name, xy(coordinates)));
+                    }
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Draws a map of [`GeoLayers`] in longitude and latitude (the cells coloured by `E[T]`, the paths, the
+/// goal and the start points) to `path`; a degree of longitude is drawn `cos(latitude)` as wide as one
+/// of latitude, so the map keeps its shape.
+pub fn map(path: &Path, title: &str, layers: &GeoLayers) -> Result<PathBuf, PlotError> {
+    let all = layers
+        .cells
+        .iter()
+        .flat_map(|c| c.0.iter().copied())
+        .chain(layers.paths.iter().flat_map(|p| p.1.iter().copied()))
+        .chain(layers.points.iter().map(|p| p.1));
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (x, y) in all {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    if !(x0.is_finite() && y0.is_finite()) {
+        (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
+    }
+    let pad = 0.05 * (x1 - x0).max(y1 - y0).max(0.1);
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    let squash = ((y0 + y1) / 2.0).to_radians().cos().max(0.1);
+    let height = 760u32;
+    let width = ((f64::from(height - 100) * (x1 - x0) * squash / (y1 - y0)) as u32 + 200).clamp(400, 2000);
+    write_svg(path, (width + 130, height), |root| {
+        let (main, bar) = root.split_horizontally(width);
+        let times: Vec<f64> = layers.cells.iter().filter_map(|c| c.1).collect();
+        let lo = times.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = times.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (0.0, 1.0) };
+        let mut chart = ChartBuilder::on(&main)
+            .caption(title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        axes(&mut chart, "longitude (° east)", "latitude (° north)", 1, 1)?;
+        chart.draw_series(layers.cells.iter().map(|(ring, t)| {
+            let fill = t.map_or(NO_VALUE, |t| colour((t - lo) / (hi - lo)));
+            Polygon::new(ring.clone(), fill.filled())
+        }))?;
+        let series = layers.paths.iter().map(|(name, line)| (name.as_str(), line.clone()));
+        named_lines(&mut chart, series, 3, SeriesLabelPosition::UpperRight)?;
+        for (name, p) in &layers.points {
+            let style = if name == "goal" { WHITE.filled() } else { BLACK.filled() };
+            chart.draw_series([Circle::new(*p, 6, BLACK.stroke_width(2)), Circle::new(*p, 5, style)])?;
+            chart.draw_series(std::iter::once(Text::new(
+                name.clone(),
+                (p.0 + pad * 0.2, p.1 + pad * 0.2),
+                ("sans-serif", 15),
+            )))?;
+        }
+        colour_bar(&bar, lo, hi, "expected flight time of the reachable cells (h)")
+    })
+}
