@@ -160,7 +160,8 @@ fn read_kml(path: &std::path::Path) -> (String, Vec<Placemark>) {
                 stack.push(tag);
             }
             Event::End(_) => {
-                if stack.pop().as_deref() == Some("Placemark") {
+                let closed = stack.pop();
+                if closed.as_deref() == Some("Placemark") {
                     marks.push(current.take().unwrap());
                 }
             }

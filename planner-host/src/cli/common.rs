@@ -78,8 +78,8 @@ impl MapArgs {
     pub fn write(&self, map: &planner_host::export::map::Map) -> Result<Vec<String>, super::CliError> {
         use planner_host::export::{geojson, kml};
         let mut written = Vec::new();
-        let writers: [(&Option<PathBuf>, fn(&std::path::Path, &_) -> std::io::Result<()>); 2] =
-            [(&self.geojson, geojson::write), (&self.kml, kml::write)];
+        type Writer = fn(&std::path::Path, &planner_host::export::map::Map) -> std::io::Result<()>;
+        let writers: [(&Option<PathBuf>, Writer); 2] = [(&self.geojson, geojson::write), (&self.kml, kml::write)];
         for (path, write) in writers {
             if let Some(path) = path {
                 write(path, map).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;

@@ -403,11 +403,14 @@ pub fn reach_curves(path: &Path, title: &str, curves: &[Curve]) -> Result<PathBu
     })
 }
 
+/// A closed ring of (lon, lat) positions.
+pub type Ring = Vec<(f64, f64)>;
+
 /// The features of GeoJSON map files ([`crate::export::geojson`]) that [`map`] draws, in (lon, lat).
 #[derive(Clone, Debug, Default)]
 pub struct GeoLayers {
     /// Reachable cells: exterior ring and `E[T]`, h.
-    pub cells: Vec<(Vec<(f64, f64)>, Option<f64>)>,
+    pub cells: Vec<(Ring, Option<f64>)>,
     /// Paths: name and positions.
     pub paths: Vec<(String, Vec<(f64, f64)>)>,
     /// The goal and the start points: name and position.
@@ -424,7 +427,7 @@ impl GeoLayers {
         let prop = |f: &geojson::Feature, key: &str| f.properties.as_ref().and_then(|p| p.get(key)).cloned();
         let kind = |f: &geojson::Feature| prop(f, "kind").and_then(|v| v.as_str().map(str::to_string));
         let last_plan = collection.features.iter().rev().find_map(|f| prop(f, "plan"));
-        let plan = plan.map(|p| serde_json::Value::from(p)).or(last_plan);
+        let plan = plan.map(serde_json::Value::from).or(last_plan);
         let xy = |p: &geojson::Position| (p.as_slice()[0], p.as_slice()[1]);
         for f in &collection.features {
             let Some(geometry) = &f.geometry else { continue };
