@@ -34,14 +34,14 @@ pub const SIGNAL_EXIT_STATUS: i32 = 130;
 /// that a bad output path is refused at once; [`write_atomically`] calls it again.
 pub fn check_target(path: &Path) -> io::Result<PathBuf> {
     let resolved = match std::fs::symlink_metadata(path) {
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(path.to_path_buf()),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return new_file(path),
         Err(e) => return Err(e),
         Ok(meta) if meta.file_type().is_symlink() => std::fs::canonicalize(path)
             .map_err(|e| io::Error::new(e.kind(), format!("a symbolic link whose target cannot be resolved ({e})")))?,
         Ok(_) => path.to_path_buf(),
     };
     let meta = match std::fs::metadata(&resolved) {
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(resolved),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return new_file(&resolved),
         other => other?,
     };
     if meta.is_file() {
@@ -51,6 +51,19 @@ pub fn check_target(path: &Path) -> io::Result<PathBuf> {
             io::ErrorKind::InvalidInput,
             format!("not a regular file ({}); refusing to replace it", kind_of(&meta.file_type())),
         ))
+    }
+}
+
+/// A file to be created: its folder must exist, or the write would fail only after the work.
+fn new_file(path: &Path) -> io::Result<PathBuf> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(path.to_path_buf()),
+        Ok(_) => Err(io::Error::new(io::ErrorKind::NotADirectory, format!("{} is not a folder", dir.display()))),
+        Err(e) => Err(io::Error::new(e.kind(), format!("the folder {} cannot be used ({e})", dir.display()))),
     }
 }
 
@@ -198,6 +211,10 @@ mod tests {
         std::fs::create_dir(&sub).unwrap();
         let err = write_atomically(&sub, |out| out.write_all(b"x")).unwrap_err();
         assert!(err.to_string().contains("a directory"), "{err}");
+
+        let missing = dir.path().join("no-such-folder/t.bin");
+        let err = check_target(&missing).unwrap_err();
+        assert!(err.to_string().contains("no-such-folder"), "{err}");
 
         let dangling = dir.path().join("dangling.bin");
         std::os::unix::fs::symlink(dir.path().join("nowhere/x"), &dangling).unwrap();
