@@ -127,6 +127,16 @@ impl Geometry {
         Vector2::new(f64::from(e), f64::from(n))
     }
 
+    /// `(latitude, longitude)` in degrees of a column's centre: [`Geometry::centre_m`] taken back through
+    /// the flight-side projection (`policy_runtime::Grid::project`), longitude in [−180, 180).
+    pub fn centre_lat_lon_deg(&self, column: usize) -> (f64, f64) {
+        let centre = self.centre_m(column);
+        let (east_per_deg, north_per_deg) = self.grid.metres_per_deg();
+        let lat_deg = self.grid.center_lat_deg + centre.y / f64::from(north_per_deg);
+        let lon_deg = self.grid.center_lon_deg + centre.x / f64::from(east_per_deg);
+        (lat_deg, (lon_deg + 180.0).rem_euclid(360.0) - 180.0)
+    }
+
     /// Distance between the centres of a column and its neighbour in sector `d`, m.
     pub fn hop_m(&self, d: usize) -> f64 {
         let cell = f64::from(self.grid.cell_m);

@@ -100,7 +100,7 @@ mod tests {
         let geometry = Geometry::new(scenario, Mode::ThreeD);
         let soundings = Soundings { origin: String::new(), text: String::new(), stations: Vec::new() };
         let cells = (0..geometry.cells()).map(|_| CellWind::new(wind, 8.2, 0.2)).collect();
-        (geometry, WindModel { soundings, cells })
+        (geometry, WindModel { source: crate::wind::WindSource::Soundings(soundings), cells })
     }
 
     #[test]

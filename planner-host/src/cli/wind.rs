@@ -2,7 +2,7 @@
 
 use super::common::ScenarioArg;
 use planner_host::grid::Geometry;
-use planner_host::wind::{sounding::from_direction_deg, WindModel};
+use planner_host::wind::{sounding::from_direction_deg, WindModel, WindSource};
 use serde::Serialize;
 
 /// Flags.
@@ -63,21 +63,36 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         })
         .collect();
     if args.json {
-        let json = serde_json::json!({
-            "soundings": model.soundings.origin,
-            "stations": model.soundings.stations.iter().map(|s| s.id.clone()).collect::<Vec<_>>(),
+        let mut json = serde_json::json!({
+            "soundings": model.source.origin(),
             "kappa": scenario.wind.kappa,
             "rho": scenario.wind.rho,
             "sectors": ["N", "NE", "E", "SE", "S", "SW", "W", "NW"],
             "cells": rows,
         });
+        match &model.source {
+            WindSource::Soundings(s) => {
+                json["stations"] = s.stations.iter().map(|s| s.id.clone()).collect::<Vec<_>>().into();
+            }
+            WindSource::Forecast(f) => json["provenance"] = serde_json::to_value(f)?,
+        }
         out.json(&json)?;
         return Ok(());
     }
-    writeln!(out,
-        "# mean wind from {} ({} stations), κ = {}, ρ = {}; east/north = where the air moves, from = where it blows from",
-        model.soundings.origin,
-        model.soundings.stations.len(),
+    let what = match &model.source {
+        WindSource::Soundings(s) => format!("{} stations", s.stations.len()),
+        WindSource::Forecast(f) => format!(
+            "grib2, valid {}, run {}{}, levels {:?} hPa",
+            f.valid_time,
+            f.reference_time,
+            f.member.map(|m| format!(", member {m}")).unwrap_or_default(),
+            f.levels_used_hpa
+        ),
+    };
+    writeln!(
+        out,
+        "# mean wind from {} ({what}), κ = {}, ρ = {}; east/north = where the air moves, from = where it blows from",
+        model.source.origin(),
         scenario.wind.kappa,
         scenario.wind.rho
     )?;

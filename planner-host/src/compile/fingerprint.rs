@@ -13,8 +13,11 @@
 //!    overrides such as `--umax`; comments, formatting and key order of the file do not enter),
 //! 3. the mode, `2d` or `3d` ([`Mode::name`], the spelling of `--mode`),
 //! 4. the objective, `paper` or `time` ([`Objective::name`], the spelling of `--objective`),
-//! 5. the exact text of the soundings CSV the wind model was built from (the file's bytes, or the
-//!    embedded copy for `builtin:` soundings).
+//! 5. the exact bytes of the wind input the model was built from: the soundings CSV (the file's bytes,
+//!    or the embedded copy for `builtin:` soundings), or, for a gridded forecast (`wind.format =
+//!    "grib2"`), every GRIB message whose fields were decoded, concatenated in file order (the messages
+//!    as stored, so a file holding other forecasts or variables too gives the same fingerprint as one
+//!    holding just these).
 //!
 //! What is deliberately **not** hashed: file paths (the scenario's folder, where the CSV lives), the
 //! machine, the time, and the program version. The same inputs give the same fingerprint anywhere; a
@@ -30,24 +33,31 @@ pub const FINGERPRINT_TAG: &str = "aerostat-policy-fingerprint/v2";
 
 /// SHA-256 over the length-prefixed sequence of the module doc, from the parts as given
 /// (`scenario_text` already in canonical form).
-pub fn fingerprint_of(scenario_text: &str, mode: Mode, objective: Objective, soundings_csv: &str) -> [u8; 32] {
+pub fn fingerprint_of(scenario_text: &str, mode: Mode, objective: Objective, wind_input: &[u8]) -> [u8; 32] {
     let mut hash = Sha256::new();
-    for field in [FINGERPRINT_TAG, scenario_text, mode.name(), objective.name(), soundings_csv] {
+    let fields = [
+        FINGERPRINT_TAG.as_bytes(),
+        scenario_text.as_bytes(),
+        mode.name().as_bytes(),
+        objective.name().as_bytes(),
+        wind_input,
+    ];
+    for field in fields {
         hash.update((field.len() as u64).to_le_bytes());
-        hash.update(field.as_bytes());
+        hash.update(field);
     }
     hash.finalize().into()
 }
 
 /// The fingerprint of `scenario` (its canonical text) solved in `mode` for `objective` with the wind of
-/// `soundings_csv`. Fails only if the scenario's serde form held a map, which it does not.
+/// `wind_input` ([`crate::wind::WindSource::fingerprint_bytes`]). Fails only if the scenario's serde form held a map, which it does not.
 pub fn fingerprint(
     scenario: &Scenario,
     mode: Mode,
     objective: Objective,
-    soundings_csv: &str,
+    wind_input: &[u8],
 ) -> Result<[u8; 32], CanonicalError> {
-    Ok(fingerprint_of(&canonical_text(scenario)?, mode, objective, soundings_csv))
+    Ok(fingerprint_of(&canonical_text(scenario)?, mode, objective, wind_input))
 }
 
 /// Lower-case hexadecimal of a fingerprint (64 characters).
@@ -67,29 +77,29 @@ mod tests {
         //     "$(printf 'aerostat-policy-fingerprint/v2' | xxd -p)" "$(printf 'grid.nx=i:21\n' | xxd -p)" \
         //     "$(printf 2d | xxd -p)" "$(printf paper | xxd -p)" "$(printf 'a,b\n' | xxd -p)" | xxd -r -p | sha256sum
         let expected = "b2c6f949d3677f84ec84b7216c4590816dd892dc9a23ad967686e8f50809e2d4";
-        assert_eq!(hex(&fingerprint_of("grid.nx=i:21\n", Mode::TwoD, Objective::Paper, "a,b\n")), expected);
+        assert_eq!(hex(&fingerprint_of("grid.nx=i:21\n", Mode::TwoD, Objective::Paper, b"a,b\n")), expected);
         assert_eq!(FINGERPRINT_TAG.len(), 0x1e);
     }
 
     #[test]
     fn every_input_changes_it_and_fields_cannot_run_together() {
-        let base = fingerprint_of("a", Mode::ThreeD, Objective::Paper, "csv");
-        assert_ne!(base, fingerprint_of("b", Mode::ThreeD, Objective::Paper, "csv"));
-        assert_ne!(base, fingerprint_of("a", Mode::TwoD, Objective::Paper, "csv"));
-        assert_ne!(base, fingerprint_of("a", Mode::ThreeD, Objective::Time, "csv"));
-        assert_ne!(base, fingerprint_of("a", Mode::ThreeD, Objective::Paper, "csv\n"));
+        let base = fingerprint_of("a", Mode::ThreeD, Objective::Paper, b"csv");
+        assert_ne!(base, fingerprint_of("b", Mode::ThreeD, Objective::Paper, b"csv"));
+        assert_ne!(base, fingerprint_of("a", Mode::TwoD, Objective::Paper, b"csv"));
+        assert_ne!(base, fingerprint_of("a", Mode::ThreeD, Objective::Time, b"csv"));
+        assert_ne!(base, fingerprint_of("a", Mode::ThreeD, Objective::Paper, b"csv\n"));
         // Moving bytes between the scenario and the soundings changes the hash (length prefixes).
         assert_ne!(
-            fingerprint_of("ab", Mode::TwoD, Objective::Paper, "c"),
-            fingerprint_of("a", Mode::TwoD, Objective::Paper, "bc")
+            fingerprint_of("ab", Mode::TwoD, Objective::Paper, b"c"),
+            fingerprint_of("a", Mode::TwoD, Objective::Paper, b"bc")
         );
-        assert_eq!(base, fingerprint_of("a", Mode::ThreeD, Objective::Paper, "csv"));
+        assert_eq!(base, fingerprint_of("a", Mode::ThreeD, Objective::Paper, b"csv"));
     }
 
     #[test]
     fn scenario_overrides_change_it_but_not_the_folder() {
         let scenario = Scenario::default_scenario();
-        let csv = "station,lat_deg\n";
+        let csv = b"station,lat_deg\n";
         let a = fingerprint(&scenario, Mode::ThreeD, Objective::Paper, csv).unwrap();
         let mut moved = scenario.clone();
         moved.base_dir = Some("/somewhere/else".into());

@@ -255,9 +255,13 @@ pub fn compile_with(plan: &Plan, options: &CompileOptions) -> Result<CompiledTab
     let len = packed_len(states, bits).ok_or(CompileError::Table(TableError::SizeMismatch))?;
     let mut entries = vec![0u8; len];
     pack_entries(policy.iter().map(|&a| alphabet.index(a)), bits, &mut entries).map_err(CompileError::Table)?;
-    let fingerprint =
-        fingerprint::fingerprint(&plan.scenario, geometry.mode, plan.mdp.objective(), &plan.wind.soundings.text)
-            .map_err(CompileError::Fingerprint)?;
+    let fingerprint = fingerprint::fingerprint(
+        &plan.scenario,
+        geometry.mode,
+        plan.mdp.objective(),
+        plan.wind.source.fingerprint_bytes(),
+    )
+    .map_err(CompileError::Fingerprint)?;
     let table = Table {
         magic: MAGIC,
         version: FORMAT_VERSION,

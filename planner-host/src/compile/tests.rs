@@ -32,7 +32,8 @@ fn table_holds_the_policy_and_the_inputs() {
         assert_eq!(compiled.bits_per_entry, bits_for(t.alphabet.len()));
         assert_eq!(compiled.crc32, policy.crc32());
         assert_eq!(compiled.fingerprint, t.fingerprint);
-        let expected_fp = fingerprint::fingerprint(&plan.scenario, mode, Objective::Paper, &plan.wind.soundings.text);
+        let expected_fp =
+            fingerprint::fingerprint(&plan.scenario, mode, Objective::Paper, plan.wind.source.fingerprint_bytes());
         assert_eq!(Ok(compiled.fingerprint), expected_fp);
         // Alphabet: station keeping first, then strictly ascending actions, each the canonical command.
         assert_eq!(t.alphabet[0], Command::STATION_KEEPING);

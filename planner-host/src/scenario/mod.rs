@@ -78,8 +78,19 @@ pub struct StartPoint {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindSpec {
-    /// `builtin:<name>` or a CSV path relative to the scenario file.
+    /// `builtin:<name>` or a file path relative to the scenario file.
     pub soundings: String,
+    /// What the file is; CSV soundings when absent (and then not written, so the canonical text and the
+    /// fingerprint of a scenario without it are what they were before the key existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub format: Option<WindFormat>,
+    /// The valid time to use from a forecast file, RFC 3339 UTC (`2011-10-11T00:00:00Z`); needed when
+    /// the file holds several.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<String>,
+    /// The ensemble member (perturbation number) to use from a forecast file; needed when it holds several.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub member: Option<u32>,
     /// Stations to use; empty means all stations in the file.
     #[serde(default)]
     pub stations: Vec<String>,
@@ -91,6 +102,37 @@ pub struct WindSpec {
     /// before this key existed all used radiosonde soundings, so it defaults to geopotential.
     #[serde(default)]
     pub heights: SoundingHeights,
+}
+
+crate::names::named_enum! {
+    /// The kind of file `wind.soundings` names (one line per format).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+    pub enum WindFormat {
+        /// Station soundings, `station,lat_deg,lon_deg,height_m,wind_speed_mps,wind_dir_deg`
+        /// (`wind/sounding.rs`; Eq. 4–5).
+        #[default]
+        Csv = "csv",
+        /// A gridded GRIB2 forecast with u, v and gh on isobaric levels (`wind/grib2.rs`, `wind/gridded.rs`).
+        Grib2 = "grib2",
+    }
+}
+
+impl WindSpec {
+    /// The format of `wind.soundings` (CSV when `wind.format` is absent).
+    pub fn format(&self) -> WindFormat {
+        self.format.unwrap_or_default()
+    }
+
+    /// `wind.time` parsed: RFC 3339 in UTC (`Z` or `+00:00`); `None` when absent.
+    pub fn valid_time(&self) -> Result<Option<chrono::DateTime<chrono::Utc>>, String> {
+        let Some(text) = &self.time else { return Ok(None) };
+        let parsed =
+            chrono::DateTime::parse_from_rfc3339(text).map_err(|e| format!("not an RFC 3339 time ({e}): {text:?}"))?;
+        if parsed.offset().local_minus_utc() != 0 {
+            return Err(format!("must be in UTC, ending in Z: {text:?}"));
+        }
+        Ok(Some(parsed.with_timezone(&chrono::Utc)))
+    }
 }
 
 /// What the `height_m` column of a soundings file measures. The grid's altitudes are geometric metres

@@ -1,6 +1,6 @@
 //! Validation of a parsed scenario: every impossible value is rejected with the key that holds it.
 
-use super::{Convergence, Scenario};
+use super::{Convergence, Scenario, SoundingHeights, WindFormat};
 use std::fmt;
 
 /// A scenario that cannot be used. Displays as one line: `origin: key: what is wrong`.
@@ -156,7 +156,28 @@ impl Scenario {
             check(names.insert(s.name.as_str()), &format!("start[{i}].name"), &format!("{} is used twice", s.name))?;
         }
         let w = &self.wind;
-        check(!w.soundings.trim().is_empty(), "wind.soundings", "must name a CSV file or a builtin:")?;
+        check(!w.soundings.trim().is_empty(), "wind.soundings", "must name a file or a builtin:")?;
+        if let Err(message) = w.valid_time() {
+            return Err(ScenarioError::new("wind.time", message));
+        }
+        let gridded = w.format() == WindFormat::Grib2;
+        check(
+            !gridded || !w.soundings.starts_with("builtin:"),
+            "wind.soundings",
+            "a grib2 forecast is a file; builtin: names CSV soundings",
+        )?;
+        check(
+            !gridded || w.stations.is_empty(),
+            "wind.stations",
+            "applies to station soundings, not to a grib2 forecast",
+        )?;
+        check(
+            !gridded || w.heights == SoundingHeights::Geopotential,
+            "wind.heights",
+            "a grib2 forecast's gh is geopotential height; \"geometric\" applies to CSV soundings",
+        )?;
+        check(gridded || w.time.is_none(), "wind.time", "applies to a forecast file (wind.format = \"grib2\")")?;
+        check(gridded || w.member.is_none(), "wind.member", "applies to a forecast file (wind.format = \"grib2\")")?;
         check(w.kappa.is_finite() && w.kappa > 0.0, "wind.kappa", &format!("must be > 0 (got {})", w.kappa))?;
         non_negative(w.rho, "wind.rho")?;
         let p = &self.platform;

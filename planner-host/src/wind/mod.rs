@@ -1,6 +1,13 @@
-//! Soundings → gridded mean wind (Eq. 4–5) → uncertain wind per cell (Eq. 6–7, 13).
+//! Wind source → gridded mean wind → uncertain wind per cell (Eq. 6–7, 13).
+//!
+//! Two sources, named by `wind.format`: station soundings (CSV; Eq. 4 in height per station, then Eq. 5
+//! inverse-distance weighting: `sounding.rs`, `field.rs`) and gridded GRIB2 forecasts (`grib2.rs` reads
+//! the file, `gridded.rs` interpolates bilinearly at each cell centre, then in height). Both give the
+//! mean (east, north) wind per cell and layer; everything downstream is the same.
 
 pub mod field;
+pub mod grib2;
+pub mod gridded;
 pub mod normal;
 pub mod sounding;
 pub mod uncertain;
@@ -9,29 +16,104 @@ pub mod uncertain;
 mod tests;
 
 use crate::grid::Geometry;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, WindFormat};
 pub use sounding::{SoundingError, Soundings};
 pub use uncertain::CellWind;
 
-/// The wind model of a scenario: the soundings used, and the uncertain wind of every cell.
+/// Where a gridded forecast came from and what of it was used (`planner-host wind --json`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ForecastProvenance {
+    /// The file.
+    pub file: String,
+    /// Its format (`grib2`).
+    pub format: WindFormat,
+    /// Start of the model run, RFC 3339.
+    pub reference_time: String,
+    /// The time the fields are valid at, RFC 3339.
+    pub valid_time: String,
+    /// Ensemble member, if the forecast is one.
+    pub member: Option<u32>,
+    /// The pressure levels whose u and v enter some cell, hPa, from the lowest up.
+    pub levels_used_hpa: Vec<f64>,
+    /// The file's grid.
+    pub grid: gridded::LatLonGrid,
+    /// The bytes of the GRIB messages the wind was built from, in file order (the fingerprint hashes them).
+    #[serde(skip)]
+    pub message_bytes: Vec<u8>,
+}
+
+/// What the mean wind was built from.
+#[derive(Clone, Debug)]
+pub enum WindSource {
+    /// Station soundings.
+    Soundings(Soundings),
+    /// A gridded forecast.
+    Forecast(ForecastProvenance),
+}
+
+impl WindSource {
+    /// The file or builtin name.
+    pub fn origin(&self) -> &str {
+        match self {
+            WindSource::Soundings(s) => &s.origin,
+            WindSource::Forecast(f) => &f.file,
+        }
+    }
+
+    /// The exact input bytes the fingerprint hashes: the soundings text, or the forecast's messages.
+    pub fn fingerprint_bytes(&self) -> &[u8] {
+        match self {
+            WindSource::Soundings(s) => s.text.as_bytes(),
+            WindSource::Forecast(f) => &f.message_bytes,
+        }
+    }
+}
+
+/// The wind model of a scenario: the source used, and the uncertain wind of every cell.
 #[derive(Clone, Debug)]
 pub struct WindModel {
-    /// The soundings (kept for the fingerprint and reports).
-    pub soundings: Soundings,
+    /// The source (kept for the fingerprint and reports).
+    pub source: WindSource,
     /// Uncertain wind per cell, indexed like [`Geometry::cell`].
     pub cells: Vec<CellWind>,
 }
 
 impl WindModel {
-    /// Loads the scenario's soundings and builds the wind of every cell of `geometry`.
+    /// Loads the scenario's wind source and builds the wind of every cell of `geometry`.
     pub fn build(scenario: &Scenario, geometry: &Geometry) -> Result<WindModel, SoundingError> {
         let w = &scenario.wind;
-        let soundings = Soundings::load(&w.soundings, scenario.base_dir.as_deref(), &w.stations)?;
-        let soundings = match w.heights {
-            crate::scenario::SoundingHeights::Geopotential => soundings.to_geometric(),
-            crate::scenario::SoundingHeights::Geometric => soundings,
-        };
-        WindModel::from_soundings(soundings, geometry, w.kappa, w.rho)
+        match w.format() {
+            WindFormat::Csv => {
+                let soundings = Soundings::load(&w.soundings, scenario.base_dir.as_deref(), &w.stations)?;
+                let soundings = match w.heights {
+                    crate::scenario::SoundingHeights::Geopotential => soundings.to_geometric(),
+                    crate::scenario::SoundingHeights::Geometric => soundings,
+                };
+                WindModel::from_soundings(soundings, geometry, w.kappa, w.rho)
+            }
+            WindFormat::Grib2 => {
+                let path = match scenario.base_dir.as_deref() {
+                    Some(dir) => dir.join(&w.soundings),
+                    None => std::path::PathBuf::from(&w.soundings),
+                };
+                // `validate` has parsed the time already.
+                let valid = w.valid_time().map_err(SoundingError::BadTime)?;
+                let inventory = grib2::Inventory::scan(&path)?;
+                let forecast = inventory.select(valid, w.member)?;
+                let wind = gridded::mean_wind(geometry, &forecast)?;
+                let provenance = ForecastProvenance {
+                    file: inventory.file.clone(),
+                    format: WindFormat::Grib2,
+                    reference_time: grib2::rfc3339(forecast.key.reference),
+                    valid_time: grib2::rfc3339(forecast.key.valid),
+                    member: forecast.key.member,
+                    levels_used_hpa: wind.levels_used_hpa,
+                    grid: wind.grid,
+                    message_bytes: wind.message_bytes,
+                };
+                Ok(WindModel::from_means(WindSource::Forecast(provenance), wind.means, w.kappa, w.rho))
+            }
+        }
     }
 
     /// Builds the wind of every cell from soundings already loaded.
@@ -42,8 +124,19 @@ impl WindModel {
         rho: f64,
     ) -> Result<WindModel, SoundingError> {
         let means = field::mean_wind(geometry, &soundings)?;
+        Ok(WindModel::from_means(WindSource::Soundings(soundings), means, kappa, rho))
+    }
+
+    /// The uncertain wind of every cell from its mean wind.
+    pub fn from_means(source: WindSource, means: Vec<nalgebra::Vector2<f64>>, kappa: f64, rho: f64) -> WindModel {
         use rayon::prelude::*;
         let cells = means.into_par_iter().map(|m| CellWind::new(m, kappa, rho)).collect();
-        Ok(WindModel { soundings, cells })
+        WindModel { source, cells }
+    }
+}
+
+impl From<grib2::ForecastError> for SoundingError {
+    fn from(e: grib2::ForecastError) -> SoundingError {
+        SoundingError::Gridded(e.into())
     }
 }

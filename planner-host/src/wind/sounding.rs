@@ -13,9 +13,15 @@ pub const BUILTIN_PLAINS: &str = "builtin:iem-plains-1999-05-04-00z";
 const BUILTIN_PLAINS_CSV: &str = include_str!("../../data/iem-plains-1999-05-04-00z.csv");
 const HEADER: &str = "station,lat_deg,lon_deg,height_m,wind_speed_mps,wind_dir_deg";
 
-/// Errors reading soundings or interpolating them.
+/// Errors reading the wind source (soundings or a gridded forecast) or interpolating it.
 #[derive(Debug, Error, PartialEq)]
 pub enum SoundingError {
+    /// A gridded forecast that cannot be read or does not cover the grid.
+    #[error(transparent)]
+    Gridded(#[from] super::gridded::GriddedError),
+    /// `wind.time` is not a UTC RFC 3339 time.
+    #[error("wind.time: {0}")]
+    BadTime(String),
     /// The file could not be read.
     #[error("{file}: cannot read: {reason}")]
     Io {
@@ -264,14 +270,21 @@ impl Station {
             low_m: self.levels.first().map_or(f64::NAN, |l| l.height_m),
             high_m: self.levels.last().map_or(f64::NAN, |l| l.height_m),
         };
-        let upper = self.levels.partition_point(|l| l.height_m < height_m);
-        let hi = self.levels.get(upper).ok_or_else(outside)?;
-        if hi.height_m == height_m {
-            return Ok(hi.wind_mps);
-        }
-        let lo = upper.checked_sub(1).and_then(|i| self.levels.get(i)).ok_or_else(outside)?;
-        // Eq. 4: w(H) = w1·(H − H2)/(H1 − H2) + w2·(H − H1)/(H2 − H1).
-        let t = (height_m - lo.height_m) / (hi.height_m - lo.height_m);
-        Ok(lo.wind_mps * (1.0 - t) + hi.wind_mps * t)
+        profile_at(&self.levels, height_m).ok_or_else(outside)
     }
+}
+
+/// The wind at `height_m` on a profile of levels ascending in height: linear in the (east, north)
+/// components between the two bracketing levels (Eq. 4), a level's own value at its height, `None`
+/// outside the profile.
+pub fn profile_at(levels: &[Level], height_m: f64) -> Option<Vector2<f64>> {
+    let upper = levels.partition_point(|l| l.height_m < height_m);
+    let hi = levels.get(upper)?;
+    if hi.height_m == height_m {
+        return Some(hi.wind_mps);
+    }
+    let lo = levels.get(upper.checked_sub(1)?)?;
+    // Eq. 4: w(H) = w1·(H − H2)/(H1 − H2) + w2·(H − H1)/(H2 − H1).
+    let t = (height_m - lo.height_m) / (hi.height_m - lo.height_m);
+    Some(lo.wind_mps * (1.0 - t) + hi.wind_mps * t)
 }

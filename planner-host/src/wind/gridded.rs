@@ -1,0 +1,383 @@
+//! The mean wind of every cell from a gridded forecast (station soundings use Eq. 4–5 in `field.rs`):
+//!
+//! 1. at each cell centre, bilinear interpolation in latitude/longitude on the file's regular grid
+//!    (longitudes in either convention, 0…360 or −180…180, across the 0° meridian and, on a global
+//!    grid, between the last and the first column; latitudes in either order) of gh, u and v on every
+//!    pressure level;
+//! 2. per column, the geopotential heights converted to geometric metres
+//!    ([`geometric_from_geopotential_m`]), and u, v linear in height between the two levels that
+//!    bracket each layer altitude (the station profile's Eq. 4 rule, [`super::sounding::profile_at`]).
+//!
+//! A cell outside the grid, a layer outside the levels, heights that do not increase with decreasing
+//! pressure, or a missing value at a grid point used is an error; nothing is extrapolated.
+
+use super::grib2::{Decoded, Forecast, ForecastError, Variable};
+use super::sounding::{geometric_from_geopotential_m, profile_at, Level};
+use crate::grid::Geometry;
+use nalgebra::Vector2;
+use thiserror::Error;
+
+/// A regular latitude/longitude grid (GRIB2 template 3.0), values stored row by row: point `(i, j)`
+/// at index `j·ni + i`, longitude `lon_first + i·di`, latitude `lat_first + j·dj`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct LatLonGrid {
+    /// Points along a parallel.
+    pub ni: usize,
+    /// Points along a meridian.
+    pub nj: usize,
+    /// Latitude of the first point, degrees north.
+    pub lat_first_deg: f64,
+    /// Longitude of the first point, degrees east (any convention).
+    pub lon_first_deg: f64,
+    /// Longitude step between consecutive `i`, degrees (negative when `i` runs west).
+    pub di_deg: f64,
+    /// Latitude step between consecutive `j`, degrees (negative when `j` runs south).
+    pub dj_deg: f64,
+}
+
+/// Why the gridded wind cannot be built.
+#[derive(Debug, Error, PartialEq)]
+pub enum GriddedError {
+    /// Reading a field failed.
+    #[error(transparent)]
+    Forecast(#[from] ForecastError),
+    /// The fields are not all on one grid.
+    #[error("{file}: {variable} at {level_hpa} hPa (message {message}) is on a different grid than gh at {first_level_hpa} hPa (message {first_message}); u, v and gh must share one grid")]
+    DifferentGrids {
+        /// File.
+        file: String,
+        /// The variable on the other grid.
+        variable: Variable,
+        /// Its level, hPa.
+        level_hpa: f64,
+        /// Its message.
+        message: usize,
+        /// The level of the reference field, hPa.
+        first_level_hpa: f64,
+        /// The reference field's message.
+        first_message: usize,
+    },
+    /// The grid cannot be used.
+    #[error("{file}: message {message}: {reason}")]
+    Grid {
+        /// File.
+        file: String,
+        /// Message.
+        message: usize,
+        /// Why.
+        reason: String,
+    },
+    /// A cell centre outside the file's grid.
+    #[error("{file}: the grid does not cover cell ({ix},{iy}) at {lat_deg:.3} N {lon_deg:.3} E")]
+    NotCovered {
+        /// File.
+        file: String,
+        /// Cell.
+        ix: u16,
+        /// Cell.
+        iy: u16,
+        /// Its centre.
+        lat_deg: f64,
+        /// Its centre.
+        lon_deg: f64,
+    },
+    /// A layer altitude outside the levels at a column.
+    #[error("{file}: layer altitude {alt_m} m at cell ({ix},{iy}) is outside the file's levels ({low_m:.0} m at {low_hpa} hPa – {high_m:.0} m at {high_hpa} hPa); no extrapolation")]
+    OutsideLevels {
+        /// File.
+        file: String,
+        /// Layer altitude, m.
+        alt_m: f64,
+        /// Cell.
+        ix: u16,
+        /// Cell.
+        iy: u16,
+        /// Lowest level's height there, m.
+        low_m: f64,
+        /// Its pressure, hPa.
+        low_hpa: f64,
+        /// Highest level's height there, m.
+        high_m: f64,
+        /// Its pressure, hPa.
+        high_hpa: f64,
+    },
+    /// Heights that do not increase upward, or a missing value.
+    #[error("{file}: cell ({ix},{iy}): {reason}")]
+    BadColumn {
+        /// File.
+        file: String,
+        /// Cell.
+        ix: u16,
+        /// Cell.
+        iy: u16,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// The four grid points around a location and their bilinear weights.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stencil {
+    /// Value indices.
+    pub index: [usize; 4],
+    /// Weights, summing to 1.
+    pub weight: [f64; 4],
+}
+
+/// Points closer than this fraction of a step to the grid's edge count as on it (rounding of the
+/// file's microdegrees).
+const EDGE_TOLERANCE: f64 = 1e-9;
+
+impl LatLonGrid {
+    /// The grid of a GRIB2 template 3.0, or why it cannot be used (scanning modes with `j` consecutive
+    /// or alternating rows are refused).
+    pub fn from_grib(g: &grib::def::grib2::template::param_set::LatLonGrid) -> Result<LatLonGrid, String> {
+        let grid = &g.grid;
+        let unit_deg = match (grid.initial_production_domain_basic_angle, grid.basic_angle_subdivisions) {
+            (0, _) | (_, 0) | (_, u32::MAX) => 1e-6,
+            (angle, subdivisions) => f64::from(angle) / f64::from(subdivisions),
+        };
+        let mode = g.scanning_mode.0;
+        if mode & 0x30 != 0 {
+            return Err(format!("scanning mode 0x{mode:02x} (j consecutive or alternating rows) is not supported"));
+        }
+        if grid.ni < 2 || grid.nj < 2 {
+            return Err(format!("grid of {} × {} points: at least 2 × 2 are needed", grid.ni, grid.nj));
+        }
+        let di = f64::from(g.i_direction_inc) * unit_deg;
+        let dj = f64::from(g.j_direction_inc) * unit_deg;
+        if !(di > 0.0 && dj > 0.0) {
+            return Err("the grid increments are not given".into());
+        }
+        Ok(LatLonGrid {
+            ni: grid.ni as usize,
+            nj: grid.nj as usize,
+            lat_first_deg: f64::from(grid.first_point_lat) * unit_deg,
+            lon_first_deg: f64::from(grid.first_point_lon) * unit_deg,
+            di_deg: if mode & 0x80 != 0 { -di } else { di },
+            dj_deg: if mode & 0x40 != 0 { dj } else { -dj },
+        })
+    }
+
+    /// Number of points.
+    pub fn points(&self) -> usize {
+        self.ni * self.nj
+    }
+
+    /// Whether the columns go all the way round (the last and first column are neighbours).
+    pub fn is_global(&self) -> bool {
+        (self.ni as f64 * self.di_deg.abs() - 360.0).abs() < 1e-6
+    }
+
+    /// The bilinear stencil at `(lat_deg, lon_deg)`, or `None` outside the grid.
+    pub fn stencil(&self, lat_deg: f64, lon_deg: f64) -> Option<Stencil> {
+        let fj = (lat_deg - self.lat_first_deg) / self.dj_deg;
+        let (j0, tj) = along(fj, self.nj)?;
+        // Longitude offset from the first column, in the direction i runs, in [0, 360).
+        let fi = ((lon_deg - self.lon_first_deg) * self.di_deg.signum()).rem_euclid(360.0) / self.di_deg.abs();
+        let (i0, i1, ti) = match along(fi, self.ni) {
+            Some((i0, ti)) => (i0, i0 + 1, ti),
+            None if self.is_global() => (self.ni - 1, 0, fi - (self.ni - 1) as f64),
+            None => {
+                // Just below the first column after the wrap (fi close to 360/|di|).
+                let back = fi - 360.0 / self.di_deg.abs();
+                let (i0, ti) = along(back, self.ni)?;
+                (i0, i0 + 1, ti)
+            }
+        };
+        let at = |i: usize, j: usize| j * self.ni + i;
+        Some(Stencil {
+            index: [at(i0, j0), at(i1, j0), at(i0, j0 + 1), at(i1, j0 + 1)],
+            weight: [(1.0 - ti) * (1.0 - tj), ti * (1.0 - tj), (1.0 - ti) * tj, ti * tj],
+        })
+    }
+}
+
+/// `(k0, t)` with `f = k0 + t`, `t ∈ [0, 1]`, `k0 + 1 < n`, or `None` when `f` is outside `[0, n − 1]`.
+fn along(f: f64, n: usize) -> Option<(usize, f64)> {
+    let last = (n - 1) as f64;
+    if !(-EDGE_TOLERANCE..=last + EDGE_TOLERANCE).contains(&f) {
+        return None;
+    }
+    let f = f.clamp(0.0, last);
+    let k0 = (f.floor() as usize).min(n - 2);
+    Some((k0, f - k0 as f64))
+}
+
+impl Stencil {
+    /// The interpolated value of `values`, or `None` if a point used is missing (NaN).
+    pub fn apply(&self, values: &[f32]) -> Option<f64> {
+        let mut sum = 0.0;
+        for (i, w) in self.index.iter().zip(self.weight) {
+            let v = f64::from(*values.get(*i)?);
+            if w != 0.0 {
+                if !v.is_finite() {
+                    return None;
+                }
+                sum += w * v;
+            }
+        }
+        Some(sum)
+    }
+}
+
+/// The gridded mean wind and what it used.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GriddedWind {
+    /// Mean (east, north) per cell, indexed like [`Geometry::cell`].
+    pub means: Vec<Vector2<f64>>,
+    /// The pressure levels (hPa) whose u and v enter some cell, from the lowest up.
+    pub levels_used_hpa: Vec<f64>,
+    /// The grid.
+    pub grid: LatLonGrid,
+    /// The bytes of every message decoded, in file order (the fingerprint hashes them).
+    pub message_bytes: Vec<u8>,
+}
+
+/// The mean wind at every cell of `geometry` from `forecast` (module doc). gh is decoded on every
+/// level; u and v only on the levels that bracket some layer.
+pub fn mean_wind(geometry: &Geometry, forecast: &Forecast) -> Result<GriddedWind, GriddedError> {
+    let file = &forecast.inventory.file;
+    let grid = common_grid(forecast)?;
+    let stencils = cell_stencils(geometry, &grid, file)?;
+    let mut decoded: Vec<(usize, Decoded)> = Vec::new();
+    let mut heights_m = vec![Vec::with_capacity(forecast.levels.len()); stencils.len()];
+    for level in 0..forecast.levels.len() {
+        let gh = forecast.decode(level, Variable::Gh)?;
+        for (column, stencil) in stencils.iter().enumerate() {
+            let h = stencil
+                .apply(&gh.values)
+                .ok_or_else(|| bad_column(file, geometry, column, "missing gh value at a grid point used".into()))?;
+            heights_m[column].push(geometric_from_geopotential_m(h));
+        }
+        decoded.push((forecast.levels[level].field(Variable::Gh).message, gh));
+    }
+    let hpa: Vec<f64> = forecast.levels.iter().map(|l| l.level_hpa).collect();
+    let used = levels_used(geometry, &heights_m, &hpa, file)?;
+    let mut winds: Vec<Option<[Vec<f32>; 2]>> = vec![None; hpa.len()];
+    for (level, slot) in winds.iter_mut().enumerate().filter(|(level, _)| used[*level]) {
+        let u = forecast.decode(level, Variable::U)?;
+        let v = forecast.decode(level, Variable::V)?;
+        *slot = Some([u.values.clone(), v.values.clone()]);
+        decoded.push((forecast.levels[level].field(Variable::U).message, u));
+        decoded.push((forecast.levels[level].field(Variable::V).message, v));
+    }
+    let mut means = vec![Vector2::zeros(); geometry.cells()];
+    for (column, stencil) in stencils.iter().enumerate() {
+        let mut profile = Vec::new();
+        for (level, wind) in winds.iter().enumerate() {
+            let Some([u, v]) = wind else { continue };
+            let (Some(east), Some(north)) = (stencil.apply(u), stencil.apply(v)) else {
+                return Err(bad_column(file, geometry, column, format!("missing u or v at {} hPa", hpa[level])));
+            };
+            profile.push(Level { height_m: heights_m[column][level], wind_mps: Vector2::new(east, north) });
+        }
+        for (iz, &alt) in geometry.layer_alt_m.iter().enumerate() {
+            // `levels_used` checked that every layer has a bracket among the used levels.
+            means[geometry.cell(column, iz)] = profile_at(&profile, alt).unwrap_or_else(Vector2::zeros);
+        }
+    }
+    decoded.sort_by_key(|(message, _)| *message);
+    let message_bytes = decoded.into_iter().flat_map(|(_, d)| d.bytes).collect();
+    let levels_used_hpa = hpa.iter().zip(&used).filter(|(_, u)| **u).map(|(h, _)| *h).collect();
+    Ok(GriddedWind { means, levels_used_hpa, grid, message_bytes })
+}
+
+fn bad_column(file: &str, geometry: &Geometry, column: usize, reason: String) -> GriddedError {
+    let (ix, iy) = geometry.column_xy(column);
+    GriddedError::BadColumn { file: file.to_string(), ix, iy, reason }
+}
+
+/// The one grid of every field of the forecast.
+fn common_grid(forecast: &Forecast) -> Result<LatLonGrid, GriddedError> {
+    let file = &forecast.inventory.file;
+    let first = forecast.levels[0].field(Variable::Gh);
+    let grid = match &first.grid {
+        super::grib2::FieldGrid::LatLon(g) => g.clone(),
+        super::grib2::FieldGrid::Unsupported(reason) => {
+            return Err(GriddedError::Grid { file: file.clone(), message: first.message, reason: reason.clone() })
+        }
+    };
+    for level in &forecast.levels {
+        for field in level.fields.iter().flatten() {
+            if field.grid != super::grib2::FieldGrid::LatLon(grid.clone()) {
+                return Err(GriddedError::DifferentGrids {
+                    file: file.clone(),
+                    variable: field.variable,
+                    level_hpa: field.level_hpa,
+                    message: field.message,
+                    first_level_hpa: forecast.levels[0].level_hpa,
+                    first_message: first.message,
+                });
+            }
+        }
+    }
+    Ok(grid)
+}
+
+/// The bilinear stencil of every column's centre.
+pub fn cell_stencils(geometry: &Geometry, grid: &LatLonGrid, file: &str) -> Result<Vec<Stencil>, GriddedError> {
+    (0..geometry.columns())
+        .map(|column| {
+            let (lat_deg, lon_deg) = geometry.centre_lat_lon_deg(column);
+            grid.stencil(lat_deg, lon_deg).ok_or_else(|| {
+                let (ix, iy) = geometry.column_xy(column);
+                GriddedError::NotCovered { file: file.to_string(), ix, iy, lat_deg, lon_deg }
+            })
+        })
+        .collect()
+}
+
+/// Which levels (by index) bracket some layer altitude in some column. `heights_m[column][level]`,
+/// levels from the highest pressure up; fails on heights that do not increase or a layer outside.
+fn levels_used(
+    geometry: &Geometry,
+    heights_m: &[Vec<f64>],
+    hpa: &[f64],
+    file: &str,
+) -> Result<Vec<bool>, GriddedError> {
+    let mut used = vec![false; hpa.len()];
+    for (column, heights) in heights_m.iter().enumerate() {
+        if let Some(k) = heights.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(bad_column(
+                file,
+                geometry,
+                column,
+                format!(
+                    "heights do not increase upward ({:.0} m at {} hPa, {:.0} m at {} hPa)",
+                    heights[k],
+                    hpa[k],
+                    heights[k + 1],
+                    hpa[k + 1]
+                ),
+            ));
+        }
+        for &alt in &geometry.layer_alt_m {
+            let upper = heights.partition_point(|h| *h < alt);
+            let outside = || {
+                let (ix, iy) = geometry.column_xy(column);
+                GriddedError::OutsideLevels {
+                    file: file.to_string(),
+                    alt_m: alt,
+                    ix,
+                    iy,
+                    low_m: heights[0],
+                    low_hpa: hpa[0],
+                    high_m: heights[heights.len() - 1],
+                    high_hpa: hpa[hpa.len() - 1],
+                }
+            };
+            if upper == heights.len() {
+                return Err(outside());
+            }
+            if heights[upper] == alt {
+                used[upper] = true;
+            } else {
+                let lower = upper.checked_sub(1).ok_or_else(outside)?;
+                used[lower] = true;
+                used[upper] = true;
+            }
+        }
+    }
+    Ok(used)
+}
