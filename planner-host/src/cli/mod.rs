@@ -12,6 +12,7 @@ pub mod plan;
 pub mod plot;
 pub mod reach;
 pub mod scenario;
+pub mod sources;
 pub mod wind;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,8 @@ pub struct Cli {
 pub enum Command {
     /// Print the embedded default scenario (TOML) to edit and pass back with --scenario.
     Scenario(scenario::Args),
+    /// Print what a wind file holds: forecast times, members, levels, variables and grid (GRIB2), or stations (CSV).
+    Sources(sources::Args),
     /// Print the gridded mean wind and its sector masses that the plan uses.
     Wind(wind::Args),
     /// Build the MDP, solve it and print the most likely path from every start point.
@@ -101,6 +104,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
 fn dispatch(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Scenario(a) => scenario::run(a),
+        Command::Sources(a) => sources::run(a),
         Command::Wind(a) => wind::run(a),
         Command::Plan(a) => plan::run(a),
         Command::ExportMdp(a) => export_mdp::run(a),

@@ -116,7 +116,8 @@ pub struct ForecastKey {
 }
 
 /// The grid a message's field is on: a regular latitude/longitude grid, or the template it uses instead.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum FieldGrid {
     /// Template 3.0.
     LatLon(LatLonGrid),
@@ -378,6 +379,58 @@ impl Inventory {
             .collect();
         drop(grib);
         Ok(Decoded { values, bytes })
+    }
+}
+
+/// What one forecast of a file holds (`planner-host sources`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ForecastSummary {
+    /// Start of the model run, RFC 3339.
+    pub reference_time: String,
+    /// Valid time, RFC 3339.
+    pub valid_time: String,
+    /// Ensemble member.
+    pub member: Option<u32>,
+    /// Variables found (`gh`, `u`, `v`).
+    pub variables: Vec<Variable>,
+    /// Isobaric levels found, hPa, from the highest pressure up.
+    pub levels_hpa: Vec<f64>,
+    /// Messages of this forecast.
+    pub messages: usize,
+    /// The distinct grids of its fields (a usable forecast has one).
+    pub grids: Vec<FieldGrid>,
+}
+
+impl Inventory {
+    /// One summary per forecast, in order.
+    pub fn summary(&self) -> Vec<ForecastSummary> {
+        self.forecasts()
+            .into_iter()
+            .map(|key| {
+                let fields: Vec<&FieldInfo> = self.fields.iter().filter(|f| f.key == key).collect();
+                let mut variables: Vec<Variable> = fields.iter().map(|f| f.variable).collect();
+                variables.sort();
+                variables.dedup();
+                let mut levels_hpa: Vec<f64> = fields.iter().map(|f| f.level_hpa).collect();
+                levels_hpa.sort_by(|a, b| b.total_cmp(a));
+                levels_hpa.dedup();
+                let mut grids: Vec<FieldGrid> = Vec::new();
+                for f in &fields {
+                    if !grids.contains(&f.grid) {
+                        grids.push(f.grid.clone());
+                    }
+                }
+                ForecastSummary {
+                    reference_time: rfc3339(key.reference),
+                    valid_time: rfc3339(key.valid),
+                    member: key.member,
+                    variables,
+                    levels_hpa,
+                    messages: fields.len(),
+                    grids,
+                }
+            })
+            .collect()
     }
 }
 
