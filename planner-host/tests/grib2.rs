@@ -1,0 +1,241 @@
+//! GRIB2 forecasts on real data: decoded values against ecCodes, the JPEG2000 and complex-packed GEFS
+//! twins against each other, the gridded interpolation against a hand computation, and damaged files
+//! through the binary (exit 1, one line, nothing on stdout).
+
+use planner_host::grid::Geometry;
+use planner_host::scenario::{Mode, Scenario};
+use planner_host::wind::grib2::{Inventory, Variable};
+use planner_host::wind::WindModel;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_planner-host");
+const GFS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gfs-2011-10-08-00z-f072-2p5deg-strat.grib2");
+const GEFS_JPEG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/gefs-c00-2p5deg-strat-jpeg2000.grib2");
+const GEFS_COMPLEX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/gefs-c00-2p5deg-strat-complex.grib2");
+const GFS_SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/gfs-plains-2011-10-11-00z.toml");
+
+/// Index of the grid point (lat, lon) on the files' grid: 144 × 73, first point 90 N 0 E, steps 2.5°
+/// east and 2.5° south.
+fn point(lat_deg: f64, lon_deg: f64) -> usize {
+    let j = ((90.0 - lat_deg) / 2.5).round() as usize;
+    let i = (lon_deg / 2.5).round() as usize;
+    j * 144 + i
+}
+
+/// The value of `variable` at `level_hpa` at every point of the file's one forecast.
+fn field(inventory: &Inventory, variable: Variable, level_hpa: f64) -> Vec<f32> {
+    let forecast = inventory.select(None, None).unwrap();
+    let level = forecast.levels.iter().position(|l| l.level_hpa == level_hpa).unwrap();
+    forecast.decode(level, variable).unwrap().values
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("aerostat-grib2-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().unwrap()
+}
+
+/// A failing run: exit 1, one line on stderr, nothing on stdout; returns the line.
+fn one_line_failure(out: &Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(out.stdout.is_empty(), "partial output: {}", String::from_utf8_lossy(&out.stdout));
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    stderr
+}
+
+/// The GFS scenario with `soundings` pointing at `grib` and `edits` (key prefix → new line) applied.
+fn scenario_with(dir: &Path, grib: &Path, edits: &[(&str, &str)]) -> PathBuf {
+    let text = std::fs::read_to_string(GFS_SCENARIO).unwrap();
+    let mut lines: Vec<String> = Vec::new();
+    for line in text.lines() {
+        let replaced = if line.starts_with("soundings =") {
+            format!("soundings = {:?}", grib.display().to_string())
+        } else {
+            edits.iter().find(|(k, _)| line.starts_with(k)).map_or(line.to_string(), |(_, v)| v.to_string())
+        };
+        lines.push(replaced);
+    }
+    let path = dir.join("scenario.toml");
+    std::fs::write(&path, lines.join("\n")).unwrap();
+    path
+}
+
+#[test]
+fn gfs_inventory_and_values_match_eccodes() {
+    let inventory = Inventory::scan(Path::new(GFS)).unwrap();
+    // grib_ls -p count data/gfs-2011-10-08-00z-f072-2p5deg-strat.grib2 → "27 of 27 messages"
+    assert_eq!((inventory.messages, inventory.fields.len(), inventory.other), (27, 27, 0));
+    let forecast = inventory.select(None, None).unwrap();
+    // grib_get -p dataDate,dataTime,validityDate,validityTime -w count=1 … → 20111008 0 20111011 0
+    assert_eq!(planner_host::wind::grib2::rfc3339(forecast.key.reference), "2011-10-08T00:00:00Z");
+    assert_eq!(planner_host::wind::grib2::rfc3339(forecast.key.valid), "2011-10-11T00:00:00Z");
+    assert_eq!(forecast.key.member, None);
+    let levels: Vec<f64> = forecast.levels.iter().map(|l| l.level_hpa).collect();
+    assert_eq!(levels, [250.0, 200.0, 150.0, 100.0, 70.0, 50.0, 30.0, 20.0, 10.0]);
+    // grib_get -F "%.6f" -l 40,255,1 -p count,shortName,level -w level=50/70 \
+    //   data/gfs-2011-10-08-00z-f072-2p5deg-strat.grib2
+    //   10 gh 50 20708.790000 / 11 u 50 5.490000 / 12 v 50 0.360000
+    //   13 gh 70 18620.670000 / 14 u 70 9.040000 / 15 v 70 2.700000
+    let at = point(40.0, 255.0);
+    let expected = [
+        (Variable::Gh, 50.0, 20708.79, 0.01),
+        (Variable::U, 50.0, 5.49, 1e-4),
+        (Variable::V, 50.0, 0.36, 1e-4),
+        (Variable::Gh, 70.0, 18620.67, 0.01),
+        (Variable::U, 70.0, 9.04, 1e-4),
+        (Variable::V, 70.0, 2.70, 1e-4),
+    ];
+    for (variable, level, value, tolerance) in expected {
+        let got = f64::from(field(&inventory, variable, level)[at]);
+        assert!((got - value).abs() < tolerance, "{variable} {level} hPa: {got} ≠ {value}");
+    }
+}
+
+#[test]
+fn gefs_jpeg2000_and_complex_packing_decode_the_same_values_as_eccodes() {
+    let jpeg = Inventory::scan(Path::new(GEFS_JPEG)).unwrap();
+    let complex = Inventory::scan(Path::new(GEFS_COMPLEX)).unwrap();
+    // grib_ls -p packingType …jpeg2000.grib2 | sort | uniq -c → 27 grid_jpeg, 18 grid_simple
+    let packings = |i: &Inventory, p: u16| i.fields.iter().filter(|f| f.packing == p).count();
+    assert_eq!((jpeg.messages, packings(&jpeg, 40), packings(&jpeg, 0)), (45, 27, 18));
+    assert_eq!((complex.messages, packings(&complex, 3)), (27, 27));
+    let (a, b) = (jpeg.select(None, Some(0)).unwrap(), complex.select(None, Some(0)).unwrap());
+    // grib_get -p perturbationNumber,validityDate,validityTime -w count=1 … → 0 20041212 1200
+    assert_eq!((a.key, a.levels.len()), (b.key, 9));
+    assert_eq!(planner_host::wind::grib2::rfc3339(a.key.valid), "2004-12-12T12:00:00Z");
+    assert_eq!(a.key.member, Some(0));
+    for level in 0..9 {
+        for variable in Variable::ALL {
+            // The JPEG2000 decode (and, for u and v, its simple-packed repeat, checked by `decode`)
+            // equals the complex-packing decode at every point.
+            let (x, y) = (a.decode(level, variable).unwrap().values, b.decode(level, variable).unwrap().values);
+            assert_eq!(x.len(), 144 * 73);
+            assert!(x == y, "{variable} at {} hPa differs", a.levels[level].level_hpa);
+        }
+    }
+    // grib_get -F "%.6f" -l 40,255,1 -p count,shortName,level,packingType -w level=70 \
+    //   tests/data/gefs-c00-2p5deg-strat-jpeg2000.grib2 tests/data/gefs-c00-2p5deg-strat-complex.grib2
+    //   5 gh 70 grid_jpeg 18440.600000 / 18 u 70 grid_jpeg 11.900000 / 19 v 70 grid_jpeg -4.400000
+    //   36 u 70 grid_simple 11.900000 / 37 v 70 grid_simple -4.400000
+    //   5 gh 70 grid_complex_spatial_differencing 18440.600000 / 18 u 70 … 11.900000 / 19 v 70 … -4.400000
+    let at = point(40.0, 255.0);
+    for (variable, value, tolerance) in
+        [(Variable::Gh, 18440.6, 0.01), (Variable::U, 11.9, 1e-4), (Variable::V, -4.4, 1e-4)]
+    {
+        let got = f64::from(field(&jpeg, variable, 70.0)[at]);
+        assert!((got - value).abs() < tolerance, "{variable}: {got} ≠ {value}");
+    }
+}
+
+#[test]
+fn the_goal_cell_wind_is_the_hand_computed_bilinear_and_height_interpolation() {
+    let scenario = Scenario::from_file(Path::new(GFS_SCENARIO)).unwrap();
+    let geometry = Geometry::new(&scenario, Mode::ThreeD);
+    let model = WindModel::build(&scenario, &geometry).unwrap();
+    // The goal cell (10, 10) is the grid centre, 35.6 N, −96.3 E = 263.7 E; its station layer is 19 400 m.
+    // Corners on the 2.5° grid: 37.5/35 N, 262.5/265 E. ti = (263.7 − 262.5)/2.5 = 0.48 (east), and from
+    // 37.5 N southward tj = (37.5 − 35.6)/2.5 = 0.76. Values (grib_get -F "%.6f" -l LAT,LON,1
+    // -p shortName,level -w level=50/70 data/gfs-2011-10-08-00z-f072-2p5deg-strat.grib2):
+    //   37.5,262.5: gh 50 20727.15 u 50 5.21 v 50 -0.46 gh 70 18649.17 u 70 6.01 v 70 2.76
+    //   37.5,265:   gh 50 20733.62 u 50 3.15 v 50 -0.30 gh 70 18653.02 u 70 7.58 v 70 -0.23
+    //   35,262.5:   gh 50 20736.95 u 50 4.54 v 50 -2.27 gh 70 18663.72 u 70 7.51 v 70 2.40
+    //   35,265:     gh 50 20742.76 u 50 3.43 v 50 -1.04 gh 70 18665.40 u 70 5.56 v 70 -1.59
+    let (ti, tj) = (0.48, 0.76);
+    let bilinear = |nw: f64, ne: f64, sw: f64, se: f64| {
+        (1.0 - ti) * (1.0 - tj) * nw + ti * (1.0 - tj) * ne + (1.0 - ti) * tj * sw + ti * tj * se
+    };
+    let geometric = |h: f64| 6_356_766.0 * h / (6_356_766.0 - h);
+    let z50 = geometric(bilinear(20727.15, 20733.62, 20736.95, 20742.76));
+    let z70 = geometric(bilinear(18649.17, 18653.02, 18663.72, 18665.40));
+    let u = [bilinear(6.01, 7.58, 7.51, 5.56), bilinear(5.21, 3.15, 4.54, 3.43)];
+    let v = [bilinear(2.76, -0.23, 2.40, -1.59), bilinear(-0.46, -0.30, -2.27, -1.04)];
+    let t = (19_400.0 - z70) / (z50 - z70);
+    let expected = [u[0] + t * (u[1] - u[0]), v[0] + t * (v[1] - v[0])];
+    let got = model.cells[geometry.cell(geometry.column(10, 10), 5)].mean_mps;
+    // The file's values are the printed ones to within their packing precision (0.01 m/s, 0.01 gpm).
+    assert!((got.x - expected[0]).abs() < 1e-3 && (got.y - expected[1]).abs() < 1e-3, "{got:?} vs {expected:?}");
+    let planner_host::wind::WindSource::Forecast(f) = &model.source else { panic!("a gridded source") };
+    assert_eq!(f.levels_used_hpa, [100.0, 70.0, 50.0]);
+    assert_eq!((f.reference_time.as_str(), f.valid_time.as_str()), ("2011-10-08T00:00:00Z", "2011-10-11T00:00:00Z"));
+    // The fingerprint covers the messages decoded: gh at all 9 levels, u and v at the 3 used, in file order.
+    let total: u64 = Inventory::scan(Path::new(GFS))
+        .unwrap()
+        .fields
+        .iter()
+        .filter(|x| x.variable == Variable::Gh || [100.0, 70.0, 50.0].contains(&x.level_hpa))
+        .map(|x| x.length)
+        .sum();
+    assert_eq!(f.message_bytes.len() as u64, total);
+}
+
+#[test]
+fn plan_and_sources_run_on_the_gfs_scenario() {
+    let out = run(&["wind", "--scenario", GFS_SCENARIO, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let p = &json["provenance"];
+    assert_eq!(p["format"], "grib2");
+    assert_eq!(p["valid_time"], "2011-10-11T00:00:00Z");
+    assert_eq!(p["reference_time"], "2011-10-08T00:00:00Z");
+    assert_eq!(p["member"], serde_json::Value::Null);
+    assert_eq!(p["levels_used_hpa"], serde_json::json!([100.0, 70.0, 50.0]));
+    assert_eq!(p["grid"]["ni"], 144);
+    let out = run(&["sources", GEFS_JPEG, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["messages"], 45);
+    assert_eq!(json["forecasts"][0]["member"], 0);
+    assert_eq!(json["forecasts"][0]["levels_hpa"].as_array().unwrap().len(), 9);
+    assert_eq!(json["forecasts"][0]["variables"], serde_json::json!(["gh", "u", "v"]));
+}
+
+#[test]
+fn truncated_or_corrupted_files_fail_with_one_line_and_no_output() {
+    let dir = temp_dir("damaged");
+    let bytes = std::fs::read(GFS).unwrap();
+    // Cut inside message 2: message 1 is 16 759 bytes and message 2 is 9 109 (grib_get -p totalLength
+    // -w count=1, then count=2, on data/gfs-2011-10-08-00z-f072-2p5deg-strat.grib2).
+    let truncated = dir.join("truncated.grib2");
+    std::fs::write(&truncated, &bytes[..20_000]).unwrap();
+    // Message 1's end marker `7777` overwritten.
+    let first_len = u64::from_be_bytes(bytes[8..16].try_into().unwrap()) as usize;
+    let mut no_end = bytes.clone();
+    no_end[first_len - 4..first_len].copy_from_slice(b"XXXX");
+    let no_end_path = dir.join("no-end.grib2");
+    std::fs::write(&no_end_path, &no_end).unwrap();
+    for (file, needle) in [
+        (&truncated, "message 2 at byte 16759: truncated (the message needs 9109 bytes, the file has 3241 left)"),
+        (&no_end_path, "message 1 at byte 0: does not end with `7777`"),
+    ] {
+        for args in [
+            vec!["sources", file.to_str().unwrap()],
+            vec!["plan", "--scenario", scenario_with(&dir, file, &[]).to_str().unwrap()],
+        ] {
+            let line = one_line_failure(&run(&args));
+            assert!(line.contains(needle) && line.contains(file.to_str().unwrap()), "{args:?}: {line}");
+        }
+    }
+}
+
+#[test]
+fn a_wrong_time_or_member_a_layer_outside_the_levels_are_one_line_errors() {
+    let dir = temp_dir("selection");
+    let gfs = Path::new(GFS);
+    let cases = [
+        (vec![("time =", "time = \"2011-10-12T00:00:00Z\"")], "no forecast valid at 2011-10-12T00:00:00Z; the file holds valid 2011-10-11T00:00:00Z (run 2011-10-08T00:00:00Z +72 h)"),
+        (vec![("time =", "member = 3")], "no forecast of member 3"),
+        (vec![("station_alt_m", "station_alt_m = 40000.0")], "layer altitude 39000 m at cell (0,0) is outside the file's levels"),
+        (vec![("time =", "time = \"2011-10-11T00:00:00+02:00\"")], "wind.time: must be in UTC"),
+    ];
+    for (edits, needle) in cases {
+        let scenario = scenario_with(&dir, gfs, &edits);
+        let line = one_line_failure(&run(&["plan", "--scenario", scenario.to_str().unwrap()]));
+        assert!(line.contains(needle), "{edits:?}: {line}");
+    }
+}
