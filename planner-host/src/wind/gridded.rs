@@ -381,3 +381,88 @@ fn levels_used(
     }
     Ok(used)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The value of a field that is `lon_deg + 1000·lat_deg` at every point of `grid` (longitude taken
+    /// in (−180, 180]), so an interpolated value can be checked against the location.
+    fn field(grid: &LatLonGrid) -> Vec<f32> {
+        let mut values = Vec::new();
+        for j in 0..grid.nj {
+            for i in 0..grid.ni {
+                let lat = grid.lat_first_deg + j as f64 * grid.dj_deg;
+                let lon = grid.lon_first_deg + i as f64 * grid.di_deg;
+                let lon = -((180.0 - lon).rem_euclid(360.0) - 180.0);
+                values.push((lon + 1000.0 * lat) as f32);
+            }
+        }
+        values
+    }
+
+    fn grid(lat_first_deg: f64, lon_first_deg: f64, di_deg: f64, dj_deg: f64, ni: usize, nj: usize) -> LatLonGrid {
+        LatLonGrid { ni, nj, lat_first_deg, lon_first_deg, di_deg, dj_deg }
+    }
+
+    #[test]
+    fn bilinear_weights_by_hand() {
+        // 2.5° grid from 40 N 260 E southward; at 38.5 N 261 E: ti = 1/2.5 = 0.4, tj = 1.5/2.5 = 0.6.
+        let g = grid(40.0, 260.0, 2.5, -2.5, 4, 4);
+        let s = g.stencil(38.5, -99.0).unwrap();
+        assert_eq!(s.index, [0, 1, 4, 5]);
+        let expected = [0.6 * 0.4, 0.4 * 0.4, 0.6 * 0.6, 0.4 * 0.6];
+        for (w, e) in s.weight.iter().zip(expected) {
+            assert!((w - e).abs() < 1e-12, "{:?}", s.weight);
+        }
+        // On values 1, 2, 3, 4 at the corners: 0.24·1 + 0.16·2 + 0.36·3 + 0.24·4 = 2.6.
+        let mut values = vec![0.0f32; 16];
+        values[..2].copy_from_slice(&[1.0, 2.0]);
+        values[4..6].copy_from_slice(&[3.0, 4.0]);
+        assert!((s.apply(&values).unwrap() - 2.6).abs() < 1e-6);
+        values[5] = f32::NAN;
+        assert_eq!(s.apply(&values), None, "a missing corner is no value");
+    }
+
+    #[test]
+    fn either_longitude_convention_and_latitude_order_give_the_same_value() {
+        // The same global 2.5° grid written four ways: 0…357.5 E or −180…177.5 E, north-to-south or
+        // south-to-north; a field that is linear in lon and lat between grid points (the location)
+        // interpolates to the location itself, away from the antimeridian seam where lon jumps.
+        let grids = [
+            grid(90.0, 0.0, 2.5, -2.5, 144, 73),
+            grid(-90.0, 0.0, 2.5, 2.5, 144, 73),
+            grid(90.0, -180.0, 2.5, -2.5, 144, 73),
+            grid(-90.0, 180.0, 2.5, 2.5, 144, 73),
+        ];
+        for (lat, lon) in [(35.6, -96.3), (10.2, 0.4), (-3.3, -0.7), (51.0, 3.75)] {
+            for g in &grids {
+                let value = g.stencil(lat, lon).unwrap().apply(&field(g)).unwrap();
+                assert!((value - (lon + 1000.0 * lat)).abs() < 0.01, "{g:?} at {lat},{lon}: {value}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_global_grid_wraps_between_its_last_and_first_column_and_a_regional_one_crosses_the_antimeridian() {
+        // Global, 0…357.5 E: 358.75 E = −1.25 lies halfway between column 143 (357.5) and column 0.
+        let g = grid(90.0, 0.0, 2.5, -2.5, 144, 73);
+        let s = g.stencil(0.0, -1.25).unwrap();
+        assert_eq!((s.index[0] % 144, s.index[1] % 144), (143, 0));
+        assert!((s.weight[0] - 0.5).abs() < 1e-12 && (s.weight[1] - 0.5).abs() < 1e-12);
+        // Regional, 170 E … 190 E (= −170): 179.9 E and −179.9 E are both inside, a wrap apart.
+        let r = grid(10.0, 170.0, 2.5, -2.5, 9, 5);
+        let east = r.stencil(5.0, 179.9).unwrap();
+        let west = r.stencil(5.0, -179.9).unwrap();
+        assert_eq!((east.index[0] % 9, west.index[0] % 9), (3, 4));
+        assert!((east.weight[0] + east.weight[2] - (1.0 - 9.9 / 2.5 + 3.0)).abs() < 1e-9);
+        assert!((west.weight[1] + west.weight[3] - (10.1 / 2.5 - 4.0)).abs() < 1e-9);
+        // A grid written westward (i scanning negatively) from 190 E covers the same points.
+        let w = grid(10.0, 190.0, -2.5, -2.5, 9, 5);
+        assert_eq!(w.stencil(5.0, 179.9).map(|s| s.index[0] % 9), Some(4));
+        // Outside the regional grid, and beyond its latitudes: no stencil.
+        assert_eq!(r.stencil(5.0, 160.0), None);
+        assert_eq!(r.stencil(10.5, 175.0), None);
+        assert_eq!(r.stencil(0.0, -170.0).map(|s| s.weight[3]), Some(1.0), "the last point is inside");
+    }
+}
