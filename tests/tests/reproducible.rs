@@ -10,7 +10,7 @@ use planner_host::scenario::{Mode, Objective};
 
 fn compile_default(mode: Mode, objective: Objective) -> CompiledTable {
     let (plan, table) = tests::compile_default(mode, objective);
-    let expected = fingerprint(&plan.scenario, mode, objective, &plan.wind.soundings.text).unwrap();
+    let expected = fingerprint(&plan.scenario, mode, objective, plan.wind.source.fingerprint_bytes()).unwrap();
     assert_eq!(table.fingerprint, expected);
     table
 }
