@@ -4,32 +4,43 @@
 
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use std::fmt;
+use std::marker::PhantomData;
 
 /// A cell `[ix, iy]`: exactly two non-negative integers.
 pub fn cell<'de, D: Deserializer<'de>>(deserializer: D) -> Result<[u16; 2], D::Error> {
-    struct Cell;
-    impl<'de> Visitor<'de> for Cell {
-        type Value = [u16; 2];
-        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-            f.write_str("a cell [ix, iy] of exactly two non-negative integers")
-        }
-        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<[u16; 2], A::Error> {
-            let mut cell = [0u16; 2];
-            for (i, c) in cell.iter_mut().enumerate() {
-                *c = seq.next_element()?.ok_or_else(|| de::Error::invalid_length(i, &self))?;
-            }
-            // Read what follows as anything at all, only to count it.
-            let mut extra = 0;
-            while seq.next_element::<de::IgnoredAny>()?.is_some() {
-                extra += 1;
-            }
-            if extra > 0 {
-                return Err(de::Error::invalid_length(2 + extra, &self));
-            }
-            Ok(cell)
-        }
+    deserializer.deserialize_seq(Pair::<u16>("a cell [ix, iy] of exactly two non-negative integers", PhantomData))
+}
+
+/// A position `[lat_deg, lon_deg]`: exactly two numbers (the key is optional).
+pub fn position<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Option<[f64; 2]>, D::Error> {
+    deserializer
+        .deserialize_seq(Pair::<f64>("a position [lat_deg, lon_deg] of exactly two numbers", PhantomData))
+        .map(Some)
+}
+
+/// Exactly two elements of `T`; the text says what the pair is.
+struct Pair<T>(&'static str, PhantomData<T>);
+
+impl<'de, T: serde::Deserialize<'de> + Copy + Default> Visitor<'de> for Pair<T> {
+    type Value = [T; 2];
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(self.0)
     }
-    deserializer.deserialize_seq(Cell)
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<[T; 2], A::Error> {
+        let mut cell = [T::default(); 2];
+        for (i, c) in cell.iter_mut().enumerate() {
+            *c = seq.next_element()?.ok_or_else(|| de::Error::invalid_length(i, &self))?;
+        }
+        // Read what follows as anything at all, only to count it.
+        let mut extra = 0;
+        while seq.next_element::<de::IgnoredAny>()?.is_some() {
+            extra += 1;
+        }
+        if extra > 0 {
+            return Err(de::Error::invalid_length(2 + extra, &self));
+        }
+        Ok(cell)
+    }
 }
 
 /// The seed: a TOML integer (0 … 2⁶³ − 1) or a string of decimal digits (any `u64`); written back the

@@ -1,6 +1,6 @@
 //! Validation of a parsed scenario: every impossible value is rejected with the key that holds it.
 
-use super::{Convergence, Scenario};
+use super::{Convergence, Scenario, SoundingHeights, WindFormat};
 use std::fmt;
 
 /// A scenario that cannot be used. Displays as one line: `origin: key: what is wrong`.
@@ -156,7 +156,56 @@ impl Scenario {
             check(names.insert(s.name.as_str()), &format!("start[{i}].name"), &format!("{} is used twice", s.name))?;
         }
         let w = &self.wind;
-        check(!w.soundings.trim().is_empty(), "wind.soundings", "must name a CSV file or a builtin:")?;
+        check(!w.soundings.trim().is_empty(), "wind.soundings", "must name a file or a builtin:")?;
+        if let Err(message) = w.valid_time() {
+            return Err(ScenarioError::new("wind.time", message));
+        }
+        let gridded = w.format() == WindFormat::Grib2;
+        check(
+            !gridded || !w.soundings.starts_with("builtin:"),
+            "wind.soundings",
+            "a grib2 forecast is a file; builtin: names CSV soundings",
+        )?;
+        check(
+            !gridded || w.stations.is_empty(),
+            "wind.stations",
+            "applies to station soundings, not to a grib2 forecast",
+        )?;
+        check(
+            !gridded || w.heights == SoundingHeights::Geopotential,
+            "wind.heights",
+            "a grib2 forecast's gh is geopotential height; \"geometric\" applies to CSV soundings",
+        )?;
+        let format = w.format();
+        check(
+            format != WindFormat::Csv || w.time.is_none(),
+            "wind.time",
+            "applies to a file with several times (wind.format = \"grib2\", \"igra2\", \"igra2-derived\" or \"wyoming-csv\")",
+        )?;
+        let station_file = matches!(format, WindFormat::Igra2 | WindFormat::Igra2Derived | WindFormat::WyomingCsv);
+        check(
+            !station_file || !w.soundings.starts_with("builtin:"),
+            "wind.soundings",
+            &format!("a {format} sounding is a file; builtin: names CSV soundings"),
+        )?;
+        check(
+            format != WindFormat::WyomingCsv || w.stations.len() == 1,
+            "wind.stations",
+            "a wyoming-csv reply names no station: give its one id, e.g. stations = [\"KBOI\"]",
+        )?;
+        check(
+            !matches!(format, WindFormat::Igra2 | WindFormat::Igra2Derived) || w.stations.is_empty(),
+            "wind.stations",
+            "an IGRA2 file holds one station, named in its headers",
+        )?;
+        let position_ok = w.station_position_deg.is_some_and(|[lat, lon]| lat.abs() <= 90.0 && lon.abs() <= 180.0);
+        check(
+            (format == WindFormat::Igra2Derived) == w.station_position_deg.is_some()
+                && (format != WindFormat::Igra2Derived || position_ok),
+            "wind.station_position_deg",
+            "is [lat_deg, lon_deg] within ±90°, ±180°, given exactly for an igra2-derived file",
+        )?;
+        check(gridded || w.member.is_none(), "wind.member", "applies to a forecast file (wind.format = \"grib2\")")?;
         check(w.kappa.is_finite() && w.kappa > 0.0, "wind.kappa", &format!("must be > 0 (got {})", w.kappa))?;
         non_negative(w.rho, "wind.rho")?;
         let p = &self.platform;

@@ -13,9 +13,18 @@ pub const BUILTIN_PLAINS: &str = "builtin:iem-plains-1999-05-04-00z";
 const BUILTIN_PLAINS_CSV: &str = include_str!("../../data/iem-plains-1999-05-04-00z.csv");
 const HEADER: &str = "station,lat_deg,lon_deg,height_m,wind_speed_mps,wind_dir_deg";
 
-/// Errors reading soundings or interpolating them.
+/// Errors reading the wind source (soundings or a gridded forecast) or interpolating it.
 #[derive(Debug, Error, PartialEq)]
 pub enum SoundingError {
+    /// A gridded forecast that cannot be read or does not cover the grid.
+    #[error(transparent)]
+    Gridded(#[from] super::gridded::GriddedError),
+    /// `wind.time` is not a UTC RFC 3339 time.
+    #[error("wind.time: {0}")]
+    BadTime(String),
+    /// A sounding of another archive (IGRA2, Wyoming) that cannot be read or used.
+    #[error(transparent)]
+    Station(#[from] super::station_source::StationError),
     /// The file could not be read.
     #[error("{file}: cannot read: {reason}")]
     Io {
@@ -134,6 +143,23 @@ pub fn from_direction_deg(wind_mps: Vector2<f64>) -> f64 {
     (toward + 180.0).rem_euclid(360.0)
 }
 
+/// The path of `wind.soundings`: relative to the scenario file's folder when there is one.
+pub fn source_path(source: &str, base_dir: Option<&std::path::Path>) -> std::path::PathBuf {
+    match base_dir {
+        Some(dir) => dir.join(source),
+        None => std::path::PathBuf::from(source),
+    }
+}
+
+/// Reads a text source file: `(origin, text)`, the error naming the file.
+pub fn read_source(source: &str, base_dir: Option<&std::path::Path>) -> Result<(String, String), SoundingError> {
+    let path = source_path(source, base_dir);
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| SoundingError::Io { file: origin.clone(), reason: e.to_string() })?;
+    Ok((origin, text))
+}
+
 impl Soundings {
     /// Loads `source` (`builtin:<name>` or a path, resolved against `base_dir`) keeping only `stations`
     /// (all when empty).
@@ -148,14 +174,7 @@ impl Soundings {
             }
             (source.to_string(), BUILTIN_PLAINS_CSV.to_string())
         } else {
-            let path = match base_dir {
-                Some(dir) => dir.join(source),
-                None => std::path::PathBuf::from(source),
-            };
-            let origin = path.display().to_string();
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| SoundingError::Io { file: origin.clone(), reason: e.to_string() })?;
-            (origin, text)
+            read_source(source, base_dir)?
         };
         Soundings::parse(&origin, text, stations)
     }
@@ -264,14 +283,21 @@ impl Station {
             low_m: self.levels.first().map_or(f64::NAN, |l| l.height_m),
             high_m: self.levels.last().map_or(f64::NAN, |l| l.height_m),
         };
-        let upper = self.levels.partition_point(|l| l.height_m < height_m);
-        let hi = self.levels.get(upper).ok_or_else(outside)?;
-        if hi.height_m == height_m {
-            return Ok(hi.wind_mps);
-        }
-        let lo = upper.checked_sub(1).and_then(|i| self.levels.get(i)).ok_or_else(outside)?;
-        // Eq. 4: w(H) = w1·(H − H2)/(H1 − H2) + w2·(H − H1)/(H2 − H1).
-        let t = (height_m - lo.height_m) / (hi.height_m - lo.height_m);
-        Ok(lo.wind_mps * (1.0 - t) + hi.wind_mps * t)
+        profile_at(&self.levels, height_m).ok_or_else(outside)
     }
+}
+
+/// The wind at `height_m` on a profile of levels ascending in height: linear in the (east, north)
+/// components between the two bracketing levels (Eq. 4), a level's own value at its height, `None`
+/// outside the profile.
+pub fn profile_at(levels: &[Level], height_m: f64) -> Option<Vector2<f64>> {
+    let upper = levels.partition_point(|l| l.height_m < height_m);
+    let hi = levels.get(upper)?;
+    if hi.height_m == height_m {
+        return Some(hi.wind_mps);
+    }
+    let lo = levels.get(upper.checked_sub(1)?)?;
+    // Eq. 4: w(H) = w1·(H − H2)/(H1 − H2) + w2·(H − H1)/(H2 − H1).
+    let t = (height_m - lo.height_m) / (hi.height_m - lo.height_m);
+    Some(lo.wind_mps * (1.0 - t) + hi.wind_mps * t)
 }

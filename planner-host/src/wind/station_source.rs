@@ -9,31 +9,31 @@
 //! project's CSV; the scenario's `wind.heights` converts them.
 
 use super::sounding::{Level, Soundings, Station, MAX_HEIGHT_M, MAX_WIND_SPEED_MPS};
+use chrono::{NaiveDate, NaiveDateTime, NaiveTime};
 use std::fmt;
 use thiserror::Error;
-use time::format_description::well_known::Rfc3339;
-use time::{Date, Month, OffsetDateTime, PrimitiveDateTime, Time, UtcOffset};
 
 /// A UTC timestamp to the second, e.g. the nominal time of a sounding. Written and read as RFC 3339,
 /// `2010-12-09T12:00:00Z` (an input with another offset is converted to UTC).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct UtcTime(PrimitiveDateTime);
+pub struct UtcTime(NaiveDateTime);
 
 impl UtcTime {
     /// The time `year-month-day hour:minute:second` UTC, or `None` when it is not a calendar time.
     pub fn from_parts(year: i32, month: u8, day: u8, hour: u8, minute: u8, second: u8) -> Option<UtcTime> {
-        let date = Date::from_calendar_date(year, Month::try_from(month).ok()?, day).ok()?;
-        let time = Time::from_hms(hour, minute, second).ok()?;
-        Some(UtcTime(PrimitiveDateTime::new(date, time)))
+        let date = NaiveDate::from_ymd_opt(year, u32::from(month), u32::from(day))?;
+        let time = NaiveTime::from_hms_opt(u32::from(hour), u32::from(minute), u32::from(second))?;
+        Some(UtcTime(NaiveDateTime::new(date, time)))
     }
 
-    /// The same instant as a `time` crate value.
-    pub fn to_offset_date_time(self) -> OffsetDateTime {
-        self.0.assume_utc()
+    /// The same instant as a chrono UTC time (the forecasts' time type).
+    pub fn to_chrono(self) -> chrono::DateTime<chrono::Utc> {
+        self.0.and_utc()
     }
 
-    pub(crate) fn from_primitive(t: PrimitiveDateTime) -> UtcTime {
-        UtcTime(t)
+    /// `YYYY-MM-DD HH:MM:SS` (UTC), as the Wyoming reply writes it.
+    pub(crate) fn parse_plain(text: &str) -> Option<UtcTime> {
+        NaiveDateTime::parse_from_str(text, "%Y-%m-%d %H:%M:%S").ok().map(UtcTime)
     }
 }
 
@@ -48,18 +48,16 @@ pub struct UtcTimeParseError {
 impl std::str::FromStr for UtcTime {
     type Err = UtcTimeParseError;
     fn from_str(text: &str) -> Result<UtcTime, UtcTimeParseError> {
-        let t = OffsetDateTime::parse(text.trim(), &Rfc3339)
+        let t = chrono::DateTime::parse_from_rfc3339(text.trim())
             .map_err(|_| UtcTimeParseError { text: text.to_string() })?
-            .to_offset(UtcOffset::UTC);
-        // Leap seconds (":60") are not instants the archives use; RFC 3339 parsing already folds them.
-        Ok(UtcTime(PrimitiveDateTime::new(t.date(), t.time())))
+            .naive_utc();
+        Ok(UtcTime(t))
     }
 }
 
 impl fmt::Display for UtcTime {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let text = self.to_offset_date_time().format(&Rfc3339).map_err(|_| fmt::Error)?;
-        f.write_str(&text)
+        write!(f, "{}", self.0.format("%Y-%m-%dT%H:%M:%SZ"))
     }
 }
 

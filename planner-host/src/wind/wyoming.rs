@@ -23,8 +23,6 @@ use super::sounding::{wind_from_report, Level, Soundings};
 use super::station_source::{
     check_height_m, check_position, check_speed_mps, select, times, within, Fault, RawSounding, StationError, UtcTime,
 };
-use time::macros::format_description;
-use time::PrimitiveDateTime;
 
 /// The columns the reader needs, by their names in the reply's header.
 const COLUMNS: [&str; 6] =
@@ -54,10 +52,7 @@ type Row = (UtcTime, (f64, f64), Option<Level>);
 /// One row.
 fn row(fields: &[&str], at: &[usize; 6]) -> Result<Row, Fault> {
     let [t, lon, lat, height, dir, speed] = at.map(|i| fields[i]);
-    let format = format_description!("[year]-[month]-[day] [hour]:[minute]:[second]");
-    let time = PrimitiveDateTime::parse(t.trim(), &format)
-        .map(UtcTime::from_primitive)
-        .map_err(|_| Fault::BadTime { text: t.trim().to_string() })?;
+    let time = UtcTime::parse_plain(t.trim()).ok_or_else(|| Fault::BadTime { text: t.trim().to_string() })?;
     let position = check_position(required(COLUMNS[2], lat)?, required(COLUMNS[1], lon)?)?;
     let (Some(h), Some(d), Some(s)) =
         (number(COLUMNS[3], height)?, number(COLUMNS[4], dir)?, number(COLUMNS[5], speed)?)
