@@ -223,6 +223,19 @@ fn truncated_or_corrupted_files_fail_with_one_line_and_no_output() {
     }
 }
 
+/// Found by fuzzing (`fuzz/run grib2`): a message whose section headers were mutated (at byte 143 a
+/// section of length 0 and number 0) made the `grib` crate's arithmetic underflow (`size − 5`: a panic
+/// with overflow checks, a wrapped length without). The reader now walks every section header before
+/// the crate reads the message.
+#[test]
+fn a_section_shorter_than_its_header_is_refused_before_the_grib_crate_reads_it() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/fuzz/grib2-section-length-below-header.grib2");
+    let err = Inventory::scan(Path::new(file)).unwrap_err().to_string();
+    assert!(err.contains("message 1 at byte 0: section number 0 at byte 143 (sections are 1–7)"), "{err}");
+    let line = one_line_failure(&run(&["sources", file]));
+    assert!(line.contains("section number 0 at byte 143"), "{line}");
+}
+
 #[test]
 fn a_wrong_time_or_member_a_layer_outside_the_levels_are_one_line_errors() {
     let dir = temp_dir("selection");

@@ -505,6 +505,29 @@ fn read_message(
     if &buffer[length - 4..] != b"7777" {
         return Err(corrupt("does not end with `7777`".into()));
     }
+    check_sections(buffer).map_err(corrupt)
+}
+
+/// Walks sections 1–7 between section 0 and the `7777` of a whole message: each must be at least its
+/// own 5-byte header, numbered 1–7, and end inside the message. The `grib` crate trusts these lengths
+/// (a length below 5 underflows its arithmetic: found by fuzzing), so they are checked before it reads.
+fn check_sections(message: &[u8]) -> Result<(), String> {
+    let end = message.len() - 4;
+    let mut at = SECTION0_BYTES;
+    while at < end {
+        let Some(header) = message.get(at..at + 5).filter(|_| at + 5 <= end) else {
+            return Err(format!("a section header at byte {at} runs past the end of the message"));
+        };
+        let length = u32::from_be_bytes([header[0], header[1], header[2], header[3]]) as usize;
+        let number = header[4];
+        if !(1..=7).contains(&number) {
+            return Err(format!("section number {number} at byte {at} (sections are 1–7)"));
+        }
+        if length < 5 || length > end - at {
+            return Err(format!("section {number} at byte {at} has length {length}, outside 5 … {}", end - at));
+        }
+        at += length;
+    }
     Ok(())
 }
 
