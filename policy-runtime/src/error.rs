@@ -92,7 +92,7 @@ pub enum Rule {
     StationKeepingFirst,
     /// Two alphabet commands have the same action index.
     DuplicateCommand,
-    /// An entry of the goal cell (some layer or sector) is not alphabet index 0, station keeping.
+    /// An entry of the goal cell (some layer or observation) is not alphabet index 0, station keeping.
     GoalNotStationKeeping,
 }
 
@@ -156,9 +156,7 @@ pub enum DecideError {
     OutsideGrid,
     /// The altitude lies outside the layer band `[lowest − Δz/2, highest + Δz/2)`.
     OutsideBand,
-    /// The measured wind is slower than the table's `min_wind_mps`: its direction is not usable.
-    CalmWind,
-    /// A cell, layer, sector or state index passed in directly is out of range.
+    /// A cell, layer, observation or state index passed in directly is out of range.
     IndexOutOfRange,
 }
 
@@ -168,7 +166,6 @@ impl Display for DecideError {
             Self::NotFinite => "observation is not finite",
             Self::OutsideGrid => "position outside the grid",
             Self::OutsideBand => "altitude outside the layer band",
-            Self::CalmWind => "wind too slow to have a direction",
             Self::IndexOutOfRange => "state index out of range",
         })
     }

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{DecideError, Rule, TableError};
 use crate::limits::{
     EARTH_RADIUS_M, MAX_ALT_M, MAX_CELL_M, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, MAX_LAYER_SPACING_M, MIN_ALT_M,
-    MIN_CELL_M, MIN_LAYER_SPACING_M, SECTORS,
+    MIN_CELL_M, MIN_LAYER_SPACING_M, OBSERVATIONS, SECTORS,
 };
 
 /// Grid geometry (docs/architecture.md §2): `nx × ny` square cells of `cell_m` centred on
@@ -139,46 +139,49 @@ impl Grid {
         self.lowest_layer_alt_m + f32::from(iz) * self.layer_spacing_m
     }
 
-    /// Number of states `nx·ny·nz·sectors`, or `None` if it overflows `usize`.
+    /// Number of states `nx·ny·nz·9` (nine observations per cell and layer, [`OBSERVATIONS`]), or
+    /// `None` if it overflows `usize`.
     pub fn checked_state_count(&self) -> Option<usize> {
         usize::from(self.nx)
             .checked_mul(usize::from(self.ny))?
             .checked_mul(usize::from(self.nz))?
-            .checked_mul(usize::from(self.sectors))
+            .checked_mul(usize::from(OBSERVATIONS))
     }
 
-    /// Number of states `nx·ny·nz·sectors`, saturating at `usize::MAX` (never reached by a grid that
+    /// Number of states `nx·ny·nz·9`, saturating at `usize::MAX` (never reached by a grid that
     /// passed [`Grid::check`]).
     pub fn state_count(&self) -> usize {
         self.checked_state_count().unwrap_or(usize::MAX)
     }
 
-    /// Index of state `(ix, iy, iz, sector)` in the table's entry order:
-    /// `((iz·ny + iy)·nx + ix)·8 + sector`.
+    /// Index of state `(ix, iy, iz, observation)` in the table's entry order:
+    /// `((iz·ny + iy)·nx + ix)·9 + observation` (observation `0..8` a sector, 8 [`CALM`](crate::CALM)).
     ///
     /// Saturating arithmetic, so it cannot panic; for in-range indices on a checked grid the result
     /// is exact and `< state_count()`.
     #[inline]
-    pub fn state_index(&self, ix: u16, iy: u16, iz: u16, sector: u8) -> usize {
+    pub fn state_index(&self, ix: u16, iy: u16, iz: u16, observation: u8) -> usize {
         let layer = usize::from(iz).saturating_mul(usize::from(self.ny));
         let row = layer.saturating_add(usize::from(iy)).saturating_mul(usize::from(self.nx));
-        row.saturating_add(usize::from(ix)).saturating_mul(usize::from(SECTORS)).saturating_add(usize::from(sector))
+        row.saturating_add(usize::from(ix))
+            .saturating_mul(usize::from(OBSERVATIONS))
+            .saturating_add(usize::from(observation))
     }
 
     /// [`Grid::state_index`] for indices known to be in range on a checked grid (`ix < nx`,
-    /// `iy < ny`, `iz < nz`, `sector < 8`, and `nx·ny·nz·8` fits `usize` by [`Grid::check`]):
+    /// `iy < ny`, `iz < nz`, `observation < 9`, and `nx·ny·nz·9` fits `usize` by [`Grid::check`]):
     /// every intermediate is then below the state count, so the wrapping operations never wrap;
     /// they only spare the saturation logic on the per-decision path.
     #[inline(always)]
-    pub(crate) fn state_index_in_range(&self, ix: u16, iy: u16, iz: u16, sector: u8) -> usize {
+    pub(crate) fn state_index_in_range(&self, ix: u16, iy: u16, iz: u16, observation: u8) -> usize {
         let (nx, ny) = (usize::from(self.nx), usize::from(self.ny));
         usize::from(iz)
             .wrapping_mul(ny)
             .wrapping_add(usize::from(iy))
             .wrapping_mul(nx)
             .wrapping_add(usize::from(ix))
-            .wrapping_mul(usize::from(SECTORS))
-            .wrapping_add(usize::from(sector))
+            .wrapping_mul(usize::from(OBSERVATIONS))
+            .wrapping_add(usize::from(observation))
     }
 
     /// Checks the geometry (`table-format.md`, "Valid tables"), in this order:
@@ -487,13 +490,14 @@ mod tests {
     #[test]
     fn state_index_order() {
         let g = grid();
-        assert_eq!(g.state_count(), 21 * 21 * 11 * 8);
+        assert_eq!(g.state_count(), 21 * 21 * 11 * 9);
         assert_eq!(g.state_index(0, 0, 0, 0), 0);
         assert_eq!(g.state_index(0, 0, 0, 7), 7);
-        assert_eq!(g.state_index(1, 0, 0, 0), 8);
-        assert_eq!(g.state_index(0, 1, 0, 0), 21 * 8);
-        assert_eq!(g.state_index(0, 0, 1, 0), 21 * 21 * 8);
-        assert_eq!(g.state_index(20, 20, 10, 7), g.state_count() - 1);
+        assert_eq!(g.state_index(0, 0, 0, 8), 8); // the calm observation
+        assert_eq!(g.state_index(1, 0, 0, 0), 9);
+        assert_eq!(g.state_index(0, 1, 0, 0), 21 * 9);
+        assert_eq!(g.state_index(0, 0, 1, 0), 21 * 21 * 9);
+        assert_eq!(g.state_index(20, 20, 10, 8), g.state_count() - 1);
         // Saturates instead of panicking on nonsense.
         let huge = Grid { nx: u16::MAX, ny: u16::MAX, ..g };
         let _ = huge.state_index(u16::MAX, u16::MAX, u16::MAX, u8::MAX);

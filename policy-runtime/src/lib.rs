@@ -2,7 +2,8 @@
 //! the per-observation decision.
 //!
 //! The host planner (`planner-host`) solves an MDP whose state is the grid cell, the altitude
-//! layer and the sector of the wind measured on board, and compiles the optimal action of every
+//! layer and the observation of the wind measured on board (its sector, or calm below the table's
+//! threshold; [`OBSERVATIONS`]), and compiles the optimal action of every
 //! state into a compact table. This crate is what flies: it defines the table format **once**
 //! (the host encodes with these same types, so the two sides cannot drift), decodes and validates
 //! an image, and maps an observation to the thruster and ballonet [`Command`].
@@ -34,8 +35,8 @@
 //!     };
 //!     match policy.decide(&obs) {
 //!         Ok(cmd) => { let _ = (cmd.throttle, cmd.ballonet); }
-//!         Err(DecideError::CalmWind) => { /* the flight software's own fallback */ }
-//!         Err(_) => { /* outside the grid or band, or a sensor fault */ }
+//!         Err(DecideError::OutsideGrid | DecideError::OutsideBand) => { /* off the plan */ }
+//!         Err(_) => { /* a sensor fault */ }
 //!     }
 //!     Ok(())
 //! }
@@ -44,7 +45,7 @@
 //! The byte layout is specified in `table-format.md` beside this crate.
 //!
 //! # Constants
-//! [`MAGIC`], [`FORMAT_VERSION`], [`SECTORS`], [`MDP_ACTIONS`], [`MAX_ALPHABET`], [`NO_ACTION`],
+//! [`MAGIC`], [`FORMAT_VERSION`], [`SECTORS`], [`OBSERVATIONS`], [`CALM`], [`MDP_ACTIONS`], [`MAX_ALPHABET`], [`NO_ACTION`],
 //! [`MAX_BITS_PER_ENTRY`], [`EARTH_RADIUS_M`], [`MAX_CENTER_LAT_DEG`], [`MAX_CENTER_LON_DEG`],
 //! [`MIN_CELL_M`], [`MAX_CELL_M`], [`MIN_LAYER_SPACING_M`], [`MAX_LAYER_SPACING_M`], [`MIN_ALT_M`],
 //! [`MAX_ALT_M`].
@@ -78,9 +79,9 @@ pub use command::{Ballonet, Command, DIAGONAL_THROTTLE, VERTICAL_RATES};
 pub use error::{DecideError, Rule, TableError};
 pub use grid::Grid;
 pub use limits::{
-    EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_ALT_M, MAX_BITS_PER_ENTRY, MAX_CELL_M, MAX_CENTER_LAT_DEG,
+    CALM, EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_ALT_M, MAX_BITS_PER_ENTRY, MAX_CELL_M, MAX_CENTER_LAT_DEG,
     MAX_CENTER_LON_DEG, MAX_IMAGE_BYTES, MAX_LAYER_SPACING_M, MDP_ACTIONS, MIN_ALT_M, MIN_CELL_M, MIN_LAYER_SPACING_M,
-    NO_ACTION, SECTORS,
+    NO_ACTION, OBSERVATIONS, SECTORS,
 };
 pub use pack::{bits_for, pack_entries, packed_len, unpack_entry};
 pub use policy::{Observation, Policy, Position, Quantised};

@@ -12,10 +12,18 @@ pub const MAGIC: [u8; 4] = *b"AERO";
 
 /// Wire-format version, stored right after [`MAGIC`]. Bump it on any change of field order,
 /// field type or meaning; a runtime rejects every version but its own.
-pub const FORMAT_VERSION: u16 = 1;
+pub const FORMAT_VERSION: u16 = 2;
 
 /// Number of wind / movement direction sectors (45° each, clockwise from north, docs/architecture.md §2).
 pub const SECTORS: u8 = 8;
+
+/// Number of classes of the measured wind, the observation part of a state: the eight direction
+/// sectors `0..8` and [`CALM`]. A table holds `OBSERVATIONS` entries per cell and layer.
+pub const OBSERVATIONS: u8 = SECTORS + 1;
+
+/// The observation of a measured wind slower than the table's `min_wind_mps` (or exactly zero): its
+/// direction is mostly estimator error, so the policy answers it with a command of its own.
+pub const CALM: u8 = SECTORS;
 
 /// Number of MDP actions: 9 horizontal choices (none + 8 sectors) × 5 vertical rates.
 pub const MDP_ACTIONS: u8 = 45;

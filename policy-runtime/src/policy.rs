@@ -7,7 +7,7 @@
 
 use crate::error::{DecideError, Rule, TableError};
 use crate::grid::Quantiser;
-use crate::limits::{FORMAT_VERSION, MAGIC, MAX_IMAGE_BYTES, SECTORS};
+use crate::limits::{CALM, FORMAT_VERSION, MAGIC, MAX_IMAGE_BYTES, OBSERVATIONS};
 use crate::pack::unpack_entry;
 use crate::sector::sector_of_finite;
 use crate::table::{Table, CRC32, CRC_LEN};
@@ -54,9 +54,10 @@ pub struct Quantised {
     pub iy: u16,
     /// Layer index, bottom → top.
     pub iz: u16,
-    /// Sector of the measured wind (the direction it blows toward).
-    pub sector: u8,
-    /// State index `((iz·ny + iy)·nx + ix)·8 + sector`.
+    /// The observation: the sector of the measured wind (the direction it blows toward, `0..8`), or
+    /// [`CALM`] (8) when it is slower than the table's `min_wind_mps` or exactly zero.
+    pub observation: u8,
+    /// State index `((iz·ny + iy)·nx + ix)·9 + observation`.
     pub state: usize,
 }
 
@@ -145,7 +146,7 @@ impl<'a> Policy<'a> {
         self.crc32
     }
 
-    /// Number of states (`nx·ny·nz·8`).
+    /// Number of states (`nx·ny·nz·9`).
     pub fn state_count(&self) -> usize {
         self.states
     }
@@ -155,7 +156,7 @@ impl<'a> Policy<'a> {
         (ix, iy) == self.table.goal
     }
 
-    /// The command stored at the goal cell, the same at every layer and for every measured sector:
+    /// The command stored at the goal cell, the same at every layer and for every observation:
     /// alphabet entry 0, which validation proved is [`Command::STATION_KEEPING`]
     /// ([`Rule::StationKeepingFirst`], [`Rule::GoalNotStationKeeping`]). Read from the table, so a
     /// tool that describes a table (e.g. the host's `inspect`) reports what the flight computer
@@ -182,14 +183,14 @@ impl<'a> Policy<'a> {
         self.table.alphabet.get(usize::from(index)).copied().ok_or(DecideError::IndexOutOfRange)
     }
 
-    /// Command stored for state `(ix, iy, iz, sector)`; [`DecideError::IndexOutOfRange`] if any
-    /// index is out of range.
-    pub fn command_at(&self, ix: u16, iy: u16, iz: u16, sector: u8) -> Result<Command, DecideError> {
+    /// Command stored for state `(ix, iy, iz, observation)` (a sector `0..8` or [`CALM`]);
+    /// [`DecideError::IndexOutOfRange`] if any index is out of range.
+    pub fn command_at(&self, ix: u16, iy: u16, iz: u16, observation: u8) -> Result<Command, DecideError> {
         let grid = &self.table.grid;
-        if ix >= grid.nx || iy >= grid.ny || iz >= grid.nz || sector >= SECTORS {
+        if ix >= grid.nx || iy >= grid.ny || iz >= grid.nz || observation >= OBSERVATIONS {
             return Err(DecideError::IndexOutOfRange);
         }
-        self.command_for_state(grid.state_index(ix, iy, iz, sector))
+        self.command_for_state(grid.state_index(ix, iy, iz, observation))
     }
 
     /// Quantises an observation to a state. Outcomes, tested in this order:
@@ -198,9 +199,10 @@ impl<'a> Policy<'a> {
     /// 2. [`DecideError::OutsideGrid`]: the position is outside the `nx × ny` cells (a finite
     ///    lat/lon so far away that its projection overflows `f32` is outside too).
     /// 3. [`DecideError::OutsideBand`]: the altitude is outside `[lowest − Δz/2, highest + Δz/2)`.
-    /// 4. [`DecideError::CalmWind`]: `wind_east² + wind_north² < min_wind_mps²` (or the wind is
-    ///    exactly zero): the measured direction is not usable.
-    /// 5. `Ok`: the cell, the nearest layer, the wind sector and the state index.
+    /// 4. `Ok`: the cell, the nearest layer, the observation and the state index. The observation is
+    ///    [`CALM`] when `wind_east² + wind_north² < min_wind_mps²` or the wind is exactly zero (its
+    ///    direction is not usable; the table holds a command for that state too), else the sector of
+    ///    the wind.
     #[inline]
     pub fn quantise(&self, obs: &Observation) -> Result<Quantised, DecideError> {
         let grid = &self.table.grid;
@@ -227,17 +229,19 @@ impl<'a> Policy<'a> {
         // Same constants and operations as `Grid::cell_of` / `Grid::layer_of` (see `Quantiser`).
         let (ix, iy) = self.quantiser.cell(east_m, north_m).ok_or(DecideError::OutsideGrid)?;
         let iz = self.quantiser.layer(obs.alt_m).ok_or(DecideError::OutsideBand)?;
-        if wind_e * wind_e + wind_n * wind_n < self.min_wind_sq_mps2 {
-            return Err(DecideError::CalmWind);
-        }
-        let sector = sector_of_finite(wind_e, wind_n).ok_or(DecideError::CalmWind)?;
+        let observation = if wind_e * wind_e + wind_n * wind_n < self.min_wind_sq_mps2 {
+            CALM
+        } else {
+            // The zero vector has no sector: calm as well.
+            sector_of_finite(wind_e, wind_n).unwrap_or(CALM)
+        };
         Ok(Quantised {
             ix,
             iy,
             iz,
-            sector,
-            // In range: ix < nx, iy < ny, iz < nz, sector < 8, on a checked grid.
-            state: grid.state_index_in_range(ix, iy, iz, sector),
+            observation,
+            // In range: ix < nx, iy < ny, iz < nz, observation < 9, on a checked grid.
+            state: grid.state_index_in_range(ix, iy, iz, observation),
         })
     }
 
@@ -246,6 +250,7 @@ impl<'a> Policy<'a> {
     ///
     /// At the goal cell the stored entry is returned like any other: the host stores the
     /// station-keeping command ([`Command::STATION_KEEPING`]) there, so no special case is needed.
+    /// A calm measured wind is an observation like a sector: its state has its own command.
     #[inline]
     pub fn decide(&self, obs: &Observation) -> Result<Command, DecideError> {
         let q = self.quantise(obs)?;

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::command::Command;
 use crate::error::{Rule, TableError};
 use crate::grid::Grid;
-use crate::limits::{FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_IMAGE_BYTES, MDP_ACTIONS, NO_ACTION, SECTORS};
+use crate::limits::{FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_IMAGE_BYTES, MDP_ACTIONS, NO_ACTION, OBSERVATIONS};
 use crate::pack::{bits_for, packed_len, unpack_entry};
 
 /// CRC-32 used for table images: CRC-32/ISO-HDLC (the zlib / Ethernet / PNG CRC-32: reflected
@@ -49,8 +49,9 @@ pub struct Table<'a> {
     pub grid: Grid,
     /// Goal cell `(ix, iy)`; the goal is reached at any layer.
     pub goal: (u16, u16),
-    /// A measured wind slower than this (m/s) has no usable direction: decide() reports
-    /// [`DecideError::CalmWind`](crate::DecideError::CalmWind).
+    /// The calm-wind threshold, m/s: a measured wind slower than this has no usable direction and is
+    /// the observation [`CALM`](crate::CALM), whose state has its own entry. The planner's model uses
+    /// the same threshold (its scenario's `platform.calm_wind_mps`).
     #[serde(with = "crate::wire::f32_le")]
     pub min_wind_mps: f32,
     /// Command alphabet; each entry is an index into it. A fixed-capacity `heapless::Vec` keeps
@@ -125,7 +126,8 @@ impl<'a> Table<'a> {
         if self.entries.len() != len {
             return Err(TableError::SizeMismatch);
         }
-        // Bits used in the last byte: (states·bits) mod 8, computed without overflow.
+        // Bits used in the last byte: (states·bits) mod 8, computed without overflow (9 observations
+        // a cell, so a state count need not be a multiple of 8).
         let used_bits = (states % 8).wrapping_mul(usize::from(bits)) % 8;
         if used_bits != 0 {
             let last = self.entries.last().copied().unwrap_or(0);
@@ -164,14 +166,14 @@ impl<'a> Table<'a> {
         }
     }
 
-    /// The goal is absorbing: at the goal cell, at every layer and for every measured sector, the
-    /// entry must be 0 (station keeping). Called after the sizes are checked, so every state index
+    /// The goal is absorbing: at the goal cell, at every layer and for every observation (the eight
+    /// sectors and calm), the entry must be 0 (station keeping). Called after the sizes are checked, so every state index
     /// formed here is in range; a missing entry would still be an error, not a panic.
     fn check_goal_entries(&self) -> Result<(), TableError> {
         let (ix, iy) = self.goal;
         for iz in 0..self.grid.nz {
-            for sector in 0..SECTORS {
-                let state = self.grid.state_index(ix, iy, iz, sector);
+            for observation in 0..OBSERVATIONS {
+                let state = self.grid.state_index(ix, iy, iz, observation);
                 if unpack_entry(self.entries, self.bits_per_entry, state) != Some(0) {
                     return Err(TableError::Invalid(Rule::GoalNotStationKeeping));
                 }
