@@ -3,7 +3,7 @@
 mod common;
 
 use common::{encode, encode_unchecked, realistic_entries, realistic_table, rejects, small_entries, small_table};
-use policy_runtime::{Ballonet, Command, Grid, Policy, Rule, TableError, FORMAT_VERSION};
+use policy_runtime::{Ballonet, Command, Grid, Policy, Rule, Table, TableError, FORMAT_VERSION};
 
 #[test]
 fn valid_tables_pass() {
@@ -17,7 +17,8 @@ fn valid_tables_pass() {
 fn rejects_magic_and_version() {
     rejects(TableError::BadMagic, |t| t.magic = *b"AER0");
     rejects(TableError::BadVersion(0), |t| t.version = 0);
-    rejects(TableError::BadVersion(2), |t| t.version = FORMAT_VERSION + 1);
+    rejects(TableError::BadVersion(3), |t| t.version = FORMAT_VERSION + 1);
+    rejects(TableError::BadVersion(1), |t| t.version = 1);
     rejects(TableError::BadVersion(u16::MAX), |t| t.version = u16::MAX);
 }
 
@@ -112,11 +113,21 @@ fn rejects_entry_outside_the_alphabet() {
 }
 
 #[test]
-fn eight_sectors_leave_no_padding() {
-    // Every grid has a multiple of 8 states, so the entries never need padding bits; the
-    // `NonZeroPadding` rule only guards a future format with another sector count.
-    for bits in 1..=8u8 {
-        assert_eq!(policy_runtime::packed_len(96, bits), Some(96 * usize::from(bits) / 8));
+fn padding_bits_must_be_zero() {
+    // A 1 × 1 × 1 grid has 9 states (8 sectors and calm): with 2 bits each, 18 bits in 3 bytes and
+    // 6 padding bits, which must be zero. Written out by hand: every entry 0 (the goal cell is
+    // the only cell).
+    let zero = [0u8; 3];
+    let mut t = small_table(&zero);
+    t.grid = Grid { nx: 1, ny: 1, nz: 1, ..t.grid };
+    t.goal = (0, 0);
+    assert_eq!(policy_runtime::packed_len(9, 2), Some(3));
+    assert_eq!(t.check(), Ok(()));
+    for bit in 2..8 {
+        let padded = [0, 0, 1u8 << bit];
+        let bad = Table { entries: &padded, ..t.clone() };
+        assert_eq!(bad.check(), Err(TableError::NonZeroPadding), "bit {bit}");
+        assert_eq!(Policy::from_bytes(&encode_unchecked(&bad)).err(), Some(TableError::NonZeroPadding));
     }
 }
 
@@ -155,11 +166,11 @@ fn encoded_len_bound_is_safe_and_tight() {
 fn round_trip_realistic_table() {
     let entries = realistic_entries();
     let table = realistic_table(&entries);
-    assert_eq!(entries.len(), 29_106);
+    assert_eq!(entries.len(), 32_745); // ceil(21·21·11·9 · 6 bits / 8)
     let image = encode(&table);
     let policy = Policy::from_bytes(&image).unwrap();
     assert_eq!(policy.table(), &table);
-    assert_eq!(policy.state_count(), 38_808);
+    assert_eq!(policy.state_count(), 43_659);
     let crc = u32::from_le_bytes(image[image.len() - 4..].try_into().unwrap());
     assert_eq!(policy.crc32(), crc);
     // Every ballonet variant survives the round trip.

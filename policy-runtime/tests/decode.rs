@@ -4,7 +4,7 @@
 mod common;
 
 use common::{encode, encode_unchecked, realistic_entries, realistic_table, small_entries, small_table};
-use policy_runtime::{sector_of, Command, DecideError, Observation, Policy, Position, TableError, NO_ACTION};
+use policy_runtime::{sector_of, Command, DecideError, Observation, Policy, Position, TableError, CALM, NO_ACTION};
 
 fn small_image() -> Vec<u8> {
     let entries = small_entries();
@@ -15,7 +15,7 @@ fn small_image() -> Vec<u8> {
 fn accepts_a_valid_image() {
     let image = small_image();
     let policy = Policy::from_bytes(&image).unwrap();
-    assert_eq!(policy.state_count(), 96);
+    assert_eq!(policy.state_count(), 3 * 2 * 2 * 9);
 }
 
 #[test]
@@ -33,8 +33,12 @@ fn rejects_bad_magic() {
 #[test]
 fn rejects_bad_version_before_decoding_the_rest() {
     let mut image = small_image();
-    image[4] = 2;
-    assert_eq!(Policy::from_bytes(&image).err(), Some(TableError::BadVersion(2)));
+    assert_eq!(image[4], 2);
+    image[4] = 3;
+    assert_eq!(Policy::from_bytes(&image).err(), Some(TableError::BadVersion(3)));
+    // Version 1, the layout with eight observations a cell and no calm entry, is refused too.
+    image[4] = 1;
+    assert_eq!(Policy::from_bytes(&image).err(), Some(TableError::BadVersion(1)));
     // A future version with a different layout: only magic + version need to parse.
     assert_eq!(Policy::from_bytes(b"AERO\x80\x01garbage").err(), Some(TableError::BadVersion(128)));
     assert_eq!(Policy::from_bytes(b"AERO\x80").err(), Some(TableError::Truncated));
@@ -128,9 +132,9 @@ fn decide_outcomes() {
     let ok = obs(-100_000.0, 50_000.0, 19_400.0, (3.0, -1.0));
     let q = p.quantise(&ok).unwrap();
     assert_eq!((q.ix, q.iy, q.iz), (5, 13, 5));
-    assert_eq!(q.sector, sector_of(3.0, -1.0).unwrap());
-    assert_eq!(q.sector, 2);
-    assert_eq!(q.state, ((5 * 21 + 13) * 21 + 5) * 8 + 2);
+    assert_eq!(q.observation, sector_of(3.0, -1.0).unwrap());
+    assert_eq!(q.observation, 2);
+    assert_eq!(q.state, ((5 * 21 + 13) * 21 + 5) * 9 + 2);
     let cmd = p.decide(&ok).unwrap();
     assert_eq!(Ok(cmd), p.command_at(5, 13, 5, 2));
     let index = p.entry(q.state).unwrap();
@@ -151,18 +155,26 @@ fn decide_outcomes() {
     latlon_nan.position = Position::LatLon { lat_deg: f64::NAN, lon_deg: -96.3 };
     assert_eq!(p.decide(&latlon_nan), Err(DecideError::NotFinite));
 
-    // OutsideGrid before OutsideBand and CalmWind.
+    // OutsideGrid before OutsideBand.
     assert_eq!(p.decide(&obs(210_000.0, 0.0, 0.0, (0.0, 0.0))), Err(DecideError::OutsideGrid));
     let mut far = ok;
     far.position = Position::LatLon { lat_deg: 1e300, lon_deg: 0.0 };
     assert_eq!(p.decide(&far), Err(DecideError::OutsideGrid));
-    // OutsideBand before CalmWind.
+    // OutsideBand whatever the wind.
     assert_eq!(p.decide(&obs(0.0, 0.0, 20_500.0, (0.0, 0.0))), Err(DecideError::OutsideBand));
     assert_eq!(p.decide(&obs(0.0, 0.0, 18_299.0, (3.0, 0.0))), Err(DecideError::OutsideBand));
-    // CalmWind: below the threshold (0.5 m/s), or exactly zero.
-    assert_eq!(p.decide(&obs(0.0, 0.0, 19_400.0, (0.3, 0.39))), Err(DecideError::CalmWind));
-    assert_eq!(p.decide(&obs(0.0, 0.0, 19_400.0, (0.0, 0.0))), Err(DecideError::CalmWind));
-    assert!(p.decide(&obs(0.0, 0.0, 19_400.0, (0.3, 0.4))).is_ok());
+    // Calm: below the threshold (0.5 m/s), or exactly zero, is observation 8 of the cell, with
+    // its own entry; at the threshold the wind has a sector again.
+    let calm_state = ((5 * 21 + 10) * 21 + 10) * 9 + 8;
+    for wind in [(0.3, 0.39), (0.0, 0.0), (-0.0, 0.0), (0.49, 0.0)] {
+        let q = p.quantise(&obs(0.0, 0.0, 19_400.0, wind)).unwrap();
+        assert_eq!((q.ix, q.iy, q.iz, q.observation, q.state), (10, 10, 5, CALM, calm_state), "{wind:?}");
+    }
+    let calm = p.quantise(&obs(-100_000.0, 50_000.0, 19_400.0, (0.1, -0.2))).unwrap();
+    assert_eq!((calm.observation, calm.state), (CALM, ((5 * 21 + 13) * 21 + 5) * 9 + 8));
+    assert_eq!(p.decide(&obs(-100_000.0, 50_000.0, 19_400.0, (0.1, -0.2))), p.command_at(5, 13, 5, CALM));
+    let q = p.quantise(&obs(0.0, 0.0, 19_400.0, (0.3, 0.4))).unwrap();
+    assert_eq!(q.observation, 1);
 }
 
 #[test]
@@ -178,6 +190,8 @@ fn goal_cell_returns_the_stored_station_keeping_command() {
         assert_eq!(cmd, Command::STATION_KEEPING);
         assert_eq!(cmd.action, NO_ACTION);
     }
+    // The calm observation too.
+    assert_eq!(p.decide(&obs(1_000.0, -9_000.0, 20_400.0, (0.1, 0.1))), Ok(Command::STATION_KEEPING));
 }
 
 #[test]
@@ -201,14 +215,15 @@ fn latlon_and_local_agree() {
 fn direct_lookups_are_bounds_checked() {
     let image = small_image();
     let p = Policy::from_bytes(&image).unwrap();
-    assert_eq!(p.entry(96), Err(DecideError::IndexOutOfRange));
+    assert_eq!(p.entry(108), Err(DecideError::IndexOutOfRange));
     assert_eq!(p.entry(usize::MAX), Err(DecideError::IndexOutOfRange));
-    assert_eq!(p.entry(95), Ok((95 % 3) as u8));
+    assert_eq!(p.entry(107), Ok((107 % 3) as u8));
     assert!(p.command_at(2, 1, 1, 7).is_ok());
+    assert_eq!(p.command_at(2, 1, 1, CALM), Ok(p.table().alphabet[107 % 3]));
     assert_eq!(p.command_at(3, 0, 0, 0), Err(DecideError::IndexOutOfRange));
     assert_eq!(p.command_at(0, 2, 0, 0), Err(DecideError::IndexOutOfRange));
     assert_eq!(p.command_at(0, 0, 2, 0), Err(DecideError::IndexOutOfRange));
-    assert_eq!(p.command_at(0, 0, 0, 8), Err(DecideError::IndexOutOfRange));
+    assert_eq!(p.command_at(0, 0, 0, 9), Err(DecideError::IndexOutOfRange));
 }
 
 #[test]
@@ -242,7 +257,6 @@ fn errors_display_one_line() {
         DecideError::NotFinite,
         DecideError::OutsideGrid,
         DecideError::OutsideBand,
-        DecideError::CalmWind,
         DecideError::IndexOutOfRange,
     ] {
         assert!(!e.to_string().is_empty());

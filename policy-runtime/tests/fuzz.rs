@@ -12,7 +12,7 @@ use common::{
 };
 use policy_runtime::{
     bits_for, heapless, Ballonet, Command, DecideError, Grid, Observation, Policy, Position, Rule, Table, TableError,
-    MAX_ALPHABET, MDP_ACTIONS, NO_ACTION, SECTORS,
+    CALM, MAX_ALPHABET, MDP_ACTIONS, NO_ACTION, OBSERVATIONS, SECTORS,
 };
 use proptest::prelude::*;
 use std::sync::OnceLock;
@@ -112,10 +112,10 @@ fn any_grid() -> impl Strategy<Value = Grid> {
 
 /// Entries of `grid` for an alphabet of `len`: `values` cycled, and the goal cell zeroed if asked.
 fn entries_for(grid: &Grid, goal: (u16, u16), len: usize, values: &[u8], zero_goal: bool) -> Vec<u8> {
-    let states = grid.checked_state_count().unwrap_or(0).min(4 * 4 * 3 * 8);
+    let states = grid.checked_state_count().unwrap_or(0).min(4 * 4 * 3 * 9);
     let per_state: Vec<u8> = (0..states)
         .map(|s| {
-            let cell = s / 8 % (usize::from(grid.nx) * usize::from(grid.ny)).max(1);
+            let cell = s / usize::from(OBSERVATIONS) % (usize::from(grid.nx) * usize::from(grid.ny)).max(1);
             let at_goal = cell == usize::from(goal.1) * usize::from(grid.nx) + usize::from(goal.0);
             if zero_goal && at_goal {
                 0
@@ -199,14 +199,11 @@ proptest! {
                 prop_assert!(cmd.check().is_ok());
                 let q = policy.quantise(&obs).unwrap();
                 prop_assert!(q.state < policy.state_count());
-                prop_assert_eq!(policy.command_at(q.ix, q.iy, q.iz, q.sector), Ok(cmd));
+                prop_assert_eq!(policy.command_at(q.ix, q.iy, q.iz, q.observation), Ok(cmd));
             }
             Err(e) => prop_assert!(matches!(
                 e,
-                DecideError::NotFinite
-                    | DecideError::OutsideGrid
-                    | DecideError::OutsideBand
-                    | DecideError::CalmWind
+                DecideError::NotFinite | DecideError::OutsideGrid | DecideError::OutsideBand
             )),
         }
     }
@@ -216,7 +213,7 @@ proptest! {
         east_m in -209_999.0f32..209_999.0,
         north_m in -209_999.0f32..209_999.0,
         alt_m in 18_300.0f32..20_499.0,
-        speed in 0.5f32..40.0,
+        speed in 0.0f32..40.0,
         bearing_deg in 0.0f32..360.0,
     ) {
         let policy = Policy::from_bytes(realistic_image()).unwrap();
@@ -228,6 +225,14 @@ proptest! {
             wind_north_mps: speed * 1.001 * r.cos(),
         };
         prop_assert!(policy.decide(&obs).is_ok(), "{:?}", obs);
+        // Calm (observation 8) below the table's 0.5 m/s, a sector above; the speed computed in f64.
+        let q = policy.quantise(&obs).unwrap();
+        let measured = f64::from(obs.wind_east_mps).hypot(f64::from(obs.wind_north_mps));
+        if measured < 0.499 {
+            prop_assert_eq!(q.observation, CALM);
+        } else if measured > 0.501 {
+            prop_assert_eq!(Some(q.observation), policy_runtime::sector_of(obs.wind_east_mps, obs.wind_north_mps));
+        }
     }
 }
 

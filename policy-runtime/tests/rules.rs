@@ -11,7 +11,8 @@ use common::{
     ALPHABET_LEN_AT, NX_AT, SMALL_GOAL, VERSION_AT,
 };
 use policy_runtime::{
-    unpack_entry, Ballonet, Command, Grid, Policy, Rule, Table, TableError, MAX_CELL_M, MIN_CELL_M, NO_ACTION,
+    unpack_entry, Ballonet, Command, Grid, Policy, Rule, Table, TableError, CALM, MAX_CELL_M, MIN_CELL_M, NO_ACTION,
+    OBSERVATIONS,
 };
 
 /// The committed flight tables the firmware example is built with (compiled by the host).
@@ -41,7 +42,7 @@ fn rule_non_canonical_overlong_varints_are_refused() {
         assert_eq!(&nx[NX_AT..NX_AT + 2], &[0x95, 0x00]);
         assert_eq!(Policy::from_bytes(&nx).err(), invalid);
         let version = stretch_varint(image, VERSION_AT);
-        assert_eq!(&version[VERSION_AT..VERSION_AT + 2], &[0x81, 0x00]);
+        assert_eq!(&version[VERSION_AT..VERSION_AT + 2], &[0x82, 0x00]);
         assert_eq!(Policy::from_bytes(&version).err(), invalid);
         assert_eq!(Policy::from_bytes(&stretch_varint(image, ALPHABET_LEN_AT)).err(), invalid);
     }
@@ -165,15 +166,19 @@ fn rule_goal_cell_is_station_keeping() {
     let grid = small_grid();
     let entries = small_entries();
     let mut values: Vec<u8> = (0..grid.state_count()).map(|s| unpack_entry(&entries, 2, s).unwrap()).collect();
-    // Thrust north at the goal, top layer, sector 7 (the last goal state of all).
-    let state = grid.state_index(SMALL_GOAL.0, SMALL_GOAL.1, grid.nz - 1, 7);
-    assert_eq!(values[state], 0);
-    values[state] = 1;
-    let thrust_at_goal = pack(&values, 3);
-    let table = small_table(&thrust_at_goal);
     let invalid = TableError::Invalid(Rule::GoalNotStationKeeping);
-    assert_eq!(table.check(), Err(invalid));
-    assert_eq!(Policy::from_bytes(&encode_unchecked(&table)).err(), Some(invalid));
+    // Thrust north at the goal: top layer, sector 7, and the calm observation (the last goal state
+    // of all), each alone.
+    for observation in [7, CALM] {
+        let state = grid.state_index(SMALL_GOAL.0, SMALL_GOAL.1, grid.nz - 1, observation);
+        assert_eq!(values[state], 0);
+        values[state] = 1;
+        let thrust_at_goal = pack(&values, 3);
+        let table = small_table(&thrust_at_goal);
+        assert_eq!(table.check(), Err(invalid), "observation {observation}");
+        assert_eq!(Policy::from_bytes(&encode_unchecked(&table)).err(), Some(invalid));
+        values[state] = 0;
+    }
     // The same table with the goal moved to a cell that is station keeping nowhere.
     let elsewhere = small_table(&entries);
     assert_eq!(Table { goal: (0, 0), ..elsewhere }.check(), Err(invalid));
@@ -188,8 +193,8 @@ fn the_goal_command_is_read_from_the_table() {
     assert_eq!(goal, Command::STATION_KEEPING);
     assert_eq!(goal.action, NO_ACTION);
     for iz in 0..small_grid().nz {
-        for sector in 0..8 {
-            assert_eq!(policy.command_at(SMALL_GOAL.0, SMALL_GOAL.1, iz, sector), Ok(goal));
+        for observation in 0..OBSERVATIONS {
+            assert_eq!(policy.command_at(SMALL_GOAL.0, SMALL_GOAL.1, iz, observation), Ok(goal));
         }
     }
 }

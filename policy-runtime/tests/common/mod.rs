@@ -3,7 +3,7 @@
 
 use policy_runtime::{
     bits_for, crc32, heapless, pack_entries, packed_len, sector_of, Command, Grid, Policy, Table, TableError,
-    FORMAT_VERSION, MAGIC, MDP_ACTIONS,
+    FORMAT_VERSION, MAGIC, MDP_ACTIONS, OBSERVATIONS,
 };
 
 /// The default scenario's grid (docs/architecture.md §5): 21 × 21 cells of 20 km about 35.6 N, 96.3 W;
@@ -33,13 +33,13 @@ pub fn full_alphabet() -> heapless::Vec<Command, { policy_runtime::MAX_ALPHABET 
 }
 
 /// A plausible policy: station keeping at the goal; elsewhere thrust toward the goal, with a
-/// vertical action that depends on the layer and the wind sector.
+/// vertical action that depends on the layer and the observation (the 8 sectors and calm).
 pub fn plausible_entries(grid: &Grid, goal: (u16, u16)) -> Vec<u8> {
     let mut values = Vec::with_capacity(grid.state_count());
     for iz in 0..grid.nz {
         for iy in 0..grid.ny {
             for ix in 0..grid.nx {
-                for sector in 0..8u8 {
+                for sector in 0..OBSERVATIONS {
                     if (ix, iy) == goal {
                         values.push(0);
                         continue;
@@ -84,7 +84,7 @@ pub fn realistic_table(entries: &[u8]) -> Table<'_> {
     }
 }
 
-/// A small grid: 3 × 2 × 2 cells, 96 states.
+/// A small grid: 3 × 2 × 2 cells, 108 states (9 observations a cell).
 pub fn small_grid() -> Grid {
     Grid { nx: 3, ny: 2, nz: 2, ..default_grid() }
 }
@@ -93,12 +93,12 @@ pub fn small_grid() -> Grid {
 pub const SMALL_GOAL: (u16, u16) = (1, 1);
 
 /// Entries of the small table ([`small_table`]): alphabet of 3, 2 bits each; every command occurs,
-/// and the goal cell is station keeping (index 0) at every layer and sector, as a valid table needs.
+/// and the goal cell is station keeping (index 0) at every layer and observation, as a valid table needs.
 pub fn small_entries() -> Vec<u8> {
     let grid = small_grid();
     let values: Vec<u8> = (0..grid.state_count())
         .map(|i| {
-            let cell = i / 8 % (usize::from(grid.nx) * usize::from(grid.ny));
+            let cell = i / usize::from(OBSERVATIONS) % (usize::from(grid.nx) * usize::from(grid.ny));
             let at_goal = cell == usize::from(SMALL_GOAL.1) * usize::from(grid.nx) + usize::from(SMALL_GOAL.0);
             if at_goal {
                 0
