@@ -2,10 +2,11 @@
 //! flight-side [`policy_runtime::Grid`] that quantises positions the same way on the ground and in flight.
 //!
 //! Indices: a column is `iy·nx + ix`; a cell (column and layer) is `iz·nx·ny + column`; a state is
-//! `cell·8 + sector`, the table's order (docs/architecture.md §2).
+//! `cell·9 + observation` (the 8 sectors, then calm), the table's order (docs/architecture.md §2).
 
 use crate::scenario::{Mode, Scenario};
 use nalgebra::Vector2;
+use crate::wind::uncertain::OBSERVATIONS;
 use policy_runtime::{Grid, SECTORS};
 
 /// Neighbour offsets `(dx, dy)` of the 8 movement sectors, clockwise from north (docs/architecture.md §2).
@@ -79,9 +80,21 @@ impl Geometry {
         self.columns() * self.layers()
     }
 
-    /// Number of MDP states (cells × sectors).
+    /// Number of MDP states (cells × 9 observations).
     pub fn states(&self) -> usize {
-        self.cells() * usize::from(SECTORS)
+        self.cells() * OBSERVATIONS
+    }
+
+    /// State of observation `o` (a sector `0..8`, or [`CALM`](crate::wind::uncertain::CALM)) in `cell`.
+    #[inline]
+    pub fn state(&self, cell: usize, o: usize) -> usize {
+        cell * OBSERVATIONS + o
+    }
+
+    /// `(cell, observation)` of state `s`.
+    #[inline]
+    pub fn state_parts(&self, s: usize) -> (usize, usize) {
+        (s / OBSERVATIONS, s % OBSERVATIONS)
     }
 
     /// Column index of `(ix, iy)`.

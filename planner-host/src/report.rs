@@ -24,6 +24,10 @@ const VERTICAL_NAMES: [&str; 5] = ["rapid descent", "descent", "level", "climb",
 /// Names of the wind sectors by the direction the wind blows toward.
 pub const SECTOR_NAMES: [&str; 8] = ["N", "NE", "E", "SE", "S", "SW", "W", "NW"];
 
+/// Names of the nine observations of the measured wind: the sectors, then `calm`.
+pub const OBSERVATION_NAMES: [&str; policy_runtime::OBSERVATIONS as usize] =
+    ["N", "NE", "E", "SE", "S", "SW", "W", "NW", "calm"];
+
 /// Why a table image was rejected, in words, starting with its class: `bad magic`, `unsupported format
 /// version`, `CRC mismatch`, `truncated`, `corrupt`, `trailing bytes`, or `inconsistent` (the image
 /// decodes and its CRC matches, but a size, index or value is impossible).
@@ -250,9 +254,9 @@ pub struct Decision {
     pub cell: [u16; 2],
     /// Layer.
     pub layer: u16,
-    /// Sector of the measured wind (0 = toward N, clockwise).
-    pub sector: u8,
-    /// The sector's name (`N`, `NE`, … `NW`: where the wind blows toward).
+    /// The observation of the measured wind: its sector (0 = toward N, clockwise), or 8 for calm.
+    pub observation: u8,
+    /// The observation's name (`N`, `NE`, … `NW`: where the wind blows toward; `calm`).
     pub wind_toward: &'static str,
     /// State index.
     pub state: usize,
@@ -273,8 +277,8 @@ impl Decision {
         Ok(Decision {
             cell: [q.ix, q.iy],
             layer: q.iz,
-            sector: q.sector,
-            wind_toward: SECTOR_NAMES.get(usize::from(q.sector)).copied().unwrap_or("?"),
+            observation: q.observation,
+            wind_toward: OBSERVATION_NAMES.get(usize::from(q.observation)).copied().unwrap_or("?"),
             state: q.state,
             goal: policy.is_goal(q.ix, q.iy),
             entry: policy.entry(q.state)?,

@@ -61,14 +61,14 @@ pub fn evaluate_policy(mdp: &Mdp, policy: &[Option<u8>]) -> PolicyEval {
     let g = mdp.geometry();
     let columns = g.columns();
     let cells = g.cells();
-    let mut reach = vec![0.0; cells * 8];
-    let mut mass = vec![0.0; cells * 8];
+    let mut reach = vec![0.0; g.states()];
+    let mut mass = vec![0.0; g.states()];
     let mut cell_reach = vec![0.0; cells];
     let mut cell_mass = vec![0.0; cells];
     for cell in 0..cells {
         if mdp.is_goal_column(cell % columns) {
             cell_reach[cell] = 1.0;
-            reach[cell * 8..cell * 8 + 8].fill(1.0);
+            reach[g.state(cell, 0)..g.state(cell + 1, 0)].fill(1.0);
         }
     }
     let mut sweeps = 0;
@@ -80,8 +80,8 @@ pub fn evaluate_policy(mdp: &Mdp, policy: &[Option<u8>]) -> PolicyEval {
                 continue;
             }
             let (mut wp, mut wm) = (0.0, 0.0);
-            for k in 0..8 {
-                let s = cell * 8 + k;
+            for (k, &w) in mdp.observation_mass(cell).iter().enumerate() {
+                let s = g.state(cell, k);
                 let (p, m) = match mdp.policy_step(s, policy) {
                     Some(step) => {
                         let hop = f64::from(step.hop_h);
@@ -92,7 +92,6 @@ pub fn evaluate_policy(mdp: &Mdp, policy: &[Option<u8>]) -> PolicyEval {
                 change = change.max((p - reach[s]).abs()).max((m - mass[s]).abs());
                 reach[s] = p;
                 mass[s] = m;
-                let w = mdp.sector_mass(cell)[k];
                 wp += w * p;
                 wm += w * m;
             }

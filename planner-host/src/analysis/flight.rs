@@ -9,11 +9,11 @@
 //! * The greedy baseline has no table; it lives in [`super::methods`] and decides on the host from the
 //!   forecast mean wind.
 //!
-//! Calm-wind fallback: when the measured wind is slower than the table's `min_wind_mps`, `decide()`
-//! answers [`DecideError::CalmWind`] and the flight software chooses; our simulated flight software
-//! keeps its last command (or drifts level with no thrust if it has none yet). Any other decide
-//! error (outside the grid or band, not finite) ends the flight as a failure: the simulators stop a
-//! flight at the grid edge and keep the altitude inside the band, so it is not expected to happen.
+//! A calm measured wind (slower than the table's `min_wind_mps`) is an observation like a sector: the
+//! table holds a command for it and `decide()` returns it, so the simulated pilot does exactly what
+//! the flight code does, with no fallback of its own. A decide error (outside the grid or band, not
+//! finite) ends the flight as a failure: the simulators stop a flight at the grid edge and keep the
+//! altitude inside the band, so it is not expected to happen.
 
 use nalgebra::Vector2;
 use policy_runtime::{Ballonet, Command, DecideError, Observation, Policy, Position, TableError};
@@ -49,10 +49,11 @@ impl Control {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NoDecision(pub DecideError);
 
-/// Something that decides. `last` is the previous control of this flight (for fallbacks).
+/// Something that decides. It sees only what the flight computer sees (no memory of earlier controls:
+/// the flight code keeps none, and every observation, calm included, has a command).
 pub trait Pilot: Sync {
     /// The control for `situation`.
-    fn decide(&self, situation: &Situation, last: Option<Control>) -> Result<Control, NoDecision>;
+    fn decide(&self, situation: &Situation) -> Result<Control, NoDecision>;
 }
 
 /// The actuator effect of a runtime [`Command`]: throttles `[north, east, south, west]` times `u_max`,
@@ -89,7 +90,7 @@ impl<'a> TablePilot<'a> {
 }
 
 impl Pilot for TablePilot<'_> {
-    fn decide(&self, situation: &Situation, last: Option<Control>) -> Result<Control, NoDecision> {
+    fn decide(&self, situation: &Situation) -> Result<Control, NoDecision> {
         let obs = Observation {
             position: Position::Local { east_m: situation.position_m.x as f32, north_m: situation.position_m.y as f32 },
             alt_m: situation.alt_m as f32,
@@ -98,7 +99,6 @@ impl Pilot for TablePilot<'_> {
         };
         match self.policy.decide(&obs) {
             Ok(command) => Ok(control_of(&command, &self.platform)),
-            Err(DecideError::CalmWind) => Ok(last.unwrap_or(Control::DRIFT)),
             Err(e) => Err(NoDecision(e)),
         }
     }

@@ -60,7 +60,7 @@ impl<'a> Greedy<'a> {
 }
 
 impl Pilot for Greedy<'_> {
-    fn decide(&self, s: &Situation, _last: Option<Control>) -> Result<Control, NoDecision> {
+    fn decide(&self, s: &Situation) -> Result<Control, NoDecision> {
         let w = self.world;
         let platform = &w.platform;
         let column = w.column_at(s.position_m).ok_or(NoDecision(DecideError::OutsideGrid))?;
@@ -114,7 +114,7 @@ mod tests {
             let column = geometry.column(6, 10);
             let s = Situation { position_m: geometry.centre_m(column), alt_m: world.station_alt_m(), wind_mps: wind };
             for mode in [SimMode::Grid, SimMode::Continuous] {
-                let c = Greedy::new(&world, mode, 600.0).decide(&s, None).unwrap();
+                let c = Greedy::new(&world, mode, 600.0).decide(&s).unwrap();
                 assert_eq!(c.climb_mps, 0.0, "{mode:?}: every layer has the same wind, so it stays level");
                 if wind.norm() == 0.0 {
                     assert!((c.thrust_mps - east).norm() < 1e-9, "{mode:?}: {c:?}");

@@ -66,8 +66,8 @@ pub fn most_likely_path(mdp: &Mdp, solution: &Solution, start: [u16; 2], layer: 
     let mut hours = 0.0;
     loop {
         let cell = g.cell(column, layer);
-        let sector = most_probable(mdp.sector_mass(cell));
-        let s = cell * 8 + sector;
+        let sector = most_probable(mdp.observation_mass(cell));
+        let s = g.state(cell, sector);
         let (ix, iy) = g.column_xy(column);
         let mut node = Node { cell: [ix, iy], layer: layer as u16, sector: sector as u8, action: None, hop_h: 0.0 };
         let goal = mdp.is_goal_column(column);

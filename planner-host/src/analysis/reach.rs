@@ -25,6 +25,7 @@
 
 use crate::mdp::Mdp;
 use crate::pipeline::Plan;
+use crate::wind::uncertain::OBSERVATIONS;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -88,21 +89,21 @@ pub fn arrival(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64, limit_h: f64) 
     let (deadline_bins, limit_bins, bins) = bins(deadline_h, limit_h);
     let hop_bins = hop_bins(mdp, policy);
     let rows = ring_rows(hop_bins.iter().copied().max().unwrap_or(0), bins);
-    // ring[n % rows][cell] = Σ_k P(k|cell) R_n(cell, k).
+    // ring[n % rows][cell] = Σ_o P(o|cell) R_n(cell, o).
     let mut ring: Vec<Vec<f64>> = vec![vec![0.0; cells]; rows];
-    let mut state_now = vec![0.0; cells * 8];
+    let mut state_now = vec![0.0; g.states()];
     let mut time_mass = vec![0.0; cells];
     let mut within_deadline = vec![0.0; cells];
     let mut within_limit = vec![0.0; cells];
     for n in 0..=bins {
         let ring_ref = &ring;
-        state_now.par_chunks_mut(8).enumerate().with_min_len(64).for_each(|(cell, out)| {
+        state_now.par_chunks_mut(OBSERVATIONS).enumerate().with_min_len(64).for_each(|(cell, out)| {
             if mdp.is_goal_column(cell % columns) {
                 out.fill(1.0);
                 return;
             }
             for (k, r) in out.iter_mut().enumerate() {
-                let s = cell * 8 + k;
+                let s = g.state(cell, k);
                 let b = hop_bins[s];
                 *r = match mdp.policy_step(s, policy) {
                     Some(step) if b <= n => {
@@ -116,7 +117,8 @@ pub fn arrival(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64, limit_h: f64) 
         let now = n % rows;
         let before = n.checked_sub(1).map(|m| m % rows);
         for cell in 0..cells {
-            ring[now][cell] = (0..8).map(|k| mdp.sector_mass(cell)[k] * state_now[cell * 8 + k]).sum();
+            let mass = mdp.observation_mass(cell);
+            ring[now][cell] = (0..OBSERVATIONS).map(|o| mass[o] * state_now[g.state(cell, o)]).sum();
         }
         if let Some(before) = before.filter(|_| n <= limit_bins) {
             let t = n as f64 * BIN_H;

@@ -3,8 +3,9 @@
 use super::common::PlanArgs;
 use planner_host::atomic::{check_target, write_atomically};
 use planner_host::compile::fingerprint::hex;
-use planner_host::compile::{compile_with, CompileOptions, MIN_WIND_MPS};
+use planner_host::compile::compile;
 use planner_host::pipeline::{Plan, Progress};
+use planner_host::scenario::Setting;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -16,10 +17,11 @@ pub struct Args {
     /// Output file: the table image for the flight computer.
     #[arg(short = 'o', long = "output", value_name = "FILE", default_value = "policy.bin")]
     output: PathBuf,
-    /// Calm-wind threshold stored in the table, m/s: the flight code makes no decision from a measured
-    /// wind slower than this (its direction is mostly estimation error).
-    #[arg(long, value_name = "MPS", default_value_t = MIN_WIND_MPS, allow_hyphen_values = true, value_parser = super::common::f32_value)]
-    min_wind_mps: f32,
+    /// Override platform.calm_wind_mps (m/s): a measured wind slower than this is the observation
+    /// "calm" (its direction is mostly estimation error). It changes the plan and the fingerprint, and
+    /// the table stores it for the flight code.
+    #[arg(long, value_name = "MPS", allow_hyphen_values = true)]
+    min_wind_mps: Option<f64>,
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -28,13 +30,14 @@ pub struct Args {
 /// Plans, compiles, writes (temporary file, then rename) and prints what was written.
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
-    let (scenario, mode, objective) = args.plan.resolve()?;
-    let options = CompileOptions { min_wind_mps: args.min_wind_mps };
-    options.validate()?; // before the plan is solved
-                         // A bad output path is refused before the plan is solved.
+    let (mut scenario, mode, objective) = args.plan.resolve()?;
+    if let Some(calm) = args.min_wind_mps {
+        scenario.set_by_flag("--min-wind-mps", Setting::CalmWindMps(calm))?; // before the plan is solved
+    }
+    // A bad output path is refused before the plan is solved.
     check_target(&args.output).map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
-    let table = compile_with(&plan, &options)?;
+    let table = compile(&plan)?;
     write_atomically(&args.output, |out| out.write_all(&table.bytes))
         .map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
     let sol = &plan.solution;
@@ -48,7 +51,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "crc32": table.crc32,
             "crc32_hex": format!("{:08x}", table.crc32),
             "fingerprint": hex(&table.fingerprint),
-            "min_wind_mps": options.min_wind_mps,
+            "min_wind_mps": scenario.platform.calm_wind_mps as f32,
             "mode": mode,
             "objective": objective,
             "sweeps": sol.sweeps,

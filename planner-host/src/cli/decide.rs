@@ -70,8 +70,16 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let goal = if d.goal { ", the goal" } else { "" };
     writeln!(
         out,
-        "state    cell ({}, {}){goal}, layer {} ({alt} m), wind sector {} (toward {}); state {}",
-        d.cell[0], d.cell[1], d.layer, d.sector, d.wind_toward, d.state
+        "state    cell ({}, {}){goal}, layer {} ({alt} m), {}; state {}",
+        d.cell[0],
+        d.cell[1],
+        d.layer,
+        if usize::from(d.observation) == usize::from(policy_runtime::CALM) {
+            format!("calm wind (observation {})", d.observation)
+        } else {
+            format!("wind sector {} (toward {})", d.observation, d.wind_toward)
+        },
+        d.state
     )?;
     writeln!(out, "command  {} [alphabet entry {}]", d.command, d.entry)?;
     Ok(())

@@ -76,16 +76,16 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     )?;
     writeln!(
         out,
-        "layers       {} from {} m every {} m (accepted altitudes {band_low}–{band_high} m); {} wind sectors",
+        "layers       {} from {} m every {} m (accepted altitudes {band_low}–{band_high} m); {} wind sectors + calm",
         g.nz, g.lowest_layer_alt_m, g.layer_spacing_m, g.sectors
     )?;
     // Read from the table (validation makes it station keeping, alphabet entry 0).
     writeln!(
         out,
-        "goal         cell ({}, {}), every layer and sector: {}",
+        "goal         cell ({}, {}), every layer and observation: {}",
         s.goal[0], s.goal[1], s.goal_command.meaning
     )?;
-    writeln!(out, "calm wind    below {} m/s: no decision (CalmWind)", s.min_wind_mps)?;
+    writeln!(out, "calm wind    below {} m/s: observation 8 (calm), a command of its own per cell and layer", s.min_wind_mps)?;
     writeln!(out, "entries      {} states × {} bits = {} bytes", s.states, s.bits_per_entry, s.entries_bytes)?;
     writeln!(out, "alphabet     {} commands (index: states using it, command):", s.alphabet_len)?;
     for a in &s.alphabet {

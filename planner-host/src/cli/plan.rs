@@ -77,7 +77,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let g = &plan.geometry;
     writeln!(
         out,
-        "mode {:?}, objective {:?}, u_max {} m/s: {} states ({}×{} cells × {} layers × 8 wind sectors), 45 actions",
+        "mode {:?}, objective {:?}, u_max {} m/s: {} states ({}×{} cells × {} layers × 9 observations: 8 wind sectors and calm), 45 actions",
         mode,
         objective,
         scenario.platform.umax_mps,

@@ -33,6 +33,8 @@ struct CellRow {
     speed_mps: f64,
     from_deg: f64,
     sector_mass: [f64; 8],
+    /// P(calm): the measured speed below `platform.calm_wind_mps` (the observation "calm").
+    calm_mass: f64,
 }
 
 /// Prints the wind.
@@ -59,6 +61,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
                 speed_mps: w.speed_mps,
                 from_deg: from_direction_deg(w.mean_mps),
                 sector_mass: w.sector_mass,
+                calm_mass: w.calm_mass(scenario.platform.calm_wind_mps),
             }
         })
         .collect();
@@ -68,6 +71,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "stations": model.soundings.stations.iter().map(|s| s.id.clone()).collect::<Vec<_>>(),
             "kappa": scenario.wind.kappa,
             "rho": scenario.wind.rho,
+            "calm_wind_mps": scenario.platform.calm_wind_mps,
             "sectors": ["N", "NE", "E", "SE", "S", "SW", "W", "NW"],
             "cells": rows,
         });
@@ -81,13 +85,18 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         scenario.wind.kappa,
         scenario.wind.rho
     )?;
-    writeln!(out, "# sector masses P(k|cell) of the direction the air moves toward: N NE E SE S SW W NW")?;
-    writeln!(out, "  ix  iy  iz    alt_m  east_mps north_mps speed_mps from_deg  P(N)  P(NE)  P(E)  P(SE)  P(S)  P(SW)  P(W)  P(NW)")?;
+    writeln!(out, "# sector masses P(k|cell) of the direction the air moves toward: N NE E SE S SW W NW;")?;
+    writeln!(
+        out,
+        "# P(calm): the measured speed below platform.calm_wind_mps = {} m/s (an observation of its own)",
+        scenario.platform.calm_wind_mps
+    )?;
+    writeln!(out, "  ix  iy  iz    alt_m  east_mps north_mps speed_mps from_deg  P(N)  P(NE)  P(E)  P(SE)  P(S)  P(SW)  P(W)  P(NW) P(calm)")?;
     for r in rows {
         let masses: Vec<String> = r.sector_mass.iter().map(|m| format!("{m:.3}")).collect();
         writeln!(
             out,
-            "{:4} {:3} {:3} {:8.0} {:9.3} {:9.3} {:9.3} {:8.1}  {}",
+            "{:4} {:3} {:3} {:8.0} {:9.3} {:9.3} {:9.3} {:8.1}  {} {:.3}",
             r.ix,
             r.iy,
             r.iz,
@@ -96,7 +105,8 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             r.north_mps,
             r.speed_mps,
             r.from_deg,
-            masses.join(" ")
+            masses.join(" "),
+            r.calm_mass
         )?;
     }
     Ok(())

@@ -114,9 +114,12 @@ mod tests {
         let text = canonical_text(&Scenario::default_scenario()).unwrap();
         let first: Vec<&str> = text.lines().take(4).collect();
         assert_eq!(first, FIRST_LINES);
-        assert_eq!(text.lines().count(), 59, "{text}");
+        assert_eq!(text.lines().count(), 61, "{text}");
         assert!(text.contains("platform.umax_mps=f:4014000000000000\n"), "{text}");
         assert!(text.contains("solver.objective=s:5:paper\n"), "{text}");
+        // The calm threshold and the hop-time rule change the plan, so they are hashed.
+        assert!(text.contains("platform.calm_wind_mps=f:3fe0000000000000\n"), "{text}");
+        assert!(text.contains("solver.hop_time=s:13:mean-of-draws\n"), "{text}");
         assert!(!text.contains("base_dir"), "the folder is not a setting");
     }
 }

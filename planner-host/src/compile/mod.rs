@@ -25,46 +25,21 @@ use crate::pipeline::Plan;
 use canonical::CanonicalError;
 use policy_runtime::{
     bits_for, heapless, pack_entries, packed_len, Command, Policy, Table, TableError, FORMAT_VERSION, MAGIC,
-    MAX_ALPHABET, MDP_ACTIONS, SECTORS,
+    MAX_ALPHABET, MDP_ACTIONS,
 };
 use std::fmt;
 
-/// The table's `min_wind_mps`: a measured wind slower than this has no usable direction, and the runtime
-/// answers [`policy_runtime::DecideError::CalmWind`] instead of a command (the flight software then keeps
-/// its own fallback, e.g. the last command).
+/// The table's `min_wind_mps` is the scenario's `platform.calm_wind_mps` (as `f32`): the one threshold
+/// the plan was solved with (a measured wind slower than it is the observation "calm", whose states
+/// have commands of their own) and the one the flight code applies. There is no second setting for it.
 ///
-/// Why 0.5 m/s: the wind on board is estimated as the GNSS ground velocity minus the air-relative
-/// velocity, each good to a few tenths of a m/s; below about 0.5 m/s the direction of the difference is
-/// mostly that error, so its sector (a part of the MDP state) is a guess. The MDP itself never models a
-/// calm either: it draws the speed from Normal(mean, (ρ·mean)²) about means of metres per second (the
-/// slowest mean wind of the default scenario is about 1.1 m/s, in its quasi-zero wind layer; 0.5 m/s is
-/// ≈ 2.8 σ below it there, and far below everywhere else). It is 10 % of the default u_max.
-///
-/// It is the compiler's default: a team whose on-board wind estimate is better (or worse) sets its own
-/// with [`compile_with`] (`planner-host compile --min-wind-mps`). It is not a scenario setting and not
-/// part of the fingerprint, because it does not change the plan, only when the flight code declines to
-/// use it; it is stored in every table, so the runtime never assumes a value.
-pub const MIN_WIND_MPS: f32 = 0.5;
-
-/// What the compiler lets the user choose (none of it changes the solved plan).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CompileOptions {
-    /// The table's calm-wind threshold, m/s (see [`MIN_WIND_MPS`]); finite and ≥ 0.
-    pub min_wind_mps: f32,
-}
-
-impl Default for CompileOptions {
-    fn default() -> Self {
-        CompileOptions { min_wind_mps: MIN_WIND_MPS }
-    }
-}
-
-impl CompileOptions {
-    /// Checks the options by the runtime's own rule ([`policy_runtime::check_min_wind`]); the error
-    /// names the setting.
-    pub fn validate(&self) -> Result<(), CompileError> {
-        policy_runtime::check_min_wind(self.min_wind_mps).map_err(|_| CompileError::MinWind(self.min_wind_mps))
-    }
+/// Why 0.5 m/s by default: the wind on board is estimated as the GNSS ground velocity minus the
+/// air-relative velocity, each good to a few tenths of a m/s; below about 0.5 m/s the direction of the
+/// difference is mostly that error, so a sector would be a guess. A team whose estimator is better (or
+/// worse) sets its own in the scenario (or with `planner-host compile --min-wind-mps`, an override of
+/// it); the plan, and so the fingerprint, changes with it.
+pub fn min_wind_mps(plan: &Plan) -> f32 {
+    plan.scenario.platform.calm_wind_mps as f32
 }
 
 /// A compiled table and the facts about it that the commands print.
@@ -72,7 +47,7 @@ impl CompileOptions {
 pub struct CompiledTable {
     /// The whole image: postcard encoding of the [`Table`] followed by its CRC-32 (little-endian).
     pub bytes: Vec<u8>,
-    /// Number of states (`nx·ny·nz·8`), one entry each.
+    /// Number of states (`nx·ny·nz·9`), one entry each.
     pub states: usize,
     /// Bits per packed entry, `bits_for(alphabet_len)`.
     pub bits_per_entry: u8,
@@ -87,7 +62,7 @@ pub struct CompiledTable {
 /// A state of the table, for error messages: `state 1234 (cell (3, 4), layer 0, sector 2)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StateAt {
-    /// State index `((iz·ny + iy)·nx + ix)·8 + sector`.
+    /// State index `((iz·ny + iy)·nx + ix)·9 + observation`.
     pub state: usize,
     /// Cell, west → east.
     pub ix: u16,
@@ -95,21 +70,23 @@ pub struct StateAt {
     pub iy: u16,
     /// Layer.
     pub iz: u16,
-    /// Wind sector.
-    pub sector: u8,
+    /// Observation: the wind sector, or 8 for calm.
+    pub observation: u8,
 }
 
 impl StateAt {
     fn new(geometry: &Geometry, state: usize) -> StateAt {
-        let (column, iz) = geometry.cell_parts(state / usize::from(SECTORS));
+        let (cell, observation) = geometry.state_parts(state);
+        let (column, iz) = geometry.cell_parts(cell);
         let (ix, iy) = geometry.column_xy(column);
-        StateAt { state, ix, iy, iz: iz as u16, sector: (state % usize::from(SECTORS)) as u8 }
+        StateAt { state, ix, iy, iz: iz as u16, observation: observation as u8 }
     }
 }
 
 impl fmt::Display for StateAt {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "state {} (cell ({}, {}), layer {}, sector {})", self.state, self.ix, self.iy, self.iz, self.sector)
+        let (s, o) = (self.state, self.observation);
+        write!(f, "state {s} (cell ({}, {}), layer {}, observation {o})", self.ix, self.iy, self.iz)
     }
 }
 
@@ -150,8 +127,8 @@ pub enum CompileError {
         /// Its action.
         action: u8,
     },
-    /// The calm-wind threshold is negative or not finite.
-    #[error("--min-wind-mps: the calm-wind threshold must be a finite number ≥ 0 m/s (got {0})")]
+    /// The calm-wind threshold is negative or not finite (the scenario's validation refuses it first).
+    #[error("platform.calm_wind_mps: the calm-wind threshold must be a finite number ≥ 0 m/s (got {0})")]
     MinWind(f32),
     /// The scenario has no canonical text for the input fingerprint.
     #[error("the scenario cannot be encoded for the input fingerprint")]
@@ -224,7 +201,7 @@ fn used_actions(geometry: &Geometry, policy: &[Option<u8>]) -> Result<[bool; MDP
     }
     let mut used = [false; MDP_ACTIONS as usize];
     for (state, entry) in policy.iter().enumerate() {
-        let (column, _) = geometry.cell_parts(state / usize::from(SECTORS));
+        let (column, _) = geometry.cell_parts(geometry.state_parts(state).0);
         let at = || StateAt::new(geometry, state);
         match (geometry.is_goal(column), *entry) {
             (true, None) => {}
@@ -237,15 +214,11 @@ fn used_actions(geometry: &Geometry, policy: &[Option<u8>]) -> Result<[bool; MDP
     Ok(used)
 }
 
-/// Compiles a solved plan into a policy table image (see the module doc for the steps), with the
-/// default [`CompileOptions`].
+/// Compiles a solved plan into a policy table image (see the module doc for the steps); the calm-wind
+/// threshold is the plan's own ([`min_wind_mps`]).
 pub fn compile(plan: &Plan) -> Result<CompiledTable, CompileError> {
-    compile_with(plan, &CompileOptions::default())
-}
-
-/// [`compile`] with the user's options.
-pub fn compile_with(plan: &Plan, options: &CompileOptions) -> Result<CompiledTable, CompileError> {
-    options.validate()?;
+    let min_wind = min_wind_mps(plan);
+    policy_runtime::check_min_wind(min_wind).map_err(|_| CompileError::MinWind(min_wind))?;
     let geometry = &plan.geometry;
     let policy = &plan.solution.policy;
     let used = used_actions(geometry, policy)?;
@@ -264,7 +237,7 @@ pub fn compile_with(plan: &Plan, options: &CompileOptions) -> Result<CompiledTab
         fingerprint,
         grid: geometry.grid,
         goal: geometry.goal,
-        min_wind_mps: options.min_wind_mps,
+        min_wind_mps: min_wind,
         alphabet: alphabet.commands.clone(),
         bits_per_entry: bits,
         entries: &entries,

@@ -1,10 +1,10 @@
 //! The MDP and our solution as a numpy `.npz`, so that any numpy user or an independent solver can check it.
 //!
 //! `S` is the number of MDP states **plus one**: index `S − 1` is a single extra terminal failure state
-//! that every off-grid move points at. `A = 45`, `K = 64` slots per (state, action): slot `d·8 + k'` is
-//! "move to the neighbour in sector d and observe wind sector k' there" with probability
-//! `P(d | s, h)·P(k' | j)`; for an off-grid `d` only slot `d·8` is used (→ the failure state, probability
-//! `P(d | s, h)`), the other seven are `−1`/0.
+//! that every off-grid move points at. `A = 45`, `K = 72` slots per (state, action): slot `d·9 + o'` is
+//! "move to the neighbour in sector d and observe `o'` there" (the wind's sector, or calm for `o' = 8`)
+//! with probability `P(d | s, h)·P(o' | j)`; for an off-grid `d` only slot `d·9` is used (→ the failure
+//! state, probability `P(d | s, h)`), the other eight are `−1`/0.
 //!
 //! | member | dtype, shape | meaning |
 //! | --- | --- | --- |
@@ -26,13 +26,14 @@
 use crate::mdp::actions::ACTIONS;
 use crate::mdp::Mdp;
 use crate::scenario::Convergence;
+use crate::wind::uncertain::OBSERVATIONS;
 use crate::solve::Solution;
 use ndarray::{arr0, Array1, Array2, Array3};
 use ndarray_npy::NpzWriter;
 use std::io::{Seek, Write};
 
-/// Slots per (state, action).
-pub const K: usize = 64;
+/// Slots per (state, action): 8 movement sectors × 9 observations.
+pub const K: usize = 8 * OBSERVATIONS;
 
 /// Dense arrays of the MDP, as exported.
 pub struct Dense {
@@ -51,6 +52,7 @@ pub struct Dense {
 /// The dense form of `mdp` (see the module doc).
 pub fn dense(mdp: &Mdp) -> Dense {
     let n = mdp.states();
+    let g = mdp.geometry();
     let s_all = n + 1;
     let failure = n as i32;
     let mut succ = Array3::<i32>::from_elem((s_all, ACTIONS, K), -1);
@@ -76,14 +78,14 @@ pub fn dense(mdp: &Mdp) -> Dense {
                 }
                 match step.next_cell(d) {
                     None => {
-                        succ[[s, a, d * 8]] = failure;
-                        prob[[s, a, d * 8]] = f64::from(p);
+                        succ[[s, a, d * OBSERVATIONS]] = failure;
+                        prob[[s, a, d * OBSERVATIONS]] = f64::from(p);
                     }
                     Some(cell) => {
-                        for (k, &m) in mdp.sector_mass(cell).iter().enumerate() {
+                        for (k, &m) in mdp.observation_mass(cell).iter().enumerate() {
                             if m > 0.0 {
-                                succ[[s, a, d * 8 + k]] = (cell * 8 + k) as i32;
-                                prob[[s, a, d * 8 + k]] = f64::from(p) * m;
+                                succ[[s, a, d * OBSERVATIONS + k]] = g.state(cell, k) as i32;
+                                prob[[s, a, d * OBSERVATIONS + k]] = f64::from(p) * m;
                             }
                         }
                     }

@@ -1,12 +1,13 @@
-//! The MDP of paper §4.3 with the observed wind sector in the state (docs/architecture.md §3).
+//! The MDP of paper §4.3 with the observed wind in the state (docs/architecture.md §3).
 //!
-//! A state is `(cell, k)`: column, layer and the sector `k` of the wind measured on board. The goal
-//! column (any layer, any sector) is absorbing with value 0; leaving the grid is absorbing failure, its
+//! A state is `(cell, o)`: column, layer and the observation `o` of the wind measured on board — its
+//! sector `0..8`, or calm (`o = 8`) below the calm threshold. The goal column (any layer, any
+//! observation) is absorbing with value 0; leaving the grid is absorbing failure, its
 //! −200 paid in the reward of the hop that leaves. For an action `a = (h, v)` the next column is the
 //! neighbour in the sector of the ground velocity (Monte Carlo, [`transitions`]); the layer moves
-//! deterministically by `round(rate_v·δt̂/Δz)`; the next observed sector `k'` follows `P(k' | j)` at the
+//! deterministically by `round(rate_v·δt̂/Δz)`; the next observation `o'` follows `P(o' | j)` at the
 //! new cell. Hence
-//! `Q(s, a) = R(s, a) + γ Σ_d P(d | s, h) · W(j_d, layer_a)` with `W(j) = Σ_k' P(k' | j)·V(j, k')`.
+//! `Q(s, a) = R(s, a) + γ Σ_d P(d | s, h) · W(j_d, layer_a)` with `W(j) = Σ_o' P(o' | j)·V(j, o')`.
 //!
 //! Storage is compact on purpose: per (state, h) the 8 movement probabilities and δt̂ (f32); per
 //! (state, a) the next layer (u8, [`INVALID`] when the action is not allowed) and the reward (f32).
@@ -29,6 +30,7 @@ mod tests;
 
 use crate::grid::Geometry;
 use crate::scenario::{Objective, Scenario};
+use crate::wind::uncertain::OBSERVATIONS;
 use crate::wind::WindModel;
 use actions::{ACTIONS, HORIZONTAL};
 
@@ -56,8 +58,8 @@ pub struct Mdp {
     reward: Vec<f32>,
     /// Per column: neighbour column in each sector, [`OFF_GRID`] off the grid.
     neighbour: Vec<[u32; 8]>,
-    /// Per cell: `P(k | cell)`.
-    sector_mass: Vec<[f64; 8]>,
+    /// Per cell: `P(o | cell)` of the nine observations.
+    observation_mass: Vec<[f64; OBSERVATIONS]>,
     /// Per column: whether it is the goal.
     goal_column: Vec<bool>,
 }
@@ -166,9 +168,10 @@ impl Mdp {
         self.objective
     }
 
-    /// `P(k | cell)`: the distribution of the sector observed in `cell` (docs/architecture.md §3).
-    pub fn sector_mass(&self, cell: usize) -> &[f64; 8] {
-        &self.sector_mass[cell]
+    /// `P(o | cell)`: the distribution of the observation in `cell`, the eight sectors and calm
+    /// (docs/architecture.md §3).
+    pub fn observation_mass(&self, cell: usize) -> &[f64; OBSERVATIONS] {
+        &self.observation_mass[cell]
     }
 
     /// Whether `column` is the goal (absorbing at every layer).
@@ -178,7 +181,7 @@ impl Mdp {
 
     /// Whether state `s` is terminal (its column is the goal).
     pub fn is_terminal(&self, s: usize) -> bool {
-        let (column, _) = self.geometry.cell_parts(s / 8);
+        let (column, _) = self.geometry.cell_parts(s / OBSERVATIONS);
         self.goal_column[column]
     }
 
@@ -199,7 +202,7 @@ impl Mdp {
             reward: self.reward[s * ACTIONS + a],
             layer,
             base: layer * columns,
-            neighbour: &self.neighbour[(s / 8) % columns],
+            neighbour: &self.neighbour[(s / OBSERVATIONS) % columns],
         })
     }
 
@@ -220,15 +223,15 @@ impl Mdp {
         CellValues { w: vec![0.0; self.geometry.cells()], gathered: vec![[0.0; 8]; self.geometry.cells()] }
     }
 
-    /// `W(j) = Σ_k P(k | j)·V(j, k)` for every cell, then gathered per cell as the 8 neighbours' `W` at
+    /// `W(j) = Σ_o P(o | j)·V(j, o)` for every cell, then gathered per cell as the 8 neighbours' `W` at
     /// the same layer (0 off the grid: the failure is already in the reward), so that each backup reads
     /// 8 contiguous numbers (docs/architecture.md §3).
     pub fn cell_values(&self, value: &[f64], out: &mut CellValues) {
         use rayon::prelude::*;
         out.w.par_iter_mut().enumerate().with_min_len(512).for_each(|(cell, w)| {
-            let mass = &self.sector_mass[cell];
-            let v = &value[cell * 8..cell * 8 + 8];
-            *w = (0..8).map(|k| mass[k] * v[k]).sum();
+            let mass = &self.observation_mass[cell];
+            let v = &value[cell * OBSERVATIONS..(cell + 1) * OBSERVATIONS];
+            *w = (0..OBSERVATIONS).map(|o| mass[o] * v[o]).sum();
         });
         let columns = self.geometry.columns();
         let w = &out.w;
@@ -246,7 +249,7 @@ impl Mdp {
         if layer == INVALID {
             return None;
         }
-        let column = (s / 8) % self.geometry.columns();
+        let column = (s / OBSERVATIONS) % self.geometry.columns();
         let future = self.future(&self.prob[s * HORIZONTAL + a / actions::VERTICAL], column, layer, w);
         Some(f64::from(self.reward[s * ACTIONS + a]) + gamma * future)
     }
@@ -282,7 +285,7 @@ impl Mdp {
         if layer == INVALID {
             return 0.0;
         }
-        let column = (s / 8) % self.geometry.columns();
+        let column = (s / OBSERVATIONS) % self.geometry.columns();
         f64::from(rows.reward[s]) + gamma * self.future(&rows.prob[s], column, layer, w)
     }
 
@@ -297,7 +300,7 @@ impl Mdp {
     /// values `w` of [`Mdp::cell_values`]; `None` for terminal states.
     #[inline]
     pub fn best(&self, s: usize, w: &CellValues, gamma: f64) -> Option<(usize, f64)> {
-        let column = (s / 8) % self.geometry.columns();
+        let column = (s / OBSERVATIONS) % self.geometry.columns();
         let layers = &self.next_layer[s * ACTIONS..(s + 1) * ACTIONS];
         let rewards = &self.reward[s * ACTIONS..(s + 1) * ACTIONS];
         let columns = self.geometry.columns();
@@ -328,10 +331,10 @@ impl Mdp {
     }
 }
 
-/// The index of the largest of 8 probabilities, ties to the lowest index: the most probable sector of
-/// a distribution over the 8 sectors (`P(k | cell)` or `P(d | s, h)`), the rule of the most likely path
-/// and of the figures' arrows.
-pub fn most_probable<T: Copy + PartialOrd>(p: &[T; 8]) -> usize {
+/// The index of the largest of N probabilities, ties to the lowest index: the most probable class of a
+/// distribution (`P(o | cell)` over the nine observations, or `P(d | s, h)` over the 8 sectors), the
+/// rule of the most likely path and of the figures' arrows.
+pub fn most_probable<T: Copy + PartialOrd, const N: usize>(p: &[T; N]) -> usize {
     let mut best = 0;
     for (k, v) in p.iter().enumerate() {
         if *v > p[best] {

@@ -25,7 +25,18 @@ impl Draws {
     pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
         with_simd(
             #[inline(always)]
-            || self.count_movement(thrust),
+            || self.count_movement::<false>(thrust, 1.0).0,
+        )
+    }
+
+    /// [`Self::movement`] and, per movement sector `d`, `(1/N)·Σ_{n: d_n = d} 1 / max(|v_n|, floor)`
+    /// (s/m): the hop-time rule `solver.hop_time = "mean-of-draws"` is `δt̂ = Σ_d dist_d · that[d]`, the
+    /// mean over the draws of each one's own hop time (docs/architecture.md §3). The speeds are `f32`,
+    /// like the ground velocities the sector rule classifies.
+    pub fn movement_and_hops(&self, thrust: Vector2<f64>, floor_mps: f64) -> ([f64; 8], [f64; 8]) {
+        with_simd(
+            #[inline(always)]
+            || self.count_movement::<true>(thrust, floor_mps),
         )
     }
 
@@ -35,21 +46,32 @@ impl Draws {
         with_simd_at(
             level,
             #[inline(always)]
-            || self.count_movement(thrust),
+            || self.count_movement::<false>(thrust, 1.0).0,
         )
     }
 
     /// The body of [`Self::movement`], inlined into each instruction-set variant.
+    /// With `HOPS`, it also sums the inverse ground speeds per key (see [`Self::movement_and_hops`]).
     #[inline(always)]
-    fn count_movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
+    fn count_movement<const HOPS: bool>(&self, thrust: Vector2<f64>, floor_mps: f64) -> ([f64; 8], [f64; 8]) {
         const BLOCK: usize = 256;
         let (ue, un) = (thrust.x as f32, thrust.y as f32);
+        let floor = floor_mps as f32;
         let mut counts = [0u32; 64];
+        let mut inverse = [0f64; 64];
         let mut keys = [0u8; BLOCK];
+        let mut inv = [0f32; BLOCK];
         for (east, north) in self.east.chunks(BLOCK).zip(self.north.chunks(BLOCK)) {
             let keys = &mut keys[..east.len()];
             for ((key, &e), &n) in keys.iter_mut().zip(east).zip(north) {
                 *key = policy_runtime::sector_key(e + ue, n + un);
+            }
+            let inv = &mut inv[..east.len()];
+            if HOPS {
+                for ((x, &e), &n) in inv.iter_mut().zip(east).zip(north) {
+                    let (ve, vn) = (e + ue, n + un);
+                    *x = 1.0 / (ve * ve + vn * vn).sqrt().max(floor);
+                }
             }
             // The draws of one state point into a few sectors, so a block holds few distinct keys: find
             // them (an OR of one-hot words), then count each with a vectorised compare.
@@ -58,16 +80,22 @@ impl Draws {
                 let key = present.trailing_zeros() as u8;
                 present &= present - 1;
                 counts[usize::from(key)] += u32::from(keys.iter().map(|&k| u16::from(k == key)).sum::<u16>());
+                if HOPS {
+                    let sum: f32 = keys.iter().zip(inv.iter()).map(|(&k, &x)| if k == key { x } else { 0.0 }).sum();
+                    inverse[usize::from(key)] += f64::from(sum);
+                }
             }
         }
         let mut sectors = [0u32; 8];
-        for (key, &c) in (0..64u8).zip(&counts) {
+        let mut hops = [0f64; 8];
+        for (key, (&c, &x)) in (0..64u8).zip(counts.iter().zip(&inverse)) {
             if c > 0 {
-                let d = policy_runtime::sector_of_key(key).unwrap_or(self.sector);
-                sectors[usize::from(d) & 7] += c;
+                let d = usize::from(policy_runtime::sector_of_key(key).unwrap_or(self.sector)) & 7;
+                sectors[d] += c;
+                hops[d] += x;
             }
         }
         let total = self.east.len() as f64;
-        sectors.map(|c| f64::from(c) / total)
+        (sectors.map(|c| f64::from(c) / total), hops.map(|x| x / total))
     }
 }

@@ -1,25 +1,76 @@
 //! The Monte Carlo wind draws of one state (paper Eq. 14–15, with the observed sector in the state,
 //! docs/architecture.md §3).
 //!
-//! For every cell and observed sector `k`, N winds are drawn with the direction conditioned on `k` and
-//! the speed from the truncated Normal ([`CellWind::sampler`], [`CellWind::sample_speed`]). The **same**
-//! N winds serve all nine horizontal actions (common random numbers: the actions are compared on the
-//! same draws, so their differences are not sampling noise).
+//! For every cell and observation `o` (docs/architecture.md §3), N winds are drawn from the cell's law
+//! conditioned on `o`: for a sector `k`, the direction in `k` ([`CellWind::sampler`]) and the speed from
+//! the Normal truncated to `[c, ∞)`; for calm, the direction unconditioned ([`CellWind::unit_at_any`])
+//! and the speed truncated to `[0, c)` ([`CellWind::observed_speed_law`]), `c` the calm threshold
+//! `platform.calm_wind_mps`. The **same** N winds serve all nine horizontal actions (common random
+//! numbers: the actions are compared on the same draws, so their differences are not sampling noise).
 //!
-//! Reproducibility: the draws of `(cell, k)` come from the ChaCha8 stream number `cell·8 + k` of
+//! Reproducibility: the draws of `(cell, o)` come from the ChaCha8 stream number `cell·9 + o` of
 //! `solver.seed` ([`stream`]), so the MDP is bit-identical whatever the number of rayon threads. The order
 //! in which [`Draws::new`] consumes a stream is part of that contract: changing it changes every table.
 
+use crate::wind::uncertain::{CALM, OBSERVATIONS};
 use crate::wind::CellWind;
 use nalgebra::Vector2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-/// The random stream of `(cell, k)`.
-pub fn stream(seed: u64, cell: usize, k: usize) -> ChaCha8Rng {
+/// The random stream of `(cell, o)`: number `cell·9 + o` of `seed`.
+pub fn stream(seed: u64, cell: usize, o: usize) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream((cell * 8 + k) as u64);
+    rng.set_stream((cell * OBSERVATIONS + o) as u64);
     rng
+}
+
+/// The direction law of the draws of observation `o`: the sector's sampler, or for calm the eight
+/// sectors' samplers (the unconditioned direction, [`CellWind::unit_at_any`]).
+pub(crate) enum Direction<'a> {
+    /// Conditioned on one sector.
+    Sector(crate::wind::uncertain::SectorSampler<'a>),
+    /// Unconditioned (calm).
+    Any(&'a CellWind, Vec<crate::wind::uncertain::SectorSampler<'a>>),
+}
+
+impl<'a> Direction<'a> {
+    /// The direction law of observation `o` of `wind`.
+    pub(crate) fn new(wind: &'a CellWind, o: usize) -> Direction<'a> {
+        if o == CALM {
+            Direction::Any(wind, (0..8).map(|k| wind.sampler(k)).collect())
+        } else {
+            Direction::Sector(wind.sampler(o))
+        }
+    }
+
+    /// The unit vector at direction quantile `u ∈ [0, 1)`.
+    #[inline]
+    pub(crate) fn unit_at(&self, u: f64) -> Vector2<f64> {
+        match self {
+            Direction::Sector(s) => s.unit_at(u),
+            Direction::Any(wind, samplers) => wind.unit_at_any(samplers, u),
+        }
+    }
+
+    /// [`Self::unit_at`] of `u = bits53·2⁻⁵³` (`bits53 < 2⁵³`).
+    #[inline]
+    pub(crate) fn unit_at_bits(&self, bits53: u64) -> Vector2<f64> {
+        match self {
+            Direction::Sector(s) => s.unit_at_bits(bits53),
+            Direction::Any(wind, samplers) => wind.unit_at_any(samplers, bits53 as f64 * (1.0 / (1u64 << 53) as f64)),
+        }
+    }
+}
+
+/// The movement sector a draw with zero ground velocity counts in: the observed sector, or for calm
+/// the most probable direction sector.
+pub(crate) fn fallback_sector(wind: &CellWind, o: usize) -> u8 {
+    if o == CALM {
+        super::most_probable(&wind.sector_mass) as u8
+    } else {
+        o as u8
+    }
 }
 
 /// The N wind draws of one state, structure-of-arrays in `f32` (the precision of the flight code's
@@ -33,20 +84,22 @@ pub struct Draws {
     pub north: Vec<f32>,
     /// Mean wind of the draws (east, north), m/s.
     pub mean_mps: Vector2<f64>,
-    /// The observed sector they are conditioned on.
+    /// The movement sector of a draw whose ground velocity is exactly zero ([`fallback_sector`]).
     pub sector: u8,
 }
 
 impl Draws {
-    /// `n` draws of the wind of `wind` conditioned on sector `k`.
-    pub fn new(wind: &CellWind, k: usize, n: usize, rng: &mut ChaCha8Rng) -> Draws {
-        let sampler = wind.sampler(k);
+    /// `n` draws of the wind of `wind` conditioned on observation `o` (a sector, or [`CALM`]) under the
+    /// calm threshold `calm_mps`.
+    pub fn new(wind: &CellWind, o: usize, calm_mps: f64, n: usize, rng: &mut ChaCha8Rng) -> Draws {
+        let sampler = Direction::new(wind, o);
+        let speed = wind.observed_speed_law(o, calm_mps);
         // The stream gives the N direction uniforms first, in one block (ChaCha fills a block far faster
         // than it answers one call at a time), then the N speeds, one Normal draw each. The directions
         // are turned into vectors in a second loop that touches no random state.
         let mut bits = vec![0u64; n];
         rand::Rng::fill(rng, &mut bits[..]);
-        let speeds: Vec<f64> = (0..n).map(|_| wind.sample_speed(rng)).collect();
+        let speeds: Vec<f64> = (0..n).map(|_| speed.sample(rng)).collect();
         let (mut east, mut north) = (vec![0.0f32; n], vec![0.0f32; n]);
         let (mut sum_east, mut sum_north) = (0.0f64, 0.0f64); // scalars: the sum stays in registers
         for (((&b, &speed), e), nn) in bits.iter().zip(&speeds).zip(&mut east).zip(&mut north) {
@@ -55,6 +108,7 @@ impl Draws {
             sum_north += w.y;
             (*e, *nn) = (w.x as f32, w.y as f32);
         }
-        Draws { east, north, mean_mps: Vector2::new(sum_east, sum_north) / n as f64, sector: k as u8 }
+        let sector = fallback_sector(wind, o);
+        Draws { east, north, mean_mps: Vector2::new(sum_east, sum_north) / n as f64, sector }
     }
 }

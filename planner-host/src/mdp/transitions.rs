@@ -1,14 +1,17 @@
 //! Assembly of the MDP's rows: transitions and rewards (paper §4.3.3–4.3.4, Eq. 14–17 and 20–22).
 //!
-//! For every state `(cell, k)` the draws of that state ([`Draws::new`] in [`sampling`](super::sampling),
+//! For every state `(cell, o)` (`o` the observation: a sector or calm) the draws of that state ([`Draws::new`] in [`sampling`](super::sampling),
 //! or the nodes of [`quadrature`](super::quadrature)) are counted per horizontal action `h` into the
 //! movement probabilities `P(d | s, h)` ([`Draws::movement`], Eq. 15), on the **same** draws for all nine
-//! actions (common random numbers). The hop time (Eq. 17) uses the mean velocity `v̄ = (1/N)Σ v_n`:
-//! `δt_d = dist_d / max(|v̄|, min_ground_speed)` and `δt̂ = Σ_d P(d)·δt_d`. The five vertical actions move
+//! actions (common random numbers). The hop time (Eq. 17) follows `solver.hop_time`: by default the mean
+//! of the draws' own hop times, `δt̂ = (1/N)·Σ_n dist_{d_n} / max(|v_n|, min_ground_speed)`
+//! ([`Draws::movement_and_hops`]) — what a flight's hop takes on average; or the paper's rule with the
+//! mean velocity `v̄ = (1/N)Σ v_n`, `δt̂ = Σ_d P(d)·dist_d / max(|v̄|, min_ground_speed)`, which by Jensen's
+//! inequality is shorter (the README gives the measured difference). The five vertical actions move
 //! the layer by `round(rate·δt̂/Δz)` (Eq. 10, with the band constraint), and the rewards follow
 //! [`reward`] (Eq. 16–22).
 //!
-//! One cell (8 states) is one rayon task, written in place into the MDP's arrays; every state's draws
+//! One cell (9 states) is one rayon task, written in place into the MDP's arrays; every state's draws
 //! come from its own stream, so the result does not depend on the thread count.
 
 use super::actions::{self, ACTIONS, HORIZONTAL, LEVEL, VERTICAL};
@@ -17,7 +20,8 @@ use super::reward::{self, Outcome};
 use super::sampling::{stream, Draws};
 use super::{Mdp, INVALID, OFF_GRID};
 use crate::grid::Geometry;
-use crate::scenario::{Mode, Objective, Scenario, TransitionMethod};
+use crate::scenario::{HopTime, Mode, Objective, Scenario, TransitionMethod};
+use crate::wind::uncertain::OBSERVATIONS;
 use crate::wind::WindModel;
 use rayon::prelude::*;
 
@@ -58,7 +62,7 @@ pub fn build(
         .map(|c| std::array::from_fn(|d| geometry.neighbour(c, d).map_or(OFF_GRID, |n| n as u32)))
         .collect();
     let goal_column: Vec<bool> = (0..columns).map(|c| geometry.is_goal(c)).collect();
-    let lattice = Lattice::new(scenario.solver.quadrature_points as usize, scenario.wind.rho);
+    let lattice = Lattice::new(scenario.solver.quadrature_points as usize);
     let context = RowContext {
         scenario,
         geometry,
@@ -73,14 +77,15 @@ pub fn build(
     let mut hop_h = vec![0.0f32; states * HORIZONTAL];
     let mut next_layer = vec![INVALID; states * ACTIONS];
     let mut reward = vec![0.0f32; states * ACTIONS];
-    // One cell (8 states) per task, written in place: no intermediate copy of the whole MDP.
-    prob.par_chunks_mut(8 * HORIZONTAL)
-        .zip(hop_h.par_chunks_mut(8 * HORIZONTAL))
-        .zip(next_layer.par_chunks_mut(8 * ACTIONS))
-        .zip(reward.par_chunks_mut(8 * ACTIONS))
+    // One cell (9 states) per task, written in place: no intermediate copy of the whole MDP.
+    const O: usize = OBSERVATIONS;
+    prob.par_chunks_mut(O * HORIZONTAL)
+        .zip(hop_h.par_chunks_mut(O * HORIZONTAL))
+        .zip(next_layer.par_chunks_mut(O * ACTIONS))
+        .zip(reward.par_chunks_mut(O * ACTIONS))
         .enumerate()
         .for_each(|(cell, (((prob, hop_h), next_layer), reward))| {
-            for k in 0..8 {
+            for k in 0..O {
                 let row = Row {
                     prob: &mut prob[k * HORIZONTAL..(k + 1) * HORIZONTAL],
                     hop_h: &mut hop_h[k * HORIZONTAL..(k + 1) * HORIZONTAL],
@@ -101,24 +106,25 @@ pub fn build(
         next_layer,
         reward,
         neighbour,
-        sector_mass: wind.cells.iter().map(|c| c.sector_mass).collect(),
+        observation_mass: wind.cells.iter().map(|c| c.observation_mass(scenario.platform.calm_wind_mps)).collect(),
         goal_column,
     }
 }
 
 impl RowContext<'_> {
-    /// The draws of state `(cell, k)`: N Monte Carlo draws from its own stream, or the lattice's nodes.
-    fn draws(&self, cell: usize, k: usize) -> Draws {
+    /// The draws of state `(cell, o)`: N Monte Carlo draws from its own stream, or the lattice's nodes.
+    fn draws(&self, cell: usize, o: usize) -> Draws {
         let (solver, here) = (&self.scenario.solver, &self.wind.cells[cell]);
+        let calm_mps = self.scenario.platform.calm_wind_mps;
         match solver.transitions {
             TransitionMethod::MonteCarlo => {
-                Draws::new(here, k, solver.samples as usize, &mut stream(solver.seed, cell, k))
+                Draws::new(here, o, calm_mps, solver.samples as usize, &mut stream(solver.seed, cell, o))
             }
-            TransitionMethod::Quadrature => Draws::quadrature(here, k, self.lattice),
+            TransitionMethod::Quadrature => Draws::quadrature(here, o, calm_mps, self.lattice),
         }
     }
 
-    /// Fills `row` for state `(cell, k)`; the goal column's rows stay "not allowed" (absorbing).
+    /// Fills `row` for state `(cell, o)`; the goal column's rows stay "not allowed" (absorbing).
     fn state_row(&self, cell: usize, k: usize, row: Row<'_>) {
         let RowContext { scenario, geometry, wind, objective, neighbour, goal_column, .. } = *self;
         let (column, iz) = geometry.cell_parts(cell);
@@ -152,10 +158,18 @@ impl RowContext<'_> {
                 continue;
             }
             let thrust = actions::thrust_mps(platform, h);
-            let prob = draws.movement(thrust);
-            let mean_v = draws.mean_mps + thrust;
-            let speed = mean_v.norm().max(platform.min_ground_speed_mps);
-            let hop_s: f64 = (0..8).map(|d| prob[d] * geometry.hop_m(d) / speed).sum();
+            let floor = platform.min_ground_speed_mps;
+            let (prob, hop_s) = match scenario.solver.hop_time {
+                HopTime::MeanOfDraws => {
+                    let (prob, inverse) = draws.movement_and_hops(thrust, floor);
+                    (prob, (0..8).map(|d| geometry.hop_m(d) * inverse[d]).sum::<f64>())
+                }
+                HopTime::Paper => {
+                    let prob = draws.movement(thrust);
+                    let speed = (draws.mean_mps + thrust).norm().max(floor);
+                    (prob, (0..8).map(|d| prob[d] * geometry.hop_m(d) / speed).sum::<f64>())
+                }
+            };
             let hop_h = hop_s / 3600.0;
             row.prob[h] = prob.map(|p| p as f32);
             row.hop_h[h] = hop_h as f32;

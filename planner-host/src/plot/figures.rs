@@ -29,8 +29,8 @@ pub fn heat_map(plan: &Plan, arrival: &Arrival, layer: usize, probability: f64, 
     for column in 0..g.columns() {
         let cell = g.cell(column, layer);
         let wind = plan.wind.cells[cell].mean_mps;
-        let k = most_probable(plan.mdp.sector_mass(cell));
-        let arrow = plan.solution.policy[cell * 8 + k].map(|a| {
+        let k = most_probable(plan.mdp.observation_mass(cell));
+        let arrow = plan.solution.policy[g.state(cell, k)].map(|a| {
             let (h, _) = split(usize::from(a));
             wind + thrust_mps(&plan.scenario.platform, h)
         });

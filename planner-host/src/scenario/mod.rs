@@ -119,8 +119,18 @@ pub struct Platform {
     pub rate_normal_mps: f64,
     /// Rapid climb/descent rate, m/s.
     pub rate_rapid_mps: f64,
-    /// Floor on the mean ground speed used in the hop time δt̂ (Eq. 17), m/s.
+    /// Floor on the ground speed used in the hop time δt̂ (Eq. 17), m/s.
     pub min_ground_speed_mps: f64,
+    /// The calm-wind threshold of the on-board wind estimate, m/s: a measured wind slower than this
+    /// is the observation "calm" (no usable direction; docs/architecture.md §3). It changes the plan
+    /// (the MDP's observations and their draws), so it is part of the fingerprint, and the compiled
+    /// table stores it for the flight code. Optional in a file (default 0.5).
+    #[serde(default = "default_calm_wind_mps")]
+    pub calm_wind_mps: f64,
+}
+
+fn default_calm_wind_mps() -> f64 {
+    0.5
 }
 
 crate::names::named_enum! {
@@ -132,6 +142,18 @@ crate::names::named_enum! {
         /// Expected hop time in hours as a cost (a stochastic shortest path; values read as hours).
         Time = "time",
     }
+}
+
+/// How the expected hop time δt̂ of a (state, horizontal action) is computed from its draws (Eq. 17).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HopTime {
+    /// The mean over the draws of each draw's own hop, `(1/N)·Σ_n dist_{d_n} / max(|v_n|, floor)`: what a
+    /// flight's hop takes on average (by Jensen's inequality longer than the paper's rule).
+    #[default]
+    MeanOfDraws,
+    /// The paper's rule, `Σ_d P(d)·dist_d / max(|v̄|, floor)` with `v̄` the mean ground velocity.
+    Paper,
 }
 
 /// How the transition probabilities `P(d | s, h)` are estimated.
@@ -173,6 +195,9 @@ pub struct SolverSpec {
     pub transitions: TransitionMethod,
     /// Monte Carlo wind samples per (state, horizontal action).
     pub samples: u32,
+    /// How the expected hop time is computed (default: the mean of the draws' own hop times).
+    #[serde(default)]
+    pub hop_time: HopTime,
     /// Quadrature: lattice nodes per state (see `mdp::quadrature`).
     #[serde(default = "default_quadrature_points")]
     pub quadrature_points: u32,

@@ -174,6 +174,7 @@ impl Scenario {
             "must be at least platform.rate_normal_mps",
         )?;
         positive(p.min_ground_speed_mps, "platform.min_ground_speed_mps")?;
+        non_negative(p.calm_wind_mps, "platform.calm_wind_mps")?;
         let s = &self.solver;
         check(s.samples >= 1, "solver.samples", "must be at least 1")?;
         check((1..=100_000).contains(&s.quadrature_points), "solver.quadrature_points", "must be in 1..=100000")?;
@@ -223,6 +224,7 @@ impl Scenario {
             p.rate_normal_mps,
             p.rate_rapid_mps,
             p.min_ground_speed_mps,
+            p.calm_wind_mps,
             f64::from(s.samples),
             s.vertical_reward_scale,
             f64::from(e.trials),
@@ -294,6 +296,8 @@ pub enum Setting {
     MissionLimitH(f64),
     /// `evaluation.trials`.
     Trials(u32),
+    /// `platform.calm_wind_mps`.
+    CalmWindMps(f64),
 }
 
 impl Setting {
@@ -305,6 +309,7 @@ impl Setting {
             Setting::ReachProbability(_) => "evaluation.reach_probability",
             Setting::MissionLimitH(_) => "evaluation.mission_limit_h",
             Setting::Trials(_) => "evaluation.trials",
+            Setting::CalmWindMps(_) => "platform.calm_wind_mps",
         }
     }
 
@@ -314,6 +319,7 @@ impl Setting {
             Setting::ReachDeadlineH(v) => s.evaluation.reach_deadline_h = v,
             Setting::ReachProbability(v) => s.evaluation.reach_probability = v,
             Setting::MissionLimitH(v) => s.evaluation.mission_limit_h = v,
+            Setting::CalmWindMps(v) => s.platform.calm_wind_mps = v,
             Setting::Trials(v) => s.evaluation.trials = v,
         }
     }
@@ -359,7 +365,7 @@ impl Range {
 /// positivity of `validate`, each bound keeps a value inside what its type and the planner can hold:
 /// cell sizes and altitudes are `f32` in the flight table, sample and trial counts size arrays, hours
 /// become 0.02 h time bins.
-const RANGES: [Range; 15] = [
+const RANGES: [Range; 16] = [
     Range { key: "grid.cell_m", min: 1.0, max: 1_000_000.0, why: "1 m to 1000 km: the flight table stores f32 metres" },
     Range { key: "grid.station_alt_m", min: ALTITUDE_MIN_M, max: ALTITUDE_MAX_M, why: "metres above sea level" },
     Range { key: "grid.band_m", min: 0.0, max: 50_000.0, why: "half-width of the altitude band" },
@@ -374,6 +380,7 @@ const RANGES: [Range; 15] = [
     Range { key: "platform.rate_normal_mps", min: 0.0, max: 100.0, why: "m/s" },
     Range { key: "platform.rate_rapid_mps", min: 0.0, max: 100.0, why: "m/s" },
     Range { key: "platform.min_ground_speed_mps", min: 0.0, max: 100.0, why: "m/s" },
+    Range { key: "platform.calm_wind_mps", min: 0.0, max: 100.0, why: "m/s of measured wind" },
     Range {
         key: "solver.samples",
         min: 1.0,

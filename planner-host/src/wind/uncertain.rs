@@ -12,6 +12,13 @@
 //!   von Mises sampler (rand_distr has none), and none offers the sector-truncated one we need.
 //! * Truncation of the speed at 0 is by rejection (redraw), so the speed law is the truncated Normal.
 //! * A cell with an exactly calm mean wind has no mean direction: all sectors get mass 1/8.
+//! * **The observation** (docs/architecture.md §3) is one of nine classes of the measured wind: its
+//!   sector `k`, or calm when the speed is below the calm threshold `c` (`platform.calm_wind_mps`) or
+//!   zero. Direction and speed are independent, so `P(calm) = P(speed < c)` under the truncated Normal
+//!   ([`CellWind::calm_mass`]) and `P(k, not calm) = P(k)·(1 − P(calm))`
+//!   ([`CellWind::observation_mass`]). Draws conditioned on sector `k` take the direction in `k` and
+//!   the speed from the Normal truncated to `[c, ∞)`; draws conditioned on calm take the direction
+//!   unconditioned and the speed truncated to `[0, c)` ([`SpeedLaw`]).
 
 use nalgebra::Vector2;
 use rand::Rng;
@@ -31,6 +38,106 @@ const _: () = assert!(SAMPLER_BINS.is_power_of_two());
 /// First bearing (radians) of sector `k`: `k·45° − 22.5°`.
 pub fn sector_start_rad(k: usize) -> f64 {
     k as f64 * FRAC_PI_4 - FRAC_PI_8
+}
+
+/// The observations of the measured wind: the 8 sectors and calm (`policy_runtime::OBSERVATIONS`).
+pub const OBSERVATIONS: usize = policy_runtime::OBSERVATIONS as usize;
+/// The calm observation's index (`policy_runtime::CALM`).
+pub const CALM: usize = policy_runtime::CALM as usize;
+
+/// The speed law of one cell restricted to `[lo, hi)`: Normal(mean, σ²) with σ = ρ·mean, truncated to
+/// the interval (and at 0), for draws conditioned on an observation.
+///
+/// A draw rejects Normal draws outside the interval when the interval holds at least half of the
+/// Normal's mass (at most [`MAX_SPEED_REJECTIONS`] tries, then the inverse CDF), and otherwise uses the
+/// inverse CDF of the truncated law directly (an interval deep in a tail would make rejection slow).
+/// The inverse CDF works in the upper tail's complement when the interval lies above the mean, so it
+/// keeps its relative accuracy there. With σ = 0 (a calm mean or ρ = 0) the speed is the mean clamped
+/// into the interval: then the law is a point, and an observation it cannot produce has mass 0.
+#[derive(Clone, Copy, Debug)]
+pub struct SpeedLaw {
+    mean: f64,
+    sigma: f64,
+    lo: f64,
+    hi: f64,
+    /// Standardised lower bound `(lo − mean)/σ`.
+    a: f64,
+    /// The inverse CDF's ends: `(Φ(−a), Φ(−b))` when `a ≥ 0` (upper tail), else `(Φ(a), Φ(b))`.
+    ends: (f64, f64),
+    /// Whether rejection is used.
+    reject: bool,
+}
+
+impl SpeedLaw {
+    /// The law of a Normal(mean, σ²) speed restricted to `[lo, hi)`, `0 ≤ lo < hi ≤ ∞`.
+    pub fn new(mean: f64, sigma: f64, lo: f64, hi: f64) -> SpeedLaw {
+        use super::normal::normal_cdf;
+        let (a, b) = if sigma > 0.0 { ((lo - mean) / sigma, (hi - mean) / sigma) } else { (0.0, 0.0) };
+        let ends = if a >= 0.0 { (normal_cdf(-a), normal_cdf(-b)) } else { (normal_cdf(a), normal_cdf(b)) };
+        let reject = sigma > 0.0 && ends_mass(a, ends) >= 0.5;
+        SpeedLaw { mean, sigma, lo, hi, a, ends, reject }
+    }
+
+    /// The Normal's mass in `[lo, hi)` (1 or 0 for σ = 0: whether the mean lies in it).
+    pub fn mass(&self) -> f64 {
+        if self.sigma > 0.0 {
+            ends_mass(self.a, self.ends)
+        } else {
+            f64::from(u8::from(self.lo <= self.mean && self.mean < self.hi))
+        }
+    }
+
+    /// A speed drawn from the law, m/s.
+    #[inline]
+    pub fn sample<R: Rng>(&self, rng: &mut R) -> f64 {
+        if self.sigma == 0.0 || self.sigma.is_nan() {
+            return self.point();
+        }
+        if self.reject {
+            for _ in 0..MAX_SPEED_REJECTIONS {
+                let z: f64 = StandardNormal.sample(rng);
+                let w = self.mean + self.sigma * z;
+                if w >= self.lo && w < self.hi {
+                    return w;
+                }
+            }
+        }
+        self.quantile(rng.random())
+    }
+
+    /// The law's quantile at `u ∈ [0, 1)`, m/s.
+    pub fn quantile(&self, u: f64) -> f64 {
+        if !(self.sigma > 0.0) {
+            return self.point();
+        }
+        use super::normal::normal_quantile;
+        let (p, q) = self.ends;
+        let z = if self.a >= 0.0 {
+            // Both bounds above the mean: invert the upper tail Q(x) = Φ(−x), accurate there.
+            -normal_quantile(p - u * (p - q))
+        } else {
+            normal_quantile(p + u * (q - p))
+        };
+        (self.mean + self.sigma * z).clamp(self.lo, self.hi.min(f64::MAX))
+    }
+
+    /// The speed of a point law (σ = 0): the mean clamped into the interval.
+    fn point(&self) -> f64 {
+        if self.mean.is_nan() {
+            return self.lo;
+        }
+        self.mean.clamp(self.lo, self.hi.min(f64::MAX))
+    }
+}
+
+/// The Normal's mass between the ends of a [`SpeedLaw`]: `Φ(−a) − Φ(−b)` in the upper tail, else
+/// `Φ(b) − Φ(a)`.
+fn ends_mass(a: f64, ends: (f64, f64)) -> f64 {
+    if a >= 0.0 {
+        ends.0 - ends.1
+    } else {
+        ends.1 - ends.0
+    }
 }
 
 /// The uncertain wind of one cell.
@@ -131,6 +238,53 @@ impl CellWind {
         wrap(sector_start_rad(k) + b as f64 * BIN_WIDTH_RAD + offset)
     }
 
+    /// The speed law restricted to `[lo, hi)` (see [`SpeedLaw`]).
+    pub fn speed_law(&self, lo: f64, hi: f64) -> SpeedLaw {
+        SpeedLaw::new(self.speed_mps, self.rho * self.speed_mps, lo, hi)
+    }
+
+    /// `P(calm)`: the probability that the speed (Normal truncated at 0) is below `calm_mps`, or exactly
+    /// zero — the runtime's calm rule. A calm mean wind (speed 0, so σ = 0) is calm with probability 1.
+    pub fn calm_mass(&self, calm_mps: f64) -> f64 {
+        let sigma = self.rho * self.speed_mps;
+        if !(sigma > 0.0) {
+            return f64::from(u8::from(self.speed_mps < calm_mps || self.speed_mps == 0.0));
+        }
+        let all = self.speed_law(0.0, f64::INFINITY).mass();
+        (self.speed_law(0.0, calm_mps).mass() / all).clamp(0.0, 1.0)
+    }
+
+    /// `P(o | cell)` of the nine observations: `P(k)·(1 − P(calm))` for sector `k`, `P(calm)` last.
+    pub fn observation_mass(&self, calm_mps: f64) -> [f64; OBSERVATIONS] {
+        let calm = self.calm_mass(calm_mps);
+        std::array::from_fn(|o| if o == CALM { calm } else { self.sector_mass[o] * (1.0 - calm) })
+    }
+
+    /// The speed law of the draws conditioned on observation `o` under threshold `calm_mps`: `[0, c)`
+    /// for calm, `[c, ∞)` for a sector.
+    pub fn observed_speed_law(&self, o: usize, calm_mps: f64) -> SpeedLaw {
+        if o == CALM {
+            self.speed_law(0.0, calm_mps)
+        } else {
+            self.speed_law(calm_mps, f64::INFINITY)
+        }
+    }
+
+    /// The unconditioned direction's unit vector at quantile `u ∈ [0, 1)` (the inverse CDF over the whole
+    /// circle: the sector by its cumulative mass, then the quantile within it), given the 8 sectors'
+    /// samplers: the direction of the draws conditioned on calm.
+    pub fn unit_at_any(&self, samplers: &[SectorSampler<'_>], u: f64) -> Vector2<f64> {
+        let mut below = 0.0;
+        let last = self.sector_mass.iter().rposition(|&m| m > 0.0).unwrap_or(7);
+        for (k, &m) in self.sector_mass.iter().enumerate() {
+            if k == last || (m > 0.0 && u < below + m) {
+                return samplers[k].unit_at(((u - below) / m).clamp(0.0, 1.0 - f64::EPSILON));
+            }
+            below += m;
+        }
+        samplers[last].unit_at(0.5)
+    }
+
     /// A speed drawn from Normal(mean, (ρ·mean)²) truncated at 0, m/s.
     ///
     /// By rejection, at most [`MAX_SPEED_REJECTIONS`] tries: a try is accepted with probability
@@ -140,21 +294,7 @@ impl CellWind {
     /// either way.
     #[inline]
     pub fn sample_speed<R: Rng>(&self, rng: &mut R) -> f64 {
-        let sigma = self.rho * self.speed_mps;
-        if sigma == 0.0 {
-            return self.speed_mps;
-        }
-        for _ in 0..MAX_SPEED_REJECTIONS {
-            let z: f64 = StandardNormal.sample(rng);
-            let w = self.speed_mps + sigma * z;
-            if w >= 0.0 {
-                return w;
-            }
-        }
-        // Φ(−μ/σ) is the truncated mass; a uniform in [Φ(−μ/σ), 1) maps to the accepted part.
-        let below = super::normal::normal_cdf(-self.speed_mps / sigma);
-        let u: f64 = rng.random();
-        (self.speed_mps + sigma * super::normal::normal_quantile(below + u * (1.0 - below))).max(0.0)
+        self.speed_law(0.0, f64::INFINITY).sample(rng)
     }
 
     /// A sector drawn from `P(k | cell)`.

@@ -7,8 +7,8 @@
 //! held between decisions. The flight succeeds at the end of the step that enters the goal column, fails
 //! at the end of the step that leaves the grid, and fails when the mission limit is reached.
 
-use super::{remember, Control, End, Flight, SimSettings, TrackPoint, WindDraws, World};
-use crate::analysis::flight::{Pilot, Situation};
+use super::{End, Flight, SimSettings, TrackPoint, WindDraws, World};
+use crate::analysis::flight::{Control, Pilot, Situation};
 use nalgebra::Vector2;
 
 /// One flight (see [`super::fly`]).
@@ -32,7 +32,6 @@ pub fn fly(
     let mut cell = usize::MAX;
     let mut w = Vector2::zeros();
     let mut control = Control::DRIFT;
-    let mut last = None;
     let mut decisions = 0;
     let mut track = Vec::new();
     let mut step: u64 = 0;
@@ -54,8 +53,8 @@ pub fn fly(
                 track.push(TrackPoint { t_h: t_s / 3600.0, east_m: p.x, north_m: p.y, alt_m });
             }
             let situation = Situation { position_m: p, alt_m, wind_mps: w };
-            control = match pilot.decide(&situation, last) {
-                Ok(c) => remember(&mut last, c),
+            control = match pilot.decide(&situation) {
+                Ok(c) => c,
                 Err(_) => break End::NoDecision,
             };
             decisions += 1;

@@ -5,7 +5,7 @@
 //! the neighbour in its sector; the hop lasts `distance / |v|` (a zero ground speed never arrives: the
 //! flight runs out of time); the altitude moves by `rate × hop time`, clamped to the band.
 
-use super::{movement_sector, remember, End, Flight, SimSettings, TrackPoint, WindDraws, World};
+use super::{movement_sector, End, Flight, SimSettings, TrackPoint, WindDraws, World};
 use crate::analysis::flight::{Pilot, Situation};
 
 /// One flight (see [`super::fly`]).
@@ -24,7 +24,6 @@ pub fn fly(
     let mut alt_m = world.station_alt_m();
     let mut t_s = 0.0;
     let mut decisions = 0;
-    let mut last = None;
     let mut track = Vec::new();
     let point = |t_s: f64, column: usize, alt_m: f64| {
         let p = g.centre_m(column);
@@ -40,8 +39,8 @@ pub fn fly(
         let cell = g.cell(column, world.layer_at(alt_m));
         let (w, bearing) = draws.draw(cell, &world.wind.cells[cell]);
         let situation = Situation { position_m: g.centre_m(column), alt_m, wind_mps: w };
-        let control = match pilot.decide(&situation, last) {
-            Ok(c) => remember(&mut last, c),
+        let control = match pilot.decide(&situation) {
+            Ok(c) => c,
             Err(_) => break End::NoDecision,
         };
         decisions += 1;

@@ -27,7 +27,7 @@
 pub mod continuous;
 pub mod grid;
 
-use super::flight::{Control, Pilot};
+use super::flight::Pilot;
 use crate::grid::Geometry;
 use crate::scenario::{Platform, Scenario};
 use crate::wind::{CellWind, WindModel};
@@ -174,7 +174,7 @@ pub enum End {
     OffGrid,
     /// Not at the goal by the mission limit.
     TimeLimit,
-    /// The pilot could not decide (a runtime error other than a calm wind).
+    /// The pilot could not decide (a runtime error: outside the grid or band, or not finite).
     NoDecision,
 }
 
@@ -241,10 +241,4 @@ pub(crate) fn movement_sector(v: Vector2<f64>, bearing_rad: f64) -> usize {
     policy_runtime::sector_of(v.x as f32, v.y as f32)
         .or_else(|| policy_runtime::sector_of(bearing_rad.sin() as f32, bearing_rad.cos() as f32))
         .map_or(0, usize::from)
-}
-
-/// Keeps the last control for fallbacks.
-pub(crate) fn remember(last: &mut Option<Control>, c: Control) -> Control {
-    *last = Some(c);
-    c
 }
