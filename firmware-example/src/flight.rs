@@ -7,8 +7,9 @@
 //! transfer arrives intact and is activated; the operators resend it twice more, and the link
 //! flips one byte of the second copy and drops out halfway through the third: both are rejected
 //! and the 2D table keeps flying. The winds are the planner's gridded mean winds at those cells
-//! and layers (`planner-host wind`); a few frames are deliberately outside the envelope (a layer
-//! the 2D table does not cover, a fix outside the grid, a calm).
+//! and layers (`planner-host wind`); two frames are deliberately outside the envelope (a layer
+//! the 2D table does not cover, a fix outside the grid), and the last is a calm, too weak to have a
+//! direction, which the table answers with the command of its calm observation.
 //!
 //! The ground copy of the uplink lives in flash; the "radio" ([`Embedded`]) hands it over in
 //! packets and applies the link damage, as a real link would, before the firmware sees a byte.
@@ -78,11 +79,11 @@ pub const DEFAULT_FLIGHT: &[Step] = &[
     Step::Uplink(Link::Cut { len: 1024 }),
     frame(35.39905, -96.50756, 19_380.0, 1.49, 2.92),
     // East of the goal, in the goal cell (station keeping), a GNSS glitch far outside the grid,
-    // and a calm too weak to have a direction.
+    // and east of the goal again in a calm too weak to have a direction (the calm observation).
     frame(35.57891, -96.06514, 19_400.0, 1.43, 2.92),
     frame(35.60000, -96.30000, 19_400.0, 1.42, 2.92),
     frame(38.20000, -96.30000, 19_400.0, 1.42, 2.92),
-    frame(35.60000, -96.30000, 19_400.0, 0.20, 0.10),
+    frame(35.57891, -96.06514, 19_400.0, 0.20, 0.10),
 ];
 
 /// The embedded flight as a [`Source`]: frames as they are, uplinks streamed from the ground copy
@@ -192,18 +193,18 @@ mod tests {
     #[test]
     fn default_flight_replays_on_the_host() {
         let a = Bank::new(Box::leak(crate::DEFAULT_TABLE.to_vec().into_boxed_slice()));
-        let mut slots = Slots::boot(a, crate::DEFAULT_TABLE.len(), bank(32 * 1024)).unwrap();
+        let mut slots = Slots::boot(a, crate::DEFAULT_TABLE.len(), bank(40 * 1024)).unwrap();
         let mut log = String::new();
         write_boot(&mut log, &slots).unwrap();
         let sum = replay(&mut slots, &mut Embedded::default_flight(), &mut log).unwrap();
         assert_eq!((sum.frames, sum.uplinks, sum.accepted, sum.rejected), (13, 3, 1, 2), "{log}");
-        assert!(sum.commands >= 8 && sum.errors >= 3, "{log}");
+        assert_eq!((sum.commands, sum.errors), (11, 2), "{log}");
         let uplinks: Vec<&str> = log.lines().filter(|l| l.starts_with("uplink")).collect();
         assert!(uplinks[0].contains("-> slot B: accepted"), "{log}");
         assert!(uplinks[1].contains("-> slot A: rejected at crc"), "{log}");
         assert!(uplinks[2].contains("-> slot A: rejected at crc"), "{log}");
         assert!(uplinks[2].contains("active slot B"), "{log}");
-        assert!(log.contains("error OutsideGrid") && log.contains("error CalmWind"), "{log}");
+        assert!(log.contains("error OutsideGrid") && log.contains(" obs=calm cmd "), "{log}");
         assert!(log.contains("slot=B error OutsideBand"), "{log}");
         assert_eq!(slots.active_slot(), 'B');
     }

@@ -20,10 +20,10 @@
 //! Everything but `board` is plain `no_std` code that builds and is unit-tested on the host.
 //!
 //! # Table slots
-//! The memory map (`memory.x`): 64 KiB of flash for vectors, code and constants, then two 32 KiB
-//! table banks, and 16 KiB of RAM. Bank A is programmed with the default 3D table when the image
-//! is flashed (the table is part of the ELF, placed there by the linker), so code plus bank A is the
-//! 96 KiB image; bank B is the reserved uplink slot, erased at boot. At boot bank A is validated
+//! The memory map (`memory.x`): 48 KiB of flash for vectors, code and constants, then two 40 KiB
+//! table banks (the default 3D table, nine observations a cell, is 33 657 bytes), and 16 KiB of RAM.
+//! Bank A is programmed with the default 3D table when the image is flashed (the table is part of
+//! the ELF, placed there by the linker), so code plus bank A is the 88 KiB image; bank B is the reserved uplink slot, erased at boot. At boot bank A is validated
 //! and activated. An uplink is received in 64-byte packets and programmed into the **inactive**
 //! bank, then validated in place ([`slots::Validation`]: size, CRC-32, magic and version, the
 //! runtime's full [`Policy::from_bytes`](policy_runtime::Policy::from_bytes) check, and the

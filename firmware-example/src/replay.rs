@@ -3,23 +3,26 @@
 //!
 //! # Output (one line per event; the host test parses these exactly)
 //! ```text
-//! boot: slot A active, table crc=0x1a2b3c4d grid 21x21x11, 38808 states; slot B erased
-//! frame 0: slot=A cmd action=12 thr=0.707,0.707,0.000,0.000 ballonet=Hold
-//! frame 1: slot=A error OutsideGrid
+//! boot: slot A active, table crc=0x1a2b3c4d grid 21x21x11, 43659 states; slot B erased
+//! frame 0: slot=A obs=1 cmd action=12 thr=0.707,0.707,0.000,0.000 ballonet=Hold
+//! frame 1: slot=A obs=calm cmd action=17 thr=0.000,1.000,0.000,0.000 ballonet=Hold
+//! frame 2: slot=A error OutsideGrid
 //! uplink 1: 2027 bytes -> slot B: accepted, table crc=0x5e6f7a8b grid 21x21x1; active slot B
 //! uplink 2: 2027 bytes (one byte flipped in transit) -> slot A: rejected at crc: stored 0x5e6f7a8b, computed 0x0badc0de; active slot B crc=0x5e6f7a8b keeps serving
 //! end: 13 frames (10 commands, 3 errors), 3 uplinks (1 accepted, 2 rejected)
 //! ```
 //! - `frame N` counts frames from 0; `slot` is the slot whose table decided.
+//! - `obs`: the observation the runtime quantised the measured wind to, its sector `0`–`7` or `calm`
+//!   (slower than the table's threshold; the table has a command for it like for any sector).
 //! - `cmd`: the [`Command`]'s MDP action index (255 = station keeping), the four throttles
 //!   `north,east,south,west` with three decimals, and the ballonet command's name.
-//! - `error`: the runtime's [`DecideError`](policy_runtime::DecideError) variant; the flight
-//!   software's fallback (hold the last command, ...) is its own business, not the table's.
+//! - `error`: the runtime's [`DecideError`](policy_runtime::DecideError) variant (outside the grid or
+//!   band, not finite); the flight software's fallback is its own business, not the table's.
 //! - `uplink K` counts uplinks from 1, with the bytes the link delivered and the target slot.
 
 use core::fmt::{self, Write};
 
-use policy_runtime::Command;
+use policy_runtime::{Command, CALM};
 
 use crate::record::{Event, Source};
 use crate::slots::Slots;
@@ -66,6 +69,15 @@ impl<E: fmt::Display> fmt::Display for ReplayError<E> {
 impl<E> From<fmt::Error> for ReplayError<E> {
     fn from(_: fmt::Error) -> Self {
         ReplayError::Output
+    }
+}
+
+/// Writes the observation part of a frame line: `obs=0 `…`obs=7 ` or `obs=calm `.
+pub fn write_observation<W: Write>(out: &mut W, observation: u8) -> fmt::Result {
+    if observation == CALM {
+        out.write_str("obs=calm ")
+    } else {
+        write!(out, "obs={observation} ")
     }
 }
 
@@ -124,8 +136,13 @@ pub fn replay<S: Source, W: Write>(
         match event {
             Event::Frame(frame) => {
                 write!(out, "frame {}: slot={} ", sum.frames, slots.active_slot())?;
-                match slots.policy().decide(&frame.observation()) {
+                let observation = frame.observation();
+                match slots.policy().decide(&observation) {
                     Ok(command) => {
+                        // decide() succeeded, so quantise() does (the same steps).
+                        if let Ok(q) = slots.policy().quantise(&observation) {
+                            write_observation(out, q.observation)?;
+                        }
                         write_command(out, &command)?;
                         sum.commands += 1;
                     }

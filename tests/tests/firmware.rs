@@ -75,8 +75,10 @@ mod committed_tables {
 fn expected_frame_line(index: usize, slot: char, policy: &Policy<'_>, frame: &Frame) -> String {
     match policy.decide(&frame.observation()) {
         Ok(Command { action, throttle: [n, e, s, w], ballonet }) => {
+            let q = policy.quantise(&frame.observation()).unwrap();
+            let obs = if q.observation == policy_runtime::CALM { "calm".to_string() } else { q.observation.to_string() };
             format!(
-                "frame {index}: slot={slot} cmd action={action} thr={n:.3},{e:.3},{s:.3},{w:.3} ballonet={ballonet:?}"
+                "frame {index}: slot={slot} obs={obs} cmd action={action} thr={n:.3},{e:.3},{s:.3},{w:.3} ballonet={ballonet:?}"
             )
         }
         Err(err) => format!("frame {index}: slot={slot} error {err:?}"),
@@ -235,7 +237,7 @@ fn other_mission_table() -> Vec<u8> {
         min_wind_mps: 0.5,
         alphabet,
         bits_per_entry: 1,
-        entries: &[0x00, 0x10],
+        entries: &[0x00, 0x20, 0x02],
     };
     let mut buf = vec![0u8; table.encoded_len_bound()];
     let n = table.encode(&mut buf).unwrap().len();
@@ -387,9 +389,14 @@ mod qemu {
         let commands = expected.iter().filter(|l| l.contains(" cmd ")).count();
         let errors = expected.iter().filter(|l| l.contains(" error ")).count();
         assert!(commands > 600, "only {commands} of {frame_index} frames gave a command");
-        for error in ["OutsideGrid", "OutsideBand", "CalmWind", "NotFinite"] {
+        for error in ["OutsideGrid", "OutsideBand", "NotFinite"] {
             let n = expected.iter().filter(|l| l.ends_with(&format!(" error {error}"))).count();
             assert!(n >= 10, "only {n} frames give {error}: the frames should exercise every outcome");
+        }
+        // Every observation, the calm one included, is decided (and its command checked) often.
+        for obs in ["0", "1", "2", "3", "4", "5", "6", "7", "calm"] {
+            let n = expected.iter().filter(|l| l.contains(&format!(" obs={obs} cmd "))).count();
+            assert!(n >= 10, "only {n} frames observe {obs}: the frames should exercise every observation");
         }
         let end = format!(
             "end: {frame_index} frames ({commands} commands, {errors} errors), 7 uplinks (2 accepted, 5 rejected)"
