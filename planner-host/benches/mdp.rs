@@ -43,8 +43,10 @@ fn movement(c: &mut Criterion) {
     let start = &scenario.starts[0];
     let cell = geometry.cell(geometry.column(start.cell[0], start.cell[1]), geometry.layers() / 2);
     let n = scenario.solver.samples as usize;
-    let draws: Vec<Draws> =
-        (0..8).map(|k| Draws::new(&wind.cells[cell], k, n, &mut stream(scenario.solver.seed, cell, k))).collect();
+    let calm = scenario.platform.calm_wind_mps;
+    let draws: Vec<Draws> = (0..policy_runtime::OBSERVATIONS as usize)
+        .map(|k| Draws::new(&wind.cells[cell], k, calm, n, &mut stream(scenario.solver.seed, cell, k)))
+        .collect();
     let platform = &scenario.platform;
     let thrusts: Vec<_> =
         (0..HORIZONTAL).filter(|&h| horizontal_allowed(platform, h)).map(|h| thrust_mps(platform, h)).collect();

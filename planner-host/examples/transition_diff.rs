@@ -33,13 +33,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             for d in 0..8 {
                 let diff = (f64::from(a[d]) - f64::from(b[d])).abs();
                 if diff > worst && std::env::var("DIFF_DEBUG").is_ok() {
-                    let w = &wind.cells[s / 8];
+                    let (cell, o) = mc.geometry().state_parts(s);
+                    let w = &wind.cells[cell];
                     eprintln!(
-                        "s {s} k {} h {h}: speed {:.3} toward {:.1}° mass {:.2e}: mc {a:?} quad {b:?}",
-                        s % 8,
+                        "s {s} o {o} h {h}: speed {:.3} toward {:.1}° mass {:.2e}: mc {a:?} quad {b:?}",
                         w.speed_mps,
                         w.toward_rad.to_degrees(),
-                        w.sector_mass[s % 8]
+                        mc.observation_mass(cell)[o]
                     );
                 }
                 worst = worst.max(diff);

@@ -40,10 +40,12 @@ const PER_STATE: usize = HORIZONTAL * (size_of::<[f32; 8]>() + size_of::<f32>())
     + size_of::<Option<u8>>(); // policy
 /// Bytes per state of the policy-evaluation rows (modified policy iteration only).
 const PER_STATE_EVALUATION: usize = size_of::<[f32; 8]>() + size_of::<u8>() + size_of::<f32>();
-/// Bytes per cell: the uncertain wind, the MDP's copy of the sector masses, the cell values and their
+/// Bytes per cell: the uncertain wind, the MDP's observation masses, the cell values and their
 /// gathered neighbours.
-const PER_CELL: usize =
-    size_of::<crate::wind::CellWind>() + size_of::<[f64; 8]>() + size_of::<f64>() + size_of::<[f64; 8]>();
+const PER_CELL: usize = size_of::<crate::wind::CellWind>()
+    + size_of::<[f64; crate::wind::uncertain::OBSERVATIONS]>()
+    + size_of::<f64>()
+    + size_of::<[f64; 8]>();
 
 /// Bytes per state of the arrival-time DP: hop length in bins, the state values of the current bin.
 const ARRIVAL_PER_STATE: usize = size_of::<usize>() + size_of::<f64>();
@@ -243,18 +245,18 @@ mod tests {
     fn the_estimate_counts_the_layout_and_refuses_what_does_not_fit() {
         let scenario = Scenario::default_scenario();
         let g = Geometry::new(&scenario, Mode::ThreeD);
-        // 9·36 + 45·5 + 16 + 2 = 567 bytes a state; 112 + 64 + 8 + 64 = 248 a cell.
-        assert_eq!((PER_STATE, PER_CELL), (567, 248));
-        assert_eq!(estimate_bytes(&scenario, &g), 38_808 * 567 + 4_851 * PER_CELL as u64);
+        // 9·36 + 45·5 + 16 + 2 = 567 bytes a state; 112 + 72 + 8 + 64 = 256 a cell.
+        assert_eq!((PER_STATE, PER_CELL), (567, 256));
+        assert_eq!(estimate_bytes(&scenario, &g), 43_659 * 567 + 4_851 * PER_CELL as u64);
         let mut mpi = scenario.clone();
         mpi.solver.evaluation_sweeps = 5;
-        assert_eq!(estimate_bytes(&mpi, &g) - estimate_bytes(&scenario, &g), 38_808 * 37);
+        assert_eq!(estimate_bytes(&mpi, &g) - estimate_bytes(&scenario, &g), 43_659 * 37);
         let need = estimate_bytes(&scenario, &g);
         assert_eq!(check(&scenario, &g, Some(need)), Ok(()));
         assert_eq!(check(&scenario, &g, None), Ok(()), "unknown machine: not checked");
         let e = check(&scenario, &g, Some(need - 1)).unwrap_err();
-        assert_eq!((e.states, e.need_bytes, e.have_bytes), (38_808, need, need - 1));
-        assert!(e.to_string().starts_with("grid: the MDP of 38808 states needs about 0.0 GiB"), "{e}");
+        assert_eq!((e.states, e.need_bytes, e.have_bytes), (43_659, need, need - 1));
+        assert!(e.to_string().starts_with("grid: the MDP of 43659 states needs about 0.0 GiB"), "{e}");
     }
 
     #[test]
@@ -266,10 +268,10 @@ mod tests {
         assert_eq!(longest_hop_bins(&scenario, &g), 787);
         // 788 ring rows of 8 bytes and 4 result rows a cell; 16 bytes a state.
         assert_eq!((ARRIVAL_PER_STATE, ARRIVAL_PER_CELL), (16, 32));
-        assert_eq!(arrival_bytes(&scenario, &g), 38_808 * 16 + 4_851 * (788 * 8 + 32));
+        assert_eq!(arrival_bytes(&scenario, &g), 43_659 * 16 + 4_851 * (788 * 8 + 32));
         assert_eq!(Work::Plan.bytes(&scenario, &g), plan);
         assert_eq!(Work::Reach.bytes(&scenario, &g), plan + arrival_bytes(&scenario, &g));
-        assert_eq!(Work::Paths.bytes(&scenario, &g), Work::Reach.bytes(&scenario, &g) + 38_808);
+        assert_eq!(Work::Paths.bytes(&scenario, &g), Work::Reach.bytes(&scenario, &g) + 43_659);
         assert_eq!(Work::Plot.bytes(&scenario, &g), Work::Paths.bytes(&scenario, &g));
         // 45·64·(4 + 8) + 45·(8 + 1) + 1 + 8 + 4 bytes per state of the dense export, failure state
         // included: 1.26 GiB on the default 3D scenario, the bulk of export-mdp.
@@ -311,10 +313,10 @@ mod tests {
             assert_eq!(check_work(work, &scenario, &g, Some(need)), Ok(()));
             assert_eq!(check_work(work, &scenario, &g, None), Ok(()));
             let e = check_work(work, &scenario, &g, Some(need - 1)).unwrap_err();
-            assert_eq!((e.states, e.need_bytes, e.have_bytes), (38_808, need, need - 1));
+            assert_eq!((e.states, e.need_bytes, e.have_bytes), (43_659, need, need - 1));
             let line = e.to_string();
             assert!(!line.contains('\n') && line.starts_with("grid: "), "{line}");
-            assert!(line.contains("of 38808 states") && line.contains(&format!("{:.1} GiB", need as f64 / GIB)));
+            assert!(line.contains("of 43659 states") && line.contains(&format!("{:.1} GiB", need as f64 / GIB)));
             if work != Work::Plan {
                 assert!(line.starts_with(&format!("grid: {} ", work.name())), "{line}");
             }
@@ -325,7 +327,7 @@ mod tests {
         let need = evaluate_bytes(&scenario, &methods);
         assert_eq!(check_evaluate(&scenario, &methods, Some(need)), Ok(()));
         let e = check_evaluate(&scenario, &methods, Some(need - 1)).unwrap_err();
-        assert!(e.to_string().starts_with("grid: evaluate on the MDP of 38808 states (2 plans"), "{e}");
+        assert!(e.to_string().starts_with("grid: evaluate on the MDP of 43659 states (2 plans"), "{e}");
         let need = wind_bytes(&g, 64);
         assert_eq!(check_wind(&g, 64, Some(need)), Ok(()));
         let e = check_wind(&g, 64, Some(need - 1)).unwrap_err();

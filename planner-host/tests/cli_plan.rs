@@ -60,7 +60,7 @@ fn plan_json_on_the_default_scenario_converges() {
     let out = run(&["plan", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["states"], 21 * 21 * 11 * 8);
+    assert_eq!(v["states"], 21 * 21 * 11 * 9);
     assert_eq!(v["actions"], 45);
     assert_eq!(v["converged"], true);
     assert!(v["sweeps"].as_u64().unwrap() >= 1);
@@ -214,6 +214,8 @@ fn printed_default_scenario_round_trips_through_a_file() {
     for c in cells {
         let masses: f64 = c["sector_mass"].as_array().unwrap().iter().map(|m| m.as_f64().unwrap()).sum();
         assert!((masses - 1.0).abs() < 1e-9);
+        let calm = c["calm_mass"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&calm), "{calm}");
         let (e, n) = (c["east_mps"].as_f64().unwrap(), c["north_mps"].as_f64().unwrap());
         let speed = c["speed_mps"].as_f64().unwrap();
         assert!((e.hypot(n) - speed).abs() < 1e-9);
@@ -243,9 +245,9 @@ fn exported_mdp_is_the_one_we_solve() {
     let value: Array1<f64> = npz.by_name("value").unwrap();
     let policy: Array1<i32> = npz.by_name("policy").unwrap();
     let iterations: i64 = npz.by_name::<ndarray::OwnedRepr<i64>, ndarray::Ix0>("iterations").unwrap().into_scalar();
-    let s = 5 * 5 * 3 * 8 + 1;
-    assert_eq!(succ.dim(), (s, 45, 64));
-    assert_eq!(prob.dim(), (s, 45, 64));
+    let s = 5 * 5 * 3 * 9 + 1;
+    assert_eq!(succ.dim(), (s, 45, 72));
+    assert_eq!(prob.dim(), (s, 45, 72));
     assert!(terminal[s - 1], "the extra failure state is terminal");
     assert_eq!((gamma, epsilon, max_iter), (0.95, 0.01, 300));
     // Rows of valid actions sum to 1; unused slots are −1 with probability 0.

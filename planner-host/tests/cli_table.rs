@@ -79,7 +79,7 @@ fn compile_writes_what_inspect_reads() {
     let bytes = std::fs::read(path).unwrap();
     assert_eq!(report["output"], path.to_str().unwrap());
     assert_eq!(report["size_bytes"], bytes.len());
-    assert_eq!(report["states"], 21 * 21 * 8);
+    assert_eq!(report["states"], 21 * 21 * 9);
     assert_eq!(report["mode"], "2d");
     assert_eq!(report["objective"], "paper");
     assert_eq!(report["converged"], true);
@@ -92,7 +92,7 @@ fn compile_writes_what_inspect_reads() {
     for key in ["size_bytes", "states", "bits_per_entry", "alphabet_len", "crc32", "crc32_hex", "fingerprint"] {
         assert_eq!(inspected[key], report[key], "{key}");
     }
-    assert_eq!(inspected["version"], 1);
+    assert_eq!(inspected["version"], 2);
     assert_eq!(inspected["goal"], serde_json::json!([10, 10]));
     assert_eq!(inspected["grid"]["nx"], 21);
     assert_eq!(inspected["grid"]["nz"], 1);
@@ -101,9 +101,9 @@ fn compile_writes_what_inspect_reads() {
     let alphabet = inspected["alphabet"].as_array().unwrap();
     assert_eq!(alphabet.len() as u64, inspected["alphabet_len"].as_u64().unwrap());
     assert_eq!(alphabet[0]["station_keeping"], true);
-    assert_eq!(alphabet[0]["states"], 8, "the goal cell's 8 sectors keep station");
+    assert_eq!(alphabet[0]["states"], 9, "the goal cell's 8 sectors and calm keep station");
     let used: u64 = alphabet.iter().map(|a| a["states"].as_u64().unwrap()).sum();
-    assert_eq!(used, 21 * 21 * 8);
+    assert_eq!(used, 21 * 21 * 9);
     // 2D: level flight only.
     assert!(alphabet.iter().all(|a| a["ballonet"] == "hold"));
     assert_eq!(report["bits_per_entry"], 4);
@@ -196,8 +196,8 @@ fn decide_prints_the_command_and_its_state() {
         "--json",
     ]));
     assert_eq!(v["cell"], serde_json::json!([7, 15]));
-    assert_eq!((v["layer"].as_u64(), v["sector"].as_u64(), v["wind_toward"].as_str()), (Some(0), Some(2), Some("E")));
-    assert_eq!(v["state"], (15 * 21 + 7) * 8 + 2);
+    assert_eq!((v["layer"].as_u64(), v["observation"].as_u64(), v["wind_toward"].as_str()), (Some(0), Some(2), Some("E")));
+    assert_eq!(v["state"], (15 * 21 + 7) * 9 + 2);
     assert_eq!(v["goal"], false);
     assert_eq!(v["command"]["station_keeping"], false);
     let action = v["command"]["action"].as_u64().unwrap();
@@ -264,9 +264,17 @@ fn decide_outside_the_grid_band_or_model_exits_1() {
         let line = fails_with_one_line(&run(&args));
         assert!(line.contains(file) && line.contains(reason), "{position:?}: {line}");
     }
-    let calm = ["decide", file, "--east-m", "0", "--north-m", "0", "--alt-m", "19400"];
-    let line = fails_with_one_line(&run(&[&calm[..], &["--wind-east-mps", "0.3", "--wind-north-mps", "0.3"]].concat()));
-    assert!(line.contains("wind too slow"), "{line}");
+    // A calm wind (0.42 m/s, below the table's 0.5) is the calm observation of cell (5, 10), whatever
+    // its direction: a decision, state (10·21 + 5)·9 + 8.
+    let calm = ["decide", file, "--east-m", "-100000", "--north-m", "0", "--alt-m", "19400", "--json"];
+    for wind in [["0.3", "0.3"], ["-0.3", "0.3"], ["0", "0"]] {
+        let out = run(&[&calm[..], &["--wind-east-mps", wind[0], "--wind-north-mps", wind[1]]].concat());
+        let v = json(&out);
+        assert_eq!((v["observation"].as_u64(), v["wind_toward"].as_str()), (Some(8), Some("calm")), "{wind:?}");
+        assert_eq!(v["state"], (10 * 21 + 5) * 9 + 8);
+    }
+    let text = run(&calm[..calm.len() - 1].iter().copied().chain(["--wind-east-mps", "0.3", "--wind-north-mps", "0"]).collect::<Vec<_>>());
+    assert!(String::from_utf8_lossy(&text.stdout).contains("calm wind (observation 8)"));
 }
 
 #[test]
@@ -328,7 +336,7 @@ fn compile_takes_the_calm_wind_threshold_and_refuses_impossible_ones() {
     assert_eq!(out["min_wind_mps"], 0.25);
     let inspected = json(&run(&["inspect", path.to_str().unwrap(), "--json"]));
     assert_eq!(inspected["min_wind_mps"], 0.25);
-    assert_eq!(inspected["fingerprint"], table_2d().1["fingerprint"], "not a planner input");
+    assert_ne!(inspected["fingerprint"], table_2d().1["fingerprint"], "a planner input: the plan changes with it");
     // Impossible values fail before anything is planned or written, naming the flag.
     for bad in ["--min-wind-mps=-1", "--min-wind-mps=inf"] {
         let line =

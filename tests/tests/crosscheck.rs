@@ -1,18 +1,21 @@
 //! Guards the host ↔ runtime agreement (docs/architecture.md §4): for the default scenario in 2D and in 3D, every state
-//! (each cell, layer and wind sector) is decided by policy-runtime from the compiled bytes — at the cell
-//! centre, at the layer's altitude, with a wind in the middle of the sector, given both as local metres
-//! and as latitude/longitude — and must be the host's policy: 100 %. Also: the default 3D table fits the
-//! 32 KiB budget, and in 3D, points near cell, layer and sector edges reach the state an f64 reference
-//! computes, with the host's command for it.
+//! (each cell, layer and observation: eight wind sectors and calm) is decided by policy-runtime from the
+//! compiled bytes — at the cell centre, at the layer's altitude, with a wind in the middle of the sector
+//! (or, for calm, a wind below the table's threshold), given both as local metres and as
+//! latitude/longitude — and must be the host's policy: 100 %. Also: the default 3D table fits the
+//! 40 KiB slot, and in 3D, points near cell, layer and sector edges and near the calm threshold reach
+//! the state an f64 reference computes, with the host's command for it.
 
-use planner_host::compile::MIN_WIND_MPS;
 use planner_host::pipeline::Plan;
 use planner_host::scenario::Mode;
 use policy_runtime::{Command, DecideError, Grid, Observation, Policy, Position};
 use proptest::prelude::*;
 
-/// Budget of the default 3D table (32 KiB, one flash slot).
-const TABLE_BUDGET_BYTES: usize = 32 * 1024;
+/// Budget of the default 3D table (40 KiB, one flash slot of `firmware-example/memory.x`).
+const TABLE_BUDGET_BYTES: usize = 40 * 1024;
+
+/// The default scenario's calm threshold (`platform.calm_wind_mps`), m/s.
+const CALM_MPS: f64 = 0.5;
 
 use tests::default_compiled as compiled;
 
@@ -25,12 +28,22 @@ fn host_command(plan: &Plan, s: usize) -> Command {
     }
 }
 
-/// `(ix, iy, iz, sector)` of state `s`, from the table's order `((iz·ny + iy)·nx + ix)·8 + sector`,
-/// computed here rather than by either side's helpers.
+/// `(ix, iy, iz, observation)` of state `s`, from the table's order
+/// `((iz·ny + iy)·nx + ix)·9 + observation`, computed here rather than by either side's helpers.
 fn state_parts(grid: &Grid, s: usize) -> (u16, u16, u16, u8) {
     let (nx, ny) = (usize::from(grid.nx), usize::from(grid.ny));
-    let cell = s / 8;
-    ((cell % nx) as u16, ((cell / nx) % ny) as u16, (cell / (nx * ny)) as u16, (s % 8) as u8)
+    let cell = s / 9;
+    ((cell % nx) as u16, ((cell / nx) % ny) as u16, (cell / (nx * ny)) as u16, (s % 9) as u8)
+}
+
+/// A measured wind for observation `k`: 7 m/s toward the middle of sector `k`, or for calm (`k = 8`)
+/// 0.3 m/s, below the threshold, toward a bearing that varies with the state.
+fn wind_for(k: u8, s: usize) -> (f32, f32) {
+    if k == 8 {
+        wind_toward((s % 360) as f64, 0.6 * CALM_MPS)
+    } else {
+        wind_toward(45.0 * f64::from(k), 7.0)
+    }
 }
 
 /// A wind of `speed` m/s blowing toward `bearing_deg` (clockwise from north), `(east, north)`.
@@ -53,14 +66,15 @@ fn crosscheck_every_state(mode: Mode) {
     assert_eq!(grid, plan.geometry.grid);
     let states = plan.solution.policy.len();
     assert_eq!(states, policy.state_count());
-    assert_eq!(states, usize::from(grid.nx) * usize::from(grid.ny) * usize::from(grid.nz) * 8);
+    assert_eq!(states, usize::from(grid.nx) * usize::from(grid.ny) * usize::from(grid.nz) * 9);
+    assert_eq!(f64::from(policy.table().min_wind_mps), CALM_MPS);
     let mut agree = 0usize;
     let mut disagreements = Vec::new();
     for s in 0..states {
         let (ix, iy, iz, k) = state_parts(&grid, s);
         let (east_m, north_m) = grid.cell_centre_m(ix, iy);
         let (lat_deg, lon_deg) = lat_lon(&grid, f64::from(east_m), f64::from(north_m));
-        let (wind_east_mps, wind_north_mps) = wind_toward(45.0 * f64::from(k), 7.0);
+        let (wind_east_mps, wind_north_mps) = wind_for(k, s);
         let expected = host_command(plan, s);
         let mut ok = true;
         for position in [Position::Local { east_m, north_m }, Position::LatLon { lat_deg, lon_deg }] {
@@ -100,27 +114,28 @@ fn every_state_agrees_3d() {
 #[test]
 fn default_3d_table_fits_the_budget() {
     let (plan, table) = compiled(Mode::ThreeD);
-    assert_eq!(table.states, 21 * 21 * 11 * 8);
+    assert_eq!(table.states, 21 * 21 * 11 * 9);
     assert!(table.bytes.len() <= TABLE_BUDGET_BYTES, "{} bytes > {TABLE_BUDGET_BYTES}", table.bytes.len());
     // The alphabet is station keeping plus the distinct actions the policy uses.
     let distinct: std::collections::BTreeSet<u8> = plan.solution.policy.iter().flatten().copied().collect();
     assert_eq!(table.alphabet_len, 1 + distinct.len());
     assert_eq!(table.bits_per_entry, policy_runtime::bits_for(table.alphabet_len));
-    assert_eq!(Policy::from_bytes(&table.bytes).unwrap().table().min_wind_mps, MIN_WIND_MPS);
+    assert_eq!(f64::from(Policy::from_bytes(&table.bytes).unwrap().table().min_wind_mps), CALM_MPS);
+    assert_eq!(plan.scenario.platform.calm_wind_mps, CALM_MPS);
 }
 
 #[test]
-fn goal_keeps_station_at_every_layer_and_sector() {
+fn goal_keeps_station_at_every_layer_and_observation() {
     for mode in [Mode::TwoD, Mode::ThreeD] {
         let (plan, table) = compiled(mode);
         let policy = Policy::from_bytes(&table.bytes).unwrap();
         let (gx, gy) = plan.geometry.goal;
         for iz in 0..policy.table().grid.nz {
-            for k in 0..8 {
+            for k in 0..9 {
                 assert_eq!(
                     policy.command_at(gx, gy, iz, k),
                     Ok(Command::STATION_KEEPING),
-                    "{mode:?} layer {iz} sector {k}"
+                    "{mode:?} layer {iz} observation {k}"
                 );
             }
         }
@@ -138,6 +153,8 @@ proptest! {
 
     /// In 3D: a point `delta` from a cell edge (east or north), `delta_z` from a layer boundary, with a
     /// wind `delta_deg` from a sector boundary, reaches the reference state and the host's command for it.
+    /// Speeds reach below the calm threshold: there the reference observation is calm, whatever the
+    /// bearing.
     #[test]
     fn near_edges_in_3d_reach_the_reference_state(
         edge in 0u16..=21,
@@ -151,7 +168,7 @@ proptest! {
         boundary in 0u8..8,
         delta_deg in prop_oneof![0.001f64..0.1, 0.1f64..22.4],
         clockwise in any::<bool>(),
-        speed in 0.6f64..40.0,
+        speed in prop_oneof![0.0f64..0.499, 0.501f64..0.6, 0.6f64..40.0],
     ) {
         let (plan, table) = compiled(Mode::ThreeD);
         let policy = Policy::from_bytes(&table.bytes).unwrap();
@@ -173,14 +190,14 @@ proptest! {
         let iy = reference_index(north_m, grid.ny, grid.cell_m);
         let iz_t = ((f64::from(alt_m) - f64::from(grid.lowest_layer_alt_m)) / spacing + 0.5).floor();
         let iz = (iz_t >= 0.0 && iz_t < f64::from(grid.nz)).then_some(iz_t as u16);
-        let k = (((bearing + 22.5) / 45.0).floor().rem_euclid(8.0)) as u8;
+        let k = if speed < CALM_MPS { 8 } else { (((bearing + 22.5) / 45.0).floor().rem_euclid(8.0)) as u8 };
         match (ix, iy, iz) {
             (None, _, _) | (_, None, _) => prop_assert_eq!(policy.decide(&obs), Err(DecideError::OutsideGrid)),
             (_, _, None) => prop_assert_eq!(policy.decide(&obs), Err(DecideError::OutsideBand)),
             (Some(ix), Some(iy), Some(iz)) => {
-                let s = ((usize::from(iz) * 21 + usize::from(iy)) * 21 + usize::from(ix)) * 8 + usize::from(k);
+                let s = ((usize::from(iz) * 21 + usize::from(iy)) * 21 + usize::from(ix)) * 9 + usize::from(k);
                 let q = policy.quantise(&obs).unwrap();
-                prop_assert_eq!((q.ix, q.iy, q.iz, q.sector, q.state), (ix, iy, iz, k, s));
+                prop_assert_eq!((q.ix, q.iy, q.iz, q.observation, q.state), (ix, iy, iz, k, s));
                 prop_assert_eq!(policy.decide(&obs), Ok(host_command(plan, s)));
             }
         }

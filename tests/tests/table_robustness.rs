@@ -7,7 +7,6 @@
 //! and winds near sector edges quantise to the cell and sector an f64 reference computes, and a calm wind
 //! is refused.
 
-use planner_host::compile::MIN_WIND_MPS;
 use planner_host::pipeline::Plan;
 use planner_host::scenario::Mode;
 use policy_runtime::{
@@ -15,6 +14,9 @@ use policy_runtime::{
 };
 use proptest::prelude::*;
 use std::collections::BTreeMap;
+
+/// The default scenario's calm threshold (`platform.calm_wind_mps`), m/s.
+const CALM_MPS: f64 = 0.5;
 
 /// Proptest cases for the decoder properties (at least 10 000 in CI).
 const DECODER_CASES: u32 = 10_000;
@@ -85,8 +87,8 @@ fn the_real_table_is_canonical_and_keeps_station_keeping_at_the_goal() {
     let policy = Policy::from_bytes(bytes).unwrap();
     assert_eq!(policy.goal_command(), Command::STATION_KEEPING);
     let (gx, gy) = policy.table().goal;
-    for sector in 0..8 {
-        assert_eq!(policy.command_at(gx, gy, 0, sector), Ok(policy.goal_command()));
+    for observation in 0..9 {
+        assert_eq!(policy.command_at(gx, gy, 0, observation), Ok(policy.goal_command()));
     }
     // The same stretch of every header varint is refused, and the untouched image is not.
     for at in HEADER_VARINTS_AT {
@@ -256,9 +258,9 @@ proptest! {
         let obs = Observation { position, alt_m: grid.lowest_layer_alt_m, wind_east_mps, wind_north_mps };
         match (reference_index(east_m, grid.nx, grid.cell_m), reference_index(north_m, grid.ny, grid.cell_m)) {
             (Some(ix), Some(iy)) => {
-                let s = (usize::from(iy) * 21 + usize::from(ix)) * 8 + usize::from(sector);
+                let s = (usize::from(iy) * 21 + usize::from(ix)) * 9 + usize::from(sector);
                 let q = policy.quantise(&obs).unwrap();
-                prop_assert_eq!((q.ix, q.iy, q.sector, q.state), (ix, iy, sector, s));
+                prop_assert_eq!((q.ix, q.iy, q.observation, q.state), (ix, iy, sector, s));
                 prop_assert_eq!(policy.decide(&obs), Ok(host_command(plan, s)));
             }
             _ => prop_assert_eq!(policy.decide(&obs), Err(DecideError::OutsideGrid)),
@@ -272,7 +274,7 @@ proptest! {
         boundary in 0u8..8,
         delta_deg in prop_oneof![0.001f64..0.01, 0.01f64..1.0, 1.0f64..22.49],
         clockwise in any::<bool>(),
-        speed in prop_oneof![f64::from(MIN_WIND_MPS) * 1.001..2.0, 2.0f64..60.0],
+        speed in prop_oneof![CALM_MPS * 1.001..2.0, 2.0f64..60.0],
         ix in 0u16..21,
         iy in 0u16..21,
     ) {
@@ -290,24 +292,35 @@ proptest! {
             wind_east_mps,
             wind_north_mps,
         };
-        let s = (usize::from(iy) * 21 + usize::from(ix)) * 8 + usize::from(k);
+        let s = (usize::from(iy) * 21 + usize::from(ix)) * 9 + usize::from(k);
         let q = policy.quantise(&obs).unwrap();
-        prop_assert_eq!((q.ix, q.iy, q.sector, q.state), (ix, iy, k, s));
+        prop_assert_eq!((q.ix, q.iy, q.observation, q.state), (ix, iy, k, s));
         prop_assert_eq!(policy.decide(&obs), Ok(host_command(plan, s)));
     }
 
-    /// A wind slower than the table's threshold has no sector: CalmWind, whatever its direction.
+    /// A wind slower than the table's threshold has no sector: it is the calm observation (state
+    /// `cell·9 + 8`), whatever its direction, and gets the host's command for that state.
     #[test]
-    fn calm_winds_are_refused(bearing in 0.0f64..360.0, speed in 0.0f64..f64::from(MIN_WIND_MPS) * 0.999) {
-        let (_, bytes) = real();
+    fn calm_winds_are_the_calm_observation(
+        bearing in 0.0f64..360.0,
+        speed in 0.0f64..CALM_MPS * 0.999,
+        ix in 0u16..21,
+        iy in 0u16..21,
+    ) {
+        let (plan, bytes) = real();
         let policy = Policy::from_bytes(bytes).unwrap();
+        let grid = policy.table().grid;
         let (wind_east_mps, wind_north_mps) = wind_toward(bearing, speed);
+        let (east_m, north_m) = grid.cell_centre_m(ix, iy);
         let obs = Observation {
-            position: Position::Local { east_m: 1_000.0, north_m: -5_000.0 },
-            alt_m: policy.table().grid.lowest_layer_alt_m,
+            position: Position::Local { east_m, north_m },
+            alt_m: grid.lowest_layer_alt_m,
             wind_east_mps,
             wind_north_mps,
         };
-        prop_assert_eq!(policy.decide(&obs), Err(DecideError::CalmWind));
+        let s = (usize::from(iy) * 21 + usize::from(ix)) * 9 + 8;
+        let q = policy.quantise(&obs).unwrap();
+        prop_assert_eq!((q.observation, q.state), (8, s));
+        prop_assert_eq!(policy.decide(&obs), Ok(host_command(plan, s)));
     }
 }

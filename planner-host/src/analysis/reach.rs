@@ -250,7 +250,7 @@ mod tests {
     fn full_history(mdp: &Mdp, policy: &[Option<u8>], deadline_bins: usize, limit_bins: usize) -> [Vec<f64>; 3] {
         let g = mdp.geometry();
         let (states, cells) = (g.states(), g.cells());
-        let goal = |s: usize| mdp.is_goal_column(g.cell_parts(s / 8).0);
+        let goal = |s: usize| mdp.is_goal_column(g.cell_parts(g.state_parts(s).0).0);
         // cell_r[n][cell] = Σ_k P(k | cell) R_n(cell, k), for every n from 0.
         let mut cell_r: Vec<Vec<f64>> = Vec::new();
         for n in 0..=deadline_bins.max(limit_bins) {
@@ -275,11 +275,15 @@ mod tests {
                     sum
                 })
                 .collect();
-            cell_r.push((0..cells).map(|c| (0..8).map(|k| mdp.sector_mass(c)[k] * r[c * 8 + k]).sum()).collect());
+            cell_r.push(
+                (0..cells)
+                    .map(|c| mdp.observation_mass(c).iter().enumerate().map(|(k, m)| m * r[g.state(c, k)]).sum())
+                    .collect(),
+            );
         }
         let mut time_mass = vec![0.0; cells];
         for (c, mass) in time_mass.iter_mut().enumerate() {
-            if !goal(c * 8) {
+            if !goal(g.state(c, 0)) {
                 for n in 1..=limit_bins {
                     *mass += n as f64 * BIN_H * (cell_r[n][c] - cell_r[n - 1][c]);
                 }

@@ -26,7 +26,8 @@ fn table_holds_the_policy_and_the_inputs() {
         let t = policy.table();
         assert_eq!(t.grid, plan.geometry.grid);
         assert_eq!(t.goal, (3, 3));
-        assert_eq!(t.min_wind_mps, MIN_WIND_MPS);
+        assert_eq!(t.min_wind_mps, 0.5);
+        assert_eq!(t.min_wind_mps, min_wind_mps(&plan));
         assert_eq!(compiled.states, plan.geometry.states());
         assert_eq!(compiled.alphabet_len, t.alphabet.len());
         assert_eq!(compiled.bits_per_entry, bits_for(t.alphabet.len()));
@@ -76,7 +77,7 @@ fn goal_decides_station_keeping() {
     assert_eq!(policy.decide(&obs), Ok(Command::STATION_KEEPING));
     let d = crate::report::Decision::new(&policy, &obs).unwrap();
     assert!(d.goal && d.command.station_keeping && d.entry == 0);
-    assert_eq!((d.cell, d.layer, d.sector), ([3, 3], 1, 2));
+    assert_eq!((d.cell, d.layer, d.observation), ([3, 3], 1, 2));
 }
 
 #[test]
@@ -98,23 +99,23 @@ fn mode_and_objective_change_the_fingerprint() {
 #[test]
 fn inconsistent_policies_are_rejected() {
     let plan = small_plan(Mode::TwoD);
-    let goal_state = plan.geometry.column(3, 3) * 8 + 5;
-    let other_state = plan.geometry.column(0, 6) * 8 + 2;
+    let goal_state = plan.geometry.column(3, 3) * 9 + 5;
+    let other_state = plan.geometry.column(0, 6) * 9 + 2;
 
     let mut p = small_plan(Mode::TwoD);
     p.solution.policy.pop();
-    assert_eq!(compile(&p), Err(CompileError::PolicyLength { expected: 392, found: 391 }));
+    assert_eq!(compile(&p), Err(CompileError::PolicyLength { expected: 441, found: 440 }));
 
     let mut p = small_plan(Mode::TwoD);
     p.solution.policy[goal_state] = Some(7);
     let e = compile(&p).unwrap_err();
     assert!(matches!(e, CompileError::ActionAtGoal { action: 7, .. }), "{e}");
-    assert!(e.to_string().contains("cell (3, 3), layer 0, sector 5"), "{e}");
+    assert!(e.to_string().contains("cell (3, 3), layer 0, observation 5"), "{e}");
 
     let mut p = small_plan(Mode::TwoD);
     p.solution.policy[other_state] = None;
     let e = compile(&p).unwrap_err();
-    assert_eq!(e, CompileError::MissingAction { at: StateAt { state: other_state, ix: 0, iy: 6, iz: 0, sector: 2 } });
+    assert_eq!(e, CompileError::MissingAction { at: StateAt { state: other_state, ix: 0, iy: 6, iz: 0, observation: 2 } });
 
     let mut p = small_plan(Mode::TwoD);
     p.solution.policy[other_state] = Some(45);
@@ -128,8 +129,8 @@ fn summary_counts_every_state_once() {
     let policy = Policy::from_bytes(&compiled.bytes).unwrap();
     let s = crate::report::TableSummary::new(&policy, compiled.bytes.len());
     assert_eq!(s.alphabet.iter().map(|a| a.states).sum::<usize>(), compiled.states);
-    // The goal column: 3 layers × 8 sectors of station keeping.
-    assert_eq!(s.alphabet[0].states, 24);
+    // The goal column: 3 layers × 9 observations (8 sectors and calm) of station keeping.
+    assert_eq!(s.alphabet[0].states, 27);
     assert!(s.alphabet.iter().all(|a| a.states > 0));
     assert_eq!(s.size_bytes, compiled.bytes.len());
     assert_eq!(s.crc32, compiled.crc32);
@@ -137,16 +138,20 @@ fn summary_counts_every_state_once() {
     assert_eq!(s.alphabet_len, compiled.alphabet_len);
 }
 
-/// The calm-wind threshold is the user's: stored in the table, enforced by the runtime at exactly that
-/// speed, and outside the fingerprint (the plan is the same). Impossible values name the setting.
+/// The calm-wind threshold is the scenario's: the plan is solved with it, the table stores it, the
+/// runtime applies it at exactly that speed (below it the calm observation's entry), and it is part of
+/// the fingerprint (the plan changes with it). Impossible values name the setting.
 #[test]
-fn the_calm_wind_threshold_is_chosen_at_compile_time() {
+fn the_calm_wind_threshold_is_the_scenarios() {
     let plan = small_plan(Mode::ThreeD);
     let default = compile(&plan).unwrap();
-    let chosen = compile_with(&plan, &CompileOptions { min_wind_mps: 0.25 }).unwrap();
+    let mut scenario = small_scenario();
+    scenario.set(crate::scenario::Setting::CalmWindMps(0.25)).unwrap();
+    let chosen_plan = Plan::run(&scenario, Mode::ThreeD, Objective::Paper, Progress::Hidden).unwrap();
+    let chosen = compile(&chosen_plan).unwrap();
     let policy = Policy::from_bytes(&chosen.bytes).unwrap();
     assert_eq!(policy.table().min_wind_mps, 0.25);
-    assert_eq!(chosen.fingerprint, default.fingerprint);
+    assert_ne!(chosen.fingerprint, default.fingerprint);
     assert_ne!(chosen.bytes, default.bytes);
     let obs = |speed_mps: f32| Observation {
         position: Position::LatLon {
@@ -157,14 +162,13 @@ fn the_calm_wind_threshold_is_chosen_at_compile_time() {
         wind_east_mps: speed_mps,
         wind_north_mps: 0.0,
     };
-    assert_eq!(policy.decide(&obs(0.24)), Err(policy_runtime::DecideError::CalmWind));
-    assert!(policy.decide(&obs(0.26)).is_ok());
-    // Below the default 0.5 m/s, the default table declines where this one decides.
+    assert_eq!(policy.quantise(&obs(0.24)).unwrap().observation, policy_runtime::CALM);
+    assert_eq!(policy.quantise(&obs(0.26)).unwrap().observation, 2);
+    // Between the two thresholds the default table sees calm where this one sees sector E.
     let default_policy = Policy::from_bytes(&default.bytes).unwrap();
-    assert_eq!(default_policy.decide(&obs(0.26)), Err(policy_runtime::DecideError::CalmWind));
-    for bad in [-0.1, f32::NAN, f32::INFINITY, 1e20] {
-        let e = compile_with(&plan, &CompileOptions { min_wind_mps: bad }).unwrap_err();
-        assert!(matches!(e, CompileError::MinWind(_)), "{bad}: {e}");
-        assert!(e.to_string().contains("--min-wind-mps"), "{e}");
+    assert_eq!(default_policy.quantise(&obs(0.26)).unwrap().observation, policy_runtime::CALM);
+    for bad in [-0.1, f64::NAN, f64::INFINITY, 1e20] {
+        let e = small_scenario().set(crate::scenario::Setting::CalmWindMps(bad)).unwrap_err();
+        assert_eq!(e.key, "platform.calm_wind_mps", "{bad}: {e}");
     }
 }

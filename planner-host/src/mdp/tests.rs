@@ -33,8 +33,8 @@ fn every_valid_transition_row_sums_to_one() {
         }
     }
     assert!(rows > mdp.states() * 8, "{rows}");
-    // Sector masses at every cell sum to one too.
-    for m in &mdp.sector_mass {
+    // Observation masses at every cell sum to one too.
+    for m in &mdp.observation_mass {
         assert!((m.iter().sum::<f64>() - 1.0).abs() < 1e-12);
     }
 }
@@ -50,7 +50,7 @@ fn level_flight_always_allowed_vertical_band_respected() {
             continue;
         }
         assert!(mdp.is_valid(st, action(0, LEVEL)));
-        let (_, iz) = mdp.geometry.cell_parts(st / 8);
+        let (_, iz) = mdp.geometry.cell_parts(mdp.geometry.state_parts(st).0);
         for a in 0..ACTIONS {
             if mdp.is_valid(st, a) {
                 let layer = usize::from(mdp.next_layer[st * ACTIONS + a]);
@@ -72,7 +72,7 @@ fn level_flight_always_allowed_vertical_band_respected() {
 fn two_d_mode_has_one_layer_and_no_vertical_actions() {
     let s = default_with_samples(100);
     let mdp = build(&s, Mode::TwoD, Objective::Paper);
-    assert_eq!(mdp.states(), 21 * 21 * 8);
+    assert_eq!(mdp.states(), 21 * 21 * 9);
     assert_eq!(mdp.geometry.layer_alt_m, vec![19_400.0]);
     for st in 0..mdp.states() {
         for a in 0..ACTIONS {
@@ -90,7 +90,7 @@ fn platform_limits_remove_actions() {
     let one_unit = build(&s, Mode::TwoD, Objective::Paper);
     s.platform.umax_mps = 0.0;
     let drift = build(&s, Mode::TwoD, Objective::Paper);
-    let st = one_unit.geometry.cell(0, 0) * 8;
+    let st = one_unit.geometry.state(one_unit.geometry.cell(0, 0), 0);
     for h in 1..HORIZONTAL {
         let diagonal = (h - 1) % 2 == 1;
         assert_eq!(one_unit.is_valid(st, action(h, LEVEL)), !diagonal, "h {h}");
@@ -135,7 +135,7 @@ fn uniform_east_wind_moves_east_with_the_exact_hop_time() {
     // κ huge and ρ = 0: the wind is exactly 5 m/s toward the east.
     let s = test_support::tiny(3, 1, [2, 1], 1.0e6, 0.0, 0.0);
     let (g, _, mdp) = test_support::build(&s, Mode::TwoD, Objective::Time, 5.0, 270.0);
-    let st = g.cell(g.column(0, 1), 0) * 8 + 2; // observed sector E
+    let st = g.state(g.cell(g.column(0, 1), 0), 2); // observed sector E
     let p = &mdp.prob[st * HORIZONTAL];
     assert_eq!(p[2], 1.0);
     let hop_h = 20_000.0 / 5.0 / 3600.0;

@@ -15,7 +15,7 @@ fn tiny(objective: Objective) -> (crate::grid::Geometry, crate::mdp::Mdp, Soluti
 }
 
 fn value(g: &crate::grid::Geometry, sol: &Solution, ix: u16, iy: u16) -> f64 {
-    sol.value[g.cell(g.column(ix, iy), 0) * 8 + 2] // observed sector E, which has mass 1
+    sol.value[g.state(g.cell(g.column(ix, iy), 0), 2)] // observed sector E, which has mass 1
 }
 
 #[test]
@@ -54,7 +54,7 @@ fn thrust_beats_a_cross_wind_and_the_policy_says_so() {
     let s = test_support::tiny(3, 1, [2, 1], 1.0e6, 0.0, 5.0);
     let (g, _, mdp) = test_support::build(&s, Mode::TwoD, Objective::Time, 1.0, 180.0);
     let sol = value_iteration(&mdp, &s.solver.time, None);
-    let st = g.cell(g.column(1, 1), 0) * 8; // observed sector N (mass 1)
+    let st = g.state(g.cell(g.column(1, 1), 0), 0); // observed sector N (mass 1)
     assert_eq!(sol.policy[st], Some(action(3, LEVEL) as u8));
     // Ground speed |(5, 1)| with the east neighbour: hop = 20 km / √26 m/s.
     let hop = 20_000.0 / 26f64.sqrt() / 3600.0;
