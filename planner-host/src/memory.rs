@@ -273,10 +273,11 @@ mod tests {
         assert_eq!(Work::Reach.bytes(&scenario, &g), plan + arrival_bytes(&scenario, &g));
         assert_eq!(Work::Paths.bytes(&scenario, &g), Work::Reach.bytes(&scenario, &g) + 43_659);
         assert_eq!(Work::Plot.bytes(&scenario, &g), Work::Paths.bytes(&scenario, &g));
-        // 45·64·(4 + 8) + 45·(8 + 1) + 1 + 8 + 4 bytes per state of the dense export, failure state
-        // included: 1.26 GiB on the default 3D scenario, the bulk of export-mdp.
-        assert_eq!(EXPORT_PER_STATE, 34_978);
-        assert_eq!(Work::ExportMdp.bytes(&scenario, &g), plan + 38_809 * 34_978);
+        // 45·72·(4 + 8) + 45·(8 + 1) + 1 + 8 + 4 bytes per state of the dense export (72 slots: 8
+        // movement sectors × 9 observations), failure state included: 1.6 GiB on the default 3D
+        // scenario, the bulk of export-mdp.
+        assert_eq!(EXPORT_PER_STATE, 39_298);
+        assert_eq!(Work::ExportMdp.bytes(&scenario, &g), plan + 43_660 * 39_298);
         // evaluate: the 3D world's wind, and each plan with its table and DP.
         let g2 = Geometry::new(&scenario, Mode::TwoD);
         let with_plan = |g: &Geometry| estimate_bytes(&scenario, g) + g.states() as u64 + arrival_bytes(&scenario, g);
@@ -322,7 +323,7 @@ mod tests {
             }
         }
         let export = check_work(Work::ExportMdp, &scenario, &g, Some(1 << 30)).unwrap_err().to_string();
-        assert!(export.contains("needs about 1.3 GiB, more than this machine's 1.0 GiB"), "{export}");
+        assert!(export.contains("needs about 1.6 GiB, more than this machine's 1.0 GiB"), "{export}");
         let methods = [(Mode::ThreeD, Objective::Paper), (Mode::TwoD, Objective::Paper)];
         let need = evaluate_bytes(&scenario, &methods);
         assert_eq!(check_evaluate(&scenario, &methods, Some(need)), Ok(()));
@@ -339,7 +340,7 @@ mod tests {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/large-101x101x21.toml");
         let scenario = Scenario::from_file(std::path::Path::new(path)).unwrap();
         let g = Geometry::new(&scenario, Mode::ThreeD);
-        assert_eq!(g.states(), 101 * 101 * 21 * 8);
+        assert_eq!(g.states(), 101 * 101 * 21 * 9);
         let need = Work::Reach.bytes(&scenario, &g);
         // The DP's ring (5 km cells: 199 rows) is a third of the plan, where the whole history of a 30 h
         // horizon (1 501 rows) would have been 2.6 GB on its own.

@@ -90,7 +90,7 @@ fn plan_text_reports_sweeps_residual_and_convergence() {
     let out = run(&["plan", "--scenario", path.to_str().unwrap(), "--mode", "2d", "--objective", "time"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("200 states") && text.contains("converged"), "{text}");
+    assert!(text.contains("225 states") && text.contains("converged"), "{text}");
     // A sweep cap of 1 is reported as not converged, with exit 0 (the plan is still printed).
     let mut edits = SMALL.to_vec();
     edits.push(("max_sweeps = 5000", "max_sweeps = 1"));
@@ -145,7 +145,7 @@ fn a_grid_too_large_for_the_machine_exits_1_before_building_anything() {
     assert_eq!(out.status.code(), Some(1));
     let line = stderr_line(&out);
     assert!(
-        line.contains("grid: the MDP of 792528088 states needs about 441.4 GiB, more than") && line.contains("GiB"),
+        line.contains("grid: the MDP of 891594099 states needs about 494.4 GiB, more than") && line.contains("GiB"),
         "{line}"
     );
 }
@@ -253,14 +253,14 @@ fn exported_mdp_is_the_one_we_solve() {
     // Rows of valid actions sum to 1; unused slots are −1 with probability 0.
     for st in 0..s {
         for a in 0..45 {
-            let total: f64 = (0..64).map(|k| prob[[st, a, k]]).sum();
+            let total: f64 = (0..72).map(|k| prob[[st, a, k]]).sum();
             if valid[[st, a]] {
                 assert!(!terminal[st]);
                 assert!((total - 1.0).abs() < 1e-5, "{st} {a} {total}");
             } else {
                 assert_eq!(total, 0.0);
             }
-            for k in 0..64 {
+            for k in 0..72 {
                 assert_eq!(succ[[st, a, k]] < 0, prob[[st, a, k]] == 0.0, "{st} {a} {k}");
             }
         }
@@ -281,7 +281,7 @@ fn exported_mdp_is_the_one_we_solve() {
                     continue;
                 }
                 let mut q = reward[[st, a]];
-                for k in 0..64 {
+                for k in 0..72 {
                     if succ[[st, a, k]] >= 0 {
                         q += gamma * prob[[st, a, k]] * v[succ[[st, a, k]] as usize];
                     }

@@ -110,7 +110,7 @@ fn compile_writes_what_inspect_reads() {
 
     let text = ok(&run(&["inspect", path.to_str().unwrap()])).stdout.clone();
     let text = String::from_utf8(text).unwrap();
-    assert!(text.starts_with(&format!("{}: valid policy table, format version 1", path.display())), "{text}");
+    assert!(text.starts_with(&format!("{}: valid policy table, format version 2", path.display())), "{text}");
     assert!(text.contains(report["crc32_hex"].as_str().unwrap()), "{text}");
     assert!(text.contains(report["fingerprint"].as_str().unwrap()), "{text}");
 }
@@ -123,7 +123,7 @@ fn compile_text_names_path_size_states_bits_alphabet_and_crc() {
     let text = String::from_utf8(out).unwrap();
     let bytes = std::fs::read(dir.join("policy.bin")).unwrap();
     let first = text.lines().next().unwrap();
-    let expected = format!("policy.bin: {} bytes, 3528 states, 4 bits per entry, alphabet of ", bytes.len());
+    let expected = format!("policy.bin: {} bytes, 3969 states, 4 bits per entry, alphabet of ", bytes.len());
     assert!(first.starts_with(&expected), "{first}");
     assert!(first.contains(&format!("CRC-32 0x{:08x}", crc32(&bytes[..bytes.len() - 4]))), "{first}");
     assert!(text.contains("converged"), "{text}");
@@ -138,7 +138,8 @@ fn damaged_tables_exit_1_with_the_reason() {
     let mut flipped = good.clone();
     flipped[good.len() / 2] ^= 0x10;
     let mut version = good.clone();
-    version[4] = 2;
+    assert_eq!(version[4], 2);
+    version[4] = 1;
     let mut extended = good.clone();
     extended.push(0);
     // Consistent bytes and a correct CRC, but the goal cell (ix at offset 69) outside the 21 × 21 grid.
@@ -153,7 +154,7 @@ fn damaged_tables_exit_1_with_the_reason() {
         ("no-crc.bin", good[..good.len() - 1].to_vec(), "truncated"),
         ("empty.bin", Vec::new(), "truncated"),
         ("magic.bin", b"not a table at all".to_vec(), "bad magic"),
-        ("version.bin", version, "unsupported format version 2"),
+        ("version.bin", version, "unsupported format version 1"),
         ("extended.bin", extended, "trailing bytes"),
         ("inconsistent.bin", inconsistent, "inconsistent: goal cell outside the grid"),
     ];
@@ -222,7 +223,7 @@ fn decide_prints_the_command_and_its_state() {
         "--json",
     ]));
     assert_eq!(v["cell"], serde_json::json!([10, 10]));
-    assert_eq!((v["goal"].as_bool(), v["sector"].as_u64(), v["entry"].as_u64()), (Some(true), Some(5), Some(0)));
+    assert_eq!((v["goal"].as_bool(), v["observation"].as_u64(), v["entry"].as_u64()), (Some(true), Some(5), Some(0)));
     assert_eq!(v["command"]["station_keeping"], true);
     assert_eq!(v["command"]["action"], 255);
 
@@ -407,7 +408,7 @@ fn inspect_reads_a_bounded_prefix_and_names_the_goal_command_from_the_table() {
     assert!(line.contains("/dev/zero") && line.contains("too large"), "{line}");
     let (path, _) = table_2d();
     let text = String::from_utf8(ok(&run(&["inspect", path.to_str().unwrap()])).stdout.clone()).unwrap();
-    assert!(text.contains("goal         cell (10, 10), every layer and sector: station keeping"), "{text}");
+    assert!(text.contains("goal         cell (10, 10), every layer and observation: station keeping"), "{text}");
     let v = json(&run(&["inspect", path.to_str().unwrap(), "--json"]));
     assert_eq!(v["goal_command"]["station_keeping"], true);
 }
