@@ -5,8 +5,8 @@
 //! `cell·9 + observation` (the 8 sectors, then calm), the table's order (docs/architecture.md §2).
 
 use crate::scenario::{Mode, Scenario};
-use nalgebra::Vector2;
 use crate::wind::uncertain::OBSERVATIONS;
+use nalgebra::Vector2;
 use policy_runtime::{Grid, SECTORS};
 
 /// Neighbour offsets `(dx, dy)` of the 8 movement sectors, clockwise from north (docs/architecture.md §2).

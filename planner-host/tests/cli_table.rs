@@ -197,7 +197,10 @@ fn decide_prints_the_command_and_its_state() {
         "--json",
     ]));
     assert_eq!(v["cell"], serde_json::json!([7, 15]));
-    assert_eq!((v["layer"].as_u64(), v["observation"].as_u64(), v["wind_toward"].as_str()), (Some(0), Some(2), Some("E")));
+    assert_eq!(
+        (v["layer"].as_u64(), v["observation"].as_u64(), v["wind_toward"].as_str()),
+        (Some(0), Some(2), Some("E"))
+    );
     assert_eq!(v["state"], (15 * 21 + 7) * 9 + 2);
     assert_eq!(v["goal"], false);
     assert_eq!(v["command"]["station_keeping"], false);
@@ -274,7 +277,11 @@ fn decide_outside_the_grid_band_or_model_exits_1() {
         assert_eq!((v["observation"].as_u64(), v["wind_toward"].as_str()), (Some(8), Some("calm")), "{wind:?}");
         assert_eq!(v["state"], (10 * 21 + 5) * 9 + 8);
     }
-    let text = run(&calm[..calm.len() - 1].iter().copied().chain(["--wind-east-mps", "0.3", "--wind-north-mps", "0"]).collect::<Vec<_>>());
+    let text = run(&calm[..calm.len() - 1]
+        .iter()
+        .copied()
+        .chain(["--wind-east-mps", "0.3", "--wind-north-mps", "0"])
+        .collect::<Vec<_>>());
     assert!(String::from_utf8_lossy(&text.stdout).contains("calm wind (observation 8)"));
 }
 

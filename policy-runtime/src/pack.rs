@@ -7,8 +7,8 @@
 //! lookup is one 16-bit load, a shift and a mask. The stream is `ceil(states·b / 8)` bytes; unused
 //! high bits of the last byte are zero, so every table has exactly one encoding.
 //!
-//! Why pack at all: the default scenario has 21·21·11·8 = 38 808 states; 6-bit entries take
-//! 29 106 bytes of flash instead of 38 808.
+//! Why pack at all: the default scenario has 21·21·11·9 = 43 659 states; 6-bit entries take
+//! 32 745 bytes of flash instead of 43 659.
 
 use crate::error::TableError;
 use crate::limits::MAX_BITS_PER_ENTRY;

@@ -253,12 +253,8 @@ fn errors_display_one_line() {
         assert!(!s.is_empty() && !s.contains('\n'));
     }
     assert!(TableError::BadVersion(7).to_string().contains('7'));
-    for e in [
-        DecideError::NotFinite,
-        DecideError::OutsideGrid,
-        DecideError::OutsideBand,
-        DecideError::IndexOutOfRange,
-    ] {
+    for e in [DecideError::NotFinite, DecideError::OutsideGrid, DecideError::OutsideBand, DecideError::IndexOutOfRange]
+    {
         assert!(!e.to_string().is_empty());
     }
 }

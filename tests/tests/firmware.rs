@@ -76,7 +76,8 @@ fn expected_frame_line(index: usize, slot: char, policy: &Policy<'_>, frame: &Fr
     match policy.decide(&frame.observation()) {
         Ok(Command { action, throttle: [n, e, s, w], ballonet }) => {
             let q = policy.quantise(&frame.observation()).unwrap();
-            let obs = if q.observation == policy_runtime::CALM { "calm".to_string() } else { q.observation.to_string() };
+            let obs =
+                if q.observation == policy_runtime::CALM { "calm".to_string() } else { q.observation.to_string() };
             format!(
                 "frame {index}: slot={slot} obs={obs} cmd action={action} thr={n:.3},{e:.3},{s:.3},{w:.3} ballonet={ballonet:?}"
             )

@@ -2,8 +2,8 @@
 
 use super::common::PlanArgs;
 use planner_host::atomic::{check_target, write_atomically};
-use planner_host::compile::fingerprint::hex;
 use planner_host::compile::compile;
+use planner_host::compile::fingerprint::hex;
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::Setting;
 use std::io::Write;

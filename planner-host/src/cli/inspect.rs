@@ -85,7 +85,11 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         "goal         cell ({}, {}), every layer and observation: {}",
         s.goal[0], s.goal[1], s.goal_command.meaning
     )?;
-    writeln!(out, "calm wind    below {} m/s: observation 8 (calm), a command of its own per cell and layer", s.min_wind_mps)?;
+    writeln!(
+        out,
+        "calm wind    below {} m/s: observation 8 (calm), a command of its own per cell and layer",
+        s.min_wind_mps
+    )?;
     writeln!(out, "entries      {} states × {} bits = {} bytes", s.states, s.bits_per_entry, s.entries_bytes)?;
     writeln!(out, "alphabet     {} commands (index: states using it, command):", s.alphabet_len)?;
     for a in &s.alphabet {

@@ -115,7 +115,10 @@ fn inconsistent_policies_are_rejected() {
     let mut p = small_plan(Mode::TwoD);
     p.solution.policy[other_state] = None;
     let e = compile(&p).unwrap_err();
-    assert_eq!(e, CompileError::MissingAction { at: StateAt { state: other_state, ix: 0, iy: 6, iz: 0, observation: 2 } });
+    assert_eq!(
+        e,
+        CompileError::MissingAction { at: StateAt { state: other_state, ix: 0, iy: 6, iz: 0, observation: 2 } }
+    );
 
     let mut p = small_plan(Mode::TwoD);
     p.solution.policy[other_state] = Some(45);

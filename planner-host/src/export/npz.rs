@@ -26,8 +26,8 @@
 use crate::mdp::actions::ACTIONS;
 use crate::mdp::Mdp;
 use crate::scenario::Convergence;
-use crate::wind::uncertain::OBSERVATIONS;
 use crate::solve::Solution;
+use crate::wind::uncertain::OBSERVATIONS;
 use ndarray::{arr0, Array1, Array2, Array3};
 use ndarray_npy::NpzWriter;
 use std::io::{Seek, Write};

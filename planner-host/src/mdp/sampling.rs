@@ -29,7 +29,7 @@ pub fn stream(seed: u64, cell: usize, o: usize) -> ChaCha8Rng {
 /// sectors' samplers (the unconditioned direction, [`CellWind::unit_at_any`]).
 pub(crate) enum Direction<'a> {
     /// Conditioned on one sector.
-    Sector(crate::wind::uncertain::SectorSampler<'a>),
+    Sector(Box<crate::wind::uncertain::SectorSampler<'a>>),
     /// Unconditioned (calm).
     Any(&'a CellWind, Vec<crate::wind::uncertain::SectorSampler<'a>>),
 }
@@ -40,7 +40,7 @@ impl<'a> Direction<'a> {
         if o == CALM {
             Direction::Any(wind, (0..8).map(|k| wind.sampler(k)).collect())
         } else {
-            Direction::Sector(wind.sampler(o))
+            Direction::Sector(Box::new(wind.sampler(o)))
         }
     }
 

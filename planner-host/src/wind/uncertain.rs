@@ -107,7 +107,7 @@ impl SpeedLaw {
 
     /// The law's quantile at `u ∈ [0, 1)`, m/s.
     pub fn quantile(&self, u: f64) -> f64 {
-        if !(self.sigma > 0.0) {
+        if self.sigma.is_nan() || self.sigma <= 0.0 {
             return self.point();
         }
         use super::normal::normal_quantile;
@@ -247,7 +247,7 @@ impl CellWind {
     /// zero — the runtime's calm rule. A calm mean wind (speed 0, so σ = 0) is calm with probability 1.
     pub fn calm_mass(&self, calm_mps: f64) -> f64 {
         let sigma = self.rho * self.speed_mps;
-        if !(sigma > 0.0) {
+        if sigma.is_nan() || sigma <= 0.0 {
             return f64::from(u8::from(self.speed_mps < calm_mps || self.speed_mps == 0.0));
         }
         let all = self.speed_law(0.0, f64::INFINITY).mass();
