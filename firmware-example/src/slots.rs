@@ -321,8 +321,14 @@ mod tests {
         let mut alphabet = heapless::Vec::new();
         alphabet.push(Command::STATION_KEEPING).unwrap();
         alphabet.push(Command::from_action(action).unwrap()).unwrap();
-        // Sector 4 of every cell → the action, except at the goal: station keeping there.
-        let entries: Vec<u8> = (0..nx).map(|ix| if ix == goal.0 { 0x00 } else { 0x10 }).collect();
+        // Sector 4 of every cell (state ix·9 + 4) → the action, except at the goal: station keeping
+        // there; one bit per state, 9 states a cell.
+        let states = usize::from(nx) * usize::from(policy_runtime::OBSERVATIONS);
+        let mut entries = vec![0u8; states.div_ceil(8)];
+        for ix in (0..usize::from(nx)).filter(|&ix| ix != usize::from(goal.0)) {
+            let state = ix * usize::from(policy_runtime::OBSERVATIONS) + 4;
+            entries[state / 8] |= 1 << (state % 8);
+        }
         let table = Table {
             magic: MAGIC,
             version: FORMAT_VERSION,
@@ -412,17 +418,18 @@ mod tests {
             image[n..].copy_from_slice(&crc.to_le_bytes());
             image
         };
-        let mut v2 = table_bytes(2, (1, 0), 12);
-        v2[4] = 2;
-        let r = uplink(&mut slots, &crc_fixed(v2), 64).unwrap_err();
-        assert_eq!((r, r.stage()), (Rejection::Table(TableError::BadVersion(2)), Validation::Version));
+        let mut v1 = table_bytes(2, (1, 0), 12);
+        assert_eq!(v1[4], 2);
+        v1[4] = 1; // the layout without the calm observation
+        let r = uplink(&mut slots, &crc_fixed(v1), 64).unwrap_err();
+        assert_eq!((r, r.stage()), (Rejection::Table(TableError::BadVersion(1)), Validation::Version));
         let mut magic = table_bytes(2, (1, 0), 12);
         magic[0] = b'X';
         assert_eq!(uplink(&mut slots, &crc_fixed(magic), 64), Err(Rejection::Table(TableError::BadMagic)));
         // A non-canonical bit width passes the CRC (re-computed) but not Table::check. The tail of
-        // the image is bits_per_entry, the entries' length varint, 2 entry bytes, the CRC.
+        // the image is bits_per_entry, the entries' length varint, 3 entry bytes (18 states), the CRC.
         let mut bits = table_bytes(2, (1, 0), 12);
-        let at = bits.len() - 4 - 2 - 1 - 1;
+        let at = bits.len() - 4 - 3 - 1 - 1;
         assert_eq!(bits[at], 1);
         bits[at] = 2;
         let r = uplink(&mut slots, &crc_fixed(bits), 64).unwrap_err();

@@ -364,7 +364,7 @@ mod qemu {
         corrupted_2d[TABLE_2D.len() / 2] ^= 0x01;
         let mut corrupted_3d = TABLE_3D.to_vec();
         corrupted_3d[100] ^= 0x80; // in the alphabet
-        let oversize = vec![0x5Au8; 40 * 1024];
+        let oversize = vec![0x5Au8; 48 * 1024];
 
         fly(&host, &mut file, &mut expected, &mut rng);
         assert_eq!(host.inactive_name(), 'B');
@@ -470,7 +470,7 @@ mod qemu {
         std::fs::write(&path, &truncated).unwrap();
         let run = qemu(elf, &[path.to_str().unwrap()]);
         assert_eq!(run.code, Some(1), "{}", run.stdout);
-        assert!(run.stdout.contains("frame 0: slot=A cmd "), "{}", run.stdout);
+        assert!(run.stdout.contains("frame 0: slot=A obs=1 cmd "), "{}", run.stdout);
         assert!(run.stdout.contains("replay failed: flight source: file ends inside a record"), "{}", run.stdout);
         let path = dir.join("firmware-not-a-flight.bin");
         std::fs::write(&path, b"hello").unwrap();
