@@ -251,3 +251,49 @@ fn the_speed_draw_is_bounded_even_for_a_nan_mean() {
     let w = wind.sample_speed(&mut rng);
     assert_eq!(w, 0.0, "past the bound the inverse CDF of NaN clamps to the truncation point");
 }
+
+/// `P(calm)` is the truncated Normal's mass below the threshold, checked against values computed here
+/// from `erfc` tables (Φ(0) = ½, Φ(−1) = 0.158655, Φ(−5) = 2.8665e-7) and against the frequency of
+/// speeds below the threshold in unconditioned draws; the nine observation masses sum to one.
+#[test]
+fn calm_mass_is_the_speed_law_below_the_threshold() {
+    // Mean 0.5 m/s, σ = 0.1: P(speed < 0.5 | speed ≥ 0) = (½ − Φ(−5)) / (1 − Φ(−5)).
+    let weak = CellWind::new(Vector2::new(0.3, 0.4), 8.2, 0.2);
+    let expected = (0.5 - 2.8665e-7) / (1.0 - 2.8665e-7);
+    assert!((weak.calm_mass(0.5) - expected).abs() < 1e-6, "{}", weak.calm_mass(0.5));
+    // Mean 5 m/s, σ = 4.5, threshold 0.5: (Φ(−1) − Φ(−10/9)) / (1 − Φ(−10/9)); Φ(−10/9) = 0.133260.
+    let wide = CellWind::new(Vector2::new(0.0, 5.0), 8.2, 0.9);
+    let expected = (0.158_655 - 0.133_260) / (1.0 - 0.133_260);
+    assert!((wide.calm_mass(0.5) - expected).abs() < 1e-5, "{}", wide.calm_mass(0.5));
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let n = 200_000;
+    let below = (0..n).filter(|_| wide.sample_speed(&mut rng) < 0.5).count() as f64 / n as f64;
+    assert!((below - expected).abs() < 4.0 * (expected * (1.0 - expected) / n as f64).sqrt(), "{below} vs {expected}");
+    for wind in [&weak, &wide] {
+        let m = wind.observation_mass(0.5);
+        assert!((m.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert_eq!(m[8], wind.calm_mass(0.5));
+    }
+    // A calm mean wind is calm with probability 1 (no division by zero), with any threshold.
+    let still = CellWind::new(Vector2::new(0.0, 0.0), 8.2, 0.2);
+    assert_eq!((still.calm_mass(0.5), still.calm_mass(0.0)), (1.0, 1.0));
+    assert_eq!(still.observation_mass(0.5)[..8], [0.0; 8]);
+    // Threshold 0: nothing is calm but a zero speed.
+    assert_eq!(wide.calm_mass(0.0), 0.0);
+}
+
+/// Draws conditioned on an observation respect it: a sector's speeds are at least the threshold, calm's
+/// below it, also where the interval is deep in a tail (inverse CDF rather than rejection).
+#[test]
+fn observed_speed_laws_stay_in_their_interval() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for mean in [0.05, 0.3, 0.6, 3.0, 12.0] {
+        let wind = CellWind::new(Vector2::new(mean, 0.0), 8.2, 0.2);
+        for _ in 0..2_000 {
+            let calm = wind.observed_speed_law(8, 0.5).sample(&mut rng);
+            let sector = wind.observed_speed_law(2, 0.5).sample(&mut rng);
+            assert!((0.0..0.5).contains(&calm), "mean {mean}: calm {calm}");
+            assert!(sector >= 0.5 && sector.is_finite(), "mean {mean}: sector {sector}");
+        }
+    }
+}

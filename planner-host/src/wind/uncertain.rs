@@ -118,7 +118,19 @@ impl SpeedLaw {
         } else {
             normal_quantile(p + u * (q - p))
         };
-        (self.mean + self.sigma * z).clamp(self.lo, self.hi.min(f64::MAX))
+        (self.mean + self.sigma * z).clamp(self.lo, self.top())
+    }
+
+    /// The largest speed of the half-open interval `[lo, hi)`: the float just below `hi` (`f64::MAX` for
+    /// an unbounded one), so that a draw conditioned on calm is calm for the runtime's `<` test too.
+    fn top(&self) -> f64 {
+        if self.hi.is_nan() || self.hi <= self.lo {
+            self.lo // an empty interval (a calm threshold of 0): the law has no mass there
+        } else if self.hi.is_finite() {
+            f64::from_bits(self.hi.to_bits() - 1).max(self.lo)
+        } else {
+            f64::MAX
+        }
     }
 
     /// The speed of a point law (σ = 0): the mean clamped into the interval.
@@ -126,7 +138,7 @@ impl SpeedLaw {
         if self.mean.is_nan() {
             return self.lo;
         }
-        self.mean.clamp(self.lo, self.hi.min(f64::MAX))
+        self.mean.clamp(self.lo, self.top())
     }
 }
 
