@@ -60,7 +60,7 @@ fn plan_json_on_the_default_scenario_converges() {
     let out = run(&["plan", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["states"], 21 * 21 * 11 * 8);
+    assert_eq!(v["states"], 21 * 21 * 11 * 9);
     assert_eq!(v["actions"], 45);
     assert_eq!(v["converged"], true);
     assert!(v["sweeps"].as_u64().unwrap() >= 1);
@@ -90,7 +90,7 @@ fn plan_text_reports_sweeps_residual_and_convergence() {
     let out = run(&["plan", "--scenario", path.to_str().unwrap(), "--mode", "2d", "--objective", "time"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("200 states") && text.contains("converged"), "{text}");
+    assert!(text.contains("225 states") && text.contains("converged"), "{text}");
     // A sweep cap of 1 is reported as not converged, with exit 0 (the plan is still printed).
     let mut edits = SMALL.to_vec();
     edits.push(("max_sweeps = 5000", "max_sweeps = 1"));
@@ -145,7 +145,7 @@ fn a_grid_too_large_for_the_machine_exits_1_before_building_anything() {
     assert_eq!(out.status.code(), Some(1));
     let line = stderr_line(&out);
     assert!(
-        line.contains("grid: the MDP of 792528088 states needs about 441.4 GiB, more than") && line.contains("GiB"),
+        line.contains("grid: the MDP of 891594099 states needs about 494.4 GiB, more than") && line.contains("GiB"),
         "{line}"
     );
 }
@@ -214,6 +214,8 @@ fn printed_default_scenario_round_trips_through_a_file() {
     for c in cells {
         let masses: f64 = c["sector_mass"].as_array().unwrap().iter().map(|m| m.as_f64().unwrap()).sum();
         assert!((masses - 1.0).abs() < 1e-9);
+        let calm = c["calm_mass"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&calm), "{calm}");
         let (e, n) = (c["east_mps"].as_f64().unwrap(), c["north_mps"].as_f64().unwrap());
         let speed = c["speed_mps"].as_f64().unwrap();
         assert!((e.hypot(n) - speed).abs() < 1e-9);
@@ -243,22 +245,22 @@ fn exported_mdp_is_the_one_we_solve() {
     let value: Array1<f64> = npz.by_name("value").unwrap();
     let policy: Array1<i32> = npz.by_name("policy").unwrap();
     let iterations: i64 = npz.by_name::<ndarray::OwnedRepr<i64>, ndarray::Ix0>("iterations").unwrap().into_scalar();
-    let s = 5 * 5 * 3 * 8 + 1;
-    assert_eq!(succ.dim(), (s, 45, 64));
-    assert_eq!(prob.dim(), (s, 45, 64));
+    let s = 5 * 5 * 3 * 9 + 1;
+    assert_eq!(succ.dim(), (s, 45, 72));
+    assert_eq!(prob.dim(), (s, 45, 72));
     assert!(terminal[s - 1], "the extra failure state is terminal");
     assert_eq!((gamma, epsilon, max_iter), (0.95, 0.01, 300));
     // Rows of valid actions sum to 1; unused slots are −1 with probability 0.
     for st in 0..s {
         for a in 0..45 {
-            let total: f64 = (0..64).map(|k| prob[[st, a, k]]).sum();
+            let total: f64 = (0..72).map(|k| prob[[st, a, k]]).sum();
             if valid[[st, a]] {
                 assert!(!terminal[st]);
                 assert!((total - 1.0).abs() < 1e-5, "{st} {a} {total}");
             } else {
                 assert_eq!(total, 0.0);
             }
-            for k in 0..64 {
+            for k in 0..72 {
                 assert_eq!(succ[[st, a, k]] < 0, prob[[st, a, k]] == 0.0, "{st} {a} {k}");
             }
         }
@@ -279,7 +281,7 @@ fn exported_mdp_is_the_one_we_solve() {
                     continue;
                 }
                 let mut q = reward[[st, a]];
-                for k in 0..64 {
+                for k in 0..72 {
                     if succ[[st, a, k]] >= 0 {
                         q += gamma * prob[[st, a, k]] * v[succ[[st, a, k]] as usize];
                     }

@@ -25,6 +25,7 @@
 
 use crate::mdp::Mdp;
 use crate::pipeline::Plan;
+use crate::wind::uncertain::OBSERVATIONS;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -88,22 +89,22 @@ pub fn arrival(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64, limit_h: f64) 
     let (deadline_bins, limit_bins, bins) = bins(deadline_h, limit_h);
     let hop_bins = hop_bins(mdp, policy);
     let rows = ring_rows(hop_bins.iter().copied().max().unwrap_or(0), bins);
-    // ring[n % rows][cell] = Σ_k P(k|cell) R_n(cell, k).
+    // ring[n % rows][cell] = Σ_o P(o|cell) R_n(cell, o).
     let mut ring: Vec<Vec<f64>> = vec![vec![0.0; cells]; rows];
-    let mut state_now = vec![0.0; cells * 8];
+    let mut state_now = vec![0.0; g.states()];
     let mut time_mass = vec![0.0; cells];
     let mut within_deadline = vec![0.0; cells];
     let mut within_limit = vec![0.0; cells];
     for n in 0..=bins {
         let now = n % rows;
         let ring_ref = &ring;
-        state_now.par_chunks_mut(8).enumerate().with_min_len(64).for_each(|(cell, out)| {
+        state_now.par_chunks_mut(OBSERVATIONS).enumerate().with_min_len(64).for_each(|(cell, out)| {
             if mdp.is_goal_column(cell % columns) {
                 out.fill(1.0);
                 return;
             }
             for (k, r) in out.iter_mut().enumerate() {
-                let s = cell * 8 + k;
+                let s = g.state(cell, k);
                 let b = hop_bins[s];
                 // b = 0: no action (terminal); b > n: the hop cannot end within n bins.
                 *r = match (1..=n).contains(&b).then(|| mdp.policy_step(s, policy)).flatten() {
@@ -118,7 +119,8 @@ pub fn arrival(mdp: &Mdp, policy: &[Option<u8>], deadline_h: f64, limit_h: f64) 
         });
         let before = n.checked_sub(1).map(|m| m % rows);
         for cell in 0..cells {
-            ring[now][cell] = (0..8).map(|k| mdp.sector_mass(cell)[k] * state_now[cell * 8 + k]).sum();
+            let mass = mdp.observation_mass(cell);
+            ring[now][cell] = (0..OBSERVATIONS).map(|o| mass[o] * state_now[g.state(cell, o)]).sum();
         }
         if let Some(before) = before.filter(|_| n <= limit_bins) {
             let t = n as f64 * BIN_H;
@@ -250,7 +252,7 @@ mod tests {
     fn full_history(mdp: &Mdp, policy: &[Option<u8>], deadline_bins: usize, limit_bins: usize) -> [Vec<f64>; 3] {
         let g = mdp.geometry();
         let (states, cells) = (g.states(), g.cells());
-        let goal = |s: usize| mdp.is_goal_column(g.cell_parts(s / 8).0);
+        let goal = |s: usize| mdp.is_goal_column(g.cell_parts(g.state_parts(s).0).0);
         // cell_r[n][cell] = Σ_k P(k | cell) R_n(cell, k), for every n from 0.
         let mut cell_r: Vec<Vec<f64>> = Vec::new();
         for n in 0..=deadline_bins.max(limit_bins) {
@@ -275,11 +277,15 @@ mod tests {
                     sum
                 })
                 .collect();
-            cell_r.push((0..cells).map(|c| (0..8).map(|k| mdp.sector_mass(c)[k] * r[c * 8 + k]).sum()).collect());
+            cell_r.push(
+                (0..cells)
+                    .map(|c| mdp.observation_mass(c).iter().enumerate().map(|(k, m)| m * r[g.state(c, k)]).sum())
+                    .collect(),
+            );
         }
         let mut time_mass = vec![0.0; cells];
         for (c, mass) in time_mass.iter_mut().enumerate() {
-            if !goal(c * 8) {
+            if !goal(g.state(c, 0)) {
                 for n in 1..=limit_bins {
                     *mass += n as f64 * BIN_H * (cell_r[n][c] - cell_r[n - 1][c]);
                 }
