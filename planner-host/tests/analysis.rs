@@ -439,3 +439,67 @@ fn plot_command_writes_svg_figures() {
     assert_eq!(code, 1);
     assert!(err.contains("--layer"), "{err}");
 }
+
+/// The model's predictions hold for the flight code on a small case near the calm threshold: a weak
+/// 0.9 m/s wind with a wide speed spread, so that about a sixth of the measured winds are calm (below
+/// 0.5 m/s: (Φ(−0.89) − Φ(−2)) / (1 − Φ(−2)) = 0.168 for Normal(0.9, 0.45²) truncated at 0) and the
+/// policy's calm commands matter. With 1 000 flights per start and method in the grid
+/// simulator, every MDP method's simulated success rate is within 5 points of its model's and, where
+/// flights arrive, its mean flight time within 0.5 h; the time-optimal 3D policy's mean cost is not
+/// above greedy's beyond three standard errors.
+#[test]
+fn near_the_calm_threshold_model_and_grid_simulator_agree() {
+    let small = Small {
+        nx: 7,
+        ny: 7,
+        nz: 3,
+        goal: [3, 3],
+        starts: vec![("SW", [1, 1]), ("N", [3, 6]), ("E", [6, 3])],
+        wind: (0.9, 300.0),
+        // Thrust well above the wind keeps ground speeds above the model's 0.5 m/s hop-time floor, a
+        // difference by construction that the simulator does not have (the README measures it).
+        umax: 5.0,
+        kappa: 8.2,
+        rho: 0.5,
+        trials: 1000,
+    };
+    let scenario = small.load("calm-agreement");
+    let methods = [Method::Mdp3d, Method::Mdp3dTime, Method::Mdp2d, Method::Greedy];
+    let setup = Setup::new(&scenario, &methods).unwrap();
+    let settings = SimSettings::from_scenario(&scenario, SimMode::Grid);
+    let mut rows = evaluate(&setup, 1000, &settings).unwrap();
+    add_model_predictions(&setup, settings.mission_limit_h, &mut rows);
+    for row in rows.iter().filter(|r| r.method != Method::Greedy) {
+        let (model_sr, model_aft) = (row.model_success_rate.unwrap(), row.model_aft_h);
+        assert!(
+            (row.success_rate - model_sr).abs() <= 0.05,
+            "{} {}: simulated SR {} vs model {model_sr}",
+            row.start,
+            row.method,
+            row.success_rate
+        );
+        if let (Some(model_h), true) = (model_aft, row.successes >= 50) {
+            assert!(
+                (row.aft_h - model_h).abs() <= 0.5,
+                "{} {}: simulated AFT {} h vs model {model_h} h",
+                row.start,
+                row.method,
+                row.aft_h
+            );
+        }
+    }
+    for start in ["SW", "N", "E"] {
+        let of = |m: Method| rows.iter().find(|r| r.start == start && r.method == m).unwrap();
+        let (time, greedy) = (of(Method::Mdp3dTime), of(Method::Greedy));
+        let n = f64::from(greedy.trials);
+        let p = greedy.success_rate;
+        // Standard error of the mean cost: the failure penalty's Bernoulli part plus the hours' spread.
+        let se = (200.0 * (p * (1.0 - p)).sqrt() + greedy.std_h.max(time.std_h)) / n.sqrt();
+        assert!(
+            time.mean_cost_h <= greedy.mean_cost_h + 3.0 * se,
+            "{start}: 3d-mdp-time {} h vs greedy {} h (SE {se})",
+            time.mean_cost_h,
+            greedy.mean_cost_h
+        );
+    }
+}
