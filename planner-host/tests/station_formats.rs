@@ -136,3 +136,29 @@ fn an_igra2_derived_file_needs_the_station_position() {
     let out = Command::new(BIN).args(["wind", "--mode", "2d", "--scenario"]).arg(&extra).output().unwrap();
     assert!(one_line_error(&out).contains("exactly two"));
 }
+
+#[test]
+fn sources_lists_the_sounding_times_of_a_station_file() {
+    // The headers' dates and hours, read off the files: `#USM00070026 2010 06 01 00 …`, `… 2010 06 01 12
+    // …`, `… 2010 06 02 00 …` (the last one's records are not in the file); the Wyoming reply's `time`
+    // column, `2010-12-09 11:06:00`.
+    for (file, format, times) in [
+        (
+            "USM00070026-data.txt",
+            "igra2",
+            &["2010-06-01T00:00:00Z", "2010-06-01T12:00:00Z", "2010-06-02T00:00:00Z"][..],
+        ),
+        (
+            "USM00070026-drvd.txt",
+            "igra2-derived",
+            &["2014-09-10T00:00:00Z", "2014-09-10T12:00:00Z", "2014-09-11T00:00:00Z"][..],
+        ),
+        ("wyoming-boi-2010-12-09-12z.csv", "wyoming-csv", &["2010-12-09T11:06:00Z"][..]),
+    ] {
+        let out = Command::new(BIN).args(["sources", "--json", &data(file)]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["format"], format, "{file}");
+        assert_eq!(v["times"], serde_json::json!(times), "{file}");
+    }
+}

@@ -1,8 +1,11 @@
 //! `planner-host sources FILE`: what a wind file holds — for a GRIB2 forecast its forecasts (reference
 //! and valid time, ensemble member), variables, isobaric levels and grid; for CSV soundings its stations.
 
+use planner_host::scenario::WindFormat;
 use planner_host::wind::grib2::{FieldGrid, Inventory};
-use planner_host::wind::Soundings;
+use planner_host::wind::igra2::{self, Igra2Kind};
+use planner_host::wind::station_source::UtcTime;
+use planner_host::wind::{wyoming, Soundings};
 use std::path::PathBuf;
 
 /// Flags.
@@ -23,11 +26,45 @@ fn is_grib(path: &std::path::Path) -> Result<bool, super::CliError> {
     Ok(n == 4 && &magic == b"GRIB")
 }
 
+/// The format and sounding times of an IGRA2 or Wyoming file, told by its first line (an IGRA2 header
+/// starts with `#`; a Wyoming reply's header with `time,longitude,latitude`);
+/// `None` for anything else (read as the project's CSV).
+fn station_times(origin: &str, text: &str) -> Result<Option<(WindFormat, Vec<UtcTime>)>, super::CliError> {
+    let first = text.lines().next().unwrap_or("");
+    if first.starts_with("time,longitude,latitude") {
+        return Ok(Some((WindFormat::WyomingCsv, wyoming::list_times(origin, text)?)));
+    }
+    if first.starts_with('#') {
+        // The raw format's header is 71 characters (it ends with the position); the derived format's
+        // is longer (its derived parameters) and carries no position.
+        let (format, kind) = if first.trim_end().len() <= 71 {
+            (WindFormat::Igra2, Igra2Kind::Data)
+        } else {
+            (WindFormat::Igra2Derived, Igra2Kind::Derived { lat_deg: 0.0, lon_deg: 0.0 })
+        };
+        return Ok(Some((format, igra2::list_times(origin, text, kind)?)));
+    }
+    Ok(None)
+}
+
 /// Prints what the file holds.
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
     if !is_grib(&args.file)? {
-        let soundings = Soundings::load(&args.file.display().to_string(), None, &[])?;
+        let origin = args.file.display().to_string();
+        let text = std::fs::read_to_string(&args.file).map_err(|e| format!("{origin}: cannot read: {e}"))?;
+        if let Some((format, times)) = station_times(&origin, &text)? {
+            let times: Vec<String> = times.iter().map(ToString::to_string).collect();
+            if args.json {
+                return out.json(&serde_json::json!({"file": origin, "format": format, "times": times}));
+            }
+            writeln!(out, "{origin}: {format} soundings of one station, {} time(s)", times.len())?;
+            for t in &times {
+                writeln!(out, "  {t}")?;
+            }
+            return Ok(());
+        }
+        let soundings = Soundings::load(&origin, None, &[])?;
         let stations: Vec<serde_json::Value> = soundings
             .stations
             .iter()
