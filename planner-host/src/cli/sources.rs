@@ -1,5 +1,5 @@
 //! `planner-host sources FILE`: what a wind file holds — for a GRIB2 forecast its forecasts (reference
-//! and valid time, ensemble member), variables, isobaric levels and grid; for CSV soundings its stations.
+//! and valid time, ensemble member), variables, isobaric levels and grid; for CSV soundings its stations; for an IGRA2 or Wyoming file its sounding times.
 
 use planner_host::scenario::WindFormat;
 use planner_host::wind::grib2::{FieldGrid, Inventory};
