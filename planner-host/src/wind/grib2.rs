@@ -16,7 +16,7 @@
 //! (docs/architecture.md §2); gh is geopotential metres, converted to geometric height by the gridded
 //! interpolation (`wind::gridded`).
 
-use super::gridded::LatLonGrid;
+use super::gridded::{GriddedError, GriddedSource, LatLonGrid, LevelHeights};
 use chrono::{DateTime, Utc};
 use std::collections::BTreeMap;
 use std::io::{Read, Seek, SeekFrom};
@@ -533,4 +533,78 @@ fn asked(valid: Option<DateTime<Utc>>, member: Option<u32>) -> String {
         parts.push(format!("of member {m}"));
     }
     parts.join(" ")
+}
+
+/// A selected forecast as a [`GriddedSource`]: gh, u and v decoded on demand, their messages kept for
+/// the fingerprint.
+pub struct GribSource<'f, 'a> {
+    forecast: &'f Forecast<'a>,
+    decoded: Vec<(usize, Decoded)>,
+}
+
+impl<'f, 'a> GribSource<'f, 'a> {
+    /// The source of `forecast`.
+    pub fn new(forecast: &'f Forecast<'a>) -> Self {
+        GribSource { forecast, decoded: Vec::new() }
+    }
+}
+
+impl GriddedSource for GribSource<'_, '_> {
+    fn file(&self) -> &str {
+        &self.forecast.inventory.file
+    }
+
+    /// The one grid of every field of the forecast.
+    fn grid(&self) -> Result<LatLonGrid, GriddedError> {
+        let forecast = self.forecast;
+        let file = &forecast.inventory.file;
+        let first = forecast.levels[0].field(Variable::Gh);
+        let grid = match &first.grid {
+            FieldGrid::LatLon(g) => g.clone(),
+            FieldGrid::Unsupported(reason) => {
+                return Err(GriddedError::Grid { file: file.clone(), message: first.message, reason: reason.clone() })
+            }
+        };
+        for level in &forecast.levels {
+            for field in level.fields.iter().flatten() {
+                if field.grid != FieldGrid::LatLon(grid.clone()) {
+                    return Err(GriddedError::DifferentGrids {
+                        file: file.clone(),
+                        variable: field.variable,
+                        level_hpa: field.level_hpa,
+                        message: field.message,
+                        first_level_hpa: forecast.levels[0].level_hpa,
+                        first_message: first.message,
+                    });
+                }
+            }
+        }
+        Ok(grid)
+    }
+
+    fn levels_hpa(&self) -> Vec<f64> {
+        self.forecast.levels.iter().map(|l| l.level_hpa).collect()
+    }
+
+    fn heights(&mut self, level: usize) -> Result<LevelHeights, GriddedError> {
+        let gh = self.forecast.decode(level, Variable::Gh)?;
+        let values = gh.values.clone();
+        self.decoded.push((self.forecast.levels[level].field(Variable::Gh).message, gh));
+        Ok(LevelHeights::Field(values))
+    }
+
+    fn wind(&mut self, level: usize) -> Result<[Vec<f32>; 2], GriddedError> {
+        let u = self.forecast.decode(level, Variable::U)?;
+        let v = self.forecast.decode(level, Variable::V)?;
+        let values = [u.values.clone(), v.values.clone()];
+        self.decoded.push((self.forecast.levels[level].field(Variable::U).message, u));
+        self.decoded.push((self.forecast.levels[level].field(Variable::V).message, v));
+        Ok(values)
+    }
+
+    fn input_bytes(&mut self) -> Vec<u8> {
+        let mut decoded = std::mem::take(&mut self.decoded);
+        decoded.sort_by_key(|(message, _)| *message);
+        decoded.into_iter().flat_map(|(_, d)| d.bytes).collect()
+    }
 }

@@ -1,9 +1,11 @@
-//! The mean wind of every cell from a gridded forecast (station soundings use Eq. 4–5 in `field.rs`):
+//! The mean wind of every cell from a gridded forecast (station soundings use Eq. 4–5 in `field.rs`), from
+//! any reader that offers its fields as a [`GriddedSource`] (GRIB2: `grib2.rs`; NetCDF: `netcdf.rs`):
 //!
 //! 1. at each cell centre, bilinear interpolation in latitude/longitude on the file's regular grid
 //!    (longitudes in either convention, 0…360 or −180…180, across the 0° meridian and, on a global
 //!    grid, between the last and the first column; latitudes in either order) of gh, u and v on every
-//!    pressure level;
+//!    pressure level (a file without geopotential gives every point of a level the US Standard
+//!    Atmosphere 1976 height of its pressure, [`super::standard_atmosphere`]);
 //! 2. per column, the geopotential heights converted to geometric metres
 //!    ([`geometric_from_geopotential_m`]), and u, v linear in height between the two levels that
 //!    bracket each layer altitude (the station profile's Eq. 4 rule, [`super::sounding::profile_at`]).
@@ -11,14 +13,15 @@
 //! A cell outside the grid, a layer outside the levels, heights that do not increase with decreasing
 //! pressure, or a missing value at a grid point used is an error; nothing is extrapolated.
 
-use super::grib2::{Decoded, Forecast, ForecastError, Variable};
+use super::grib2::{ForecastError, Variable};
 use super::sounding::{geometric_from_geopotential_m, profile_at, Level};
 use crate::grid::Geometry;
 use nalgebra::Vector2;
 use thiserror::Error;
 
-/// A regular latitude/longitude grid (GRIB2 template 3.0), values stored row by row: point `(i, j)`
-/// at index `j·ni + i`, longitude `lon_first + i·di`, latitude `lat_first + j·dj`.
+/// A latitude/longitude grid (GRIB2 template 3.0, or a NetCDF file's `lat`/`lon` coordinates), values
+/// stored row by row: point `(i, j)` at index `j·ni + i`, longitude `lon_first + i·di`, latitude
+/// `lat_first + j·dj` — or `lats_deg[j]` when the rows are not evenly spaced (a Gaussian grid).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct LatLonGrid {
     /// Points along a parallel.
@@ -31,8 +34,13 @@ pub struct LatLonGrid {
     pub lon_first_deg: f64,
     /// Longitude step between consecutive `i`, degrees (negative when `i` runs west).
     pub di_deg: f64,
-    /// Latitude step between consecutive `j`, degrees (negative when `j` runs south).
+    /// Latitude step between consecutive `j`, degrees (negative when `j` runs south); the mean step
+    /// when `lats_deg` is given.
     pub dj_deg: f64,
+    /// The latitude of every row, degrees north, when they are not evenly spaced (strictly monotonic);
+    /// `None` for a regular grid (and then not written).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lats_deg: Option<Vec<f64>>,
 }
 
 /// Why the gridded wind cannot be built.
@@ -156,6 +164,7 @@ impl LatLonGrid {
             lon_first_deg: f64::from(grid.first_point_lon) * unit_deg,
             di_deg: if mode & 0x80 != 0 { -di } else { di },
             dj_deg: if mode & 0x40 != 0 { dj } else { -dj },
+            lats_deg: None,
         })
     }
 
@@ -171,7 +180,10 @@ impl LatLonGrid {
 
     /// The bilinear stencil at `(lat_deg, lon_deg)`, or `None` outside the grid.
     pub fn stencil(&self, lat_deg: f64, lon_deg: f64) -> Option<Stencil> {
-        let fj = (lat_deg - self.lat_first_deg) / self.dj_deg;
+        let fj = match &self.lats_deg {
+            None => (lat_deg - self.lat_first_deg) / self.dj_deg,
+            Some(lats) => row_position(lats, lat_deg)?,
+        };
         let (j0, tj) = along(fj, self.nj)?;
         // Longitude offset from the first column, in the direction i runs, in [0, 360).
         let fi = ((lon_deg - self.lon_first_deg) * self.di_deg.signum()).rem_euclid(360.0) / self.di_deg.abs();
@@ -190,6 +202,21 @@ impl LatLonGrid {
             index: [at(i0, j0), at(i1, j0), at(i0, j0 + 1), at(i1, j0 + 1)],
             weight: [(1.0 - ti) * (1.0 - tj), ti * (1.0 - tj), (1.0 - ti) * tj, ti * tj],
         })
+    }
+}
+
+/// The fractional row of `lat_deg` among strictly monotonic row latitudes, or `None` outside them.
+fn row_position(lats: &[f64], lat_deg: f64) -> Option<f64> {
+    let sign = if lats.last()? >= lats.first()? { 1.0 } else { -1.0 };
+    let k = lats.windows(2).position(|w| (lat_deg - w[0]) * sign >= 0.0 && (w[1] - lat_deg) * sign >= 0.0);
+    match k {
+        Some(k) => Some(k as f64 + (lat_deg - lats[k]) / (lats[k + 1] - lats[k])),
+        // Outside: let `along` apply its edge tolerance to the step beyond the nearest row.
+        None if (lat_deg - lats[0]) * sign < 0.0 => Some((lat_deg - lats[0]) / (lats[1] - lats[0])),
+        None => {
+            let n = lats.len();
+            Some((n - 1) as f64 + (lat_deg - lats[n - 1]) / (lats[n - 1] - lats[n - 2]))
+        }
     }
 }
 
@@ -234,33 +261,57 @@ pub struct GriddedWind {
     pub message_bytes: Vec<u8>,
 }
 
-/// The mean wind at every cell of `geometry` from `forecast` (module doc). gh is decoded on every
-/// level; u and v only on the levels that bracket some layer.
-pub fn mean_wind(geometry: &Geometry, forecast: &Forecast) -> Result<GriddedWind, GriddedError> {
-    let file = &forecast.inventory.file;
-    let grid = common_grid(forecast)?;
+/// The heights of one pressure level, geopotential metres.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LevelHeights {
+    /// A geopotential height field on the grid (GRIB2 gh; NetCDF z / g₀), NaN where missing.
+    Field(Vec<f32>),
+    /// One height for the whole level (from its pressure by the US Standard Atmosphere 1976).
+    Uniform(f64),
+}
+
+/// A gridded forecast as a reader offers it: one grid, pressure levels, and each level's heights and
+/// winds on demand. [`mean_wind`] asks for the heights of every level and for the winds only of the
+/// levels that bracket some layer, so a reader can leave the others unread.
+pub trait GriddedSource {
+    /// The file, for messages.
+    fn file(&self) -> &str;
+    /// The one grid of every field.
+    fn grid(&self) -> Result<LatLonGrid, GriddedError>;
+    /// The pressure levels, hPa, from the highest pressure (lowest) up.
+    fn levels_hpa(&self) -> Vec<f64>;
+    /// The heights of level `level` (an index of [`GriddedSource::levels_hpa`]).
+    fn heights(&mut self, level: usize) -> Result<LevelHeights, GriddedError>;
+    /// `[u, v]` of level `level`, (east, north) m/s the way the air moves, NaN where missing.
+    fn wind(&mut self, level: usize) -> Result<[Vec<f32>; 2], GriddedError>;
+    /// The input bytes of every field read, in file order (the fingerprint hashes them).
+    fn input_bytes(&mut self) -> Vec<u8>;
+}
+
+/// The mean wind at every cell of `geometry` from `source` (module doc).
+pub fn mean_wind(geometry: &Geometry, source: &mut impl GriddedSource) -> Result<GriddedWind, GriddedError> {
+    let file = source.file().to_string();
+    let file = &file;
+    let grid = source.grid()?;
     let stencils = cell_stencils(geometry, &grid, file)?;
-    let mut decoded: Vec<(usize, Decoded)> = Vec::new();
-    let mut heights_m = vec![Vec::with_capacity(forecast.levels.len()); stencils.len()];
-    for level in 0..forecast.levels.len() {
-        let gh = forecast.decode(level, Variable::Gh)?;
+    let hpa = source.levels_hpa();
+    let mut heights_m = vec![Vec::with_capacity(hpa.len()); stencils.len()];
+    for level in 0..hpa.len() {
+        let heights = source.heights(level)?;
         for (column, stencil) in stencils.iter().enumerate() {
-            let h = stencil
-                .apply(&gh.values)
-                .ok_or_else(|| bad_column(file, geometry, column, "missing gh value at a grid point used".into()))?;
+            let h = match &heights {
+                LevelHeights::Field(gh) => stencil.apply(gh).ok_or_else(|| {
+                    bad_column(file, geometry, column, "missing gh value at a grid point used".into())
+                })?,
+                LevelHeights::Uniform(h) => *h,
+            };
             heights_m[column].push(geometric_from_geopotential_m(h));
         }
-        decoded.push((forecast.levels[level].field(Variable::Gh).message, gh));
     }
-    let hpa: Vec<f64> = forecast.levels.iter().map(|l| l.level_hpa).collect();
     let used = levels_used(geometry, &heights_m, &hpa, file)?;
     let mut winds: Vec<Option<[Vec<f32>; 2]>> = vec![None; hpa.len()];
     for (level, slot) in winds.iter_mut().enumerate().filter(|(level, _)| used[*level]) {
-        let u = forecast.decode(level, Variable::U)?;
-        let v = forecast.decode(level, Variable::V)?;
-        *slot = Some([u.values.clone(), v.values.clone()]);
-        decoded.push((forecast.levels[level].field(Variable::U).message, u));
-        decoded.push((forecast.levels[level].field(Variable::V).message, v));
+        *slot = Some(source.wind(level)?);
     }
     let mut means = vec![Vector2::zeros(); geometry.cells()];
     for (column, stencil) in stencils.iter().enumerate() {
@@ -277,42 +328,14 @@ pub fn mean_wind(geometry: &Geometry, forecast: &Forecast) -> Result<GriddedWind
             means[geometry.cell(column, iz)] = profile_at(&profile, alt).unwrap_or_else(Vector2::zeros);
         }
     }
-    decoded.sort_by_key(|(message, _)| *message);
-    let message_bytes = decoded.into_iter().flat_map(|(_, d)| d.bytes).collect();
+    let message_bytes = source.input_bytes();
     let levels_used_hpa = hpa.iter().zip(&used).filter(|(_, u)| **u).map(|(h, _)| *h).collect();
     Ok(GriddedWind { means, levels_used_hpa, grid, message_bytes })
 }
 
-fn bad_column(file: &str, geometry: &Geometry, column: usize, reason: String) -> GriddedError {
+pub(crate) fn bad_column(file: &str, geometry: &Geometry, column: usize, reason: String) -> GriddedError {
     let (ix, iy) = geometry.column_xy(column);
     GriddedError::BadColumn { file: file.to_string(), ix, iy, reason }
-}
-
-/// The one grid of every field of the forecast.
-fn common_grid(forecast: &Forecast) -> Result<LatLonGrid, GriddedError> {
-    let file = &forecast.inventory.file;
-    let first = forecast.levels[0].field(Variable::Gh);
-    let grid = match &first.grid {
-        super::grib2::FieldGrid::LatLon(g) => g.clone(),
-        super::grib2::FieldGrid::Unsupported(reason) => {
-            return Err(GriddedError::Grid { file: file.clone(), message: first.message, reason: reason.clone() })
-        }
-    };
-    for level in &forecast.levels {
-        for field in level.fields.iter().flatten() {
-            if field.grid != super::grib2::FieldGrid::LatLon(grid.clone()) {
-                return Err(GriddedError::DifferentGrids {
-                    file: file.clone(),
-                    variable: field.variable,
-                    level_hpa: field.level_hpa,
-                    message: field.message,
-                    first_level_hpa: forecast.levels[0].level_hpa,
-                    first_message: first.message,
-                });
-            }
-        }
-    }
-    Ok(grid)
 }
 
 /// The bilinear stencil of every column's centre.
@@ -402,7 +425,7 @@ mod tests {
     }
 
     fn grid(lat_first_deg: f64, lon_first_deg: f64, di_deg: f64, dj_deg: f64, ni: usize, nj: usize) -> LatLonGrid {
-        LatLonGrid { ni, nj, lat_first_deg, lon_first_deg, di_deg, dj_deg }
+        LatLonGrid { ni, nj, lat_first_deg, lon_first_deg, di_deg, dj_deg, lats_deg: None }
     }
 
     #[test]

@@ -126,7 +126,7 @@ impl WindModel {
                 let valid = w.valid_time().map_err(SoundingError::BadTime)?;
                 let inventory = grib2::Inventory::scan(&path)?;
                 let forecast = inventory.select(valid, w.member)?;
-                let wind = gridded::mean_wind(geometry, &forecast)?;
+                let wind = gridded::mean_wind(geometry, &mut grib2::GribSource::new(&forecast))?;
                 let provenance = ForecastProvenance {
                     file: inventory.file.clone(),
                     format: WindFormat::Grib2,
