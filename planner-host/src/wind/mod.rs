@@ -11,6 +11,7 @@ pub mod gridded;
 pub mod igra2;
 pub mod normal;
 pub mod sounding;
+pub mod standard_atmosphere;
 pub mod station_source;
 pub mod uncertain;
 pub mod wyoming;
