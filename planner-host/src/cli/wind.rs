@@ -82,10 +82,12 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let what = match &model.source {
         WindSource::Soundings(s) => format!("{} stations", s.stations.len()),
         WindSource::Forecast(f) => format!(
-            "grib2, valid {}, run {}{}, levels {:?} hPa",
-            f.valid_time,
-            f.reference_time,
+            "{}, valid {}, run {}{}{}, levels {:?} hPa",
+            f.format,
+            f.valid_time.as_deref().unwrap_or("unknown"),
+            f.reference_time.as_deref().unwrap_or("unknown"),
             f.member.map(|m| format!(", member {m}")).unwrap_or_default(),
+            f.heights.as_ref().map(|h| format!(", heights from {h}")).unwrap_or_default(),
             f.levels_used_hpa
         ),
     };

@@ -97,6 +97,10 @@ pub struct WindSpec {
     /// `[lat_deg, lon_deg]` of the station of an `igra2-derived` file (whose headers carry no position).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::position")]
     pub station_position_deg: Option<[f64; 2]>,
+    /// Where κ and ρ come from: the fixed `kappa` and `rho` (when absent, and then not written, so the
+    /// canonical text of a scenario without it is unchanged), or estimated per cell from an ensemble.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<Uncertainty>,
     /// von Mises concentration κ of the wind direction (Eq. 6), rad⁻².
     pub kappa: f64,
     /// Speed standard deviation as a fraction of the mean speed, ρ (Eq. 7).
@@ -117,6 +121,9 @@ crate::names::named_enum! {
         Csv = "csv",
         /// A gridded GRIB2 forecast with u, v and gh on isobaric levels (`wind/grib2.rs`, `wind/gridded.rs`).
         Grib2 = "grib2",
+        /// A gridded NetCDF forecast (classic or NetCDF-4; ERA5's `u`, `v`, `z` on `pressure_level`, or
+        /// `U`, `V` on `lev`) (`wind/netcdf.rs`, `wind/gridded.rs`); needs the `netcdf` cargo feature.
+        Netcdf = "netcdf",
         /// An IGRA2 sounding file, raw "data" format (`wind/igra2.rs`); one station, `wind.time` picks
         /// the sounding.
         Igra2 = "igra2",
@@ -126,6 +133,19 @@ crate::names::named_enum! {
         /// A University of Wyoming `TEXT:CSV` reply (`wind/wyoming.rs`); it names no station, so
         /// `wind.stations` gives its one id.
         WyomingCsv = "wyoming-csv",
+    }
+}
+
+crate::names::named_enum! {
+    /// `wind.uncertainty`: where the κ and ρ of each cell come from.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+    pub enum Uncertainty {
+        /// `wind.kappa` and `wind.rho` everywhere (the paper's).
+        #[default]
+        Fixed = "fixed",
+        /// Per cell from the spread of a forecast file's ensemble members at the valid time
+        /// (`wind/ensemble.rs`); `wind.kappa` and `wind.rho` are then unused.
+        Ensemble = "ensemble",
     }
 }
 

@@ -160,27 +160,39 @@ impl Scenario {
         if let Err(message) = w.valid_time() {
             return Err(ScenarioError::new("wind.time", message));
         }
-        let gridded = w.format() == WindFormat::Grib2;
+        let gridded = matches!(w.format(), WindFormat::Grib2 | WindFormat::Netcdf);
+        #[cfg(not(feature = "netcdf"))]
+        check(
+            w.format() != WindFormat::Netcdf,
+            "wind.format",
+            "this build has no NetCDF support: rebuild with --features netcdf",
+        )?;
+        let name = w.format();
         check(
             !gridded || !w.soundings.starts_with("builtin:"),
             "wind.soundings",
-            "a grib2 forecast is a file; builtin: names CSV soundings",
+            &format!("a {name} forecast is a file; builtin: names CSV soundings"),
         )?;
         check(
             !gridded || w.stations.is_empty(),
             "wind.stations",
-            "applies to station soundings, not to a grib2 forecast",
+            &format!("applies to station soundings, not to a {name} forecast"),
         )?;
         check(
             !gridded || w.heights == SoundingHeights::Geopotential,
             "wind.heights",
-            "a grib2 forecast's gh is geopotential height; \"geometric\" applies to CSV soundings",
+            &format!("a {name} forecast's heights are geopotential; \"geometric\" applies to CSV soundings"),
+        )?;
+        check(
+            w.uncertainty != Some(crate::scenario::Uncertainty::Ensemble) || (gridded && w.member.is_none()),
+            "wind.uncertainty",
+            "\"ensemble\" estimates κ and ρ from all members of a forecast file (grib2 or netcdf): leave wind.member unset",
         )?;
         let format = w.format();
         check(
             format != WindFormat::Csv || w.time.is_none(),
             "wind.time",
-            "applies to a file with several times (wind.format = \"grib2\", \"igra2\", \"igra2-derived\" or \"wyoming-csv\")",
+            "applies to a file with several times (wind.format = \"grib2\", \"netcdf\", \"igra2\", \"igra2-derived\" or \"wyoming-csv\")",
         )?;
         let station_file = matches!(format, WindFormat::Igra2 | WindFormat::Igra2Derived | WindFormat::WyomingCsv);
         check(
@@ -205,7 +217,7 @@ impl Scenario {
             "wind.station_position_deg",
             "is [lat_deg, lon_deg] within ±90°, ±180°, given exactly for an igra2-derived file",
         )?;
-        check(gridded || w.member.is_none(), "wind.member", "applies to a forecast file (wind.format = \"grib2\")")?;
+        check(gridded || w.member.is_none(), "wind.member", "applies to a forecast file (wind.format = \"grib2\" or \"netcdf\")")?;
         check(w.kappa.is_finite() && w.kappa > 0.0, "wind.kappa", &format!("must be > 0 (got {})", w.kappa))?;
         non_negative(w.rho, "wind.rho")?;
         let p = &self.platform;

@@ -49,6 +49,10 @@ pub enum GriddedError {
     /// Reading a field failed.
     #[error(transparent)]
     Forecast(#[from] ForecastError),
+    /// Reading a NetCDF file failed.
+    #[cfg(feature = "netcdf")]
+    #[error(transparent)]
+    Netcdf(#[from] super::netcdf::NetcdfError),
     /// The fields are not all on one grid.
     #[error("{file}: {variable} at {level_hpa} hPa (message {message}) is on a different grid than gh at {first_level_hpa} hPa (message {first_message}); u, v and gh must share one grid")]
     DifferentGrids {
@@ -75,6 +79,17 @@ pub enum GriddedError {
         /// Why.
         reason: String,
     },
+    /// `wind.uncertainty = "ensemble"` on a file without several members at the valid time.
+    #[error("{file}: wind.uncertainty = \"ensemble\" needs at least 2 ensemble members at the valid time; {reason}")]
+    Ensemble {
+        /// File.
+        file: String,
+        /// What the file holds.
+        reason: String,
+    },
+    /// `wind.format = "netcdf"` in a build without the `netcdf` feature.
+    #[error("this build has no NetCDF support: rebuild with --features netcdf")]
+    NoNetcdf,
     /// A cell centre outside the file's grid.
     #[error("{file}: the grid does not cover cell ({ix},{iy}) at {lat_deg:.3} N {lon_deg:.3} E")]
     NotCovered {

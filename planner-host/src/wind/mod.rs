@@ -5,10 +5,13 @@
 //! the file, `gridded.rs` interpolates bilinearly at each cell centre, then in height). Both give the
 //! mean (east, north) wind per cell and layer; everything downstream is the same.
 
+pub mod ensemble;
 pub mod field;
 pub mod grib2;
 pub mod gridded;
 pub mod igra2;
+#[cfg(feature = "netcdf")]
+pub mod netcdf;
 pub mod normal;
 pub mod sounding;
 pub mod standard_atmosphere;
@@ -31,12 +34,19 @@ pub struct ForecastProvenance {
     pub file: String,
     /// Its format (`grib2`).
     pub format: WindFormat,
-    /// Start of the model run, RFC 3339.
-    pub reference_time: String,
-    /// The time the fields are valid at, RFC 3339.
-    pub valid_time: String,
+    /// Start of the model run, RFC 3339 (`null` when the file gives none, as NetCDF files do).
+    pub reference_time: Option<String>,
+    /// The time the fields are valid at, RFC 3339 (`null` when the file's time is not a CF time).
+    pub valid_time: Option<String>,
     /// Ensemble member, if the forecast is one.
     pub member: Option<u32>,
+    /// With `wind.uncertainty = "ensemble"`: the members whose spread gave κ and ρ per cell.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ensemble_members: Option<Vec<i64>>,
+    /// Where the levels' heights came from (NetCDF): `geopotential`, or `us-standard-atmosphere-1976`
+    /// when the file has no geopotential. Absent for GRIB2 (always its gh).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heights: Option<String>,
     /// The pressure levels whose u and v enter some cell, hPa, from the lowest up.
     pub levels_used_hpa: Vec<f64>,
     /// The file's grid.
@@ -126,21 +136,119 @@ impl WindModel {
                 // `validate` has parsed the time already.
                 let valid = w.valid_time().map_err(SoundingError::BadTime)?;
                 let inventory = grib2::Inventory::scan(&path)?;
-                let forecast = inventory.select(valid, w.member)?;
-                let wind = gridded::mean_wind(geometry, &mut grib2::GribSource::new(&forecast))?;
+                let ensemble = w.uncertainty == Some(crate::scenario::Uncertainty::Ensemble);
+                let members: Vec<Option<u32>> = if ensemble {
+                    let mut m: Vec<Option<u32>> = inventory
+                        .forecasts()
+                        .iter()
+                        .filter(|k| valid.is_none_or(|t| k.valid == t) && k.member.is_some())
+                        .map(|k| k.member)
+                        .collect();
+                    m.dedup();
+                    m
+                } else {
+                    vec![w.member]
+                };
+                let mut winds = Vec::new();
+                let mut first = None;
+                for member in &members {
+                    let forecast = inventory.select(valid, *member)?;
+                    winds.push(gridded::mean_wind(geometry, &mut grib2::GribSource::new(&forecast))?);
+                    first.get_or_insert(forecast.key);
+                }
+                let key = first.ok_or_else(|| gridded::GriddedError::Ensemble {
+                    file: inventory.file.clone(),
+                    reason: "the file holds no ensemble member".into(),
+                })?;
                 let provenance = ForecastProvenance {
                     file: inventory.file.clone(),
                     format: WindFormat::Grib2,
-                    reference_time: grib2::rfc3339(forecast.key.reference),
-                    valid_time: grib2::rfc3339(forecast.key.valid),
-                    member: forecast.key.member,
-                    levels_used_hpa: wind.levels_used_hpa,
-                    grid: wind.grid,
-                    message_bytes: wind.message_bytes,
+                    reference_time: Some(grib2::rfc3339(key.reference)),
+                    valid_time: Some(grib2::rfc3339(key.valid)),
+                    member: if ensemble { None } else { key.member },
+                    ensemble_members: ensemble.then(|| members.iter().flatten().map(|m| i64::from(*m)).collect()),
+                    heights: None,
+                    levels_used_hpa: Vec::new(),
+                    grid: winds[0].grid.clone(),
+                    message_bytes: Vec::new(),
                 };
-                Ok(WindModel::from_means(WindSource::Forecast(provenance), wind.means, w.kappa, w.rho))
+                WindModel::from_gridded(provenance, winds, ensemble, w.kappa, w.rho)
             }
+            #[cfg(feature = "netcdf")]
+            WindFormat::Netcdf => {
+                let path = sounding::source_path(&w.soundings, scenario.base_dir.as_deref());
+                let valid = w.valid_time().map_err(SoundingError::BadTime)?;
+                let file = netcdf::NetcdfFile::open(&path).map_err(gridded::GriddedError::from)?;
+                let time = file.select_time(valid).map_err(gridded::GriddedError::from)?;
+                let ensemble = w.uncertainty == Some(crate::scenario::Uncertainty::Ensemble);
+                let members: Vec<Option<usize>> = if ensemble {
+                    (0..file.members.len()).map(Some).collect()
+                } else {
+                    vec![file.select_member(w.member).map_err(gridded::GriddedError::from)?]
+                };
+                let mut winds = Vec::new();
+                for member in &members {
+                    winds.push(gridded::mean_wind(geometry, &mut file.source(time, *member))?);
+                }
+                let provenance = ForecastProvenance {
+                    file: file.file.clone(),
+                    format: WindFormat::Netcdf,
+                    reference_time: None,
+                    valid_time: file.times[time].map(grib2::rfc3339),
+                    member: match members.as_slice() {
+                        [Some(m)] if !ensemble => u32::try_from(file.members[*m]).ok(),
+                        _ => None,
+                    },
+                    ensemble_members: ensemble.then(|| file.members.clone()),
+                    heights: Some(
+                        match file.height_source() {
+                            netcdf::HeightSource::Geopotential => "geopotential",
+                            netcdf::HeightSource::UsStandardAtmosphere1976 => "us-standard-atmosphere-1976",
+                        }
+                        .to_string(),
+                    ),
+                    levels_used_hpa: Vec::new(),
+                    grid: file.grid.clone(),
+                    message_bytes: Vec::new(),
+                };
+                WindModel::from_gridded(provenance, winds, ensemble, w.kappa, w.rho)
+            }
+            #[cfg(not(feature = "netcdf"))]
+            WindFormat::Netcdf => Err(gridded::GriddedError::NoNetcdf.into()),
         }
+    }
+
+    /// The wind model of one gridded forecast (`winds` holds one), or, with `ensemble`, of the mean and
+    /// spread of its members (`wind/ensemble.rs`; at least 2).
+    fn from_gridded(
+        mut provenance: ForecastProvenance,
+        winds: Vec<gridded::GriddedWind>,
+        ensemble: bool,
+        kappa: f64,
+        rho: f64,
+    ) -> Result<WindModel, SoundingError> {
+        let mut levels: Vec<f64> = winds.iter().flat_map(|w| w.levels_used_hpa.iter().copied()).collect();
+        levels.sort_by(|a, b| b.total_cmp(a));
+        levels.dedup();
+        provenance.levels_used_hpa = levels;
+        if !ensemble {
+            let wind = winds.into_iter().next().unwrap_or_else(|| unreachable!("one forecast is selected"));
+            provenance.message_bytes = wind.message_bytes;
+            return Ok(WindModel::from_means(WindSource::Forecast(provenance), wind.means, kappa, rho));
+        }
+        if winds.len() < 2 {
+            return Err(gridded::GriddedError::Ensemble {
+                file: provenance.file.clone(),
+                reason: format!("the file holds {}", winds.len()),
+            }
+            .into());
+        }
+        let cells = winds[0].means.len();
+        let per_cell: Vec<(nalgebra::Vector2<f64>, f64, f64)> = (0..cells)
+            .map(|c| ensemble::estimate(&winds.iter().map(|w| w.means[c]).collect::<Vec<_>>()))
+            .collect();
+        provenance.message_bytes = winds.into_iter().flat_map(|w| w.message_bytes).collect();
+        Ok(WindModel::from_cells(WindSource::Forecast(provenance), per_cell))
     }
 
     /// Builds the wind of every cell from soundings already loaded.
@@ -158,6 +266,15 @@ impl WindModel {
     pub fn from_means(source: WindSource, means: Vec<nalgebra::Vector2<f64>>, kappa: f64, rho: f64) -> WindModel {
         use rayon::prelude::*;
         let cells = means.into_par_iter().map(|m| CellWind::new(m, kappa, rho)).collect();
+        WindModel { source, cells }
+    }
+}
+
+impl WindModel {
+    /// The uncertain wind of every cell from its own mean wind, κ and ρ (an ensemble's estimates).
+    pub fn from_cells(source: WindSource, cells: Vec<(nalgebra::Vector2<f64>, f64, f64)>) -> WindModel {
+        use rayon::prelude::*;
+        let cells = cells.into_par_iter().map(|(m, kappa, rho)| CellWind::new(m, kappa, rho)).collect();
         WindModel { source, cells }
     }
 }
