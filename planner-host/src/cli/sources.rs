@@ -1,5 +1,6 @@
 //! `planner-host sources FILE`: what a wind file holds — for a GRIB2 forecast its forecasts (reference
-//! and valid time, ensemble member), variables, isobaric levels and grid; for CSV soundings its stations.
+//! and valid time, ensemble member), variables, isobaric levels and grid; for a NetCDF file its times,
+//! members, levels, variables and grid; for CSV soundings its stations.
 
 use planner_host::wind::grib2::{FieldGrid, Inventory};
 use planner_host::wind::Soundings;
@@ -8,25 +9,79 @@ use std::path::PathBuf;
 /// Flags.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The file (GRIB2 forecast, or CSV soundings).
+    /// The file (GRIB2 or NetCDF forecast, or CSV soundings).
     file: PathBuf,
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
 }
 
-fn is_grib(path: &std::path::Path) -> Result<bool, super::CliError> {
+/// The file's first 4 bytes (fewer for a shorter file).
+fn magic(path: &std::path::Path) -> Result<Vec<u8>, super::CliError> {
     use std::io::Read;
     let mut magic = [0u8; 4];
     let mut file = std::fs::File::open(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     let n = file.read(&mut magic).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    Ok(n == 4 && &magic == b"GRIB")
+    Ok(magic[..n].to_vec())
+}
+
+/// NetCDF classic (`CDF` 1, 2 or 5) or NetCDF-4 (HDF5).
+fn is_netcdf(magic: &[u8]) -> bool {
+    matches!(magic, [b'C', b'D', b'F', 1 | 2 | 5] | [0x89, b'H', b'D', b'F'])
+}
+
+#[cfg(feature = "netcdf")]
+fn run_netcdf(args: &Args, out: &mut super::Out) -> Result<(), super::CliError> {
+    let file = planner_host::wind::netcdf::NetcdfFile::open(&args.file)
+        .map_err(planner_host::wind::gridded::GriddedError::from)
+        .map_err(planner_host::wind::SoundingError::from)?;
+    let s = file.summary();
+    if args.json {
+        return out.json(&serde_json::json!({"file": file.file, "format": "netcdf", "summary": s}));
+    }
+    let g = &s.grid;
+    writeln!(out, "{}: netcdf, {} time(s), {} member(s)", file.file, s.times.len(), s.members.len())?;
+    writeln!(out, "  times {}", s.times.join(" "))?;
+    if !s.members.is_empty() {
+        let m: Vec<String> = s.members.iter().map(|m| m.to_string()).collect();
+        writeln!(out, "  members {}", m.join(" "))?;
+    }
+    let levels: Vec<String> = s.levels_hpa.iter().map(|l| l.to_string()).collect();
+    writeln!(out, "  levels (hPa) {}", levels.join(" "))?;
+    writeln!(out, "  variables {}", s.variables.join(" "))?;
+    let heights = match &s.geopotential {
+        Some(z) => format!("geopotential {z} / 9.80665"),
+        None => "no geopotential: heights from the pressure (US Standard Atmosphere 1976)".into(),
+    };
+    writeln!(out, "  wind {} {}; {heights}", s.wind_variables[0], s.wind_variables[1])?;
+    writeln!(
+        out,
+        "  grid {} × {} lat/lon, first point {} N {} E, steps {}° east, {}° north{}{}",
+        g.ni,
+        g.nj,
+        g.lat_first_deg,
+        g.lon_first_deg,
+        g.di_deg,
+        g.dj_deg,
+        if g.lats_deg.is_some() { " (mean; rows unevenly spaced)" } else { "" },
+        if g.is_global() { ", global in longitude" } else { "" }
+    )?;
+    Ok(())
+}
+
+#[cfg(not(feature = "netcdf"))]
+fn run_netcdf(args: &Args, _: &mut super::Out) -> Result<(), super::CliError> {
+    Err(format!("{}: this build has no NetCDF support: rebuild with --features netcdf", args.file.display()).into())
 }
 
 /// Prints what the file holds.
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
-    if !is_grib(&args.file)? {
+    let magic = magic(&args.file)?;
+    if is_netcdf(&magic) {
+        return run_netcdf(&args, &mut out);
+    }
+    if magic != b"GRIB" {
         let soundings = Soundings::load(&args.file.display().to_string(), None, &[])?;
         let stations: Vec<serde_json::Value> = soundings
             .stations

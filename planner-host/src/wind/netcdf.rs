@@ -181,6 +181,7 @@ impl NetcdfFile {
     pub fn open(path: &Path) -> Result<NetcdfFile, NetcdfError> {
         let file = path.display().to_string();
         let nc = netcdf::open(path).map_err(|e| NetcdfError::Open { file: file.clone(), reason: e.to_string() })?;
+        classic_size_check(path, &nc, &file)?;
         let missing = |what: &'static str, names: &[&str]| NetcdfError::Missing {
             file: file.clone(),
             what,
@@ -381,6 +382,34 @@ impl NetcdfFile {
             raw.into_iter().map(value).collect()
         })
     }
+}
+
+/// A classic-format file (`CDF` 1, 2, 5) must hold at least its variables' data (libnetcdf reads past the
+/// end of a truncated classic file as if it were padding, so the truncation is caught here).
+fn classic_size_check(path: &Path, nc: &netcdf::File, file: &str) -> Result<(), NetcdfError> {
+    use std::io::Read;
+    let open = |reason: String| NetcdfError::Open { file: file.to_string(), reason };
+    let mut handle = std::fs::File::open(path).map_err(|e| open(e.to_string()))?;
+    let mut magic = [0u8; 4];
+    handle.read_exact(&mut magic).map_err(|e| open(e.to_string()))?;
+    if &magic[..3] != b"CDF" {
+        return Ok(());
+    }
+    let length = handle.metadata().map_err(|e| open(e.to_string()))?.len();
+    let data: u64 = nc
+        .variables()
+        .map(|v| {
+            let values: usize = v.dimensions().iter().map(|d| d.len()).product();
+            ((values * v.vartype().size()) as u64).div_ceil(4) * 4
+        })
+        .sum();
+    if length < data + 32 {
+        return Err(open(format!(
+            "truncated: the variables need at least {} bytes after the header, the file has {length} in all",
+            data
+        )));
+    }
+    Ok(())
 }
 
 /// The grid of the coordinate values: longitudes evenly spaced, latitudes strictly monotonic (evenly
