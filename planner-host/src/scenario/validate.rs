@@ -217,7 +217,11 @@ impl Scenario {
             "wind.station_position_deg",
             "is [lat_deg, lon_deg] within ±90°, ±180°, given exactly for an igra2-derived file",
         )?;
-        check(gridded || w.member.is_none(), "wind.member", "applies to a forecast file (wind.format = \"grib2\" or \"netcdf\")")?;
+        check(
+            gridded || w.member.is_none(),
+            "wind.member",
+            "applies to a forecast file (wind.format = \"grib2\" or \"netcdf\")",
+        )?;
         check(w.kappa.is_finite() && w.kappa > 0.0, "wind.kappa", &format!("must be > 0 (got {})", w.kappa))?;
         non_negative(w.rho, "wind.rho")?;
         let p = &self.platform;

@@ -244,9 +244,8 @@ impl WindModel {
             .into());
         }
         let cells = winds[0].means.len();
-        let per_cell: Vec<(nalgebra::Vector2<f64>, f64, f64)> = (0..cells)
-            .map(|c| ensemble::estimate(&winds.iter().map(|w| w.means[c]).collect::<Vec<_>>()))
-            .collect();
+        let per_cell: Vec<(nalgebra::Vector2<f64>, f64, f64)> =
+            (0..cells).map(|c| ensemble::estimate(&winds.iter().map(|w| w.means[c]).collect::<Vec<_>>())).collect();
         provenance.message_bytes = winds.into_iter().flat_map(|w| w.message_bytes).collect();
         Ok(WindModel::from_cells(WindSource::Forecast(provenance), per_cell))
     }

@@ -85,6 +85,7 @@ pub enum HeightSource {
     /// The file's geopotential, divided by g₀.
     Geopotential,
     /// The levels' pressure, by the US Standard Atmosphere 1976 (the file has no geopotential).
+    #[serde(rename = "us-standard-atmosphere-1976")]
     UsStandardAtmosphere1976,
 }
 
@@ -202,7 +203,8 @@ impl NetcdfFile {
         let time_dim = first_name(&nc, TIME_NAMES);
         let member_dim = first_name(&nc, MEMBER_NAMES);
         let coordinate = |name: &str| -> Result<Vec<f64>, NetcdfError> {
-            let var = nc.variable(name).ok_or_else(|| bad(name, "is a dimension without a coordinate variable".into()))?;
+            let var =
+                nc.variable(name).ok_or_else(|| bad(name, "is a dimension without a coordinate variable".into()))?;
             let values = var.get_values::<f64, _>(..).map_err(|e| bad(name, format!("cannot read: {e}")))?;
             if values.iter().any(|x| !x.is_finite()) {
                 return Err(bad(name, "holds a value that is not a finite number".into()));
@@ -219,7 +221,10 @@ impl NetcdfFile {
         let mut order: Vec<usize> = (0..raw_levels.len()).collect();
         order.sort_by(|a, b| raw_levels[*b].total_cmp(&raw_levels[*a]));
         let levels_hpa: Vec<f64> = order.iter().map(|&k| raw_levels[k] * scale).collect();
-        if levels_hpa.len() < 2 || levels_hpa.windows(2).any(|w| w[1] >= w[0]) || levels_hpa[levels_hpa.len() - 1] <= 0.0 {
+        if levels_hpa.len() < 2
+            || levels_hpa.windows(2).any(|w| w[1] >= w[0])
+            || levels_hpa[levels_hpa.len() - 1] <= 0.0
+        {
             return Err(bad(&level_dim, format!("needs at least 2 distinct positive pressures (got {raw_levels:?})")));
         }
         let lats = coordinate(&lat_dim)?;
@@ -336,8 +341,15 @@ impl NetcdfFile {
     }
 
     /// Reads `name` at one time, member and (sorted) level, as f32 rows `j·ni + i`, NaN where missing.
-    fn read(&self, name: &str, time: Option<usize>, member: Option<usize>, level: usize) -> Result<Vec<f32>, NetcdfError> {
-        let bad = |reason: String| NetcdfError::Variable { file: self.file.clone(), variable: name.to_string(), reason };
+    fn read(
+        &self,
+        name: &str,
+        time: Option<usize>,
+        member: Option<usize>,
+        level: usize,
+    ) -> Result<Vec<f32>, NetcdfError> {
+        let bad =
+            |reason: String| NetcdfError::Variable { file: self.file.clone(), variable: name.to_string(), reason };
         let var = self.nc.variable(name).ok_or_else(|| bad("is not in the file".into()))?;
         let mut extents = Vec::new();
         for dim in var.dimensions() {
@@ -419,7 +431,8 @@ fn grid_of(lats: &[f64], lons: &[f64]) -> Result<LatLonGrid, String> {
         return Err(format!("grid of {} × {} points: at least 2 × 2 are needed", lons.len(), lats.len()));
     }
     let step = |x: &[f64]| (x[x.len() - 1] - x[0]) / (x.len() - 1) as f64;
-    let even = |x: &[f64], d: f64| x.iter().enumerate().all(|(k, v)| (v - (x[0] + k as f64 * d)).abs() <= 1e-4 * d.abs());
+    let even =
+        |x: &[f64], d: f64| x.iter().enumerate().all(|(k, v)| (v - (x[0] + k as f64 * d)).abs() <= 1e-4 * d.abs());
     let (di, dj) = (step(lons), step(lats));
     if di == 0.0 || !even(lons, di) {
         return Err("longitudes are not evenly spaced".into());

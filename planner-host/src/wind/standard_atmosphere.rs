@@ -68,7 +68,8 @@ mod tests {
         assert!(geopotential_m_from_pressure_hpa(1013.25).unwrap().abs() < 1e-9);
         // The standard pressure levels of the stratosphere, as the standard tabulates them by pressure:
         // 50 hPa ↔ 20 576 gpm, 10 hPa ↔ 31 055 gpm; 100 hPa 16 180, 70 hPa 18 442, 30 hPa 23 849 gpm.
-        for (p_hpa, h_gpm) in [(100.0, 16_180.0), (70.0, 18_442.0), (50.0, 20_576.0), (30.0, 23_849.0), (10.0, 31_055.0)]
+        for (p_hpa, h_gpm) in
+            [(100.0, 16_180.0), (70.0, 18_442.0), (50.0, 20_576.0), (30.0, 23_849.0), (10.0, 31_055.0)]
         {
             let h = geopotential_m_from_pressure_hpa(p_hpa).unwrap();
             assert!((h - h_gpm).abs() < 1.0, "{p_hpa} hPa: {h} m' (standard {h_gpm})");
