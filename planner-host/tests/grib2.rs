@@ -162,7 +162,10 @@ fn the_goal_cell_wind_is_the_hand_computed_bilinear_and_height_interpolation() {
     assert!((got.x - expected[0]).abs() < 1e-3 && (got.y - expected[1]).abs() < 1e-3, "{got:?} vs {expected:?}");
     let planner_host::wind::WindSource::Forecast(f) = &model.source else { panic!("a gridded source") };
     assert_eq!(f.levels_used_hpa, [100.0, 70.0, 50.0]);
-    assert_eq!((f.reference_time.as_str(), f.valid_time.as_str()), ("2011-10-08T00:00:00Z", "2011-10-11T00:00:00Z"));
+    assert_eq!(
+        (f.reference_time.as_deref(), f.valid_time.as_deref()),
+        (Some("2011-10-08T00:00:00Z"), Some("2011-10-11T00:00:00Z"))
+    );
     // The fingerprint covers the messages decoded: gh at all 9 levels, u and v at the 3 used, in file order.
     let total: u64 = Inventory::scan(Path::new(GFS))
         .unwrap()

@@ -70,7 +70,7 @@ fn memory_follows_the_forecast_used_not_the_file() {
     let model = WindModel::build(&scenario, &geometry).unwrap();
     let peak = PEAK.load(Ordering::SeqCst) - before;
     let planner_host::wind::WindSource::Forecast(f) = &model.source else { panic!("a gridded source") };
-    assert_eq!(f.reference_time, "2210-10-08T00:00:00Z");
+    assert_eq!(f.reference_time.as_deref(), Some("2210-10-08T00:00:00Z"));
     assert_eq!(file_bytes, 369_061 * usize::from(COPIES));
     // The index of 5 400 messages, the 15 fields decoded (gh on 9 levels, u and v on 3; 144 × 73 f32
     // each) with their messages, and the wind model: about 2 MB, whatever the number of copies.
