@@ -54,6 +54,16 @@ fn run_netcdf(args: &Args, out: &mut super::Out) -> Result<(), super::CliError> 
         None => "no geopotential: heights from the pressure (US Standard Atmosphere 1976)".into(),
     };
     writeln!(out, "  wind {} {}; {heights}", s.wind_variables[0], s.wind_variables[1])?;
+    write_grid(out, g)
+}
+
+#[cfg(not(feature = "netcdf"))]
+fn run_netcdf(args: &Args, _: &mut super::Out) -> Result<(), super::CliError> {
+    Err(format!("{}: this build has no NetCDF support: rebuild with --features netcdf", args.file.display()).into())
+}
+
+/// One line describing a latitude/longitude grid.
+fn write_grid(out: &mut super::Out, g: &planner_host::wind::gridded::LatLonGrid) -> Result<(), super::CliError> {
     writeln!(
         out,
         "  grid {} × {} lat/lon, first point {} N {} E, steps {}° east, {}° north{}{}",
@@ -67,11 +77,6 @@ fn run_netcdf(args: &Args, out: &mut super::Out) -> Result<(), super::CliError> 
         if g.is_global() { ", global in longitude" } else { "" }
     )?;
     Ok(())
-}
-
-#[cfg(not(feature = "netcdf"))]
-fn run_netcdf(args: &Args, _: &mut super::Out) -> Result<(), super::CliError> {
-    Err(format!("{}: this build has no NetCDF support: rebuild with --features netcdf", args.file.display()).into())
 }
 
 /// Prints what the file holds.
@@ -128,17 +133,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         writeln!(out, "  levels (hPa) {}", levels.join(" "))?;
         for grid in &f.grids {
             match grid {
-                FieldGrid::LatLon(g) => writeln!(
-                    out,
-                    "  grid {} × {} lat/lon, first point {} N {} E, steps {}° east, {}° north{}",
-                    g.ni,
-                    g.nj,
-                    g.lat_first_deg,
-                    g.lon_first_deg,
-                    g.di_deg,
-                    g.dj_deg,
-                    if g.is_global() { ", global in longitude" } else { "" }
-                )?,
+                FieldGrid::LatLon(g) => write_grid(&mut out, g)?,
                 FieldGrid::Unsupported(reason) => writeln!(out, "  grid: {reason}")?,
             }
         }
