@@ -50,7 +50,7 @@ def main():
     setup = time.perf_counter() - t0
     class FixedCap(mdptoolbox.mdp.ValueIteration):
         """pymdptoolbox's iteration bound (`_boundIter`) walks the S×S columns one by one (hours at
-        38,809 states); we keep our sweep cap instead. Its iterations are untouched."""
+        the default's ~44 000 states); we keep our sweep cap instead. Its iterations are untouched."""
 
         def _boundIter(self, epsilon):
             pass
