@@ -95,8 +95,13 @@ fn truncated_or_corrupted_files_exit_1_with_one_line_and_no_output() {
     let nc4 = std::fs::read(NC4).unwrap();
     let mut corrupt = classic.clone();
     corrupt[4..40].fill(0xff);
-    let cases =
-        [("short.nc", classic[..600_000].to_vec()), ("short4.nc", nc4[..1_000_000].to_vec()), ("bad.nc", corrupt)];
+    // `tail.nc` lacks only its last 100 bytes: libnetcdf would read them as fill values.
+    let cases = [
+        ("short.nc", classic[..600_000].to_vec()),
+        ("tail.nc", classic[..classic.len() - 100].to_vec()),
+        ("short4.nc", nc4[..1_000_000].to_vec()),
+        ("bad.nc", corrupt),
+    ];
     for (name, bytes) in cases {
         let file = dir.join(name);
         std::fs::write(&file, bytes).unwrap();
@@ -110,6 +115,16 @@ fn truncated_or_corrupted_files_exit_1_with_one_line_and_no_output() {
             assert!(stderr.contains(name), "{name}: {stderr}");
         }
     }
+}
+
+/// The classic file's data end, read off its header, is the file's length: 1 379 116 bytes
+/// (`stat -c %s uvt.nc`), as a classic file written by libnetcdf ends with its last variable.
+#[test]
+fn the_classic_header_places_the_data_end_at_the_end_of_the_file() {
+    let classic = std::fs::read(CLASSIC).unwrap();
+    assert_eq!(classic.len(), 1_379_116);
+    assert_eq!(planner_host::wind::netcdf::classic_data_end(&classic), Ok(1_379_116));
+    assert!(planner_host::wind::netcdf::classic_data_end(&classic[..1000]).is_err(), "a cut header");
 }
 
 #[test]

@@ -182,7 +182,7 @@ impl NetcdfFile {
     pub fn open(path: &Path) -> Result<NetcdfFile, NetcdfError> {
         let file = path.display().to_string();
         let nc = netcdf::open(path).map_err(|e| NetcdfError::Open { file: file.clone(), reason: e.to_string() })?;
-        classic_size_check(path, &nc, &file)?;
+        classic_size_check(path, &file)?;
         let missing = |what: &'static str, names: &[&str]| NetcdfError::Missing {
             file: file.clone(),
             what,
@@ -396,32 +396,133 @@ impl NetcdfFile {
     }
 }
 
-/// A classic-format file (`CDF` 1, 2, 5) must hold at least its variables' data (libnetcdf reads past the
-/// end of a truncated classic file as if it were padding, so the truncation is caught here).
-fn classic_size_check(path: &Path, nc: &netcdf::File, file: &str) -> Result<(), NetcdfError> {
-    use std::io::Read;
+/// A classic-format file (`CDF` 1, 2, 5) must hold all of its variables' data: libnetcdf reads past the
+/// end of a truncated classic file as if the missing bytes were fill values, so the end of the data is
+/// computed here from the header itself ([`classic_data_end`]) and compared with the file's length.
+fn classic_size_check(path: &Path, file: &str) -> Result<(), NetcdfError> {
     let open = |reason: String| NetcdfError::Open { file: file.to_string(), reason };
-    let mut handle = std::fs::File::open(path).map_err(|e| open(e.to_string()))?;
-    let mut magic = [0u8; 4];
-    handle.read_exact(&mut magic).map_err(|e| open(e.to_string()))?;
-    if &magic[..3] != b"CDF" {
+    let bytes = std::fs::read(path).map_err(|e| open(e.to_string()))?;
+    if !bytes.starts_with(b"CDF") {
         return Ok(());
     }
-    let length = handle.metadata().map_err(|e| open(e.to_string()))?.len();
-    let data: u64 = nc
-        .variables()
-        .map(|v| {
-            let values: usize = v.dimensions().iter().map(|d| d.len()).product();
-            ((values * v.vartype().size()) as u64).div_ceil(4) * 4
-        })
-        .sum();
-    if length < data + 32 {
-        return Err(open(format!(
-            "truncated: the variables need at least {} bytes after the header, the file has {length} in all",
-            data
-        )));
+    let end = classic_data_end(&bytes).map_err(|reason| open(format!("bad classic header: {reason}")))?;
+    if (bytes.len() as u64) < end {
+        return Err(open(format!("truncated: the header places data up to byte {end}, the file has {}", bytes.len())));
     }
     Ok(())
+}
+
+/// The end of the last variable's data, bytes from the start, read off a classic header (NetCDF Classic
+/// and 64-bit Offset / CDF-5 format specification, "The Format in Detail"): the largest `begin + vsize`
+/// of the fixed-size variables, and for the record variables `begin + (numrecs − 1)·recsize + vsize`,
+/// `recsize` the sum of the record variables' `vsize`.
+pub fn classic_data_end(bytes: &[u8]) -> Result<u64, String> {
+    struct Reader<'a> {
+        bytes: &'a [u8],
+        at: usize,
+        wide: bool,
+    }
+    impl Reader<'_> {
+        fn take(&mut self, n: usize) -> Result<&[u8], String> {
+            let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len()).ok_or("the header ends early")?;
+            let slice = &self.bytes[self.at..end];
+            self.at = end;
+            Ok(slice)
+        }
+        fn u32(&mut self) -> Result<u64, String> {
+            Ok(u64::from(u32::from_be_bytes(self.take(4)?.try_into().map_err(|_| "short")?)))
+        }
+        fn u64(&mut self) -> Result<u64, String> {
+            Ok(u64::from_be_bytes(self.take(8)?.try_into().map_err(|_| "short")?))
+        }
+        /// NON_NEG: 4 bytes, 8 in CDF-5.
+        fn count(&mut self) -> Result<u64, String> {
+            if self.wide {
+                self.u64()
+            } else {
+                self.u32()
+            }
+        }
+        fn skip_padded(&mut self, n: u64) -> Result<(), String> {
+            let n = usize::try_from(n.div_ceil(4) * 4).map_err(|_| "too long")?;
+            self.take(n).map(|_| ())
+        }
+        fn name(&mut self) -> Result<(), String> {
+            let n = self.count()?;
+            self.skip_padded(n)
+        }
+        /// `ABSENT` or `tag nelems`: the number of elements of a list with `tag`.
+        fn list(&mut self, tag: u64) -> Result<u64, String> {
+            let t = self.u32()?;
+            let n = self.count()?;
+            match t {
+                0 if n == 0 => Ok(0),
+                t if t == tag => Ok(n),
+                t => Err(format!("list tag {t} where {tag} or absent was expected")),
+            }
+        }
+        fn attributes(&mut self) -> Result<(), String> {
+            for _ in 0..self.list(0x0C)? {
+                self.name()?;
+                let size = type_size(self.u32()?)?;
+                let n = self.count()?;
+                self.skip_padded(n.checked_mul(size).ok_or("too long")?)?;
+            }
+            Ok(())
+        }
+    }
+    fn type_size(nc_type: u64) -> Result<u64, String> {
+        Ok(match nc_type {
+            1 | 2 | 7 => 1,
+            3 | 8 => 2,
+            4 | 5 | 9 => 4,
+            6 | 10 | 11 => 8,
+            t => return Err(format!("unknown type {t}")),
+        })
+    }
+    let version = *bytes.get(3).ok_or("the header ends early")?;
+    if !matches!(version, 1 | 2 | 5) {
+        return Err(format!("version {version}"));
+    }
+    let mut r = Reader { bytes, at: 4, wide: version == 5 };
+    let numrecs = r.count()?;
+    let mut dims = Vec::new();
+    for _ in 0..r.list(0x0A)? {
+        r.name()?;
+        dims.push(r.count()?);
+    }
+    r.attributes()?;
+    let (mut fixed_end, mut record_begin, mut recsize, mut last_record) = (0u64, None, 0u64, 0u64);
+    for _ in 0..r.list(0x0B)? {
+        r.name()?;
+        let ndims = r.count()?;
+        let mut ids = Vec::new();
+        for _ in 0..ndims {
+            ids.push(r.count()?);
+        }
+        r.attributes()?;
+        let _nc_type = r.u32()?;
+        let vsize = r.count()?;
+        let begin = if version == 1 { r.u32()? } else { r.u64()? };
+        let is_record = match ids.first() {
+            Some(&d) => *dims.get(usize::try_from(d).map_err(|_| "dimension id")?).ok_or("dimension id")? == 0,
+            None => false,
+        };
+        if is_record {
+            record_begin = Some(record_begin.map_or(begin, |b: u64| b.min(begin)));
+            recsize = recsize.saturating_add(vsize);
+            last_record = last_record.max(begin.saturating_add(vsize));
+        } else {
+            fixed_end = fixed_end.max(begin.saturating_add(vsize));
+        }
+    }
+    let record_end = match (record_begin, numrecs) {
+        (Some(_), n) if n > 0 && n != u64::from(u32::MAX) => {
+            last_record.saturating_add((n - 1).saturating_mul(recsize))
+        }
+        _ => 0,
+    };
+    Ok(fixed_end.max(record_end))
 }
 
 /// The grid of the coordinate values: longitudes evenly spaced, latitudes strictly monotonic (evenly
