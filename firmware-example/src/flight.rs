@@ -4,7 +4,8 @@
 //! on the default 3D table, and drifts north-east along the planner's most likely path toward the
 //! goal cell (10,10). Then the ballonet fan is reported faulty and the ground re-plans in 2D
 //! (altitude hold) and uplinks the default scenario's 2D table ([`UPLINK_TABLE`]). The first
-//! transfer arrives intact and is activated; the operators resend it twice more, and the link
+//! transfer arrives intact and is activated; a commanded reset follows, after which the board boots
+//! on the 2D table, the newest committed one; the operators resend it twice more, and the link
 //! flips one byte of the second copy and drops out halfway through the third: both are rejected
 //! and the 2D table keeps flying. The winds are the planner's gridded mean winds at those cells
 //! and layers (`planner-host wind`); two frames are deliberately outside the envelope (a layer
@@ -55,6 +56,8 @@ pub enum Step {
     Frame(Frame),
     /// The ground station sends its table image over a link that does this to it.
     Uplink(Link),
+    /// The board resets (`SYSRESETREQ`), as after a watchdog or a commanded reset.
+    Reset,
 }
 
 const fn frame(lat_deg: f64, lon_deg: f64, alt_m: f32, wind_east_mps: f32, wind_north_mps: f32) -> Step {
@@ -73,6 +76,8 @@ pub const DEFAULT_FLIGHT: &[Step] = &[
     Step::Uplink(Link::Intact),
     frame(35.21918, -96.50756, 19_400.0, 1.56, 2.93),
     frame(35.21918, -96.50756, 19_000.0, 1.19, 2.93),
+    // A commanded reset: the board boots again on the newest committed table, the 2D one in slot B.
+    Step::Reset,
     // A resend with a flipped byte in the packed entries, then one cut off halfway.
     Step::Uplink(Link::Flip { offset: 1500, mask: 0x10 }),
     frame(35.39905, -96.50756, 19_420.0, 1.49, 2.92),
@@ -129,8 +134,9 @@ impl Source for Embedded<'_> {
             Step::Uplink(link) => {
                 let len = self.delivered_len(link);
                 self.transfer = Some((link, 0, len));
-                Event::Uplink { len: u32::try_from(len).unwrap_or(u32::MAX), note: link.note() }
+                Event::Uplink { len: u32::try_from(len).unwrap_or(u32::MAX), note: link.note(), reset_after: None }
             }
+            Step::Reset => Event::Reset,
         }))
     }
 
@@ -152,12 +158,8 @@ impl Source for Embedded<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::replay::{replay, write_boot};
-    use crate::slots::{Bank, Slots};
-
-    fn bank(capacity: usize) -> Bank {
-        Bank::new(Box::leak(vec![0u8; capacity].into_boxed_slice()))
-    }
+    use crate::bench::fly;
+    use crate::flash::sim::SimFlash;
 
     #[test]
     fn the_link_damages_exactly_what_it_says() {
@@ -188,24 +190,29 @@ mod tests {
         assert_eq!(got[2], ground[..90]);
     }
 
-    /// The whole embedded flight on the host, with RAM banks: the 2D table is activated and the
-    /// two damaged copies are rejected while it keeps serving.
+    /// The whole embedded flight on the bench, from a QEMU-fresh (zeroed) flash: the factory table
+    /// is installed, the 2D table activated and kept across the reset, the two damaged copies
+    /// rejected while it keeps serving.
     #[test]
-    fn default_flight_replays_on_the_host() {
-        let a = Bank::new(Box::leak(crate::DEFAULT_TABLE.to_vec().into_boxed_slice()));
-        let mut slots = Slots::boot(a, crate::DEFAULT_TABLE.len(), bank(40 * 1024)).unwrap();
+    fn default_flight_replays_on_the_bench() {
         let mut log = String::new();
-        write_boot(&mut log, &slots).unwrap();
-        let sum = replay(&mut slots, &mut Embedded::default_flight(), &mut log).unwrap();
-        assert_eq!((sum.frames, sum.uplinks, sum.accepted, sum.rejected), (13, 3, 1, 2), "{log}");
+        let flash = SimFlash::from_bytes(&[]);
+        let Ok((sum, _)) = fly(flash, crate::DEFAULT_TABLE, Embedded::default_flight, &mut log) else {
+            panic!("{log}")
+        };
+        assert_eq!((sum.frames, sum.uplinks, sum.accepted, sum.rejected, sum.resets), (13, 3, 1, 2, 1), "{log}");
         assert_eq!((sum.commands, sum.errors), (11, 2), "{log}");
+        let boots: Vec<&str> = log.lines().filter(|l| l.starts_with("boot: slot")).collect();
+        assert!(log.starts_with("boot: factory table installed in slot A, sequence 0\n"), "{log}");
+        assert!(boots[0].starts_with("boot: slot A active, sequence 0,"), "{log}");
+        assert!(boots[1].starts_with("boot: slot B active, sequence 1,"), "{log}");
+        assert!(boots[1].ends_with("slot A standby, sequence 0, table crc=0xb22d42f4"), "{log}");
         let uplinks: Vec<&str> = log.lines().filter(|l| l.starts_with("uplink")).collect();
-        assert!(uplinks[0].contains("-> slot B: accepted"), "{log}");
+        assert!(uplinks[0].contains("-> slot B: accepted, sequence 1,"), "{log}");
         assert!(uplinks[1].contains("-> slot A: rejected at crc"), "{log}");
         assert!(uplinks[2].contains("-> slot A: rejected at crc"), "{log}");
         assert!(uplinks[2].contains("active slot B"), "{log}");
         assert!(log.contains("error OutsideGrid") && log.contains(" obs=calm cmd "), "{log}");
         assert!(log.contains("slot=B error OutsideBand"), "{log}");
-        assert_eq!(slots.active_slot(), 'B');
     }
 }

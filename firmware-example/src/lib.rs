@@ -39,12 +39,17 @@
 #![deny(missing_docs, unsafe_op_in_unsafe_fn)]
 #![warn(clippy::undocumented_unsafe_blocks)]
 
+#[cfg(not(target_os = "none"))]
+pub mod bench;
 #[cfg(target_os = "none")]
 pub mod board;
+pub mod boot;
+pub mod flash;
 pub mod flight;
 pub mod record;
 pub mod replay;
 pub mod slots;
+pub mod trailer;
 
 /// The default scenario's 3D table (`planner-host compile --mode 3d`), committed in `tables/`.
 ///

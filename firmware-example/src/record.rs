@@ -5,10 +5,16 @@
 //! and the cross-check can demand equal commands, not "close" ones. All numbers little-endian.
 //!
 //! ```text
-//! file    = "AFLT" version:u8(=1) record*
+//! file    = "AFLT" version:u8(=2) record*
 //! record  = 'F' lat_deg:f64 lon_deg:f64 alt_m:f32 wind_east_mps:f32 wind_north_mps:f32   (29 bytes)
 //!         | 'U' len:u32 image:[u8; len]                                                  (5 + len)
+//!         | 'I' len:u32 cut:u32 image:[u8; len]                                          (9 + len)
+//!         | 'R'                                                                          (1 byte)
 //! ```
+//!
+//! `'I'` is an uplink interrupted by a board reset once `cut` of its bytes were programmed (the
+//! rest of the image is lost); `'R'` resets the board (`SYSRESETREQ`) between events. After either,
+//! the firmware boots again and continues with the next record. Version 1 had only `'F'` and `'U'`.
 //!
 //! A frame is one GNSS fix (latitude, longitude, altitude above sea level) and the wind measured on
 //! board as `(east, north)` m/s, the way the air moves (docs/architecture.md §2). An uplink record carries the
@@ -22,13 +28,17 @@ use policy_runtime::{Observation, Position};
 /// First four bytes of a flight file.
 pub const MAGIC: [u8; 4] = *b"AFLT";
 /// Format version, the byte after [`MAGIC`].
-pub const VERSION: u8 = 1;
+pub const VERSION: u8 = 2;
 /// The file header: [`MAGIC`] then [`VERSION`].
 pub const HEADER: [u8; 5] = [MAGIC[0], MAGIC[1], MAGIC[2], MAGIC[3], VERSION];
 /// Tag of a frame record.
 pub const TAG_FRAME: u8 = b'F';
 /// Tag of an uplink record.
 pub const TAG_UPLINK: u8 = b'U';
+/// Tag of an uplink cut by a reset.
+pub const TAG_INTERRUPTED: u8 = b'I';
+/// Tag of a board reset.
+pub const TAG_RESET: u8 = b'R';
 /// Bytes of a frame record after its tag.
 pub const FRAME_LEN: usize = 28;
 
@@ -111,6 +121,13 @@ pub fn uplink_record_header(len: u32) -> [u8; 5] {
     [TAG_UPLINK, l[0], l[1], l[2], l[3]]
 }
 
+/// The 9 bytes that start an uplink record of `len` image bytes during which the board resets
+/// once `cut` bytes are programmed; the image follows.
+pub fn interrupted_record_header(len: u32, cut: u32) -> [u8; 9] {
+    let (l, c) = (len.to_le_bytes(), cut.to_le_bytes());
+    [TAG_INTERRUPTED, l[0], l[1], l[2], l[3], c[0], c[1], c[2], c[3]]
+}
+
 /// One event of a flight.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Event {
@@ -123,7 +140,11 @@ pub enum Event {
         len: u32,
         /// What happened on the link, for the log ("" when unknown, as for a file).
         note: &'static str,
+        /// The board resets once this many bytes are programmed (`None`: no reset).
+        reset_after: Option<u32>,
     },
+    /// The board resets (`SYSRESETREQ`).
+    Reset,
 }
 
 /// Where a flight's events come from: the embedded flight or a flight file.
@@ -253,8 +274,17 @@ impl<S: ByteSource> Source for RecordReader<S> {
                 let mut len = [0u8; 4];
                 read_exact(&mut self.src, &mut len)?;
                 self.pending = u32::from_le_bytes(len);
-                Ok(Some(Event::Uplink { len: self.pending, note: "" }))
+                Ok(Some(Event::Uplink { len: self.pending, note: "", reset_after: None }))
             }
+            TAG_INTERRUPTED => {
+                let (mut len, mut cut) = ([0u8; 4], [0u8; 4]);
+                read_exact(&mut self.src, &mut len)?;
+                read_exact(&mut self.src, &mut cut)?;
+                self.pending = u32::from_le_bytes(len);
+                let reset_after = Some(u32::from_le_bytes(cut));
+                Ok(Some(Event::Uplink { len: self.pending, note: "", reset_after }))
+            }
+            TAG_RESET => Ok(Some(Event::Reset)),
             other => Err(ReadError::BadTag(other)),
         }
     }
@@ -292,27 +322,34 @@ mod tests {
         file.extend_from_slice(&uplink_record_header(2));
         file.extend_from_slice(&[1, 2]);
         file.extend_from_slice(&frame(2).to_record());
+        file.push(TAG_RESET);
+        file.extend_from_slice(&interrupted_record_header(3, 2));
+        file.extend_from_slice(&[4, 5, 6]);
         let mut reader = RecordReader::new(&file[..]).unwrap();
         let Some(Event::Frame(f)) = reader.next_event().unwrap() else { panic!() };
         assert_eq!(f.lat_deg, frame(1).lat_deg);
         assert_eq!(f.wind_east_mps, -3.25);
         assert!(f.wind_north_mps.is_nan());
-        assert_eq!(reader.next_event().unwrap(), Some(Event::Uplink { len: 3, note: "" }));
+        assert_eq!(reader.next_event().unwrap(), Some(Event::Uplink { len: 3, note: "", reset_after: None }));
         let mut buf = [0u8; 2];
         assert_eq!(reader.payload(&mut buf).unwrap(), 2);
         assert_eq!(buf, [7, 8]);
         assert_eq!(reader.payload(&mut buf).unwrap(), 1);
         assert_eq!(reader.payload(&mut buf).unwrap(), 0);
         // The second uplink's payload is never read: next_event skips it.
-        assert_eq!(reader.next_event().unwrap(), Some(Event::Uplink { len: 2, note: "" }));
+        assert_eq!(reader.next_event().unwrap(), Some(Event::Uplink { len: 2, note: "", reset_after: None }));
         let Some(Event::Frame(f)) = reader.next_event().unwrap() else { panic!() };
         assert_eq!(f.alt_m, 19_402.0);
+        assert_eq!(reader.next_event().unwrap(), Some(Event::Reset));
+        assert_eq!(reader.next_event().unwrap(), Some(Event::Uplink { len: 3, note: "", reset_after: Some(2) }));
+        assert_eq!(reader.payload(&mut buf).unwrap(), 2);
+        assert_eq!(buf, [4, 5]);
         assert_eq!(reader.next_event().unwrap(), None);
     }
 
     #[test]
     fn bad_files_are_errors() {
-        assert_eq!(RecordReader::new(&b"AFLT\x02"[..]).unwrap_err(), ReadError::BadHeader);
+        assert_eq!(RecordReader::new(&b"AFLT\x01"[..]).unwrap_err(), ReadError::BadHeader);
         assert_eq!(RecordReader::new(&b"AFL"[..]).unwrap_err(), ReadError::BadHeader);
         let mut file = HEADER.to_vec();
         file.push(b'X');

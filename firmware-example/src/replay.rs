@@ -3,13 +3,18 @@
 //!
 //! # Output (one line per event; the host test parses these exactly)
 //! ```text
-//! boot: slot A active, table crc=0x1a2b3c4d grid 21x21x11, 43659 states; slot B erased
+//! boot: factory table installed in slot A, sequence 0
+//! boot: slot A active, sequence 0, table crc=0x1a2b3c4d grid 21x21x11, 43659 states; slot B uncommitted (no record)
 //! frame 0: slot=A obs=1 cmd action=12 thr=0.707,0.707,0.000,0.000 ballonet=Hold
 //! frame 1: slot=A obs=calm cmd action=17 thr=0.000,1.000,0.000,0.000 ballonet=Hold
 //! frame 2: slot=A error OutsideGrid
-//! uplink 1: 2027 bytes -> slot B: accepted, table crc=0x5e6f7a8b grid 21x21x1; active slot B
+//! uplink 1: 2027 bytes -> slot B: accepted, sequence 1, table crc=0x5e6f7a8b grid 21x21x1; active slot B
 //! uplink 2: 2027 bytes (one byte flipped in transit) -> slot A: rejected at crc: stored 0x5e6f7a8b, computed 0x0badc0de; active slot B crc=0x5e6f7a8b keeps serving
-//! end: 13 frames (10 commands, 3 errors), 3 uplinks (1 accepted, 2 rejected)
+//! uplink 3: 2027 bytes -> slot A: reset after 1024 bytes
+//! reset 1: SYSRESETREQ
+//! boot: slot B active, sequence 1, table crc=0x5e6f7a8b grid 21x21x1, 3969 states; slot A uncommitted (no record)
+//! resume: after reset 1, at event 16
+//! end: 13 frames (10 commands, 3 errors), 3 uplinks (1 accepted, 1 rejected, 1 cut by a reset), 1 resets
 //! ```
 //! - `frame N` counts frames from 0; `slot` is the slot whose table decided.
 //! - `obs`: the observation the runtime quantised the measured wind to, its sector `0`–`7` or `calm`
@@ -18,12 +23,18 @@
 //!   `north,east,south,west` with three decimals, and the ballonet command's name.
 //! - `error`: the runtime's [`DecideError`](policy_runtime::DecideError) variant (outside the grid or
 //!   band, not finite); the flight software's fallback is its own business, not the table's.
-//! - `uplink K` counts uplinks from 1, with the bytes the link delivered and the target slot.
+//! - `uplink K` counts uplinks from 1, with the bytes the link delivered and the target slot; an
+//!   accepted one gets the next sequence number.
+//! - `reset N`: the flight reset the board (between events, or during an uplink after the bytes
+//!   shown); the board boots again (the `boot` lines) and continues at the next event (`resume`),
+//!   the counts carried across the reset.
 
 use core::fmt::{self, Write};
 
 use policy_runtime::{Command, CALM};
 
+use crate::boot::BootReport;
+use crate::flash::Flash;
 use crate::record::{Event, Source};
 use crate::slots::Slots;
 
@@ -46,6 +57,10 @@ pub struct Summary {
     pub accepted: u32,
     /// Uplinks rejected.
     pub rejected: u32,
+    /// Uplinks cut short by a board reset.
+    pub interrupted: u32,
+    /// Board resets.
+    pub resets: u32,
 }
 
 /// Why a replay stopped early.
@@ -107,32 +122,69 @@ pub fn write_unit<W: Write>(out: &mut W, t: f32) -> fmt::Result {
     write!(out, "{}.{:03}", milli / 1000, milli % 1000)
 }
 
-/// The boot line.
-pub fn write_boot<W: Write>(out: &mut W, slots: &Slots) -> fmt::Result {
+/// The boot lines: the factory install if there was one, then the slot that flies and the other.
+pub fn write_boot<F: Flash, W: Write>(out: &mut W, slots: &Slots<F>, report: &BootReport) -> fmt::Result {
+    if report.factory_installed {
+        writeln!(out, "boot: factory table installed in slot A, sequence 0")?;
+    }
     let p = slots.policy();
     let g = &p.table().grid;
     writeln!(
         out,
-        "boot: slot {} active, table crc={:#010x} grid {}x{}x{}, {} states; slot {} erased",
+        "boot: slot {} active, sequence {}, table crc={:#010x} grid {}x{}x{}, {} states; slot {} {}",
         slots.active_slot(),
+        slots.sequence(),
         p.crc32(),
         g.nx,
         g.ny,
         g.nz,
         p.state_count(),
-        slots.inactive_slot()
+        slots.inactive_slot(),
+        report.slots[1 - slots.active()]
     )
 }
 
-/// Replays `source` on `slots`, writing one line per event and the `end` line to `out`.
-pub fn replay<S: Source, W: Write>(
-    slots: &mut Slots,
+/// Where a replay continues after a reset: the events already replayed and the counts so far. The
+/// board keeps it across the reset (`board`'s reset log).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Resume {
+    /// Events consumed, the one that reset the board included.
+    pub events: u32,
+    /// The counts so far.
+    pub summary: Summary,
+}
+
+/// How a replay ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum End {
+    /// The flight is over.
+    Finished(Summary),
+    /// The flight asked for a board reset; continue from here after it.
+    Reset(Resume),
+}
+
+/// Replays `source` on `slots` from `resume` (the default: the start), writing one line per event
+/// and, at the end of the flight, the `end` line to `out`.
+pub fn replay<F: Flash, S: Source, W: Write>(
+    slots: &mut Slots<F>,
     source: &mut S,
     out: &mut W,
-) -> Result<Summary, ReplayError<S::Error>> {
-    let mut sum = Summary::default();
+    resume: Resume,
+) -> Result<End, ReplayError<S::Error>> {
+    let mut sum = resume.summary;
+    let mut events = 0u32;
+    while events < resume.events {
+        if source.next_event().map_err(ReplayError::Source)?.is_none() {
+            break;
+        }
+        events += 1;
+    }
+    if resume.events > 0 {
+        writeln!(out, "resume: after reset {}, at event {}", sum.resets, events)?;
+    }
     let mut packet = [0u8; PACKET_LEN];
     while let Some(event) = source.next_event().map_err(ReplayError::Source)? {
+        events += 1;
         match event {
             Event::Frame(frame) => {
                 write!(out, "frame {}: slot={} ", sum.frames, slots.active_slot())?;
@@ -154,25 +206,38 @@ pub fn replay<S: Source, W: Write>(
                 writeln!(out)?;
                 sum.frames += 1;
             }
-            Event::Uplink { len, note } => {
+            Event::Uplink { len, note, reset_after } => {
                 sum.uplinks += 1;
                 write!(out, "uplink {}: {len} bytes", sum.uplinks)?;
                 if !note.is_empty() {
                     write!(out, " ({note})")?;
                 }
                 write!(out, " -> slot {}: ", slots.inactive_slot())?;
+                let sequence = slots.next_sequence();
                 let mut rx = slots.receive();
                 loop {
+                    if let Some(cut) = reset_after {
+                        if rx.received() >= cut as usize {
+                            break;
+                        }
+                    }
                     let n = source.payload(&mut packet).map_err(ReplayError::Source)?;
                     let Some(received) = packet.get(..n).filter(|p| !p.is_empty()) else { break };
                     rx.write(received);
                 }
-                match rx.finish() {
-                    Ok(crc) => {
+                if reset_after.is_some() {
+                    writeln!(out, "reset after {} bytes", rx.received())?;
+                    sum.interrupted += 1;
+                    return Ok(reset(out, events, sum)?);
+                }
+                match rx.finish(sequence) {
+                    Ok(accepted) => {
                         let g = &slots.policy().table().grid;
                         writeln!(
                             out,
-                            "accepted, table crc={crc:#010x} grid {}x{}x{}; active slot {}",
+                            "accepted, sequence {}, table crc={:#010x} grid {}x{}x{}; active slot {}",
+                            accepted.seq,
+                            accepted.crc,
                             g.nx,
                             g.ny,
                             g.nz,
@@ -191,12 +256,20 @@ pub fn replay<S: Source, W: Write>(
                     }
                 }
             }
+            Event::Reset => return Ok(reset(out, events, sum)?),
         }
     }
     writeln!(
         out,
-        "end: {} frames ({} commands, {} errors), {} uplinks ({} accepted, {} rejected)",
-        sum.frames, sum.commands, sum.errors, sum.uplinks, sum.accepted, sum.rejected
+        "end: {} frames ({} commands, {} errors), {} uplinks ({} accepted, {} rejected, {} cut by a reset), {} resets",
+        sum.frames, sum.commands, sum.errors, sum.uplinks, sum.accepted, sum.rejected, sum.interrupted, sum.resets
     )?;
-    Ok(sum)
+    Ok(End::Finished(sum))
+}
+
+/// Logs a reset and says where to continue.
+fn reset<W: Write>(out: &mut W, events: u32, mut summary: Summary) -> Result<End, fmt::Error> {
+    summary.resets += 1;
+    writeln!(out, "reset {}: SYSRESETREQ", summary.resets)?;
+    Ok(End::Reset(Resume { events, summary }))
 }

@@ -1,97 +1,84 @@
-//! Two table slots, active and inactive, and the validation an uplinked image passes before it
-//! may fly.
+//! Two table slots in flash, the validation an uplinked image passes before it may fly, and the
+//! commit that makes it survive resets and power cuts.
 //!
-//! A slot is a [`Bank`]: a region of (flash) memory that can be erased and programmed and then
-//! read in place. [`Slots`] owns both banks and the [`Policy`] decoded from the active one. An
-//! uplink is programmed into the inactive bank through a [`Receiver`]; [`Receiver::finish`] runs
-//! the [`Validation`] stages on the bytes as they sit in the bank and, only if all pass, swaps the
-//! roles of the banks. On any rejection the active bank and its `Policy` are untouched, so the
-//! table in use keeps serving decisions, and the rejected bytes wait in the inactive bank to be
-//! erased by the next uplink.
+//! A slot is two 128 KiB flash sectors ([`SLOTS`]): the image from the slot's start, the record
+//! ([`trailer`](crate::trailer)) in its last 32 bytes. [`Slots`] owns the [`Flash`] and the
+//! [`Policy`] decoded from the active slot, which it reads in place (no table is ever copied to
+//! RAM). Boot selection is [`Slots::boot`] (module [`boot`](crate::boot)).
 //!
-//! No table is ever copied to RAM: the `Policy` borrows the active bank, as it would borrow an
-//! `include_bytes!` image.
+//! # An uplink, step by step
+//! 1. [`Slots::receive`] erases the **inactive** slot's sectors, the trailer's sector first (the
+//!    active slot is never erased or programmed);
+//! 2. [`Receiver::write`] programs each packet, word by word, and keeps a CRC of the bytes as
+//!    received;
+//! 3. [`Receiver::finish`] writes the record's `len`, `crc`, `seq` and `written` words, validates
+//!    the image as it sits in flash ([`Validation`]: size, CRC, version, check, mission, sequence),
+//!    writes `validated`, and then the `confirmed` word: **the commit point**. Only then does the
+//!    active policy switch.
+//!
+//! A power cut before the commit leaves the old slot the newest committed one, so it boots; after
+//! it, the new one boots. A rejected image stops at `written` and never boots.
+//!
+//! A new validation stage (e.g. a signature check) goes into [`Receiver::finish`]'s list, between
+//! `written` and `validated`, with its own [`Validation`] and [`Rejection`] variants.
 //!
 //! # Soundness
-//! `Policy<'static>` borrows the active bank, and the inactive bank is written through a raw
-//! pointer. This is sound because (1) a [`Bank`] is made from a `&'static mut [u8]`, so nothing
-//! else can reach its memory; (2) only the inactive bank is ever erased or programmed; (3) the
-//! `Policy` is private and lent out only for the length of a `&self` borrow, so no reference into
-//! a bank outlives the call that made it, and every write needs `&mut Slots`.
+//! `Policy<'static>` borrows the active slot's bytes in the flash. This is sound because (1) the
+//! [`Flash`] contract keeps a read slice at its address, unchanged, while the flash lives and
+//! that range is not erased or programmed; (2) only the inactive slot is ever erased or programmed;
+//! (3) the `Policy` is private and lent out only for the length of a `&self` borrow, every write
+//! needs `&mut Slots`, and [`Slots::into_flash`] drops the policy before handing the flash back.
 
 use core::fmt;
-use core::ptr::NonNull;
 
 use policy_runtime::{Policy, TableError, FORMAT_VERSION, MAGIC};
 
-/// The slots' names, by bank index.
-pub const SLOT_NAMES: [char; 2] = ['A', 'B'];
-
-/// The value of erased NOR flash.
-pub const ERASED: u8 = 0xFF;
+use crate::flash::{Flash, FlashError, ERASED_WORD, WORD};
+use crate::trailer::{self, Record, State, TRAILER_LEN};
 
 /// CRC-32/ISO-HDLC, the table format's CRC (`policy-runtime/table-format.md`), computed bit by
-/// bit: the pre-check before decoding needs no 1 KiB lookup table in flash.
-static CRC32: crc::Crc<u32, crc::NoTable> = crc::Crc::<u32, crc::NoTable>::new(&crc::CRC_32_ISO_HDLC);
+/// bit: no 1 KiB lookup table in flash. Also the record's `crc`.
+pub static CRC32: crc::Crc<u32, crc::NoTable> = crc::Crc::<u32, crc::NoTable>::new(&crc::CRC_32_ISO_HDLC);
 
-/// One table slot: a memory region that is erased, programmed, then read in place.
-#[derive(Debug)]
-pub struct Bank {
-    base: NonNull<u8>,
-    capacity: usize,
+/// One slot's place in the flash.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Region {
+    /// Name in the log.
+    pub name: char,
+    /// Its sectors, in address order.
+    pub sectors: [usize; 2],
+    /// Offset of its first byte.
+    pub offset: usize,
+    /// Bytes, trailer included.
+    pub len: usize,
 }
 
-impl Bank {
-    /// A bank over `mem`, which it owns for the rest of the program.
-    pub fn new(mem: &'static mut [u8]) -> Bank {
-        let capacity = mem.len();
-        Bank { base: NonNull::from(mem).cast::<u8>(), capacity }
+impl Region {
+    /// Bytes an image may have: the slot minus the trailer.
+    pub const fn capacity(&self) -> usize {
+        self.len - TRAILER_LEN
     }
 
-    /// Bytes the bank holds.
-    pub fn capacity(&self) -> usize {
-        self.capacity
-    }
-
-    /// Sets every byte to [`ERASED`] (a sector erase on real flash).
-    fn erase(&mut self) {
-        // SAFETY: `base..base + capacity` is the `&'static mut [u8]` this bank was made from; the
-        // bank is only erased while it is inactive, when no reference into it exists (module doc).
-        unsafe { core::ptr::write_bytes(self.base.as_ptr(), ERASED, self.capacity) }
-    }
-
-    /// Programs `data` at `offset`; `false` (and nothing written) if it does not fit.
-    fn program(&mut self, offset: usize, data: &[u8]) -> bool {
-        match offset.checked_add(data.len()) {
-            Some(end) if end <= self.capacity => {
-                // SAFETY: `offset + data.len() ≤ capacity`, so the destination lies in the bank's
-                // own memory, which no reference points into while it is inactive; `data` is
-                // elsewhere (a RAM packet buffer), so the regions do not overlap.
-                unsafe { core::ptr::copy_nonoverlapping(data.as_ptr(), self.base.as_ptr().add(offset), data.len()) };
-                true
-            }
-            _ => false,
-        }
-    }
-
-    /// The first `len` bytes (at most the capacity).
-    ///
-    /// # Safety
-    /// The bank must not be erased or programmed while the returned slice is alive.
-    unsafe fn image(&self, len: usize) -> &'static [u8] {
-        // SAFETY: in bounds (clamped to the capacity) of memory owned for `'static`; the caller
-        // promises no writes while the slice lives.
-        unsafe { core::slice::from_raw_parts(self.base.as_ptr(), len.min(self.capacity)) }
+    /// Offset of the trailer.
+    pub const fn trailer_offset(&self) -> usize {
+        self.offset + self.capacity()
     }
 }
+
+/// Slot A (sectors 5–6, 256 KiB at `0x20000`) and slot B (sectors 7–8, 256 KiB at `0x60000`).
+pub const SLOTS: [Region; 2] = [
+    Region { name: 'A', sectors: [5, 6], offset: 0x2_0000, len: 256 << 10 },
+    Region { name: 'B', sectors: [7, 8], offset: 0x6_0000, len: 256 << 10 },
+];
 
 /// The validation stages, in the order they run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Validation {
-    /// The image fits the bank and is long enough to carry a CRC.
+    /// The image fits the slot and is long enough to carry a CRC.
     Size,
-    /// The CRC-32 over all but the last 4 bytes equals those 4 bytes (little-endian): checked
-    /// before a single field is parsed.
+    /// The bytes in flash have the CRC of the bytes received (the record's `crc`), and the table's
+    /// own CRC-32 over all but its last 4 bytes equals those 4 bytes: checked before a single
+    /// field is parsed.
     Crc,
     /// The magic is `"AERO"` and the format version is the one this runtime reads.
     Version,
@@ -101,6 +88,8 @@ pub enum Validation {
     /// The table is for this mission: same grid centre, cell count and size, and goal as the
     /// active table (the layers may differ: a 2D table may replace a 3D one).
     Mission,
+    /// The sequence number is above the active table's.
+    Sequence,
 }
 
 impl Validation {
@@ -112,18 +101,19 @@ impl Validation {
             Validation::Version => "version",
             Validation::Check => "check",
             Validation::Mission => "mission",
+            Validation::Sequence => "sequence",
         }
     }
 }
 
-/// Why an uplinked image was rejected.
+/// Why an image was rejected (or could not be written).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Rejection {
-    /// More bytes arrived than the bank holds.
+    /// More bytes arrived than the slot holds.
     TooLarge {
         /// Bytes received.
         received: usize,
-        /// Bank capacity.
+        /// Slot capacity.
         capacity: usize,
     },
     /// Fewer bytes than a CRC.
@@ -131,47 +121,69 @@ pub enum Rejection {
         /// Bytes received.
         received: usize,
     },
-    /// The stored CRC does not match the data.
+    /// A CRC does not match: the table's own, or the flash contents against the bytes received.
     Crc {
-        /// CRC in the image's last four bytes.
+        /// The CRC the image (or the record) carries.
         stored: u32,
-        /// CRC computed over the rest.
+        /// The CRC computed over the bytes.
         computed: u32,
     },
     /// The runtime refused the image ([`Policy::from_bytes`]).
     Table(TableError),
     /// A valid table for another grid or goal.
     Mission,
+    /// The sequence number is not above the active table's.
+    Sequence {
+        /// The new image's.
+        new: u32,
+        /// The active table's.
+        active: u32,
+    },
+    /// The flash failed (on the host simulator: the power was cut).
+    Flash(FlashError),
 }
 
 impl Rejection {
-    /// The stage that rejected the image.
-    pub fn stage(&self) -> Validation {
-        match self {
+    /// The stage that rejected the image (`None` for a flash failure).
+    pub fn stage(&self) -> Option<Validation> {
+        Some(match self {
             Rejection::TooLarge { .. } | Rejection::TooShort { .. } => Validation::Size,
             Rejection::Crc { .. } => Validation::Crc,
             Rejection::Table(TableError::BadMagic | TableError::BadVersion(_)) => Validation::Version,
             Rejection::Table(_) => Validation::Check,
             Rejection::Mission => Validation::Mission,
-        }
+            Rejection::Sequence { .. } => Validation::Sequence,
+            Rejection::Flash(_) => return None,
+        })
+    }
+}
+
+impl From<FlashError> for Rejection {
+    fn from(e: FlashError) -> Self {
+        Rejection::Flash(e)
     }
 }
 
 impl fmt::Display for Rejection {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: ", self.stage().name())?;
+        match self.stage() {
+            Some(stage) => write!(f, "{}: ", stage.name())?,
+            None => f.write_str("flash: ")?,
+        }
         match self {
             Rejection::TooLarge { received, capacity } => write!(f, "{received} bytes for a {capacity}-byte slot"),
             Rejection::TooShort { received } => write!(f, "only {received} bytes"),
             Rejection::Crc { stored, computed } => write!(f, "stored {stored:#010x}, computed {computed:#010x}"),
             Rejection::Table(e) => write!(f, "{e:?}"),
             Rejection::Mission => f.write_str("grid or goal differs from the active table"),
+            Rejection::Sequence { new, active } => write!(f, "sequence {new} is not above the active {active}"),
+            Rejection::Flash(e) => write!(f, "{e}"),
         }
     }
 }
 
-/// Runs the stages up to [`Validation::Check`] on an image; the mission check needs the active
-/// table and is done by [`Receiver::finish`].
+/// Runs the stages up to [`Validation::Check`] on an image; the mission and sequence checks need
+/// the active table and are done by [`Receiver::finish`].
 #[inline(always)]
 pub fn validate(image: &[u8], capacity: usize) -> Result<Policy<'_>, Rejection> {
     let received = image.len();
@@ -197,114 +209,296 @@ pub fn validate(image: &[u8], capacity: usize) -> Result<Policy<'_>, Rejection> 
     Policy::from_bytes(image).map_err(Rejection::Table)
 }
 
-/// The two slots and the policy of the active one.
-#[derive(Debug)]
-pub struct Slots {
-    banks: [Bank; 2],
-    active: usize,
-    policy: Policy<'static>,
+/// The record of slot `slot` and whether its commit word is set.
+pub fn read_record<F: Flash>(flash: &F, slot: usize) -> Result<(Record, bool), FlashError> {
+    let region = SLOTS.get(slot).ok_or(FlashError::NoSector(slot))?;
+    let bytes = flash.read(region.trailer_offset(), TRAILER_LEN)?;
+    let bytes = bytes.first_chunk::<TRAILER_LEN>().ok_or(FlashError::OutOfRange(region.trailer_offset()))?;
+    Ok((trailer::decode(bytes), trailer::committed(bytes)))
 }
 
-impl Slots {
-    /// Boots on `bank_a`, whose first `image_len` bytes must be a valid table (the factory image);
-    /// `bank_b` is erased and becomes the inactive slot.
-    pub fn boot(bank_a: Bank, image_len: usize, mut bank_b: Bank) -> Result<Slots, Rejection> {
-        bank_b.erase();
-        if image_len > bank_a.capacity() {
-            return Err(Rejection::TooLarge { received: image_len, capacity: bank_a.capacity() });
-        }
-        // SAFETY: bank A becomes the active bank and is never written while active (module doc).
-        let image = unsafe { bank_a.image(image_len) };
-        let policy = validate(image, bank_a.capacity())?;
-        Ok(Slots { banks: [bank_a, bank_b], active: 0, policy })
+/// Re-validates a committed slot's image in place: the record's length and CRC, then every stage up
+/// to [`Validation::Check`]. The `Policy` borrows the flash.
+pub fn check_committed<'f, F: Flash>(flash: &'f F, slot: usize, record: &Record) -> Result<Policy<'f>, Rejection> {
+    let region = SLOTS.get(slot).ok_or(FlashError::NoSector(slot))?;
+    let len = record.len as usize;
+    if len > region.capacity() {
+        return Err(Rejection::TooLarge { received: len, capacity: region.capacity() });
+    }
+    let image = flash.read(region.offset, len)?;
+    let computed = CRC32.checksum(image);
+    if computed != record.crc {
+        return Err(Rejection::Crc { stored: record.crc, computed });
+    }
+    validate(image, region.capacity())
+}
+
+/// Erases slot `slot`, the sector holding its trailer first (so its record is gone before its
+/// image is).
+pub fn erase_slot<F: Flash>(flash: &mut F, slot: usize) -> Result<(), FlashError> {
+    let region = SLOTS.get(slot).ok_or(FlashError::NoSector(slot))?;
+    for &sector in region.sectors.iter().rev() {
+        flash.erase(sector)?;
+    }
+    Ok(())
+}
+
+/// Streams an image into an erased slot word by word, with a CRC of the bytes as given.
+#[derive(Clone)]
+pub struct Writer {
+    region: Region,
+    len: usize,
+    /// Bytes of a word not yet programmed (the packets need not be word-sized).
+    carry: [u8; WORD],
+    carry_len: usize,
+    digest: crc::Digest<'static, u32, crc::NoTable>,
+    /// The first flash failure; nothing is programmed after it.
+    error: Option<FlashError>,
+}
+
+impl fmt::Debug for Writer {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Writer").field("slot", &self.region.name).field("len", &self.len).finish_non_exhaustive()
+    }
+}
+
+impl Writer {
+    /// A writer at the start of `region` (which must be erased).
+    pub fn new(region: Region) -> Writer {
+        Writer { region, len: 0, carry: [0xFF; WORD], carry_len: 0, digest: CRC32.digest(), error: None }
     }
 
+    /// Bytes given so far.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether no byte was given.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Programs `data` after the previous bytes. Bytes beyond the slot's capacity are counted and
+    /// CRC'd, not written.
+    pub fn write<F: Flash>(&mut self, flash: &mut F, data: &[u8]) {
+        self.digest.update(data);
+        for &b in data {
+            if let Some(c) = self.carry.get_mut(self.carry_len) {
+                *c = b;
+            }
+            self.carry_len += 1;
+            self.len = self.len.saturating_add(1);
+            if self.carry_len == WORD {
+                self.program_carry(flash);
+            }
+        }
+    }
+
+    /// Programs the carried bytes (the rest of the word stays erased) as the word they end in.
+    fn program_carry<F: Flash>(&mut self, flash: &mut F) {
+        let start = (self.len - 1) / WORD * WORD;
+        if self.error.is_none() && start + WORD <= self.region.capacity() {
+            let word = u32::from_le_bytes(self.carry);
+            if word != ERASED_WORD {
+                if let Err(e) = flash.program(self.region.offset + start, word) {
+                    self.error = Some(e);
+                }
+            }
+        }
+        self.carry = [0xFF; WORD];
+        self.carry_len = 0;
+    }
+
+    /// Programs the last partial word; the image's length and CRC, or the first flash failure.
+    pub fn flush<F: Flash>(mut self, flash: &mut F) -> Result<(usize, u32), Rejection> {
+        if self.carry_len > 0 {
+            self.program_carry(flash);
+        }
+        if let Some(e) = self.error {
+            return Err(Rejection::Flash(e));
+        }
+        if self.len > self.region.capacity() {
+            return Err(Rejection::TooLarge { received: self.len, capacity: self.region.capacity() });
+        }
+        Ok((self.len, self.digest.finalize()))
+    }
+}
+
+/// Programs one record word of `slot` at trailer offset `at`.
+fn program_field<F: Flash>(flash: &mut F, slot: usize, at: usize, value: u32) -> Result<(), FlashError> {
+    let region = SLOTS.get(slot).ok_or(FlashError::NoSector(slot))?;
+    flash.program(region.trailer_offset() + at, value)
+}
+
+/// Writes the record of a flushed image, runs `stages` on the image in flash, and commits:
+/// `len`, `crc`, `seq`, `written`; the stages; `validated`; `confirmed`. Returns the committed
+/// policy, borrowed from the flash.
+pub fn commit<'f, F: Flash>(
+    flash: &'f mut F,
+    slot: usize,
+    (len, crc): (usize, u32),
+    seq: u32,
+    stages: impl FnOnce(&Policy<'_>) -> Result<(), Rejection>,
+) -> Result<Policy<'f>, Rejection> {
+    let len_word = u32::try_from(len).map_err(|_| Rejection::TooLarge { received: len, capacity: u32::MAX as usize })?;
+    for (at, value) in [(trailer::LEN_AT, len_word), (trailer::CRC_AT, crc), (trailer::SEQ_AT, seq)] {
+        program_field(flash, slot, at, value)?;
+    }
+    program_field(flash, slot, trailer::WRITTEN_AT, trailer::WRITTEN)?;
+    {
+        let record = Record { len: len_word, crc, seq, state: State::Written };
+        let candidate = check_committed(&*flash, slot, &record)?;
+        stages(&candidate)?;
+    }
+    program_field(flash, slot, trailer::VALIDATED_AT, trailer::VALIDATED)?;
+    // The commit point: one word program.
+    program_field(flash, slot, trailer::CONFIRMED_AT, trailer::CONFIRMED)?;
+    let record = Record { len: len_word, crc, seq, state: State::Confirmed };
+    check_committed(&*flash, slot, &record)
+}
+
+/// Extends a policy's borrow of the flash to `'static`.
+///
+/// # Safety
+/// The policy must only be used while the flash it borrows lives and the slot it reads is neither
+/// erased nor programmed (module doc, "Soundness").
+pub(crate) unsafe fn detach(policy: Policy<'_>) -> Policy<'static> {
+    // SAFETY: same type but for the lifetime; the caller upholds the borrow's rules by hand.
+    unsafe { core::mem::transmute::<Policy<'_>, Policy<'static>>(policy) }
+}
+
+/// The two slots and the policy of the active one.
+#[derive(Debug)]
+pub struct Slots<F: Flash> {
+    // Declared before `flash`, so it is dropped first.
+    pub(crate) policy: Policy<'static>,
+    pub(crate) flash: F,
+    pub(crate) active: usize,
+    pub(crate) seq: u32,
+}
+
+impl<F: Flash> Slots<F> {
     /// The active table.
     pub fn policy(&self) -> &Policy<'_> {
         &self.policy
     }
 
+    /// Index of the active slot in [`SLOTS`].
+    pub fn active(&self) -> usize {
+        self.active
+    }
+
     /// Name of the active slot.
     pub fn active_slot(&self) -> char {
-        SLOT_NAMES[self.active]
+        SLOTS[self.active].name
     }
 
     /// Name of the inactive slot, where the next uplink goes.
     pub fn inactive_slot(&self) -> char {
-        SLOT_NAMES[1 - self.active]
+        SLOTS[1 - self.active].name
     }
 
-    /// Starts receiving an uplink: erases the inactive bank.
-    pub fn receive(&mut self) -> Receiver<'_> {
-        let inactive = 1 - self.active;
-        self.banks[inactive].erase();
-        Receiver { slots: self, len: 0, overflow: false }
+    /// The active table's sequence number.
+    pub fn sequence(&self) -> u32 {
+        self.seq
     }
+
+    /// The sequence number the next uplink gets (saturating: at `u32::MAX` every uplink is
+    /// rejected at [`Validation::Sequence`]).
+    pub fn next_sequence(&self) -> u32 {
+        self.seq.saturating_add(1)
+    }
+
+    /// The flash, read-only.
+    pub fn flash(&self) -> &F {
+        &self.flash
+    }
+
+    /// Gives the flash back (to reboot a simulator).
+    pub fn into_flash(self) -> F {
+        let Slots { policy, flash, .. } = self;
+        drop(policy);
+        flash
+    }
+
+    /// Starts receiving an uplink: erases the inactive slot (a failure is reported by
+    /// [`Receiver::finish`]).
+    pub fn receive(&mut self) -> Receiver<'_, F> {
+        let inactive = 1 - self.active;
+        let erased = erase_slot(&mut self.flash, inactive);
+        let mut writer = Writer::new(SLOTS[inactive]);
+        writer.error = erased.err();
+        Receiver { slots: self, writer }
+    }
+}
+
+/// What [`Receiver::finish`] activated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Accepted {
+    /// The table's CRC-32.
+    pub crc: u32,
+    /// Its sequence number.
+    pub seq: u32,
 }
 
 /// An uplink being programmed into the inactive slot.
 #[derive(Debug)]
-pub struct Receiver<'s> {
-    slots: &'s mut Slots,
-    len: usize,
-    overflow: bool,
+pub struct Receiver<'s, F: Flash> {
+    slots: &'s mut Slots<F>,
+    writer: Writer,
 }
 
-impl Receiver<'_> {
-    /// Programs the next received packet after the previous ones. Bytes beyond the bank's capacity
+impl<F: Flash> Receiver<'_, F> {
+    /// Programs the next received packet after the previous ones. Bytes beyond the slot's capacity
     /// are counted, not written, and make [`Receiver::finish`] reject the image.
     pub fn write(&mut self, packet: &[u8]) {
-        let inactive = 1 - self.slots.active;
-        if !self.overflow && !self.slots.banks[inactive].program(self.len, packet) {
-            self.overflow = true;
-        }
-        self.len = self.len.saturating_add(packet.len());
+        self.writer.write(&mut self.slots.flash, packet);
     }
 
     /// Bytes received so far.
     pub fn received(&self) -> usize {
-        self.len
+        self.writer.len()
     }
 
-    /// Validates the image in the inactive slot and, if it passes every stage, activates it: the
-    /// slot that was active becomes the inactive one. Returns the new table's CRC-32; on
-    /// rejection nothing changes.
-    pub fn finish(self) -> Result<u32, Rejection> {
-        let slots = self.slots;
-        let inactive = 1 - slots.active;
-        let bank = &slots.banks[inactive];
-        if self.overflow {
-            return Err(Rejection::TooLarge { received: self.len, capacity: bank.capacity() });
-        }
-        // SAFETY: the inactive bank is not written again until the next `receive`, which needs
-        // `&mut Slots`; if the image is activated it is the active bank from here on and never
-        // written while active; if not, `candidate` is dropped before this function returns.
-        let image = unsafe { bank.image(self.len) };
-        let candidate = validate(image, bank.capacity())?;
-        let (new, old) = (candidate.table(), slots.policy.table());
-        let same_mission = new.grid.center_lat_deg == old.grid.center_lat_deg
-            && new.grid.center_lon_deg == old.grid.center_lon_deg
-            && (new.grid.nx, new.grid.ny) == (old.grid.nx, old.grid.ny)
-            && new.grid.cell_m == old.grid.cell_m
-            && new.goal == old.goal;
-        if !same_mission {
-            return Err(Rejection::Mission);
-        }
-        let crc = candidate.crc32();
-        slots.policy = candidate;
-        slots.active = inactive;
-        Ok(crc)
+    /// Writes the record with `sequence`, validates the image in flash and, if it passes every
+    /// stage, commits and activates it. On rejection the active slot and table are untouched.
+    pub fn finish(self, sequence: u32) -> Result<Accepted, Rejection> {
+        let Receiver { slots, writer } = self;
+        let target = 1 - slots.active;
+        let flushed = writer.flush(&mut slots.flash)?;
+        let (active_seq, old) = (slots.seq, slots.policy.table());
+        let (old_grid, old_goal) = (old.grid, old.goal);
+        let stages = |candidate: &Policy<'_>| {
+            let (new_grid, new_goal) = (candidate.table().grid, candidate.table().goal);
+            let same_mission = new_grid.center_lat_deg == old_grid.center_lat_deg
+                && new_grid.center_lon_deg == old_grid.center_lon_deg
+                && (new_grid.nx, new_grid.ny) == (old_grid.nx, old_grid.ny)
+                && new_grid.cell_m == old_grid.cell_m
+                && new_goal == old_goal;
+            if !same_mission {
+                return Err(Rejection::Mission);
+            }
+            if sequence <= active_seq {
+                return Err(Rejection::Sequence { new: sequence, active: active_seq });
+            }
+            Ok(())
+        };
+        let policy = commit(&mut slots.flash, target, flushed, sequence, stages)?;
+        let crc = policy.crc32();
+        // SAFETY: `target` is the active slot from here on, never written while active (module doc).
+        let policy = unsafe { detach(policy) };
+        slots.policy = policy;
+        slots.active = target;
+        slots.seq = sequence;
+        Ok(Accepted { crc, seq: sequence })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::flash::sim::SimFlash;
     use policy_runtime::{heapless, Ballonet, Command, Grid, Table, SECTORS};
-
-    fn bank(capacity: usize) -> Bank {
-        Bank::new(Box::leak(vec![0u8; capacity].into_boxed_slice()))
-    }
 
     fn table_bytes(nx: u16, goal: (u16, u16), action: u8) -> Vec<u8> {
         let grid = Grid {
@@ -346,37 +540,65 @@ mod tests {
         buf
     }
 
-    fn boot(factory: &[u8]) -> Slots {
-        let mut a = bank(512);
-        assert!(a.program(0, factory));
-        Slots::boot(a, factory.len(), bank(512)).unwrap()
+    fn boot(factory: &[u8]) -> Slots<SimFlash> {
+        Slots::boot(SimFlash::new(), factory).unwrap().0
     }
 
-    fn uplink(slots: &mut Slots, image: &[u8], packet: usize) -> Result<u32, Rejection> {
+    fn uplink(slots: &mut Slots<SimFlash>, image: &[u8], packet: usize) -> Result<Accepted, Rejection> {
+        let seq = slots.next_sequence();
         let mut rx = slots.receive();
         for chunk in image.chunks(packet) {
             rx.write(chunk);
         }
         assert_eq!(rx.received(), image.len());
-        rx.finish()
+        rx.finish(seq)
     }
 
-    fn action_now(slots: &Slots) -> u8 {
+    fn action_now(slots: &Slots<SimFlash>) -> u8 {
         slots.policy().command_at(0, 0, 0, 4).unwrap().action
     }
 
     #[test]
     fn valid_uplink_is_activated_and_the_slots_swap() {
         let mut slots = boot(&table_bytes(2, (1, 0), 7));
-        assert_eq!((slots.active_slot(), slots.inactive_slot()), ('A', 'B'));
+        assert_eq!((slots.active_slot(), slots.inactive_slot(), slots.sequence()), ('A', 'B', 0));
         assert_eq!(action_now(&slots), 7);
         let new = table_bytes(2, (1, 0), 12);
-        let crc = uplink(&mut slots, &new, 64).unwrap();
-        assert_eq!(crc, slots.policy().crc32());
+        let accepted = uplink(&mut slots, &new, 64).unwrap();
+        assert_eq!((accepted.crc, accepted.seq), (slots.policy().crc32(), 1));
         assert_eq!((slots.active_slot(), action_now(&slots)), ('B', 12));
-        // The next uplink goes to A, the old active bank.
-        let crc = uplink(&mut slots, &table_bytes(2, (1, 0), 22), 7).unwrap();
-        assert_eq!((slots.active_slot(), action_now(&slots), slots.policy().crc32()), ('A', 22, crc));
+        // The next uplink goes to A, the old active slot; packets of 7 bytes straddle words.
+        let accepted = uplink(&mut slots, &table_bytes(2, (1, 0), 22), 7).unwrap();
+        assert_eq!((slots.active_slot(), action_now(&slots), slots.policy().crc32()), ('A', 22, accepted.crc));
+        assert_eq!(slots.sequence(), 2);
+        // The record in flash, byte for byte: written by the firmware, encoded by the host encoder.
+        let image = table_bytes(2, (1, 0), 22);
+        let crc = crc32_of(&image);
+        let (rec, committed) = read_record(slots.flash(), 0).unwrap();
+        assert_eq!((rec, committed), (Record { len: image.len() as u32, crc, seq: 2, state: State::Confirmed }, true));
+        let t = SLOTS[0].trailer_offset();
+        let want = trailer::encode(2, image.len() as u32, crc, State::Confirmed);
+        assert_eq!(slots.flash().read(t, TRAILER_LEN).unwrap(), &want[..]);
+        assert_eq!(slots.flash().read(SLOTS[0].offset, image.len()).unwrap(), &image[..]);
+    }
+
+    /// CRC-32/ISO-HDLC by the textbook bitwise loop (reflected polynomial 0xEDB88320), written out
+    /// independently of the `crc` crate the firmware uses.
+    fn crc32_of(data: &[u8]) -> u32 {
+        let mut c = u32::MAX;
+        for &b in data {
+            c ^= u32::from(b);
+            for _ in 0..8 {
+                c = if c & 1 != 0 { (c >> 1) ^ 0xEDB8_8320 } else { c >> 1 };
+            }
+        }
+        !c
+    }
+
+    #[test]
+    fn the_crc_is_the_standard_one() {
+        // The CRC-32/ISO-HDLC check value of "123456789" (the catalogue of parametrised CRCs).
+        assert_eq!((crc32_of(b"123456789"), CRC32.checksum(b"123456789")), (0xCBF4_3926, 0xCBF4_3926));
     }
 
     #[test]
@@ -389,21 +611,28 @@ mod tests {
             let mut bad = good.clone();
             bad[i] ^= 0x04;
             let r = uplink(&mut slots, &bad, 64).unwrap_err();
-            assert_eq!(r.stage(), Validation::Crc, "byte {i}: {r}");
+            assert_eq!(r.stage(), Some(Validation::Crc), "byte {i}: {r}");
             assert_eq!((slots.active_slot(), slots.policy().crc32(), action_now(&slots)), ('B', active_crc, 12));
+            // The rejected image's record stops at `written`.
+            assert_eq!(read_record(slots.flash(), 0).unwrap().0.state, State::Written);
         }
         for len in 0..good.len() {
             let r = uplink(&mut slots, &good[..len], 64).unwrap_err();
             let stage = if len < 4 { Validation::Size } else { Validation::Crc };
-            assert_eq!(r.stage(), stage, "length {len}: {r}");
+            assert_eq!(r.stage(), Some(stage), "length {len}: {r}");
             assert_eq!((slots.active_slot(), slots.policy().crc32()), ('B', active_crc));
         }
-        let too_large = vec![0u8; 600];
-        assert_eq!(uplink(&mut slots, &too_large, 64), Err(Rejection::TooLarge { received: 600, capacity: 512 }));
+        let capacity = SLOTS[0].capacity();
+        let too_large = vec![0u8; capacity + 1];
+        assert_eq!(uplink(&mut slots, &too_large, 64), Err(Rejection::TooLarge { received: capacity + 1, capacity }));
         // Another mission's grid or goal, though a valid table, is refused.
         assert_eq!(uplink(&mut slots, &table_bytes(3, (1, 0), 12), 64), Err(Rejection::Mission));
         assert_eq!(uplink(&mut slots, &table_bytes(2, (0, 0), 12), 64), Err(Rejection::Mission));
         assert_eq!((slots.active_slot(), slots.policy().crc32()), ('B', active_crc));
+        // A sequence number not above the active one is refused.
+        let mut rx = slots.receive();
+        rx.write(&good);
+        assert_eq!(rx.finish(1), Err(Rejection::Sequence { new: 1, active: 1 }));
         // And a good one still goes through afterwards.
         uplink(&mut slots, &good, 64).unwrap();
         assert_eq!((slots.active_slot(), action_now(&slots)), ('A', 17));
@@ -414,7 +643,7 @@ mod tests {
         let mut slots = boot(&table_bytes(2, (1, 0), 7));
         let crc_fixed = |mut image: Vec<u8>| {
             let n = image.len() - 4;
-            let crc = CRC32.checksum(&image[..n]);
+            let crc = crc32_of(&image[..n]);
             image[n..].copy_from_slice(&crc.to_le_bytes());
             image
         };
@@ -422,7 +651,7 @@ mod tests {
         assert_eq!(v1[4], 2);
         v1[4] = 1; // the layout without the calm observation
         let r = uplink(&mut slots, &crc_fixed(v1), 64).unwrap_err();
-        assert_eq!((r, r.stage()), (Rejection::Table(TableError::BadVersion(1)), Validation::Version));
+        assert_eq!((r, r.stage()), (Rejection::Table(TableError::BadVersion(1)), Some(Validation::Version)));
         let mut magic = table_bytes(2, (1, 0), 12);
         magic[0] = b'X';
         assert_eq!(uplink(&mut slots, &crc_fixed(magic), 64), Err(Rejection::Table(TableError::BadMagic)));
@@ -433,18 +662,18 @@ mod tests {
         assert_eq!(bits[at], 1);
         bits[at] = 2;
         let r = uplink(&mut slots, &crc_fixed(bits), 64).unwrap_err();
-        assert_eq!(r.stage(), Validation::Check, "{r}");
+        assert_eq!(r.stage(), Some(Validation::Check), "{r}");
         assert_eq!(slots.active_slot(), 'A');
         assert_eq!(Ballonet::Hold, slots.policy().command_at(0, 0, 0, 0).unwrap().ballonet);
     }
 
     #[test]
-    fn boot_rejects_a_bad_factory_image() {
+    fn a_bad_factory_image_is_a_boot_error() {
         let mut image = table_bytes(1, (0, 0), 7);
         let last = image.len() - 1;
         image[last] ^= 1;
-        let mut a = bank(512);
-        assert!(a.program(0, &image));
-        assert_eq!(Slots::boot(a, image.len(), bank(512)).unwrap_err().stage(), Validation::Crc);
+        let (_, e) = Slots::boot(SimFlash::new(), &image).unwrap_err();
+        let crate::boot::BootError::Factory(r) = e else { panic!("{e:?}") };
+        assert_eq!(r.stage(), Some(Validation::Crc));
     }
 }
