@@ -6,8 +6,6 @@ use std::{env, fs, path::PathBuf};
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed=memory.x");
-    // Bank A is filled by an `.incbin` that rustc does not track.
-    println!("cargo:rerun-if-changed=tables/default-3d.bin");
     if env::var("CARGO_CFG_TARGET_OS").as_deref() != Ok("none") {
         return;
     }

@@ -1,38 +1,34 @@
-/* Memory map of the flight computer (QEMU mps2-an386: code memory at 0x0, SRAM at 0x20000000),
- * laid out as a 128 KiB-flash Cortex-M4F with 16 KiB of RAM.
+/* Memory map of the flight computer: an STM32F407-like part, 1 MiB of flash in its real sectors
+ * (4 x 16 KiB, 1 x 64 KiB, 7 x 128 KiB) and 128 KiB of SRAM, laid over QEMU's mps2-an386 (4 MiB of
+ * code memory at 0x0, SRAM at 0x20000000).
  *
- *   FLASH   48 KiB  0x00000  vector table, code, constants (incl. the ground copy of the uplink)
- *   BANK_A  40 KiB  0x0C000  table slot A: programmed with the default 3D table with the image
- *   BANK_B  40 KiB  0x16000  table slot B: erased at boot, receives the first uplink
+ *   FLASH   128 KiB  0x00000  sectors 0-4: vector table, code, constants (incl. the factory 3D table
+ *                             and the ground copy of the 2D uplink); write-protected
+ *   SLOT_A  256 KiB  0x20000  sectors 5-6: table slot A (image from the start, record in the last 32 B)
+ *   SLOT_B  256 KiB  0x60000  sectors 7-8: table slot B
+ *   SPARE   384 KiB  0xA0000  sectors 9-11: unused
+ *   RAM     128 KiB - 64 B    statics (none) and the stack
+ *   NOINIT  64 B   0x2001FFC0 the reset log: the replay position kept across a system reset
  *
- * The slots are 40 KiB because the default 3D table (format version 2, nine observations a cell:
- * eight wind sectors and calm) is 33 657 bytes, more than 32 KiB; code and constants (about 39 KB)
- * fit 48 KiB.
- *   RAM     16 KiB           statics and the stack
+ * A slot is 256 KiB so that a time-sliced table of up to 192 KiB plus its 32-byte record fits one,
+ * with room to spare; the 3D table flown today is 33 657 bytes.
  *
- * FLASH + BANK_A is the 88 KiB image budget (code and the default table); BANK_B is the reserved
- * uplink slot, not part of the image. The linker fails if code and constants outgrow FLASH or
- * statics outgrow RAM. On the AN386 the code memory is SSRAM, so programming a bank is a store;
- * see src/slots.rs. */
+ * No section is placed in SLOT_A, SLOT_B or NOINIT: QEMU re-copies (and zero-fills) every ELF load
+ * segment at each system reset, so anything there would be reset to its flashed contents. The
+ * slots hold what the firmware programmed into them (src/board.rs, src/boot.rs), and must match
+ * SLOTS in src/slots.rs (checked at boot). The linker fails if code and constants outgrow FLASH or
+ * statics outgrow RAM. */
 MEMORY
 {
-  FLASH  : ORIGIN = 0x00000000, LENGTH = 48K
-  BANK_A : ORIGIN = 0x0000C000, LENGTH = 40K
-  BANK_B : ORIGIN = 0x00016000, LENGTH = 40K
-  RAM    : ORIGIN = 0x20000000, LENGTH = 16K
+  FLASH  : ORIGIN = 0x00000000, LENGTH = 128K
+  SLOT_A : ORIGIN = 0x00020000, LENGTH = 256K
+  SLOT_B : ORIGIN = 0x00060000, LENGTH = 256K
+  SPARE  : ORIGIN = 0x000A0000, LENGTH = 384K
+  RAM    : ORIGIN = 0x20000000, LENGTH = 128K - 64
+  NOINIT : ORIGIN = 0x2001FFC0, LENGTH = 64
 }
 
-__bank_a_start = ORIGIN(BANK_A);
-__bank_a_end = ORIGIN(BANK_A) + LENGTH(BANK_A);
-__bank_b_start = ORIGIN(BANK_B);
-__bank_b_end = ORIGIN(BANK_B) + LENGTH(BANK_B);
-
-SECTIONS
-{
-  /* The factory table, from the `.incbin` in src/board.rs. */
-  .bank_a ORIGIN(BANK_A) :
-  {
-    KEEP(*(.bank_a));
-  } > BANK_A
-}
-INSERT AFTER .rodata;
+__slot_a_start = ORIGIN(SLOT_A);
+__slot_b_start = ORIGIN(SLOT_B);
+__reset_log = ORIGIN(NOINIT);
+ASSERT(ORIGIN(NOINIT) == ORIGIN(RAM) + LENGTH(RAM), "NOINIT must follow RAM");

@@ -4,9 +4,18 @@
 //! - Flight: the file named by the first program argument (semihosting `SYS_GET_CMDLINE`, set with
 //!   QEMU's `-semihosting-config …,arg=firmware,arg=FILE`), read record by record; without an
 //!   argument, the embedded [`flight`](crate::flight).
-//! - Slots: bank A and bank B are the linker regions `BANK_A` and `BANK_B` of `memory.x`. Bank A is
-//!   programmed with the default table when the image is loaded (the `.incbin` below puts the
-//!   committed table into section `.bank_a`); bank B is erased at boot.
+//! - Flash: [`CodeFlash`], the [`Flash`] over the mps2 code memory (1 MiB from address 0, the
+//!   STM32F407 sector layout; sectors 0–4, the code, write-protected). Slots A and B are the
+//!   regions `SLOT_A` and `SLOT_B` of `memory.x`, which no section of the ELF occupies: QEMU
+//!   re-copies the ELF's load segments at every system reset, so a slot in the image would be
+//!   restored to its flashed contents by each reset. The factory table lives in `.rodata` and is
+//!   installed into slot A by the first boot ([`boot`](crate::boot)).
+//! - Resets: a flight's reset record saves the replay position in the reset log (below) and
+//!   requests a system reset (`SYSRESETREQ`); the next boot finds the log and continues the replay.
+//!   The log is 64 bytes at the top of RAM (`NOINIT` in `memory.x`), outside every section, so
+//!   neither the reset handler (which initialises `.data` and `.bss`) nor QEMU's reset (which
+//!   re-copies and zero-fills the ELF's load segments) touches it; QEMU keeps RAM across a system
+//!   reset. A magic and a CRC tell a log from power-on garbage.
 //! - Exit: semihosting `exit` with 0 after the replay, 1 if the flight could not be replayed (no
 //!   valid table at boot, a bad flight file), 2 for a bad argument, 101 on a panic, 3 on a
 //!   HardFault, 4 on any other unexpected exception: QEMU always ends, never hangs.
@@ -23,29 +32,22 @@ use semihosting::fs::File;
 use semihosting::io::Write as _;
 use semihosting::process;
 
+use crate::boot::BootError;
+use crate::flash::{check_range, check_word, sector_range, Flash, FlashError, CODE_BYTES, FIRST_DATA_SECTOR};
 use crate::flight::Embedded;
 use crate::record::{ByteSource, RecordReader};
-use crate::replay::{replay, write_boot, ReplayError, Summary};
-use crate::slots::{Bank, Rejection, Slots};
-
-// Bank A's factory contents: the committed default table, assembled into `.bank_a`, which
-// `memory.x` places at the start of the BANK_A region. No Rust object owns these bytes (they are
-// reached only through the linker symbols below), so programming the bank later is sound.
-core::arch::global_asm!(
-    ".pushsection .bank_a, \"a\", %progbits",
-    concat!(".incbin \"", env!("CARGO_MANIFEST_DIR"), "/tables/default-3d.bin\""),
-    ".popsection",
-);
+use crate::replay::{replay, write_boot, End, ReplayError, Resume, Summary};
+use crate::slots::{Slots, CRC32, SLOTS};
 
 extern "C" {
     // cortex-m-rt's link.x: the stack grows down from `_stack_start` (the top of RAM) toward
     // `_stack_end` (the end of the statics).
     static _stack_start: u32;
     static _stack_end: u32;
-    static __bank_a_start: u8;
-    static __bank_a_end: u8;
-    static __bank_b_start: u8;
-    static __bank_b_end: u8;
+    // memory.x: the slot regions and the reset log.
+    static __slot_a_start: u8;
+    static __slot_b_start: u8;
+    static mut __reset_log: [u32; LOG_WORDS];
 }
 
 /// Exit code when the flight could not be replayed.
@@ -117,15 +119,126 @@ impl ByteSource for HostFile {
     }
 }
 
-/// The bank between two linker symbols, owned from here on.
-///
-/// # Safety
-/// Call at most once per region: the bank takes ownership of the memory.
-unsafe fn bank(start: *const u8, end: *const u8) -> Bank {
-    let len = (end as usize).saturating_sub(start as usize);
-    // SAFETY: `start..end` is a region of memory.x that no Rust object and no other code uses, and
-    // the caller makes this the only reference to it.
-    Bank::new(unsafe { core::slice::from_raw_parts_mut(start as *mut u8, len) })
+/// The flight computer's flash: the mps2-an386 code memory from address 0, with NOR semantics
+/// (an erase writes `0xFF`, a program ANDs) done by the CPU, since on the AN386 it is SSRAM.
+/// Sectors 0–4 (the code) are refused, as write protection would.
+pub struct CodeFlash(());
+
+impl CodeFlash {
+    /// The flash, owned from here on.
+    ///
+    /// # Safety
+    /// Call at most once: the value owns `CODE_BYTES..FLASH_BYTES` of the code memory, which no
+    /// section of the image occupies (`memory.x`).
+    unsafe fn take() -> CodeFlash {
+        CodeFlash(())
+    }
+}
+
+/// The address of flash offset `offset`, refused in the code region.
+fn data_address(offset: usize) -> Result<usize, FlashError> {
+    if offset < CODE_BYTES {
+        return Err(FlashError::Protected(offset));
+    }
+    Ok(offset)
+}
+
+// SAFETY: the memory at `CODE_BYTES..FLASH_BYTES` is mapped RAM for the life of the program, at a
+// fixed address, used by nothing but this value (`take`); only `erase` and `program` write it.
+unsafe impl Flash for CodeFlash {
+    fn erase(&mut self, index: usize) -> Result<(), FlashError> {
+        let range = sector_range(index).ok_or(FlashError::NoSector(index))?;
+        if index < FIRST_DATA_SECTOR {
+            return Err(FlashError::Protected(range.start));
+        }
+        for at in range.step_by(4) {
+            // SAFETY: an aligned word of the data sectors, owned by this value (see `take`); no
+            // reference into an erased sector is alive (the slots never erase the active slot).
+            unsafe { core::ptr::write_volatile(at as *mut u32, u32::MAX) };
+        }
+        Ok(())
+    }
+
+    fn program(&mut self, offset: usize, value: u32) -> Result<(), FlashError> {
+        check_word(offset)?;
+        let at = data_address(offset)? as *mut u32;
+        // SAFETY: an aligned, in-range word of the data sectors owned by this value.
+        unsafe { core::ptr::write_volatile(at, core::ptr::read_volatile(at) & value) };
+        Ok(())
+    }
+
+    fn read(&self, offset: usize, len: usize) -> Result<&[u8], FlashError> {
+        check_range(offset, len)?;
+        let at = data_address(offset)? as *const u8;
+        // SAFETY: `offset..offset + len` is in the data sectors (checked), non-null, mapped for
+        // the program's life, and changes only through `&mut self`.
+        Ok(unsafe { core::slice::from_raw_parts(at, len) })
+    }
+}
+
+/// Words of the reset log.
+const LOG_WORDS: usize = 16;
+/// The reset log's magic, `"RLOG"`.
+const LOG_MAGIC: u32 = u32::from_le_bytes(*b"RLOG");
+
+/// The resume point packed as the log's words: magic, events, the nine counts, then the CRC-32 of
+/// the words before it.
+fn log_words(r: &Resume) -> [u32; LOG_WORDS] {
+    let s = &r.summary;
+    let mut w = [0u32; LOG_WORDS];
+    let fields =
+        [LOG_MAGIC, r.events, s.frames, s.commands, s.errors, s.uplinks, s.accepted, s.rejected, s.interrupted, s.resets];
+    for (dst, src) in w.iter_mut().zip(fields) {
+        *dst = src;
+    }
+    w[fields.len()] = log_crc(&w[..fields.len()]);
+    w
+}
+
+/// CRC-32 of log words.
+fn log_crc(words: &[u32]) -> u32 {
+    let mut digest = CRC32.digest();
+    for w in words {
+        digest.update(&w.to_le_bytes());
+    }
+    digest.finalize()
+}
+
+/// Reads and clears the reset log: the resume point a reset left, or the start of the flight.
+fn take_reset_log() -> Resume {
+    let log = &raw mut __reset_log;
+    let mut w = [0u32; LOG_WORDS];
+    for (i, word) in w.iter_mut().enumerate() {
+        // SAFETY: the log is 16 words of RAM that nothing else uses (memory.x); read as words.
+        *word = unsafe { core::ptr::read_volatile(log.cast::<u32>().add(i)) };
+    }
+    // SAFETY: as above; clearing the magic means a later power-on-like reset starts afresh.
+    unsafe { core::ptr::write_volatile(log.cast::<u32>(), 0) };
+    let n = 10;
+    if w[0] != LOG_MAGIC || w[n] != log_crc(&w[..n]) {
+        return Resume::default();
+    }
+    let summary = Summary {
+        frames: w[2],
+        commands: w[3],
+        errors: w[4],
+        uplinks: w[5],
+        accepted: w[6],
+        rejected: w[7],
+        interrupted: w[8],
+        resets: w[9],
+    };
+    Resume { events: w[1], summary }
+}
+
+/// Saves `resume` in the reset log and resets the board.
+fn reset(resume: &Resume) -> ! {
+    let log = &raw mut __reset_log;
+    for (i, word) in log_words(resume).into_iter().enumerate() {
+        // SAFETY: the log's RAM words (see `take_reset_log`).
+        unsafe { core::ptr::write_volatile(log.cast::<u32>().add(i), word) };
+    }
+    cortex_m::peripheral::SCB::sys_reset()
 }
 
 /// Peak stack use so far and the stack's size, in bytes: cortex-m-rt's `paint-stack` filled the
@@ -170,20 +283,22 @@ fn read_args(path: &mut [u8; PATH_LEN + 1]) -> Result<bool, ()> {
     Ok(found)
 }
 
-/// Boots on bank A (not inlined, so only the booted slots stay on the stack).
+/// Boots (not inlined, so only the booted slots stay on the stack).
 #[inline(never)]
-fn boot() -> Result<Slots, Rejection> {
-    // SAFETY: each region is turned into a bank exactly once, here, and `boot` runs once.
-    let (bank_a, bank_b) = unsafe {
-        (
-            bank(&raw const __bank_a_start, &raw const __bank_a_end),
-            bank(&raw const __bank_b_start, &raw const __bank_b_end),
-        )
-    };
-    Slots::boot(bank_a, crate::DEFAULT_TABLE.len(), bank_b)
+fn boot(out: &mut Console) -> Result<Slots<CodeFlash>, BootError> {
+    if (&raw const __slot_a_start as usize, &raw const __slot_b_start as usize) != (SLOTS[0].offset, SLOTS[1].offset) {
+        let _ = writeln!(out, "boot: memory.x and slots::SLOTS disagree on the slot addresses");
+        process::exit(EXIT_FAILED)
+    }
+    // SAFETY: `boot` runs once per reset, so the flash is taken once.
+    let flash = unsafe { CodeFlash::take() };
+    let (slots, report) = Slots::boot(flash, crate::DEFAULT_TABLE).map_err(|(_, e)| e)?;
+    let _ = write_boot(out, &slots, &report);
+    Ok(slots)
 }
 
-/// Boots, replays the flight and exits.
+/// Boots, replays the flight (from where a reset left it) and exits, or resets when the flight
+/// says so.
 pub fn run() -> ! {
     let mut out = Console::new();
     let mut path = [0u8; PATH_LEN + 1];
@@ -191,53 +306,58 @@ pub fn run() -> ! {
         let _ = writeln!(out, "usage: firmware-example [FLIGHT_FILE | --panic | --fault]");
         process::exit(EXIT_USAGE)
     };
-    let mut slots = match boot() {
+    let resume = take_reset_log();
+    let mut slots = match boot(&mut out) {
         Ok(slots) => slots,
         Err(e) => {
-            let _ = writeln!(out, "boot: no valid table in slot A ({e})");
+            let _ = writeln!(out, "boot: {e}");
             process::exit(EXIT_FAILED)
         }
     };
-    let _ = write_boot(&mut out, &slots);
     let code = match CStr::from_bytes_until_nul(&path) {
-        Ok(path) if has_path => replay_file(&mut slots, path, &mut out),
+        Ok(path) if has_path => replay_file(&mut slots, path, &mut out, resume),
         _ => {
             let _ = writeln!(out, "flight: embedded ({} steps)", crate::flight::DEFAULT_FLIGHT.len());
-            report(replay(&mut slots, &mut Embedded::default_flight(), &mut out), &mut out)
+            report(replay(&mut slots, &mut Embedded::default_flight(), &mut out, resume), &mut out)
         }
     };
     let (peak, size) = stack_peak();
     let _ = writeln!(out, "stack: peak {peak} of {size} bytes");
-    process::exit(code)
+    match code {
+        Ok(code) => process::exit(code),
+        Err(resume) => reset(&resume),
+    }
 }
 
-/// The exit code of a replay, and its error line if it failed.
-fn report<E: fmt::Display>(result: Result<Summary, ReplayError<E>>, out: &mut Console) -> i32 {
+/// The exit code of a replay (and its error line if it failed), or where to resume after the
+/// reset it asked for.
+fn report<E: fmt::Display>(result: Result<End, ReplayError<E>>, out: &mut Console) -> Result<i32, Resume> {
     match result {
-        Ok(_) => 0,
+        Ok(End::Finished(_)) => Ok(0),
+        Ok(End::Reset(resume)) => Err(resume),
         Err(e) => {
             let _ = writeln!(out, "replay failed: {e}");
-            EXIT_FAILED
+            Ok(EXIT_FAILED)
         }
     }
 }
 
-/// Replays the flight file at `path`; returns the exit code.
-fn replay_file(slots: &mut Slots, path: &CStr, out: &mut Console) -> i32 {
+/// Replays the flight file at `path` from `resume`; returns what [`report`] does.
+fn replay_file(slots: &mut Slots<CodeFlash>, path: &CStr, out: &mut Console, resume: Resume) -> Result<i32, Resume> {
     let shown = path.to_str().unwrap_or("?");
     let file = match File::open(path) {
         Ok(f) => f,
         Err(e) => {
             let _ = writeln!(out, "flight: cannot open {shown}: {e}");
-            return EXIT_USAGE;
+            return Ok(EXIT_USAGE);
         }
     };
     let _ = writeln!(out, "flight: file {shown}");
     match RecordReader::new(HostFile(file)) {
-        Ok(mut reader) => report(replay(slots, &mut reader, out), out),
+        Ok(mut reader) => report(replay(slots, &mut reader, out, resume), out),
         Err(e) => {
             let _ = writeln!(out, "flight: {shown}: {e}");
-            EXIT_FAILED
+            Ok(EXIT_FAILED)
         }
     }
 }

@@ -44,6 +44,13 @@ pub const SECTOR_SIZES: [u32; 12] = [
     128 << 10,
 ];
 
+/// The first sector outside the code region (sectors 0–4, 128 KiB), which the flight computer
+/// write-protects (as the part's option bytes would).
+pub const FIRST_DATA_SECTOR: usize = 5;
+
+/// Bytes of the code region: everything below [`FIRST_DATA_SECTOR`].
+pub const CODE_BYTES: usize = 128 << 10;
+
 /// Bytes of flash: the sum of [`SECTOR_SIZES`] (1 MiB).
 pub const FLASH_BYTES: usize = 1 << 20;
 
@@ -79,6 +86,8 @@ pub enum FlashError {
     Unaligned(usize),
     /// The power failed: the simulator refuses every operation until it is rebooted.
     PowerLost,
+    /// The offset or sector lies in the write-protected code region (sectors 0–4).
+    Protected(usize),
 }
 
 impl core::fmt::Display for FlashError {
@@ -88,6 +97,7 @@ impl core::fmt::Display for FlashError {
             FlashError::OutOfRange(at) => write!(f, "flash offset {at:#x} out of range"),
             FlashError::Unaligned(at) => write!(f, "word program at unaligned offset {at:#x}"),
             FlashError::PowerLost => f.write_str("power lost"),
+            FlashError::Protected(at) => write!(f, "{at:#x} is in the write-protected code region"),
         }
     }
 }
@@ -153,6 +163,8 @@ mod tests {
         assert_eq!(sector_offset(13), None);
         assert_eq!(sector_range(4), Some(0x1_0000..0x2_0000));
         assert_eq!(sector_range(12), None);
+        assert_eq!(sector_offset(FIRST_DATA_SECTOR), Some(CODE_BYTES));
+        assert_eq!(SECTOR_SIZES.iter().sum::<u32>() as usize, FLASH_BYTES);
         assert_eq!(check_word(2), Err(FlashError::Unaligned(2)));
         assert_eq!(check_word(FLASH_BYTES - 4), Ok(()));
         assert_eq!(check_word(FLASH_BYTES), Err(FlashError::OutOfRange(FLASH_BYTES)));
