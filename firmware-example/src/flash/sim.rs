@@ -31,13 +31,20 @@ pub enum Partial {
 }
 
 /// A simulated flash of [`FLASH_BYTES`] with [`SECTOR_SIZES`].
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct SimFlash {
     mem: Box<[u8]>,
     /// Erases and programs since the cut was armed (or since creation).
     ops: u64,
     cut: Option<(u64, Partial)>,
     powered: bool,
+}
+
+impl core::fmt::Debug for SimFlash {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        // Not the megabyte of contents.
+        f.debug_struct("SimFlash").field("ops", &self.ops).field("cut", &self.cut).field("powered", &self.powered).finish()
+    }
 }
 
 impl Default for SimFlash {
