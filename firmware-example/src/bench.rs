@@ -22,6 +22,9 @@ pub enum BenchError<E> {
     Replay(ReplayError<E>),
 }
 
+/// A bench flight's result: the counts and the flash, or the flash and why it stopped.
+pub type Flown<F, E> = Result<(Summary, F), (F, BenchError<E>)>;
+
 /// Boots on `flash`, replays the flight `source()` gives (a fresh source after every reset, as
 /// the target re-opens its flight file), and boots again after every reset, until the flight
 /// ends. Returns the counts and the flash as the flight left it.
@@ -30,7 +33,7 @@ pub fn fly<F: Flash, S: Source, W: Write>(
     factory: &[u8],
     mut source: impl FnMut() -> S,
     out: &mut W,
-) -> Result<(Summary, F), (F, BenchError<S::Error>)> {
+) -> Flown<F, S::Error> {
     let mut resume = Resume::default();
     loop {
         let (mut slots, report) = match Slots::boot(flash, factory) {

@@ -186,8 +186,18 @@ const LOG_MAGIC: u32 = u32::from_le_bytes(*b"RLOG");
 fn log_words(r: &Resume) -> [u32; LOG_WORDS] {
     let s = &r.summary;
     let mut w = [0u32; LOG_WORDS];
-    let fields =
-        [LOG_MAGIC, r.events, s.frames, s.commands, s.errors, s.uplinks, s.accepted, s.rejected, s.interrupted, s.resets];
+    let fields = [
+        LOG_MAGIC,
+        r.events,
+        s.frames,
+        s.commands,
+        s.errors,
+        s.uplinks,
+        s.accepted,
+        s.rejected,
+        s.interrupted,
+        s.resets,
+    ];
     for (dst, src) in w.iter_mut().zip(fields) {
         *dst = src;
     }

@@ -131,7 +131,7 @@ pub unsafe trait Flash {
 
 /// Checks a word program's offset: aligned, in range.
 pub fn check_word(offset: usize) -> Result<(), FlashError> {
-    if offset % WORD != 0 {
+    if !offset.is_multiple_of(WORD) {
         return Err(FlashError::Unaligned(offset));
     }
     if offset.checked_add(WORD).is_none_or(|end| end > FLASH_BYTES) {

@@ -340,7 +340,8 @@ pub fn commit<'f, F: Flash>(
     seq: u32,
     stages: impl FnOnce(&Policy<'_>) -> Result<(), Rejection>,
 ) -> Result<Policy<'f>, Rejection> {
-    let len_word = u32::try_from(len).map_err(|_| Rejection::TooLarge { received: len, capacity: u32::MAX as usize })?;
+    let len_word =
+        u32::try_from(len).map_err(|_| Rejection::TooLarge { received: len, capacity: u32::MAX as usize })?;
     for (at, value) in [(trailer::LEN_AT, len_word), (trailer::CRC_AT, crc), (trailer::SEQ_AT, seq)] {
         program_field(flash, slot, at, value)?;
     }

@@ -115,11 +115,11 @@ pub fn decode(bytes: &[u8; TRAILER_LEN]) -> Record {
         }
         u32::from_le_bytes(w)
     };
-    let chain = [(WRITTEN_AT, WRITTEN, State::Written), (VALIDATED_AT, VALIDATED, State::Validated), (
-        CONFIRMED_AT,
-        CONFIRMED,
-        State::Confirmed,
-    )];
+    let chain = [
+        (WRITTEN_AT, WRITTEN, State::Written),
+        (VALIDATED_AT, VALIDATED, State::Validated),
+        (CONFIRMED_AT, CONFIRMED, State::Confirmed),
+    ];
     let mut state = State::None;
     for (at, value, reached) in chain {
         if word(at) != value {

@@ -9,9 +9,12 @@
 //!   `planner-host compile --mode 2d -o firmware-example/tables/default-2d.bin`, or run this test with
 //!   `UPDATE_TABLES=1`.
 //! - `qemu`: builds the firmware (`--profile firmware --target thumbv7em-none-eabihf`), writes a flight
-//!   file of generated frames and uplinks, runs it in `qemu-system-arm` (under `timeout`) and compares
-//!   every printed line with the host's own decision for the same frame and the table that should be
-//!   active; also the embedded flight (`cargo fw`), and that a panic or a HardFault exits non-zero.
+//!   file of generated frames, uplinks and board resets (`SYSRESETREQ`, one in the middle of an
+//!   uplink), runs it in `qemu-system-arm` (under `timeout`) and compares every printed line with the
+//!   host's own decision for the same frame and the table that should be active, and every boot with
+//!   the slot and sequence number the host model predicts and the exact line the bench
+//!   (`firmware_example::bench`, the slot code on the flash simulator) prints; also the embedded
+//!   flight (`cargo fw`), and that a panic or a HardFault exits non-zero.
 //!   Without `qemu-system-arm` (or the thumb target) these tests skip, unless `CI` is set: then they
 //!   fail.
 
@@ -19,8 +22,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 use std::sync::OnceLock;
 
+use firmware_example::bench::fly;
+use firmware_example::flash::sim::SimFlash;
 use firmware_example::flight::{Link, Step, DEFAULT_FLIGHT};
-use firmware_example::record::{uplink_record_header, Frame, HEADER};
+use firmware_example::record::{
+    interrupted_record_header, uplink_record_header, Frame, RecordReader, HEADER, TAG_RESET,
+};
+use firmware_example::slots::SLOTS;
 use firmware_example::{DEFAULT_TABLE, UPLINK_TABLE};
 use policy_runtime::{Command, Policy};
 
@@ -59,7 +67,7 @@ mod committed_tables {
     }
 
     #[test]
-    fn the_3d_table_in_bank_a_is_a_fresh_compile_of_the_default_scenario() {
+    fn the_3d_factory_table_is_a_fresh_compile_of_the_default_scenario() {
         assert_eq!(DEFAULT_TABLE, TABLE_3D);
         assert_same(TABLE_3D, compile_default(Mode::ThreeD), "default-3d.bin", "3d");
     }
@@ -86,16 +94,18 @@ fn expected_frame_line(index: usize, slot: char, policy: &Policy<'_>, frame: &Fr
     }
 }
 
-/// The host's model of the two slots: which table each holds and which is active. Rejections leave
-/// the active table alone.
+/// The host's model of the two slots: which table each holds, which is active and its sequence
+/// number. Rejections leave the active table alone; a reset boots the newest committed table.
 struct HostSlots {
     tables: [Option<Vec<u8>>; 2],
     active: usize,
+    seq: u32,
 }
 
 impl HostSlots {
+    /// The first boot: the factory table installed in slot A with sequence 0.
     fn boot() -> Self {
-        HostSlots { tables: [Some(TABLE_3D.to_vec()), None], active: 0 }
+        HostSlots { tables: [Some(TABLE_3D.to_vec()), None], active: 0, seq: 0 }
     }
     fn name(i: usize) -> char {
         ['A', 'B'][i]
@@ -117,11 +127,13 @@ impl HostSlots {
             None => {
                 self.tables[target] = Some(image.to_vec());
                 self.active = target;
+                self.seq += 1;
                 let p = self.policy();
                 let g = p.table().grid;
                 format!(
-                    "{head} -> slot {}: accepted, table crc={:#010x} grid {}x{}x{}; active slot {}",
+                    "{head} -> slot {}: accepted, sequence {}, table crc={:#010x} grid {}x{}x{}; active slot {}",
                     Self::name(target),
+                    self.seq,
                     p.crc32(),
                     g.nx,
                     g.ny,
@@ -134,6 +146,21 @@ impl HostSlots {
                 format!("{head} -> slot {}: rejected at {stage}:", Self::name(target))
             }
         }
+    }
+    /// An uplink cut by a reset after `cut` bytes: the target slot holds no table any more.
+    fn interrupted(&mut self, image: &[u8], cut: usize) -> String {
+        let target = 1 - self.active;
+        self.tables[target] = None;
+        format!("{} bytes -> slot {}: reset after {cut} bytes", image.len(), Self::name(target))
+    }
+    /// The start of the boot line after a reset: the active slot and table are unchanged.
+    fn boot_line(&self) -> String {
+        format!(
+            "boot: slot {} active, sequence {}, table crc={:#010x} ",
+            self.active_name(),
+            self.seq,
+            self.policy().crc32()
+        )
     }
 }
 
@@ -246,6 +273,16 @@ fn other_mission_table() -> Vec<u8> {
     buf
 }
 
+/// The `boot:` lines the bench (the firmware's slot and replay code on the flash simulator, from
+/// zeroed memory as QEMU powers on) prints for the flight file `file`.
+fn bench_boot_lines(file: &[u8]) -> Vec<String> {
+    let mut log = String::new();
+    let source = || RecordReader::new(file).unwrap();
+    let result = fly(SimFlash::from_bytes(&[]), DEFAULT_TABLE, source, &mut log);
+    assert!(result.is_ok(), "the bench flight failed:\n{log}");
+    log.lines().filter(|l| l.starts_with("boot: ")).map(str::to_string).collect()
+}
+
 /// Skips (returns `None`) when QEMU or the thumb target is missing, unless `CI` is set.
 fn firmware_elf() -> Option<&'static Path> {
     static ELF: OnceLock<Option<PathBuf>> = OnceLock::new();
@@ -334,7 +371,10 @@ fn assert_lines(run: &Run, expected: &[String]) {
 mod qemu {
     use super::*;
 
-    /// ~1 800 generated frames and seven uplinks from a flight file read through semihosting.
+    /// 1 500 generated frames, eight uplinks and three board resets (one in the middle of an
+    /// uplink) from a flight file read through semihosting. Every frame and uplink line is the
+    /// host runtime's; every boot picks the slot and sequence the host model says, and its line is
+    /// exactly what the bench (the same slot code on the flash simulator) prints for the same file.
     #[test]
     fn every_command_from_a_flight_file_matches_the_host_runtime() {
         let Some(elf) = firmware_elf() else { return };
@@ -342,6 +382,7 @@ mod qemu {
         let mut host = HostSlots::boot();
         let mut file = HEADER.to_vec();
         let mut expected = Vec::new();
+        let mut boots = vec!["boot: slot A active, sequence 0, table crc=".to_string()];
         let mut frame_index = 0;
         let mut fly = |host: &HostSlots, file: &mut Vec<u8>, expected: &mut Vec<String>, rng: &mut Rng| {
             let policy = host.policy();
@@ -351,37 +392,50 @@ mod qemu {
                 frame_index += 1;
             }
         };
-        let mut uplinks = 0;
-        let mut uplink =
+        let next_uplink = |expected: &[String]| expected.iter().filter(|l| l.starts_with("uplink ")).count() + 1;
+        let uplink =
             |host: &mut HostSlots, file: &mut Vec<u8>, expected: &mut Vec<String>, image: &[u8], rejected_at| {
-                uplinks += 1;
                 file.extend_from_slice(&uplink_record_header(image.len() as u32));
                 file.extend_from_slice(image);
-                expected.push(format!("uplink {uplinks}: {}", host.uplink(image, rejected_at)));
+                let k = next_uplink(expected);
+                expected.push(format!("uplink {k}: {}", host.uplink(image, rejected_at)));
             };
+        let reset = |host: &HostSlots, file: &mut Vec<u8>, boots: &mut Vec<String>| {
+            file.push(TAG_RESET);
+            boots.push(host.boot_line());
+        };
 
         let mut corrupted_2d = TABLE_2D.to_vec();
         corrupted_2d[TABLE_2D.len() / 2] ^= 0x01;
         let mut corrupted_3d = TABLE_3D.to_vec();
         corrupted_3d[100] ^= 0x80; // in the alphabet
-        let oversize = vec![0x5Au8; 48 * 1024];
+        let oversize = vec![0x5Au8; SLOTS[0].capacity() + 1];
 
         fly(&host, &mut file, &mut expected, &mut rng);
         assert_eq!(host.inactive_name(), 'B');
-        uplink(&mut host, &mut file, &mut expected, TABLE_2D, None); // → B, active B
+        uplink(&mut host, &mut file, &mut expected, TABLE_2D, None); // → B, sequence 1
+        reset(&host, &mut file, &mut boots); // after an activation: boots B
         fly(&host, &mut file, &mut expected, &mut rng);
         uplink(&mut host, &mut file, &mut expected, &corrupted_2d, Some("crc")); // → A, rejected
         fly(&host, &mut file, &mut expected, &mut rng);
         uplink(&mut host, &mut file, &mut expected, &TABLE_2D[..TABLE_2D.len() / 2], Some("crc"));
         uplink(&mut host, &mut file, &mut expected, &other_mission_table(), Some("mission"));
         uplink(&mut host, &mut file, &mut expected, &oversize, Some("size"));
+        // The 3D table, cut by a reset after 16 KiB of it were programmed into A: boots B again.
+        let cut = 16 * 1024;
+        file.extend_from_slice(&interrupted_record_header(TABLE_3D.len() as u32, cut as u32));
+        file.extend_from_slice(TABLE_3D);
+        let k = next_uplink(&expected);
+        expected.push(format!("uplink {k}: {}", host.interrupted(TABLE_3D, cut)));
+        boots.push(host.boot_line());
         fly(&host, &mut file, &mut expected, &mut rng);
         assert_eq!(host.active_name(), 'B');
-        uplink(&mut host, &mut file, &mut expected, TABLE_3D, None); // → A, over the rejected bytes
+        uplink(&mut host, &mut file, &mut expected, TABLE_3D, None); // → A, sequence 2
+        reset(&host, &mut file, &mut boots); // boots A, the newest
         fly(&host, &mut file, &mut expected, &mut rng);
         uplink(&mut host, &mut file, &mut expected, &corrupted_3d, Some("crc")); // → B, rejected
         fly(&host, &mut file, &mut expected, &mut rng);
-        assert_eq!(host.active_name(), 'A');
+        assert_eq!((host.active_name(), host.seq), ('A', 2));
 
         let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("firmware-flight.bin");
         std::fs::write(&path, &file).unwrap();
@@ -400,9 +454,21 @@ mod qemu {
             assert!(n >= 10, "only {n} frames observe {obs}: the frames should exercise every observation");
         }
         let end = format!(
-            "end: {frame_index} frames ({commands} commands, {errors} errors), 7 uplinks (2 accepted, 5 rejected)"
+            "end: {frame_index} frames ({commands} commands, {errors} errors), 8 uplinks (2 accepted, 5 rejected, 1 cut by a reset), 3 resets"
         );
         assert!(run.stdout.contains(&end), "expected `{end}` in:\n{}", run.stdout);
+        // The boots: the host model's slot and sequence, and the bench's exact line.
+        let got: Vec<&str> = run.stdout.lines().filter(|l| l.starts_with("boot: slot")).collect();
+        assert_eq!(got.len(), boots.len(), "{}", run.stdout);
+        for (got, want) in got.iter().zip(&boots) {
+            assert!(got.starts_with(want.as_str()), "firmware: {got}\nhost model: {want}…");
+        }
+        let bench = bench_boot_lines(&file);
+        assert_eq!(run.stdout.lines().filter(|l| l.starts_with("boot: ")).collect::<Vec<_>>(), bench);
+        assert!(got[1].ends_with("slot A standby, sequence 0, table crc=0xb22d42f4"), "{}", got[1]);
+        assert!(got[2].ends_with("slot A uncommitted (no record)"), "{}", got[2]);
+        let resumes = run.stdout.lines().filter(|l| l.starts_with("resume: after reset ")).count();
+        assert_eq!(resumes, 3, "{}", run.stdout);
     }
 
     /// The flight embedded in the image, as `cargo fw` runs it.
@@ -412,8 +478,10 @@ mod qemu {
         let mut host = HostSlots::boot();
         let mut expected = Vec::new();
         let (mut frames, mut uplinks) = (0, 0);
+        let mut boots = vec![host.boot_line()];
         for step in DEFAULT_FLIGHT {
             match *step {
+                Step::Reset => boots.push(host.boot_line()),
                 Step::Frame(frame) => {
                     expected.push(expected_frame_line(frames, host.active_name(), &host.policy(), &frame));
                     frames += 1;
@@ -438,13 +506,22 @@ mod qemu {
         assert_eq!(host.active_name(), 'B');
         let run = qemu(elf, &[]);
         assert_lines(&run, &expected);
-        assert!(run.stdout.starts_with("boot: slot A active, table crc="), "{}", run.stdout);
+        assert!(run.stdout.starts_with("boot: factory table installed in slot A, sequence 0\n"), "{}", run.stdout);
+        let got: Vec<&str> = run.stdout.lines().filter(|l| l.starts_with("boot: slot")).collect();
+        assert_eq!(got.len(), boots.len(), "{}", run.stdout);
+        for (got, want) in got.iter().zip(&boots) {
+            assert!(got.starts_with(want.as_str()), "firmware: {got}\nhost model: {want}…");
+        }
         let table = Policy::from_bytes(TABLE_3D).unwrap();
         assert!(run.stdout.contains(&format!("crc={:#010x}", table.crc32())));
-        // The whole RAM (statics and stack) is 16 KiB; the firmware reports its stack's peak.
-        let peak = run.stdout.lines().find_map(|l| l.strip_prefix("stack: peak ")).expect("stack line");
-        let used: usize = peak.split(' ').next().unwrap().parse().unwrap();
-        assert!(used < 16 * 1024 - 1024, "stack peak {used} bytes leaves less than 1 KiB of the 16 KiB RAM");
+        // RAM is 128 KiB less the 64-byte reset log; no statics, so the stack has it all. The
+        // firmware reports its stack's peak at the end of each boot's replay.
+        for peak in run.stdout.lines().filter_map(|l| l.strip_prefix("stack: peak ")) {
+            let (used, size) = peak.split_once(" of ").unwrap();
+            let used: usize = used.parse().unwrap();
+            assert_eq!(size, "131008 bytes");
+            assert!(used < 24 * 1024, "stack peak {used} bytes: more than 24 KiB");
+        }
     }
 
     #[test]

@@ -43,7 +43,11 @@ pub struct SimFlash {
 impl core::fmt::Debug for SimFlash {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         // Not the megabyte of contents.
-        f.debug_struct("SimFlash").field("ops", &self.ops).field("cut", &self.cut).field("powered", &self.powered).finish()
+        f.debug_struct("SimFlash")
+            .field("ops", &self.ops)
+            .field("cut", &self.cut)
+            .field("powered", &self.powered)
+            .finish()
     }
 }
 
