@@ -22,8 +22,6 @@
 use core::fmt;
 
 use crate::flash::{Flash, FlashError};
-use policy_runtime::Policy;
-
 use crate::slots::{check_committed, commit, detach, erase_slot, read_record, Rejection, Slots, Writer, SLOTS};
 use crate::trailer::State;
 
@@ -84,41 +82,17 @@ impl fmt::Display for BootError {
     }
 }
 
-/// Slot `slot` as found, whether its commit word is set, and its policy if it is valid.
-#[allow(clippy::type_complexity)]
-fn inspect<F: Flash>(flash: &F, slot: usize) -> Result<(SlotStatus, bool, Option<Policy<'_>>), FlashError> {
+/// Slot `slot` as found, and whether its commit word is written.
+fn inspect<F: Flash>(flash: &F, slot: usize) -> Result<(SlotStatus, bool), FlashError> {
     let (record, committed) = read_record(flash, slot)?;
     if record.state != State::Confirmed {
-        return Ok((SlotStatus::Uncommitted(record.state), committed, None));
+        return Ok((SlotStatus::Uncommitted(record.state), committed));
     }
     match check_committed(flash, slot, &record) {
-        Ok(policy) => Ok((SlotStatus::Valid { seq: record.seq, crc: policy.crc32() }, committed, Some(policy))),
+        Ok(policy) => Ok((SlotStatus::Valid { seq: record.seq, crc: policy.crc32() }, committed)),
         Err(Rejection::Flash(e)) => Err(e),
-        Err(r) => Ok((SlotStatus::Rejected(r), committed, None)),
+        Err(r) => Ok((SlotStatus::Rejected(r), committed)),
     }
-}
-
-/// What [`survey`] found: both slots' statuses, whether any commit word is set, and the slot to
-/// boot with its policy.
-type Survey = ([SlotStatus; 2], bool, Option<(usize, Policy<'static>)>);
-
-/// Inspects both slots and picks the one to boot, its policy detached from the flash borrow.
-///
-/// # Safety
-/// The returned policy must be dropped before its slot is erased or programmed, or the flash
-/// dropped (slots module doc, "Soundness").
-unsafe fn survey<F: Flash>(flash: &F) -> Result<Survey, FlashError> {
-    let (a, a_committed, a_policy) = inspect(flash, 0)?;
-    let (b, b_committed, b_policy) = inspect(flash, 1)?;
-    let statuses = [a, b];
-    let chosen = match select(&statuses) {
-        Some(0) => a_policy.map(|p| (0, p)),
-        Some(_) => b_policy.map(|p| (1, p)),
-        None => None,
-    };
-    // SAFETY: passed on to the caller.
-    let chosen = chosen.map(|(i, p)| (i, unsafe { detach(p) }));
-    Ok((statuses, a_committed || b_committed, chosen))
 }
 
 /// The slot to boot: the valid one with the highest sequence number (slot A on a tie).
@@ -149,33 +123,47 @@ impl<F: Flash> Slots<F> {
     /// committed. On failure the flash is handed back with the error.
     #[allow(clippy::result_large_err)]
     pub fn boot(mut flash: F, factory: &[u8]) -> Result<(Slots<F>, BootReport), (F, BootError)> {
-        // SAFETY: the chosen slot becomes the active one, never written while active; every other
-        // path drops the policy before the flash is written or handed back.
-        let (statuses, any_committed, mut chosen) = match unsafe { survey(&flash) } {
-            Ok(found) => found,
-            Err(e) => return Err((flash, BootError::Flash(e))),
+        let found = [inspect(&flash, 0), inspect(&flash, 1)];
+        let [Ok((a, a_committed)), Ok((b, b_committed))] = found else {
+            let e = found.iter().find_map(|r| r.err()).unwrap_or(FlashError::PowerLost);
+            return Err((flash, BootError::Flash(e)));
         };
-        let mut report = BootReport { slots: statuses, factory_installed: false };
-        if chosen.is_none() {
-            if any_committed {
+        let mut report = BootReport { slots: [a, b], factory_installed: false };
+        if select(&report.slots).is_none() {
+            if a_committed || b_committed {
                 return Err((flash, BootError::NoValidTable(report.slots)));
             }
             if let Err(r) = install_factory(&mut flash, factory) {
                 return Err((flash, BootError::Factory(r)));
             }
             report.factory_installed = true;
-            // SAFETY: as above.
-            match unsafe { survey(&flash) } {
-                Ok((statuses, _, found)) => (report.slots, chosen) = (statuses, found),
+            match inspect(&flash, 0) {
+                Ok((status, _)) => report.slots[0] = status,
                 Err(e) => return Err((flash, BootError::Flash(e))),
             }
         }
-        let Some((active, policy)) = chosen else {
+        let Some(active) = select(&report.slots) else {
             return Err((flash, BootError::NoValidTable(report.slots)));
         };
-        let SlotStatus::Valid { seq, .. } = report.slots[active] else {
-            return Err((flash, BootError::NoValidTable(report.slots)));
+        let record = match read_record(&flash, active) {
+            Ok((record, _)) => record,
+            Err(e) => return Err((flash, BootError::Flash(e))),
         };
-        Ok((Slots { policy, flash, active, seq }, report))
+        let policy = match check_committed(&flash, active, &record) {
+            // SAFETY: `active` is never written while active (slots module doc, "Soundness").
+            Ok(policy) => unsafe { detach(policy) },
+            Err(r) => return Err((flash, BootError::NoValidTable(report.slots).or_flash(r))),
+        };
+        Ok((Slots { policy, flash, active, seq: record.seq }, report))
+    }
+}
+
+impl BootError {
+    /// `Flash` for a flash failure, else `self`.
+    fn or_flash(self, r: Rejection) -> BootError {
+        match r {
+            Rejection::Flash(e) => BootError::Flash(e),
+            _ => self,
+        }
     }
 }
