@@ -13,7 +13,7 @@
  * A slot is 256 KiB so that a time-sliced table of up to 192 KiB plus its 32-byte record fits one,
  * with room to spare; the 3D table flown today is 33 657 bytes.
  *
- * No section is placed in SLOT_A, SLOT_B or NOINIT: QEMU re-copies (and zero-fills) every ELF load
+ * No section is placed in SLOT_A, SLOT_B or NOINIT: QEMU re-copies every ELF load
  * segment at each system reset, so anything there would be reset to its flashed contents. The
  * slots hold what the firmware programmed into them (src/board.rs, src/boot.rs), and must match
  * SLOTS in src/slots.rs (checked at boot). The linker fails if code and constants outgrow FLASH or

@@ -14,7 +14,7 @@
 //!   requests a system reset (`SYSRESETREQ`); the next boot finds the log and continues the replay.
 //!   The log is 64 bytes at the top of RAM (`NOINIT` in `memory.x`), outside every section, so
 //!   neither the reset handler (which initialises `.data` and `.bss`) nor QEMU's reset (which
-//!   re-copies and zero-fills the ELF's load segments) touches it; QEMU keeps RAM across a system
+//!   re-copies the ELF's load segments) touches it; QEMU keeps RAM across a system
 //!   reset. A magic and a CRC tell a log from power-on garbage.
 //! - Exit: semihosting `exit` with 0 after the replay, 1 if the flight could not be replayed (no
 //!   valid table at boot, a bad flight file), 2 for a bad argument, 101 on a panic, 3 on a

@@ -167,3 +167,64 @@ impl BootError {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flash::sim::SimFlash;
+    use crate::trailer::{encode, TRAILER_LEN};
+
+    const TABLE_3D: &[u8] = include_bytes!("../tables/default-3d.bin");
+    const TABLE_2D: &[u8] = include_bytes!("../tables/default-2d.bin");
+
+    /// A flash image built on the host: `slots[i]` = (image, seq, state) with the encoder's record.
+    fn image(slots: [(&[u8], u32, State); 2]) -> SimFlash {
+        let mut mem = vec![0xFFu8; crate::flash::FLASH_BYTES];
+        for (region, (bytes, seq, state)) in SLOTS.iter().zip(slots) {
+            mem[region.offset..region.offset + bytes.len()].copy_from_slice(bytes);
+            let crc = policy_runtime::crc32(bytes);
+            let t = region.trailer_offset();
+            mem[t..t + TRAILER_LEN].copy_from_slice(&encode(seq, bytes.len() as u32, crc, state));
+        }
+        SimFlash::from_bytes(&mem)
+    }
+
+    fn booted(flash: SimFlash) -> (char, u32, BootReport) {
+        let (slots, report) = Slots::boot(flash, TABLE_3D).unwrap();
+        (slots.active_slot(), slots.sequence(), report)
+    }
+
+    #[test]
+    fn the_highest_committed_sequence_flies() {
+        let (slot, seq, report) = booted(image([(TABLE_2D, 5, State::Confirmed), (TABLE_3D, 4, State::Confirmed)]));
+        assert_eq!((slot, seq, report.factory_installed), ('A', 5, false));
+        assert!(matches!(report.slots[1], SlotStatus::Valid { seq: 4, .. }));
+        let (slot, seq, _) = booted(image([(TABLE_2D, 5, State::Confirmed), (TABLE_3D, 6, State::Confirmed)]));
+        assert_eq!((slot, seq), ('B', 6));
+    }
+
+    #[test]
+    fn an_uncommitted_or_damaged_newer_slot_is_passed_over() {
+        // A newer record that stopped at `validated` does not fly.
+        let (slot, seq, report) = booted(image([(TABLE_2D, 5, State::Confirmed), (TABLE_3D, 6, State::Validated)]));
+        assert_eq!((slot, seq, report.slots[1]), ('A', 5, SlotStatus::Uncommitted(State::Validated)));
+        // A newer committed record whose image has a flipped bit does not fly either.
+        let flash = image([(TABLE_2D, 5, State::Confirmed), (TABLE_3D, 6, State::Confirmed)]);
+        let mut mem = flash.bytes().to_vec();
+        mem[SLOTS[1].offset + 200] ^= 0x08;
+        let (slot, seq, report) = booted(SimFlash::from_bytes(&mem));
+        assert_eq!((slot, seq), ('A', 5));
+        assert!(matches!(report.slots[1], SlotStatus::Rejected(Rejection::Crc { .. })), "{}", report.slots[1]);
+    }
+
+    #[test]
+    fn a_blank_unit_installs_the_factory_table_once() {
+        for blank in [SimFlash::new(), SimFlash::from_bytes(&[])] {
+            let (slots, report) = Slots::boot(blank, TABLE_3D).unwrap();
+            assert!(report.factory_installed);
+            assert_eq!((slots.active_slot(), slots.sequence()), ('A', 0));
+            let (_, again) = Slots::boot(slots.into_flash(), TABLE_3D).unwrap();
+            assert!(!again.factory_installed);
+        }
+    }
+}

@@ -21,7 +21,7 @@
 //! - [`flight`]: the flight embedded in the image, replayed when no file is given (`cargo fw`), and
 //!   the "ground station" copy of its uplink.
 //! - [`replay`]: the replay loop and the exact line format the host test parses.
-//! - [`bench`] (host only): the boot–replay–reset loop over the simulator.
+//! - [`bench`](mod@bench) (host only): the boot–replay–reset loop over the simulator.
 //! - `board` (only for `target_os = "none"`): the flash over the mps2 code memory, the reset log,
 //!   semihosting console, arguments, files and exit; panic and fault handlers that always exit QEMU
 //!   with a non-zero code.

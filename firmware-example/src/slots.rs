@@ -2,7 +2,7 @@
 //! commit that makes it survive resets and power cuts.
 //!
 //! A slot is two 128 KiB flash sectors ([`SLOTS`]): the image from the slot's start, the record
-//! ([`trailer`](crate::trailer)) in its last 32 bytes. [`Slots`] owns the [`Flash`] and the
+//! ([`trailer`]) in its last 32 bytes. [`Slots`] owns the [`Flash`] and the
 //! [`Policy`] decoded from the active slot, which it reads in place (no table is ever copied to
 //! RAM). Boot selection is [`Slots::boot`] (module [`boot`](crate::boot)).
 //!
