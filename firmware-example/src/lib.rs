@@ -13,6 +13,8 @@
 //!   the "ground station" copy of its uplink.
 //! - [`slots`]: two table slots (flash banks A and B), the staged validation of an uplinked image
 //!   in the inactive slot, and activation.
+//! - [`signature`]: Ed25519 verification of a signed table envelope and the anti-rollback rule
+//!   (a table's signed sequence number must be above the active one's).
 //! - [`replay`]: the replay loop and the exact line format the host test parses.
 //! - `board` (only for `target_os = "none"`): semihosting console, arguments, files and exit; the
 //!   linker-defined banks; panic and fault handlers that always exit QEMU with a non-zero code.
@@ -44,6 +46,7 @@ pub mod board;
 pub mod flight;
 pub mod record;
 pub mod replay;
+pub mod signature;
 pub mod slots;
 
 /// The default scenario's 3D table (`planner-host compile --mode 3d`), committed in `tables/`.

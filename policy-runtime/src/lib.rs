@@ -42,7 +42,9 @@
 //! }
 //! ```
 //!
-//! The byte layout is specified in `table-format.md` beside this crate.
+//! The byte layout is specified in `table-format.md` beside this crate; the signed envelope that can
+//! wrap a table (key id, sequence number, Ed25519 signature) in `signed-envelope.md`, parsed by
+//! [`envelope`].
 //!
 //! # Constants
 //! [`MAGIC`], [`FORMAT_VERSION`], [`SECTORS`], [`OBSERVATIONS`], [`CALM`], [`MDP_ACTIONS`], [`MAX_ALPHABET`], [`NO_ACTION`],
@@ -66,6 +68,7 @@
 )]
 
 mod command;
+pub mod envelope;
 mod error;
 mod grid;
 mod limits;

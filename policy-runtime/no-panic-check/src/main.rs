@@ -3,6 +3,7 @@
 #![no_main]
 
 use core::hint::black_box;
+use policy_runtime::envelope::{header, is_envelope, key_id, Envelope};
 use policy_runtime::{
     bits_for, pack_entries, packed_len, sector_of, unpack_entry, Command, Observation, Policy, Position,
 };
@@ -65,6 +66,14 @@ pub extern "C" fn _start() -> ! {
         sum = sum.wrapping_add(g.checked_state_count().unwrap_or(0) as u32);
         sum = sum.wrapping_add(u32::from(g.check().is_ok()));
     }
+    if let Ok(e) = Envelope::parse(image) {
+        sum = sum.wrapping_add(e.sequence ^ e.table.len() as u32 ^ e.signed.len() as u32);
+        sum = sum.wrapping_add(u32::from(e.signature[63] ^ e.key_id[7]));
+    }
+    sum = sum.wrapping_add(u32::from(is_envelope(image)));
+    let key = black_box([3u8; 32]);
+    let h = header(&key_id(&key), black_box(9), black_box(100));
+    sum = sum.wrapping_add(h.map_or(0, |h| u32::from(h[21])));
     let c = black_box(Command::from_action(black_box(7)));
     sum = sum.wrapping_add(u32::from(c.is_some_and(|c| c.check().is_ok())));
     let mut out = [0u8; 16];
