@@ -17,6 +17,8 @@
 //! - **A signal does not leave the temporary behind**: the binary calls
 //!   [`remove_temporaries_on_signal`] once; on SIGINT, SIGTERM or SIGHUP every temporary still being
 //!   written is removed before the process exits with status 130.
+//! - **A key is created, never replaced**: [`create_atomically`] gives the file its own mode (0600
+//!   for a secret key) and links it into place only where no file exists.
 
 use std::fs::{File, Permissions};
 use std::io::{self, BufWriter, Write};
@@ -90,6 +92,34 @@ fn kind_of(kind: &std::fs::FileType) -> &'static str {
 /// untouched.
 pub fn write_atomically<T>(path: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<T>) -> io::Result<T> {
     let target = check_target(path)?;
+    write_via_temporary(&target, default_permissions(), true, fill)
+}
+
+/// Creates `path`, which must not exist, the way [`write_atomically`] writes (a temporary beside it,
+/// every step checked), with the permission bits `mode` (less the umask): for a secret key, `0o600`.
+/// The temporary is linked into place only if `path` is still absent (`persist_noclobber`: a
+/// no-replace rename), so an existing file, or one created meanwhile, is never replaced; that is an
+/// error of kind `AlreadyExists`.
+pub fn create_atomically<T>(
+    path: &Path,
+    mode: u32,
+    fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<T>,
+) -> io::Result<T> {
+    use std::os::unix::fs::PermissionsExt;
+    if std::fs::symlink_metadata(path).is_ok() {
+        return Err(io::Error::new(io::ErrorKind::AlreadyExists, "already exists; refusing to replace it"));
+    }
+    let target = new_file(path)?;
+    write_via_temporary(&target, Permissions::from_mode(mode), false, fill)
+}
+
+/// The temporary, the fill, the checks and the rename (or the no-replace link) of both writers.
+fn write_via_temporary<T>(
+    target: &Path,
+    permissions: Permissions,
+    replace: bool,
+    fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<T>,
+) -> io::Result<T> {
     let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -98,7 +128,7 @@ pub fn write_atomically<T>(path: &Path, fill: impl FnOnce(&mut BufWriter<File>) 
     let tmp = tempfile::Builder::new()
         .prefix(&format!(".{}.", name.to_string_lossy()))
         .suffix(".tmp")
-        .permissions(default_permissions())
+        .permissions(permissions)
         .tempfile_in(&dir)?;
     let tmp_path = tmp.path().to_path_buf();
     pending().push(tmp_path.clone());
@@ -109,7 +139,11 @@ pub fn write_atomically<T>(path: &Path, fill: impl FnOnce(&mut BufWriter<File>) 
         out.flush()?;
         out.get_ref().sync_all()?;
         drop(out);
-        tmp.persist(&target).map_err(|e| e.error)?;
+        if replace {
+            tmp.persist(target).map_err(|e| e.error)?;
+        } else {
+            tmp.persist_noclobber(target).map_err(|e| e.error)?;
+        }
         File::open(&dir)?.sync_all()?;
         Ok(value)
     })();
@@ -227,6 +261,30 @@ mod tests {
         write_atomically(&link, |out| out.write_all(b"new")).unwrap();
         assert_eq!(std::fs::read(&real).unwrap(), b"new");
         assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    }
+
+    #[test]
+    fn create_atomically_sets_the_mode_and_never_replaces() {
+        use std::os::unix::fs::PermissionsExt;
+        let _serial = serial();
+        let dir = scratch();
+        let path = dir.path().join("secret");
+        create_atomically(&path, 0o600, |out| out.write_all(b"key")).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"key");
+        assert_eq!(std::fs::metadata(&path).unwrap().permissions().mode() & 0o777, 0o600);
+        let err = create_atomically(&path, 0o600, |out| out.write_all(b"other")).unwrap_err();
+        assert_eq!(err.kind(), io::ErrorKind::AlreadyExists);
+        assert_eq!(std::fs::read(&path).unwrap(), b"key");
+        // A file that appears while the temporary is written is not replaced either.
+        let late = dir.path().join("late");
+        let err = create_atomically(&late, 0o600, |out| {
+            std::fs::write(&late, b"first")?;
+            out.write_all(b"second")
+        })
+        .unwrap_err();
+        assert_eq!(err.kind(), io::ErrorKind::AlreadyExists);
+        assert_eq!(std::fs::read(&late).unwrap(), b"first");
+        assert_eq!(entries(dir.path()), ["late", "secret"]);
     }
 
     #[test]

@@ -19,6 +19,7 @@
 
 pub mod canonical;
 pub mod fingerprint;
+pub mod sign;
 
 use crate::grid::Geometry;
 use crate::pipeline::Plan;
