@@ -4,6 +4,7 @@ use super::common::PlanArgs;
 use planner_host::atomic::{check_target, write_atomically};
 use planner_host::compile::compile;
 use planner_host::compile::fingerprint::hex;
+use planner_host::compile::sign::{read_signing_key, seal};
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::Setting;
 use std::io::Write;
@@ -22,6 +23,14 @@ pub struct Args {
     /// the table stores it for the flight code.
     #[arg(long, value_name = "MPS", allow_hyphen_values = true)]
     min_wind_mps: Option<f64>,
+    /// Sign the table with this private key (from `planner-host keygen`): the output is then the signed
+    /// envelope (policy-runtime/signed-envelope.md), not the raw table. Needs --sequence.
+    #[arg(long, value_name = "KEY", requires = "sequence")]
+    sign: Option<PathBuf>,
+    /// The signed sequence number (1 … 4294967295): the flight computer activates a signed table only
+    /// if its sequence is above the active table's, so each uplink takes a larger one. Only with --sign.
+    #[arg(long, value_name = "N", requires = "sign", value_parser = clap::value_parser!(u32).range(1..))]
+    sequence: Option<u32>,
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -36,15 +45,29 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     }
     // A bad output path is refused before the plan is solved.
     check_target(&args.output).map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
+    // So is a bad signing key.
+    let signer = args.sign.as_deref().map(read_signing_key).transpose()?;
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
     let table = compile(&plan)?;
-    write_atomically(&args.output, |out| out.write_all(&table.bytes))
+    let signed = match (&signer, args.sequence) {
+        (Some(key), Some(sequence)) => Some((seal(&table.bytes, key, sequence)?, key, sequence)),
+        _ => None,
+    };
+    let written = signed.as_ref().map_or(&table.bytes, |(envelope, _, _)| envelope);
+    write_atomically(&args.output, |out| out.write_all(written))
         .map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
+    let signature = signed.as_ref().map(|(envelope, key, sequence)| {
+        (envelope.len(), hex(&policy_runtime::envelope::key_id(key.verifying_key().as_bytes())), *sequence)
+    });
     let sol = &plan.solution;
     if args.json {
         let json = serde_json::json!({
             "output": args.output.display().to_string(),
-            "size_bytes": table.bytes.len(),
+            "size_bytes": written.len(),
+            "table_size_bytes": table.bytes.len(),
+            "signed": signature.is_some(),
+            "key_id": signature.as_ref().map(|s| s.1.clone()),
+            "sequence": signature.as_ref().map(|s| s.2),
             "states": table.states,
             "bits_per_entry": table.bits_per_entry,
             "alphabet_len": table.alphabet_len,
@@ -60,10 +83,17 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         out.json(&json)?;
         return Ok(());
     }
+    if let Some((size, id, sequence)) = &signature {
+        writeln!(
+            out,
+            "{}: signed envelope of {size} bytes, key id {id}, sequence {sequence}, around the table:",
+            args.output.display()
+        )?;
+    }
     writeln!(
         out,
         "{}: {} bytes, {} states, {} bits per entry, alphabet of {} commands, CRC-32 0x{:08x}",
-        args.output.display(),
+        if signature.is_some() { "  table".to_string() } else { args.output.display().to_string() },
         table.bytes.len(),
         table.states,
         table.bits_per_entry,

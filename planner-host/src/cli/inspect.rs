@@ -1,16 +1,25 @@
 //! `planner-host inspect`: loads a table with policy-runtime (the flight side's own checks) and prints its
-//! header and alphabet; an invalid table is one line naming the file and the reason, exit 1.
+//! header and alphabet; an invalid table is one line naming the file and the reason, exit 1. A signed
+//! envelope is unwrapped first: with `--key` its signature is verified (a raw table, another key or an
+//! altered byte is an error), without it the envelope's header is shown and the signature is not checked.
 
+use planner_host::compile::fingerprint::hex;
+use planner_host::compile::sign::{open, read_public_key, SignError};
 use planner_host::report::{rejection, TableSummary};
+use policy_runtime::envelope::{is_envelope, Envelope};
 use policy_runtime::Policy;
 use std::path::{Path, PathBuf};
 
 /// Flags.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The table image.
+    /// The table image, raw or a signed envelope.
     #[arg(value_name = "FILE")]
     file: PathBuf,
+    /// Verify the signature with this public key (KEY.pub from `planner-host keygen`): the file must be
+    /// an envelope signed by it.
+    #[arg(long, value_name = "PUB")]
+    key: Option<PathBuf>,
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -40,16 +49,44 @@ fn hemisphere(value: f64, positive: char, negative: char) -> String {
     format!("{:.4}° {}", value.abs(), if value < 0.0 { negative } else { positive })
 }
 
+/// The envelope around the table, if the file is one, and whether its signature was verified.
+struct Signed<'a> {
+    envelope: Envelope<'a>,
+    verified: bool,
+}
+
+/// Unwraps an envelope (verifying it when `key` is given) and returns the table bytes.
+fn unwrap<'a>(file: &Path, bytes: &'a [u8], key: Option<&Path>) -> Result<(&'a [u8], Option<Signed<'a>>), super::CliError> {
+    let at = |e: SignError| format!("{}: {e}", file.display());
+    let signed = match key {
+        Some(key) => Some(Signed { envelope: open(bytes, &read_public_key(key)?).map_err(at)?, verified: true }),
+        None if is_envelope(bytes) => {
+            Some(Signed { envelope: Envelope::parse(bytes).map_err(|e| at(SignError::Envelope(e)))?, verified: false })
+        }
+        None => None,
+    };
+    Ok((signed.as_ref().map_or(bytes, |s| s.envelope.table), signed))
+}
+
 /// Loads and prints.
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
     let bytes = read(&args.file)?;
-    let policy = load(&args.file, &bytes)?;
-    let s = TableSummary::new(&policy, bytes.len());
+    let (table, signed) = unwrap(&args.file, &bytes, args.key.as_deref())?;
+    let policy = load(&args.file, table)?;
+    let s = TableSummary::new(&policy, table.len());
+    let signature = if signed.as_ref().is_some_and(|s| s.verified) { "valid" } else { "not checked" };
     if args.json {
         let mut json = serde_json::to_value(&s)?;
         json["file"] = serde_json::Value::String(args.file.display().to_string());
         json["crc32_hex"] = serde_json::Value::String(format!("{:08x}", s.crc32));
+        json["signed"] = serde_json::Value::Bool(signed.is_some());
+        if let Some(e) = signed.as_ref().map(|s| &s.envelope) {
+            json["envelope_size_bytes"] = bytes.len().into();
+            json["key_id"] = hex(&e.key_id).into();
+            json["sequence"] = e.sequence.into();
+            json["signature"] = signature.into();
+        }
         out.json(&json)?;
         return Ok(());
     }
@@ -64,6 +101,17 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         s.size_bytes,
         s.crc32
     )?;
+    match signed.as_ref().map(|s| &s.envelope) {
+        Some(e) => writeln!(
+            out,
+            "signature    {signature}{}: signed envelope of {} bytes, key id {}, sequence {}",
+            if signature == "valid" { "" } else { " (no --key)" },
+            bytes.len(),
+            hex(&e.key_id),
+            e.sequence
+        )?,
+        None => writeln!(out, "signature    none: an unsigned raw table")?,
+    }
     writeln!(out, "fingerprint  {}", s.fingerprint)?;
     writeln!(
         out,

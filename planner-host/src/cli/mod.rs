@@ -7,6 +7,7 @@ pub mod decide;
 pub mod evaluate;
 pub mod export_mdp;
 pub mod inspect;
+pub mod keygen;
 pub mod paths;
 pub mod plan;
 pub mod plot;
@@ -41,8 +42,11 @@ pub enum Command {
     ExportMdp(export_mdp::Args),
     /// Solve, encode the policy table for the flight computer and write it (atomically).
     Compile(compile::Args),
-    /// Check a policy table with the flight runtime and print its header and alphabet.
+    /// Check a policy table with the flight runtime and print its header and alphabet (and, with
+    /// --key, verify its signature).
     Inspect(inspect::Args),
+    /// Create an Ed25519 key pair for signing tables: KEY (private, mode 0600) and KEY.pub.
+    Keygen(keygen::Args),
     /// Print the command the flight runtime takes from a table for one observation.
     Decide(decide::Args),
     /// Fly every method from every start point in a simulator and print AFT, σ and success rate (Table 5).
@@ -110,6 +114,7 @@ fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::ExportMdp(a) => export_mdp::run(a),
         Command::Compile(a) => compile::run(a),
         Command::Inspect(a) => inspect::run(a),
+        Command::Keygen(a) => keygen::run(a),
         Command::Decide(a) => decide::run(a),
         Command::Evaluate(a) => evaluate::run(a),
         Command::Reach(a) => reach::run(a),

@@ -71,9 +71,10 @@ pub enum SignError {
     /// The operating system gave no randomness for a new key.
     #[error("cannot get randomness from the operating system for the key: {0}")]
     Random(getrandom::Error),
-    /// The envelope is malformed, or the table too large for one.
-    #[error("invalid signed envelope")]
-    Envelope(#[source] EnvelopeError),
+    /// The envelope is malformed, or the table too large for one (the runtime's reason, a leaf, is
+    /// part of the message: the CLI prefixes the file's name to this one line).
+    #[error("invalid signed envelope: {0}")]
+    Envelope(EnvelopeError),
     /// A raw table where a signed one is required.
     #[error("not signed (a raw table), but a public key was given")]
     Unsigned,
