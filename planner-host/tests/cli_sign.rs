@@ -77,7 +77,11 @@ fn keygen_compile_sign_and_inspect_verify_end_to_end() {
         assert_eq!(inspected[field], plain[field], "{field}");
     }
     let text = String::from_utf8(run(&dir, &["inspect", "--key", "flight.key.pub", "signed.bin"]).stdout).unwrap();
-    let line = format!("signature    valid: signed envelope of {} bytes, key id {}, sequence 3", envelope.len(), key["key_id"]);
+    let line = format!(
+        "signature    valid: signed envelope of {} bytes, key id {}, sequence 3",
+        envelope.len(),
+        key["key_id"]
+    );
     assert!(text.contains(&line.replace('"', "")), "{text}");
     // Without --key the envelope is shown but its signature is not checked; a raw table says so.
     let unchecked = json(&run(&dir, &["inspect", "signed.bin", "--json"]));
@@ -121,7 +125,10 @@ fn wrong_key_altered_bytes_raw_tables_and_bad_key_files_are_one_line_errors() {
     assert!(line.contains("junk.key: not an Ed25519 private key file"), "{line}");
     assert!(!dir.join("x.bin").exists());
     let line = fails_with_one_line(&run(&dir, &["inspect", "--key", "a.key", "s.bin"]));
-    assert!(line.contains("a.key: not a valid Ed25519 public key") || line.contains("s.bin: signed by key id"), "{line}");
+    assert!(
+        line.contains("a.key: not a valid Ed25519 public key") || line.contains("s.bin: signed by key id"),
+        "{line}"
+    );
     let line = fails_with_one_line(&run(&dir, &["inspect", "--key", "missing.pub", "s.bin"]));
     assert!(line.contains("missing.pub: cannot read"), "{line}");
 }

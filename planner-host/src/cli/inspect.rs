@@ -56,7 +56,11 @@ struct Signed<'a> {
 }
 
 /// Unwraps an envelope (verifying it when `key` is given) and returns the table bytes.
-fn unwrap<'a>(file: &Path, bytes: &'a [u8], key: Option<&Path>) -> Result<(&'a [u8], Option<Signed<'a>>), super::CliError> {
+fn unwrap<'a>(
+    file: &Path,
+    bytes: &'a [u8],
+    key: Option<&Path>,
+) -> Result<(&'a [u8], Option<Signed<'a>>), super::CliError> {
     let at = |e: SignError| format!("{}: {e}", file.display());
     let signed = match key {
         Some(key) => Some(Signed { envelope: open(bytes, &read_public_key(key)?).map_err(at)?, verified: true }),
