@@ -18,7 +18,10 @@
 //! with `Policy::from_bytes` (the slot validation), exactly like a raw table.
 //!
 //! Costs on the Cortex-M4F (flash, instructions, stack) are in the README, measured with the
-//! `verify-bench` binary (`src/bin/verify_bench.rs`).
+//! `verify-bench` binary (`src/bin/verify_bench.rs`). This module itself never indexes or panics;
+//! ed25519-dalek keeps one bounds check in its NAF lookup that its construction makes unreachable, so
+//! unlike policy-runtime the verifier is not in the link-time no-panic check. Verification needs about
+//! 8.4 KB of stack (README): call it where little else is on the stack.
 
 use core::fmt;
 

@@ -4,8 +4,9 @@
 # Builds no-panic-check/ (a no_std thumbv7em-none-eabihf binary whose panic handler calls an
 # undefined symbol) with LTO. It links only if the optimiser removed every panic path from the
 # calls it makes: Policy::from_bytes, decide, quantise, command_at, entry, Table::check, the Grid
-# methods, sector_of, pack_entries, unpack_entry, the signed envelope's parse, header and key_id, ... (Table::encode is host-side and left out:
-# postcard's varint writer keeps an unreachable bounds check.)
+# methods, sector_of, pack_entries, unpack_entry, the signed envelope's parse, header and key_id, ...
+# (Table::encode is host-side and left out: postcard's varint writer keeps an unreachable bounds
+# check.)
 #
 # Usage: policy-runtime/scripts/no-panic-check.sh
 set -euo pipefail
