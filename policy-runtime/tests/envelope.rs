@@ -27,3 +27,36 @@ fn the_worked_example_parses_field_by_field() {
 fn a_raw_table_is_not_an_envelope() {
     assert_eq!(Envelope::parse(TABLE), Err(EnvelopeError::BadMagic));
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Random bytes behind the magic and version never panic, and whatever parses accounts for
+        /// every byte: header + table + signature is the whole image.
+        #[test]
+        fn random_envelopes_never_panic_and_parse_exactly(
+            tail in proptest::collection::vec(any::<u8>(), 0..400),
+            len in 0u32..300,
+        ) {
+            let mut image = SIGNED[..18].to_vec();
+            image.extend_from_slice(&len.to_le_bytes());
+            image.extend_from_slice(&tail);
+            match Envelope::parse(&image) {
+                Ok(e) => {
+                    prop_assert_eq!(e.table.len(), len as usize);
+                    prop_assert_eq!(e.signed.len() + 64, image.len());
+                    prop_assert_eq!(&e.signed[22..], e.table);
+                }
+                Err(err) => prop_assert!(matches!(err, EnvelopeError::Truncated | EnvelopeError::TrailingBytes)),
+            }
+        }
+
+        /// Any byte string at all never panics.
+        #[test]
+        fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..64)) {
+            let _ = Envelope::parse(&bytes);
+        }
+    }
+}
