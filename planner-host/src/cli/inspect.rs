@@ -25,15 +25,16 @@ pub struct Args {
     json: bool,
 }
 
-/// Reads `file`, at most one byte more than the largest table (so `/dev/zero` or a huge file is
+/// Bytes read at most: the largest signed envelope (the largest table and its 86 envelope bytes) and one.
+const READ_LIMIT: u64 = (policy_runtime::MAX_IMAGE_BYTES + policy_runtime::envelope::ENVELOPE_OVERHEAD) as u64 + 1;
+
+/// Reads `file`, at most one byte more than the largest signed table (so `/dev/zero` or a huge file is
 /// refused after a bounded read, by the runtime's own size rule); the error names the file.
 pub fn read(file: &Path) -> Result<Vec<u8>, super::CliError> {
     use std::io::Read;
     let cannot = |e: std::io::Error| format!("{}: cannot read: {e}", file.display());
     let mut bytes = Vec::new();
-    std::fs::File::open(file)
-        .and_then(|f| f.take(policy_runtime::MAX_IMAGE_BYTES as u64 + 1).read_to_end(&mut bytes))
-        .map_err(cannot)?;
+    std::fs::File::open(file).and_then(|f| f.take(READ_LIMIT).read_to_end(&mut bytes)).map_err(cannot)?;
     Ok(bytes)
 }
 
