@@ -8,6 +8,10 @@ use policy_runtime::envelope::{header, ENVELOPE_HEADER_LEN};
 use policy_runtime::{crc32, Policy, CRC_LEN};
 
 /// The envelope: header, the 2×1×1 example table of `table-format.md`, signature (207 bytes).
+/// Made by `python3 make_vector.py` (Python `cryptography` 48.0.0) and checked in that folder with
+/// `openssl pkeyutl -verify -pubin -inkey public.pem -rawin -in message.bin -sigfile signature.bin`
+/// → `Signature Verified Successfully` (OpenSSL 3.0.19; with byte 30 altered:
+/// `Signature Verification Failure`).
 const SIGNED: &[u8] = include_bytes!("../../../policy-runtime/tests/data/signed-envelope/signed.bin");
 /// The inner table alone (121 bytes).
 const TABLE: &[u8] = include_bytes!("../../../policy-runtime/tests/data/signed-envelope/table.bin");
