@@ -88,6 +88,29 @@ fn keygen_compile_sign_and_inspect_verify_end_to_end() {
     assert_eq!(unchecked["signature"], "not checked");
     let raw = json(&run(&dir, &["inspect", "plain.bin", "--json"]));
     assert_eq!(raw["signed"], false);
+    // decide reads the table inside an envelope, with or without --key, and answers as for the raw one.
+    let at = [
+        "--east-m",
+        "-30000",
+        "--north-m",
+        "12000",
+        "--alt-m",
+        "19400",
+        "--wind-east-mps",
+        "2",
+        "--wind-north-mps",
+        "1",
+    ];
+    let mut raw = json(&run(&dir, &[&["decide", "plain.bin", "--json"][..], &at].concat()));
+    raw["file"] = "signed.bin".into();
+    for file in
+        [&["decide", "signed.bin", "--json"][..], &["decide", "--key", "flight.key.pub", "signed.bin", "--json"]]
+    {
+        assert_eq!(json(&run(&dir, &[file, &at].concat())), raw);
+    }
+    let line =
+        fails_with_one_line(&run(&dir, &[&["decide", "--key", "flight.key.pub", "plain.bin"][..], &at].concat()));
+    assert!(line.contains("plain.bin: not signed"), "{line}");
 }
 
 #[test]

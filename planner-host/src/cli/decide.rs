@@ -1,7 +1,7 @@
 //! `planner-host decide`: the command the flight computer would take for one observation, computed by
 //! policy-runtime from the table file (the same `decide()` that flies).
 
-use super::inspect::{load, read};
+use super::inspect::{load, read, unwrap};
 use planner_host::report::Decision;
 use policy_runtime::{Observation, Position};
 use std::path::PathBuf;
@@ -13,9 +13,13 @@ use std::path::PathBuf;
     clap::ArgGroup::new("position").required(true).multiple(true).args(["east_m", "north_m", "lat_deg", "lon_deg"])
 ))]
 pub struct Args {
-    /// The table image.
+    /// The table image, raw or a signed envelope (its table is used; the signature is checked only
+    /// with --key).
     #[arg(value_name = "FILE")]
     file: PathBuf,
+    /// Verify the envelope's signature with this public key first (as `inspect --key`).
+    #[arg(long, value_name = "PUB")]
+    key: Option<PathBuf>,
     /// Metres east of the grid centre.
     #[arg(long, value_name = "E", allow_hyphen_values = true, value_parser = super::common::f32_value, requires = "north_m", conflicts_with_all = ["lat_deg", "lon_deg"])]
     east_m: Option<f32>,
@@ -46,7 +50,8 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
     let bytes = read(&args.file)?;
-    let policy = load(&args.file, &bytes)?;
+    let (table, _) = unwrap(&args.file, &bytes, args.key.as_deref())?;
+    let policy = load(&args.file, table)?;
     let position = match (args.east_m, args.north_m, args.lat_deg, args.lon_deg) {
         (Some(east_m), Some(north_m), _, _) => Position::Local { east_m, north_m },
         (_, _, Some(lat_deg), Some(lon_deg)) => Position::LatLon { lat_deg, lon_deg },

@@ -51,13 +51,15 @@ fn hemisphere(value: f64, positive: char, negative: char) -> String {
 }
 
 /// The envelope around the table, if the file is one, and whether its signature was verified.
-struct Signed<'a> {
-    envelope: Envelope<'a>,
-    verified: bool,
+pub struct Signed<'a> {
+    /// The parsed envelope.
+    pub envelope: Envelope<'a>,
+    /// Whether its signature was verified (a key was given).
+    pub verified: bool,
 }
 
 /// Unwraps an envelope (verifying it when `key` is given) and returns the table bytes.
-fn unwrap<'a>(
+pub fn unwrap<'a>(
     file: &Path,
     bytes: &'a [u8],
     key: Option<&Path>,
