@@ -20,6 +20,8 @@
 //!   writes and the firmware reads through semihosting from a file given at run time.
 //! - [`flight`]: the flight embedded in the image, replayed when no file is given (`cargo fw`), and
 //!   the "ground station" copy of its uplink.
+//! - [`signature`]: Ed25519 verification of a signed table envelope and the anti-rollback rule
+//!   (a table's signed sequence number must be above the active one's).
 //! - [`replay`]: the replay loop and the exact line format the host test parses.
 //! - [`bench`](mod@bench) (host only): the boot–replay–reset loop over the simulator.
 //! - `board` (only for `target_os = "none"`): the flash over the mps2 code memory, the reset log,
@@ -50,6 +52,7 @@ pub mod flash;
 pub mod flight;
 pub mod record;
 pub mod replay;
+pub mod signature;
 pub mod slots;
 pub mod trailer;
 
