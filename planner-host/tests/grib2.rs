@@ -2,18 +2,18 @@
 //! twins against each other, the gridded interpolation against a hand computation, and damaged files
 //! through the binary (exit 1, one line, nothing on stdout).
 
+mod common;
+
+use common::{one_line_failure, run, scenario_with, temp_dir, GFS_SCENARIO};
 use planner_host::grid::Geometry;
 use planner_host::scenario::{Mode, Scenario};
 use planner_host::wind::grib2::{Inventory, Variable};
 use planner_host::wind::WindModel;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-const BIN: &str = env!("CARGO_BIN_EXE_planner-host");
 const GFS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gfs-2011-10-08-00z-f072-2p5deg-strat.grib2");
 const GEFS_JPEG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/gefs-c00-2p5deg-strat-jpeg2000.grib2");
 const GEFS_COMPLEX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/gefs-c00-2p5deg-strat-complex.grib2");
-const GFS_SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/gfs-plains-2011-10-11-00z.toml");
 
 /// Index of the grid point (lat, lon) on the files' grid: 144 × 73, first point 90 N 0 E, steps 2.5°
 /// east and 2.5° south.
@@ -28,42 +28,6 @@ fn field(inventory: &Inventory, variable: Variable, level_hpa: f64) -> Vec<f32> 
     let forecast = inventory.select(None, None).unwrap();
     let level = forecast.levels.iter().position(|l| l.level_hpa == level_hpa).unwrap();
     forecast.decode(level, variable).unwrap().values
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("aerostat-grib2-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().unwrap()
-}
-
-/// A failing run: exit 1, one line on stderr, nothing on stdout; returns the line.
-fn one_line_failure(out: &Output) -> String {
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(out.stdout.is_empty(), "partial output: {}", String::from_utf8_lossy(&out.stdout));
-    assert_eq!(stderr.lines().count(), 1, "{stderr}");
-    stderr
-}
-
-/// The GFS scenario with `soundings` pointing at `grib` and `edits` (key prefix → new line) applied.
-fn scenario_with(dir: &Path, grib: &Path, edits: &[(&str, &str)]) -> PathBuf {
-    let text = std::fs::read_to_string(GFS_SCENARIO).unwrap();
-    let mut lines: Vec<String> = Vec::new();
-    for line in text.lines() {
-        let replaced = if line.starts_with("soundings =") {
-            format!("soundings = {:?}", grib.display().to_string())
-        } else {
-            edits.iter().find(|(k, _)| line.starts_with(k)).map_or(line.to_string(), |(_, v)| v.to_string())
-        };
-        lines.push(replaced);
-    }
-    let path = dir.join("scenario.toml");
-    std::fs::write(&path, lines.join("\n")).unwrap();
-    path
 }
 
 #[test]
@@ -254,4 +218,29 @@ fn a_wrong_time_or_member_a_layer_outside_the_levels_are_one_line_errors() {
         let line = one_line_failure(&run(&["plan", "--scenario", scenario.to_str().unwrap()]));
         assert!(line.contains(needle), "{edits:?}: {line}");
     }
+}
+
+/// `tests/data/gefs-c00-v-on-shifted-grid.grib2`: the GEFS control's u, v, gh at 70 and 50 hPa with v's
+/// grid moved 1.25° east (ecCodes, commands in `tests/data/README.md`). Such a file is refused with one
+/// line naming the file, the field and the fault; `compile` writes nothing.
+#[test]
+fn u_and_v_on_different_grids_are_refused_through_the_binary() {
+    let file = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/gefs-c00-v-on-shifted-grid.grib2"));
+    // grib_ls -p count,shortName,level,longitudeOfFirstGridPointInDegrees …shifted-grid.grib2
+    //   1 gh 70 0 / 2 gh 50 0 / 3 u 70 0 / 4 v 70 1.25 / 5 u 50 0 / 6 v 50 1.25
+    let dir = temp_dir("different-grids");
+    let scenario = scenario_with(&dir, file, &[("time =", "time = \"2004-12-12T12:00:00Z\"")]);
+    let expected = format!(
+        "{}: v at 70 hPa (message 4) is on a different grid than gh at 70 hPa (message 1); u, v and gh must share one grid",
+        file.display()
+    );
+    let line = one_line_failure(&run(&["plan", "--scenario", scenario.to_str().unwrap()]));
+    assert!(line.contains(&expected), "{line}");
+    let table = dir.join("policy.bin");
+    let out = run(&["compile", "--scenario", scenario.to_str().unwrap(), "-o", table.to_str().unwrap()]);
+    assert!(one_line_failure(&out).contains(&expected));
+    let mut left: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+    left.sort();
+    assert_eq!(left, ["scenario.toml"], "nothing written beside the scenario");
 }

@@ -1,4 +1,5 @@
-//! `planner-host wind`: the gridded mean wind of every cell and layer, and its sector masses.
+//! `planner-host wind`: the gridded mean wind of every cell and layer, and its sector masses; with
+//! `wind.uncertainty = "ensemble"` also each cell's κ and ρ estimated from the members (`wind/ensemble.rs`).
 
 use super::common::ScenarioArg;
 use planner_host::grid::Geometry;
@@ -35,6 +36,12 @@ struct CellRow {
     sector_mass: [f64; 8],
     /// P(calm): the measured speed below `platform.calm_wind_mps` (the observation "calm").
     calm_mass: f64,
+    /// The cell's κ, rad⁻², when estimated from an ensemble's members (absent otherwise: `wind.kappa`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    kappa: Option<f64>,
+    /// The cell's ρ, when estimated from an ensemble's members (absent otherwise: `wind.rho`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rho: Option<f64>,
 }
 
 /// Prints the wind.
@@ -46,6 +53,12 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let row_bytes = std::mem::size_of::<CellRow>() + if args.json { JSON_ROW_BYTES } else { 0 };
     planner_host::memory::check_wind(&geometry, row_bytes, planner_host::memory::machine_bytes())?;
     let model = WindModel::build(&scenario, &geometry)?;
+    // The members whose spread gave κ and ρ per cell (`None`: the scenario's fixed κ and ρ).
+    let members = match &model.source {
+        WindSource::Forecast(f) => f.ensemble_members.clone(),
+        WindSource::Soundings(_) => None,
+    };
+    let ensemble = members.is_some();
     let rows: Vec<CellRow> = (0..geometry.cells())
         .map(|cell| {
             let (column, iz) = geometry.cell_parts(cell);
@@ -62,14 +75,18 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
                 from_deg: from_direction_deg(w.mean_mps),
                 sector_mass: w.sector_mass,
                 calm_mass: w.calm_mass(scenario.platform.calm_wind_mps),
+                kappa: ensemble.then_some(w.kappa),
+                rho: ensemble.then_some(w.rho),
             }
         })
         .collect();
     if args.json {
         let mut json = serde_json::json!({
             "soundings": model.source.origin(),
-            "kappa": scenario.wind.kappa,
-            "rho": scenario.wind.rho,
+            // With an ensemble κ and ρ are per cell (each row's `kappa`, `rho`), the scenario's unused.
+            "uncertainty": if ensemble { "ensemble" } else { "fixed" },
+            "kappa": if ensemble { None } else { Some(scenario.wind.kappa) },
+            "rho": if ensemble { None } else { Some(scenario.wind.rho) },
             "calm_wind_mps": scenario.platform.calm_wind_mps,
             "sectors": ["N", "NE", "E", "SE", "S", "SW", "W", "NW"],
             "cells": rows,
@@ -95,12 +112,14 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             f.levels_used_hpa
         ),
     };
+    let spread = match &members {
+        Some(m) => format!("κ, ρ per cell from the spread of members {m:?}"),
+        None => format!("κ = {}, ρ = {}", scenario.wind.kappa, scenario.wind.rho),
+    };
     writeln!(
         out,
-        "# mean wind from {} ({what}), κ = {}, ρ = {}; east/north = where the air moves, from = where it blows from",
+        "# mean wind from {} ({what}), {spread}; east/north = where the air moves, from = where it blows from",
         model.source.origin(),
-        scenario.wind.kappa,
-        scenario.wind.rho
     )?;
     writeln!(out, "# sector masses P(k|cell) of the direction the air moves toward: N NE E SE S SW W NW;")?;
     writeln!(
@@ -108,12 +127,17 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         "# P(calm): the measured speed below platform.calm_wind_mps = {} m/s (an observation of its own)",
         scenario.platform.calm_wind_mps
     )?;
-    writeln!(out, "  ix  iy  iz    alt_m  east_mps north_mps speed_mps from_deg  P(N)  P(NE)  P(E)  P(SE)  P(S)  P(SW)  P(W)  P(NW) P(calm)")?;
+    let header = "  ix  iy  iz    alt_m  east_mps north_mps speed_mps from_deg  P(N)  P(NE)  P(E)  P(SE)  P(S)  P(SW)  P(W)  P(NW) P(calm)";
+    writeln!(out, "{header}{}", if ensemble { "   kappa    rho" } else { "" })?;
     for r in rows {
         let masses: Vec<String> = r.sector_mass.iter().map(|m| format!("{m:.3}")).collect();
+        let spread = match (r.kappa, r.rho) {
+            (Some(kappa), Some(rho)) => format!(" {kappa:8.3} {rho:6.4}"),
+            _ => String::new(),
+        };
         writeln!(
             out,
-            "{:4} {:3} {:3} {:8.0} {:9.3} {:9.3} {:9.3} {:8.1}  {} {:.3}",
+            "{:4} {:3} {:3} {:8.0} {:9.3} {:9.3} {:9.3} {:8.1}  {} {:.3}{spread}",
             r.ix,
             r.iy,
             r.iz,
@@ -123,7 +147,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             r.speed_mps,
             r.from_deg,
             masses.join(" "),
-            r.calm_mass
+            r.calm_mass,
         )?;
     }
     Ok(())
