@@ -244,3 +244,60 @@ fn u_and_v_on_different_grids_are_refused_through_the_binary() {
     left.sort();
     assert_eq!(left, ["scenario.toml"], "nothing written beside the scenario");
 }
+
+/// `tests/data/uvt-1988-01-n32-gaussian.grib2`: a regular Gaussian grid (template 3.40, N = 32, 128 × 64)
+/// holding NCAR's real January 1988 u and v (`uvt.nc`) at 100, 70, 50, 30 hPa and gh = the US Standard
+/// Atmosphere height + 2 m per degree of latitude (`tests/data/make-gaussian-grib2.py`, then ecCodes'
+/// `grib_filter`; commands in `tests/data/README.md`).
+#[test]
+fn a_regular_gaussian_grid_is_read_on_its_gaussian_latitudes() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/uvt-1988-01-n32-gaussian.grib2");
+    let inventory = Inventory::scan(Path::new(file)).unwrap();
+    let planner_host::wind::grib2::FieldGrid::LatLon(grid) = &inventory.fields[0].grid else {
+        panic!("{:?}", inventory.fields[0].grid)
+    };
+    // grib_get_data -L "%.6f %.6f" -w shortName=u,level=70 …n32-gaussian.grib2: rows 87.863799,
+    // 85.096527, 82.312913, …, row 18 (0-based) 37.673090, row 19 34.882521, …, the last −87.863799;
+    // columns 0 … 357.1875 E (360°/128 = 2.8125°, though the file's Di says 2.813).
+    let lats = grid.lats_deg.as_ref().unwrap();
+    assert_eq!((grid.ni, grid.nj, lats.len()), (128, 64, 64));
+    for (j, lat) in [(0, 87.863799), (1, 85.096527), (2, 82.312913), (18, 37.673090), (19, 34.882521), (63, -87.863799)] {
+        assert!((lats[j] - lat).abs() < 1e-6, "row {j}: {} ≠ {lat}", lats[j]);
+    }
+    assert!((grid.di_deg - 2.8125).abs() < 1e-12 && grid.is_global(), "{grid:?}");
+    // Values against ecCodes at two corners (grib_get_data … -F "%.6f"): u 70 hPa at (87.863799, 0)
+    // −1.700935 and at (37.673090, 264.375) 21.076408.
+    let u70 = field(&inventory, Variable::U, 70.0);
+    assert!((f64::from(u70[0]) + 1.700935).abs() < 1e-5 && (f64::from(u70[18 * 128 + 94]) - 21.076408).abs() < 1e-5);
+    // The goal cell (10, 10) of the GFS scenario, 35.6 N 263.7 E, layer 5 at 19 400 m, by hand (python) from
+    // grib_get_data -F "%.6f" -w shortName=…,level=70/50 at rows 37.673090/34.882521, columns 261.5625/264.375:
+    //   gh 70: 18517.347656 (north row) 18511.769531 (south row); gh 50: 20651.347656, 20645.769531
+    //   u 70: 19.870354 21.076408 / 21.455315 22.584221;  u 50: 14.801697 15.730408 / 15.545837 16.193298
+    //   v 70: -1.070013 0.019831 / 0.785456 2.223932;     v 50: -1.137218 -0.378429 / 0.217274 0.965321
+    // ti = (263.7 − 261.5625)/2.8125 = 0.76, tj = (37.673090 − 35.6)/(37.673090 − 34.882521) = 0.742892 (the
+    // uneven rows), bilinear, z = R·H/(R − H): z70 = 18 567.278 m, z50 = 20 714.486 m, linear in z at 19 400 m:
+    // (east, north) = (19.586465, 0.986856) m/s.
+    let dir = temp_dir("gaussian");
+    let scenario = scenario_with(&dir, Path::new(file), &[("time =", "time = \"1988-01-01T00:00:00Z\"")]);
+    let scenario = Scenario::from_file(&scenario).unwrap();
+    let geometry = Geometry::new(&scenario, Mode::ThreeD);
+    let model = WindModel::build(&scenario, &geometry).unwrap();
+    let got = model.cells[geometry.cell(geometry.column(10, 10), 5)].mean_mps;
+    assert!((got.x - 19.586465).abs() < 1e-4 && (got.y - 0.986856).abs() < 1e-4, "{got:?}");
+}
+
+/// `tests/data/reduced-gg-n32-constant.grib2`: ecCodes' reduced Gaussian N32 sample (template 3.40 with a
+/// list of points per row, constant values) as gh, u and v at 70 and 50 hPa (`grib_set -s
+/// shortName=…,level=…`, `tests/data/README.md`): listed by `sources`, refused by `plan` with one line.
+#[test]
+fn a_reduced_gaussian_grid_is_refused_with_one_line() {
+    let file = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/reduced-gg-n32-constant.grib2"));
+    // grib_ls -p shortName,level,gridType,Ni … → reduced_gg, Ni MISSING, dataDate 20100912, dataTime 1200
+    let fault = "message 1: reduced Gaussian grid (template 3.40 with a list of points per row) not supported";
+    let out = run(&["sources", file.to_str().unwrap()]);
+    assert!(out.status.success() && String::from_utf8_lossy(&out.stdout).contains("reduced Gaussian grid"));
+    let dir = temp_dir("reduced-gaussian");
+    let scenario = scenario_with(&dir, file, &[("time =", "time = \"2010-09-12T12:00:00Z\"")]);
+    let line = one_line_failure(&run(&["plan", "--scenario", scenario.to_str().unwrap()]));
+    assert!(line.contains(&format!("{}: {fault}", file.display())), "{line}");
+}

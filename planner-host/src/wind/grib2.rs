@@ -119,7 +119,7 @@ pub struct ForecastKey {
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FieldGrid {
-    /// Template 3.0.
+    /// Template 3.0, or a regular Gaussian grid (3.40: its rows' latitudes in `lats_deg`).
     LatLon(LatLonGrid),
     /// Any other grid: the reason it cannot be used.
     Unsupported(String),
@@ -282,8 +282,18 @@ impl Inventory {
                     Ok(g) => FieldGrid::LatLon(g),
                     Err(reason) => FieldGrid::Unsupported(reason),
                 },
+                Ok(grib::GridDefinitionTemplateValues::Template40(t)) => {
+                    match LatLonGrid::from_grib_gaussian(&t.gaussian) {
+                        Ok(g) => FieldGrid::LatLon(g),
+                        Err(reason) => FieldGrid::Unsupported(format!("Gaussian grid (template 3.40) not supported: {reason}")),
+                    }
+                }
+                // The crate reads a template 3.40 with a list of points per row as an error.
+                Err(e) if sub.grid_def().grid_tmpl_num() == 40 => FieldGrid::Unsupported(format!(
+                    "reduced Gaussian grid (template 3.40 with a list of points per row) not supported, only regular Gaussian grids are read (the grib crate: {e})"
+                )),
                 Ok(_) | Err(_) => FieldGrid::Unsupported(format!(
-                    "grid template 3.{} is not a regular latitude/longitude grid (3.0)",
+                    "grid template 3.{} is neither a regular latitude/longitude grid (3.0) nor a regular Gaussian one (3.40)",
                     sub.grid_def().grid_tmpl_num()
                 )),
             };

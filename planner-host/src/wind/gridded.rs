@@ -156,10 +156,7 @@ impl LatLonGrid {
     /// or alternating rows are refused).
     pub fn from_grib(g: &grib::def::grib2::template::param_set::LatLonGrid) -> Result<LatLonGrid, String> {
         let grid = &g.grid;
-        let unit_deg = match (grid.initial_production_domain_basic_angle, grid.basic_angle_subdivisions) {
-            (0, _) | (_, 0) | (_, u32::MAX) => 1e-6,
-            (angle, subdivisions) => f64::from(angle) / f64::from(subdivisions),
-        };
+        let unit_deg = unit_deg(grid);
         let mode = g.scanning_mode.0;
         if mode & 0x30 != 0 {
             return Err(format!("scanning mode 0x{mode:02x} (j consecutive or alternating rows) is not supported"));
@@ -181,6 +178,61 @@ impl LatLonGrid {
             dj_deg: if mode & 0x40 != 0 { dj } else { -dj },
             lats_deg: None,
         })
+    }
+
+    /// The grid of a GRIB2 template 3.40 (a regular Gaussian grid), or why it cannot be used: the rows'
+    /// latitudes are the Gaussian latitudes of its `N` (the roots of the Legendre polynomial of degree
+    /// 2N, the `grib` crate's `compute_gaussian_latitudes`), those from the first to the last grid point
+    /// — the whole globe or a band of it. A reduced Gaussian grid (a different count of points per row,
+    /// `Ni` missing) is refused, and so are the scanning modes [`LatLonGrid::from_grib`] refuses.
+    pub fn from_grib_gaussian(g: &grib::def::grib2::template::param_set::GaussianGrid) -> Result<LatLonGrid, String> {
+        let grid = &g.grid;
+        if grid.ni == u32::MAX || g.i_direction_inc == u32::MAX {
+            return Err("a reduced Gaussian grid (rows of different lengths) is not supported".into());
+        }
+        // The rows' latitudes from the first to the last point, in the order j runs.
+        let unit_deg = unit_deg(grid);
+        let all: Vec<f64> = grib::utils::compute_gaussian_latitudes(2 * g.n as usize)
+            .map(|lat| lat.map(f64::to_degrees))
+            .collect::<Option<_>>()
+            .ok_or_else(|| format!("the Gaussian latitudes of N = {} cannot be computed", g.n))?;
+        let (first, last) = (f64::from(grid.first_point_lat) * unit_deg, f64::from(grid.last_point_lat) * unit_deg);
+        // The file gives latitudes to its unit (10⁻⁶ degrees): a row matches within 2 units.
+        let row = |lat: f64| all.iter().position(|l| (l - lat).abs() <= 2.0 * unit_deg);
+        let (Some(a), Some(b)) = (row(first), row(last)) else {
+            return Err(format!("first and last latitudes {first}° and {last}° are not Gaussian latitudes of N = {}", g.n));
+        };
+        let mut lats: Vec<f64> = all[a.min(b)..=a.max(b)].to_vec();
+        if a > b {
+            lats.reverse(); // the Gaussian latitudes run north to south; this grid's rows south to north
+        }
+        if lats.len() != grid.nj as usize {
+            return Err(format!("{} rows between latitudes {first}° and {last}°, but Nj = {}", lats.len(), grid.nj));
+        }
+        let regular = grib::def::grib2::template::param_set::LatLonGrid {
+            grid: grid.clone(),
+            i_direction_inc: g.i_direction_inc,
+            // Stands in for the step until the rows are set: nonzero, with the sign of the scanning mode.
+            j_direction_inc: 1,
+            scanning_mode: g.scanning_mode,
+        };
+        let mut out = LatLonGrid::from_grib(&regular)?;
+        if (out.dj_deg < 0.0) != (last < first) {
+            return Err(format!("the scanning mode runs the rows the other way than from {first}° to {last}°"));
+        }
+        // The columns' step from the first and last longitudes, as ecCodes does: files round Di (ecCodes'
+        // own N32 sample gives 2.813° for 360°/128 = 2.8125°), which would drift a column over the grid.
+        let span_deg = ((f64::from(grid.last_point_lon) - f64::from(grid.first_point_lon)) * unit_deg * out.di_deg.signum())
+            .rem_euclid(360.0);
+        let di_deg = span_deg / (out.ni - 1) as f64;
+        if (di_deg - out.di_deg.abs()).abs() > 1e-3 {
+            return Err(format!("Di = {}° but the first and last longitudes are {di_deg}° apart per column", out.di_deg.abs()));
+        }
+        out.di_deg = di_deg.copysign(out.di_deg);
+        out.lat_first_deg = lats[0];
+        out.dj_deg = (lats[lats.len() - 1] - lats[0]) / (lats.len() - 1) as f64;
+        out.lats_deg = Some(lats);
+        Ok(out)
     }
 
     /// Number of points.
@@ -217,6 +269,15 @@ impl LatLonGrid {
             index: [at(i0, j0), at(i1, j0), at(i0, j0 + 1), at(i1, j0 + 1)],
             weight: [(1.0 - ti) * (1.0 - tj), ti * (1.0 - tj), (1.0 - ti) * tj, ti * tj],
         })
+    }
+}
+
+/// The unit of a GRIB2 grid's angles, degrees: 10⁻⁶ unless the basic angle and its subdivisions say
+/// otherwise.
+fn unit_deg(grid: &grib::def::grib2::template::param_set::Grid) -> f64 {
+    match (grid.initial_production_domain_basic_angle, grid.basic_angle_subdivisions) {
+        (0, _) | (_, 0) | (_, u32::MAX) => 1e-6,
+        (angle, subdivisions) => f64::from(angle) / f64::from(subdivisions),
     }
 }
 
