@@ -1,4 +1,5 @@
-//! The station formats of other archives (IGRA2 raw and derived, the University of Wyoming's CSV reply)
+//! The station formats of other archives (IGRA2 raw and derived, the University of Wyoming's CSV reply
+//! and TEXT:LIST table)
 //! through the scenario and the binary (`wind.format`, `wind.time`, `wind.stations`,
 //! `wind.station_position_deg`): the same sounding in the Wyoming reply and in the project's CSV gives
 //! the same gridded wind, IGRA2 soundings are chosen by time, and a missing choice is one line naming
@@ -154,6 +155,8 @@ fn sources_lists_the_sounding_times_of_a_station_file() {
             &["2014-09-10T00:00:00Z", "2014-09-10T12:00:00Z", "2014-09-11T00:00:00Z"][..],
         ),
         ("wyoming-boi-2010-12-09-12z.csv", "wyoming-csv", &["2010-12-09T11:06:00Z"][..]),
+        // A TEXT:LIST table carries no time.
+        ("wyoming-boi-2010-12-09-12z-list.txt", "wyoming-list", &[][..]),
     ] {
         let out = Command::new(BIN).args(["sources", "--json", &data(file)]).output().unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -161,4 +164,49 @@ fn sources_lists_the_sounding_times_of_a_station_file() {
         assert_eq!(v["format"], format, "{file}");
         assert_eq!(v["times"], serde_json::json!(times), "{file}");
     }
+}
+
+/// The Wyoming TEXT:LIST table of the Boise sounding through the binary: the table names no station,
+/// time or position, so each is required (one line naming the key when absent); with them, its gridded
+/// wind is the CSV reply's to the table's precision (whole knots: ±0.5 kt = 0.257 m/s, plus the reply's
+/// ±0.05 m/s, interpolated), and `plan` runs on it.
+#[test]
+fn the_wyoming_table_needs_station_time_and_position_and_gives_the_replys_wind() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = data("wyoming-boi-2010-12-09-12z-list.txt");
+    let keys = [
+        ("stations", "stations = [\"KBOI\"]"),
+        ("time", "time = \"2010-12-09T12:00:00Z\""),
+        ("station_position_deg", "station_position_deg = [43.56, -116.21]"),
+    ];
+    let with = |name: &str, skip: Option<&str>| {
+        let lines: Vec<&str> = keys.iter().filter(|(k, _)| Some(*k) != skip).map(|(_, l)| *l).collect();
+        let wind = format!("soundings = {file:?}\nformat = \"wyoming-list\"\n{}", lines.join("\n"));
+        scenario(dir.path(), name, 43.56, -116.21, &wind)
+    };
+    for (key, _) in keys {
+        let out = Command::new(BIN).args(["wind", "--mode", "2d", "--scenario"]).arg(with(key, Some(key))).output().unwrap();
+        let line = one_line_error(&out);
+        assert!(line.contains(&format!("wind.{key}")), "{key}: {line}");
+    }
+    let list = wind_json(&with("list.toml", None));
+    let reply = scenario(
+        dir.path(),
+        "reply.toml",
+        43.56,
+        -116.21,
+        &format!(
+            "soundings = {:?}\nformat = \"wyoming-csv\"\nstations = [\"KBOI\"]\ntime = \"2010-12-09T11:06:00Z\"",
+            data("wyoming-boi-2010-12-09-12z.csv")
+        ),
+    );
+    let reply = wind_json(&reply);
+    let (a, b) = (list["cells"].as_array().unwrap(), reply["cells"].as_array().unwrap());
+    assert_eq!(a.len(), 441);
+    for (x, y) in a.iter().zip(b) {
+        let (p, q) = (x["speed_mps"].as_f64().unwrap(), y["speed_mps"].as_f64().unwrap());
+        assert!((p - q).abs() <= 0.5 * 1852.0 / 3600.0 + 0.05, "{p} vs {q}");
+    }
+    let out = Command::new(BIN).args(["plan", "--mode", "2d", "--scenario"]).arg(with("plan.toml", None)).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }

@@ -1,7 +1,7 @@
 //! `planner-host sources FILE`: what a wind file holds — for a GRIB2 forecast its forecasts (reference
 //! and valid time, ensemble member), variables, isobaric levels and grid; for a NetCDF file its times,
-//! members, levels, variables and grid; for CSV soundings its stations; for an IGRA2 or Wyoming file its
-//! sounding times.
+//! members, levels, variables and grid; for CSV soundings its stations; for an IGRA2 or Wyoming CSV file
+//! its sounding times (a Wyoming TEXT:LIST table has none).
 
 use planner_host::scenario::WindFormat;
 use planner_host::wind::grib2::{FieldGrid, Inventory};
@@ -84,10 +84,16 @@ fn write_grid(out: &mut super::Out, g: &planner_host::wind::gridded::LatLonGrid)
 }
 
 /// The format and sounding times of an IGRA2 or Wyoming file, told by its first line (an IGRA2 header
-/// starts with `#`; a Wyoming reply's header with `time,longitude,latitude`);
+/// starts with `#`; a Wyoming reply's header with `time,longitude,latitude`; a Wyoming TEXT:LIST table
+/// with a rule of dashes over `PRES HGHT`, and it lists no time);
 /// `None` for anything else (read as the project's CSV).
 fn station_times(origin: &str, text: &str) -> Result<Option<(WindFormat, Vec<UtcTime>)>, super::CliError> {
     let first = text.lines().next().unwrap_or("");
+    let second = text.lines().nth(1).unwrap_or("");
+    if first.trim().starts_with("---") && second.split_whitespace().take(2).eq(["PRES", "HGHT"]) {
+        // A TEXT:LIST table has no time: the scenario gives it (and the station and its position).
+        return Ok(Some((WindFormat::WyomingList, Vec::new())));
+    }
     if first.starts_with("time,longitude,latitude") {
         return Ok(Some((WindFormat::WyomingCsv, wyoming::list_times(origin, text)?)));
     }
@@ -118,6 +124,13 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             let times: Vec<String> = times.iter().map(ToString::to_string).collect();
             if args.json {
                 return out.json(&serde_json::json!({"file": origin, "format": format, "times": times}));
+            }
+            if format == WindFormat::WyomingList {
+                writeln!(
+                    out,
+                    "{origin}: {format} table of one sounding, naming no station, time or position (give wind.stations, wind.time and wind.station_position_deg)"
+                )?;
+                return Ok(());
             }
             writeln!(out, "{origin}: {format} soundings of one station, {} time(s)", times.len())?;
             for t in &times {

@@ -133,6 +133,9 @@ crate::names::named_enum! {
         /// A University of Wyoming `TEXT:CSV` reply (`wind/wyoming.rs`); it names no station, so
         /// `wind.stations` gives its one id.
         WyomingCsv = "wyoming-csv",
+        /// A University of Wyoming `TEXT:LIST` table (`wind/wyoming/list.rs`); it names no station, time
+        /// or position, so `wind.stations`, `wind.time` and `wind.station_position_deg` give them.
+        WyomingList = "wyoming-list",
     }
 }
 

@@ -192,9 +192,17 @@ impl Scenario {
         check(
             format != WindFormat::Csv || w.time.is_none(),
             "wind.time",
-            "applies to a file with several times (wind.format = \"grib2\", \"netcdf\", \"igra2\", \"igra2-derived\" or \"wyoming-csv\")",
+            "applies to a file with several times (wind.format = \"grib2\", \"netcdf\", \"igra2\", \"igra2-derived\", \"wyoming-csv\" or \"wyoming-list\")",
         )?;
-        let station_file = matches!(format, WindFormat::Igra2 | WindFormat::Igra2Derived | WindFormat::WyomingCsv);
+        check(
+            format != WindFormat::WyomingList || w.time.is_some(),
+            "wind.time",
+            "a wyoming-list table carries no time: give the sounding's, e.g. time = \"2010-12-09T12:00:00Z\"",
+        )?;
+        let station_file = matches!(
+            format,
+            WindFormat::Igra2 | WindFormat::Igra2Derived | WindFormat::WyomingCsv | WindFormat::WyomingList
+        );
         check(
             !station_file || !w.soundings.starts_with("builtin:"),
             "wind.soundings",
@@ -206,16 +214,21 @@ impl Scenario {
             "a wyoming-csv reply names no station: give its one id, e.g. stations = [\"KBOI\"]",
         )?;
         check(
+            format != WindFormat::WyomingList || w.stations.len() == 1,
+            "wind.stations",
+            "a wyoming-list table names no station: give its one id, e.g. stations = [\"KBOI\"]",
+        )?;
+        check(
             !matches!(format, WindFormat::Igra2 | WindFormat::Igra2Derived) || w.stations.is_empty(),
             "wind.stations",
             "an IGRA2 file holds one station, named in its headers",
         )?;
         let position_ok = w.station_position_deg.is_some_and(|[lat, lon]| lat.abs() <= 90.0 && lon.abs() <= 180.0);
+        let positionless = matches!(format, WindFormat::Igra2Derived | WindFormat::WyomingList);
         check(
-            (format == WindFormat::Igra2Derived) == w.station_position_deg.is_some()
-                && (format != WindFormat::Igra2Derived || position_ok),
+            positionless == w.station_position_deg.is_some() && (!positionless || position_ok),
             "wind.station_position_deg",
-            "is [lat_deg, lon_deg] within ±90°, ±180°, given exactly for an igra2-derived file",
+            "is [lat_deg, lon_deg] within ±90°, ±180°, given exactly for an igra2-derived file or a wyoming-list table",
         )?;
         check(
             gridded || w.member.is_none(),

@@ -104,6 +104,13 @@ fn load_stations(scenario: &Scenario) -> Result<Soundings, SoundingError> {
             let (lat_deg, lon_deg) = w.station_position_deg.map_or((f64::NAN, f64::NAN), |[lat, lon]| (lat, lon));
             igra2::parse(&origin, text, igra2::Igra2Kind::Derived { lat_deg, lon_deg }, time)?
         }
+        WindFormat::WyomingList => {
+            // `validate` requires the station, the time and the position for this format (the table has none).
+            let (lat_deg, lon_deg) = w.station_position_deg.map_or((f64::NAN, f64::NAN), |[lat, lon]| (lat, lon));
+            let id = w.stations.first().map_or("", String::as_str);
+            let time = time.ok_or_else(|| SoundingError::BadTime("a wyoming-list table carries no time: give the sounding's".into()))?;
+            wyoming::list::parse_list(&origin, text, &wyoming::list::ListStation { id, time, lat_deg, lon_deg })?
+        }
         // `validate` requires exactly one station id for this format (the reply names none).
         _ => wyoming::parse_csv(&origin, text, w.stations.first().map_or("", String::as_str), time)?,
     })
@@ -123,7 +130,11 @@ impl WindModel {
     pub fn build(scenario: &Scenario, geometry: &Geometry) -> Result<WindModel, SoundingError> {
         let w = &scenario.wind;
         match w.format() {
-            WindFormat::Csv | WindFormat::Igra2 | WindFormat::Igra2Derived | WindFormat::WyomingCsv => {
+            WindFormat::Csv
+            | WindFormat::Igra2
+            | WindFormat::Igra2Derived
+            | WindFormat::WyomingCsv
+            | WindFormat::WyomingList => {
                 let soundings = load_stations(scenario)?;
                 let soundings = match w.heights {
                     crate::scenario::SoundingHeights::Geopotential => soundings.to_geometric(),

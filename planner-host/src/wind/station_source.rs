@@ -165,6 +165,12 @@ pub enum Fault {
         /// The column name.
         column: &'static str,
     },
+    /// A line that is not what the layout has there (a Wyoming TEXT:LIST table's rules and units).
+    #[error("expected {expected}")]
+    Layout {
+        /// What the line should be.
+        expected: &'static str,
+    },
     /// The file does not end with a line end, so its last record may be cut.
     #[error("the last record has no line end: the file is cut")]
     NoFinalNewline,

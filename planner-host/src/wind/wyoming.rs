@@ -121,5 +121,7 @@ pub fn parse_csv(origin: &str, text: String, station: &str, time: Option<UtcTime
     select(origin, text, soundings, time)
 }
 
+pub mod list;
+
 #[cfg(test)]
 mod tests;
