@@ -261,7 +261,8 @@ fn a_regular_gaussian_grid_is_read_on_its_gaussian_latitudes() {
     // columns 0 … 357.1875 E (360°/128 = 2.8125°, though the file's Di says 2.813).
     let lats = grid.lats_deg.as_ref().unwrap();
     assert_eq!((grid.ni, grid.nj, lats.len()), (128, 64, 64));
-    for (j, lat) in [(0, 87.863799), (1, 85.096527), (2, 82.312913), (18, 37.673090), (19, 34.882521), (63, -87.863799)] {
+    for (j, lat) in [(0, 87.863799), (1, 85.096527), (2, 82.312913), (18, 37.673090), (19, 34.882521), (63, -87.863799)]
+    {
         assert!((lats[j] - lat).abs() < 1e-6, "row {j}: {} ≠ {lat}", lats[j]);
     }
     assert!((grid.di_deg - 2.8125).abs() < 1e-12 && grid.is_global(), "{grid:?}");

@@ -21,11 +21,7 @@ const AGREEING: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/gefs-2me
 /// The GFS scenario on `file`'s valid time with κ and ρ from the ensemble.
 fn ensemble_scenario(name: &str, file: &str) -> PathBuf {
     let dir = temp_dir(name);
-    scenario_with(
-        &dir,
-        Path::new(file),
-        &[("time =", "time = \"2004-12-12T12:00:00Z\"\nuncertainty = \"ensemble\"")],
-    )
+    scenario_with(&dir, Path::new(file), &[("time =", "time = \"2004-12-12T12:00:00Z\"\nuncertainty = \"ensemble\"")])
 }
 
 #[test]
@@ -37,13 +33,20 @@ fn the_reader_groups_the_three_members() {
     let keys = inventory.forecasts();
     assert_eq!(keys.iter().map(|k| k.member).collect::<Vec<_>>(), [Some(0), Some(1), Some(2)]);
     for (member, key) in keys.iter().enumerate() {
-        assert_eq!((rfc3339(key.reference), rfc3339(key.valid)), ("2004-12-09T12:00:00Z".into(), "2004-12-12T12:00:00Z".into()));
+        assert_eq!(
+            (rfc3339(key.reference), rfc3339(key.valid)),
+            ("2004-12-09T12:00:00Z".into(), "2004-12-12T12:00:00Z".into())
+        );
         let forecast = inventory.select(None, Some(member as u32)).unwrap();
         let levels: Vec<f64> = forecast.levels.iter().map(|l| l.level_hpa).collect();
         assert_eq!(levels, [100.0, 70.0, 50.0, 30.0]);
         // Every field of the member is one of its own 12 messages.
         let first = 12 * member + 1;
-        assert!(forecast.levels.iter().flat_map(|l| l.fields.iter().flatten()).all(|f| (first..first + 12).contains(&f.message)));
+        assert!(forecast
+            .levels
+            .iter()
+            .flat_map(|l| l.fields.iter().flatten())
+            .all(|f| (first..first + 12).contains(&f.message)));
     }
     let err = inventory.select(None, None).unwrap_err().to_string();
     assert!(err.contains("3 forecasts match") && err.contains("set wind.member"), "{err}");
@@ -79,7 +82,12 @@ fn each_cells_kappa_and_rho_are_the_hand_computed_spread_of_the_members() {
     assert_eq!((p.member, p.ensemble_members.as_deref()), (None, Some(&[0i64, 1, 2][..])));
     // The fingerprint holds the messages of all three members.
     let one = Inventory::scan(Path::new(THREE)).unwrap();
-    let used: u64 = one.fields.iter().filter(|f| f.variable.name() == "gh" || [100.0, 70.0, 50.0].contains(&f.level_hpa)).map(|f| f.length).sum();
+    let used: u64 = one
+        .fields
+        .iter()
+        .filter(|f| f.variable.name() == "gh" || [100.0, 70.0, 50.0].contains(&f.level_hpa))
+        .map(|f| f.length)
+        .sum();
     assert_eq!(p.message_bytes.len() as u64, used);
 }
 
@@ -90,9 +98,13 @@ fn wind_reports_each_cells_kappa_and_rho() {
     let out = run(&["wind", "--scenario", path.to_str().unwrap(), "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!((json["uncertainty"].as_str(), json["kappa"].is_null(), json["rho"].is_null()), (Some("ensemble"), true, true));
+    assert_eq!(
+        (json["uncertainty"].as_str(), json["kappa"].is_null(), json["rho"].is_null()),
+        (Some("ensemble"), true, true)
+    );
     assert_eq!(json["provenance"]["ensemble_members"], serde_json::json!([0, 1, 2]));
-    let goal = json["cells"].as_array().unwrap().iter().find(|c| c["ix"] == 10 && c["iy"] == 10 && c["iz"] == 5).unwrap();
+    let goal =
+        json["cells"].as_array().unwrap().iter().find(|c| c["ix"] == 10 && c["iy"] == 10 && c["iz"] == 5).unwrap();
     // The hand computation of `each_cells_kappa_and_rho_are_the_hand_computed_spread_of_the_members`.
     assert!((goal["kappa"].as_f64().unwrap() - 20.650235).abs() < 2e-3, "{goal}");
     assert!((goal["rho"].as_f64().unwrap() - 0.111965).abs() < 1e-5, "{goal}");
@@ -147,7 +159,11 @@ fn members_that_agree_give_kappa_at_its_cap_and_plan() {
     let geometry = Geometry::new(&scenario, Mode::ThreeD);
     let model = WindModel::build(&scenario, &geometry).unwrap();
     assert_eq!(KAPPA_MAX, 1000.0);
-    assert!(model.cells.iter().all(|c| c.kappa == KAPPA_MAX), "{:?}", model.cells.iter().map(|c| c.kappa).fold(f64::MAX, f64::min));
+    assert!(
+        model.cells.iter().all(|c| c.kappa == KAPPA_MAX),
+        "{:?}",
+        model.cells.iter().map(|c| c.kappa).fold(f64::MAX, f64::min)
+    );
     // Speeds w and 1.2 w: ρ = s/mean = (0.2 w/√2)/(1.1 w) = 0.128565 wherever the rounding to 0.1 m/s
     // is small against the speed (the goal cell: 8.5 m/s).
     let goal = &model.cells[geometry.cell(geometry.column(10, 10), 5)];

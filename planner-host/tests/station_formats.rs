@@ -185,7 +185,8 @@ fn the_wyoming_table_needs_station_time_and_position_and_gives_the_replys_wind()
         scenario(dir.path(), name, 43.56, -116.21, &wind)
     };
     for (key, _) in keys {
-        let out = Command::new(BIN).args(["wind", "--mode", "2d", "--scenario"]).arg(with(key, Some(key))).output().unwrap();
+        let out =
+            Command::new(BIN).args(["wind", "--mode", "2d", "--scenario"]).arg(with(key, Some(key))).output().unwrap();
         let line = one_line_error(&out);
         assert!(line.contains(&format!("wind.{key}")), "{key}: {line}");
     }
@@ -207,6 +208,7 @@ fn the_wyoming_table_needs_station_time_and_position_and_gives_the_replys_wind()
         let (p, q) = (x["speed_mps"].as_f64().unwrap(), y["speed_mps"].as_f64().unwrap());
         assert!((p - q).abs() <= 0.5 * 1852.0 / 3600.0 + 0.05, "{p} vs {q}");
     }
-    let out = Command::new(BIN).args(["plan", "--mode", "2d", "--scenario"]).arg(with("plan.toml", None)).output().unwrap();
+    let out =
+        Command::new(BIN).args(["plan", "--mode", "2d", "--scenario"]).arg(with("plan.toml", None)).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }

@@ -200,7 +200,10 @@ impl LatLonGrid {
         // The file gives latitudes to its unit (10⁻⁶ degrees): a row matches within 2 units.
         let row = |lat: f64| all.iter().position(|l| (l - lat).abs() <= 2.0 * unit_deg);
         let (Some(a), Some(b)) = (row(first), row(last)) else {
-            return Err(format!("first and last latitudes {first}° and {last}° are not Gaussian latitudes of N = {}", g.n));
+            return Err(format!(
+                "first and last latitudes {first}° and {last}° are not Gaussian latitudes of N = {}",
+                g.n
+            ));
         };
         let mut lats: Vec<f64> = all[a.min(b)..=a.max(b)].to_vec();
         if a > b {
@@ -222,11 +225,15 @@ impl LatLonGrid {
         }
         // The columns' step from the first and last longitudes, as ecCodes does: files round Di (ecCodes'
         // own N32 sample gives 2.813° for 360°/128 = 2.8125°), which would drift a column over the grid.
-        let span_deg = ((f64::from(grid.last_point_lon) - f64::from(grid.first_point_lon)) * unit_deg * out.di_deg.signum())
-            .rem_euclid(360.0);
+        let span_deg =
+            ((f64::from(grid.last_point_lon) - f64::from(grid.first_point_lon)) * unit_deg * out.di_deg.signum())
+                .rem_euclid(360.0);
         let di_deg = span_deg / (out.ni - 1) as f64;
         if (di_deg - out.di_deg.abs()).abs() > 1e-3 {
-            return Err(format!("Di = {}° but the first and last longitudes are {di_deg}° apart per column", out.di_deg.abs()));
+            return Err(format!(
+                "Di = {}° but the first and last longitudes are {di_deg}° apart per column",
+                out.di_deg.abs()
+            ));
         }
         out.di_deg = di_deg.copysign(out.di_deg);
         out.lat_first_deg = lats[0];

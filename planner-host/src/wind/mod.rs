@@ -108,7 +108,9 @@ fn load_stations(scenario: &Scenario) -> Result<Soundings, SoundingError> {
             // `validate` requires the station, the time and the position for this format (the table has none).
             let (lat_deg, lon_deg) = w.station_position_deg.map_or((f64::NAN, f64::NAN), |[lat, lon]| (lat, lon));
             let id = w.stations.first().map_or("", String::as_str);
-            let time = time.ok_or_else(|| SoundingError::BadTime("a wyoming-list table carries no time: give the sounding's".into()))?;
+            let time = time.ok_or_else(|| {
+                SoundingError::BadTime("a wyoming-list table carries no time: give the sounding's".into())
+            })?;
             wyoming::list::parse_list(&origin, text, &wyoming::list::ListStation { id, time, lat_deg, lon_deg })?
         }
         // `validate` requires exactly one station id for this format (the reply names none).

@@ -15,11 +15,11 @@
 //! `wind.station_position_deg`); there is no default. Rows without a height, a direction or a speed are
 //! skipped, the rest ordered as `station_source` says. A file without a final line end was cut: refused.
 
-use super::number;
 use super::super::sounding::{wind_from_report, Level, Soundings};
 use super::super::station_source::{
     check_height_m, check_position, check_speed_mps, select, within, Fault, RawSounding, StationError, UtcTime,
 };
+use super::number;
 
 /// Metres per second in a knot (the international nautical mile, 1852 m, per hour).
 pub const KNOT_MPS: f64 = 1852.0 / 3600.0;
@@ -108,8 +108,11 @@ pub fn parse_list(origin: &str, text: String, station: &ListStation<'_>) -> Resu
             number(name, field(raw, start, end)).map_err(at(line))?;
         }
         let [h, d, s] = needed.map(|(start, end)| field(raw, start, end));
-        let (Some(h), Some(d), Some(s)) = (number("HGHT", h).map_err(at(line))?, number("DRCT", d).map_err(at(line))?, number("SKNT", s).map_err(at(line))?)
-        else {
+        let (Some(h), Some(d), Some(s)) = (
+            number("HGHT", h).map_err(at(line))?,
+            number("DRCT", d).map_err(at(line))?,
+            number("SKNT", s).map_err(at(line))?,
+        ) else {
             continue;
         };
         let height_m = check_height_m("HGHT (m)", h).map_err(at(line))?;

@@ -47,7 +47,11 @@ fn levels_match_the_raw_rows() {
     // Line 7: `  919.0    874   -0.1   -0.2     99   4.12    240      3  279.7  291.3  280.4`: 874 m,
     // FROM 240°, 3 kt = 1.543333 m/s; east = −1.543333·sin 240° = 1.336566, north = −1.543333·cos 240° = 0.771667.
     assert_eq!(first.height_m, 874.0);
-    assert!((first.wind_mps.x - 1.336566).abs() < 1e-6 && (first.wind_mps.y - 0.771667).abs() < 1e-6, "{}", first.wind_mps);
+    assert!(
+        (first.wind_mps.x - 1.336566).abs() < 1e-6 && (first.wind_mps.y - 0.771667).abs() < 1e-6,
+        "{}",
+        first.wind_mps
+    );
     // The last with a wind, line 137: `    7.7  32309  -56.1                         310     20  871.6         871.6`.
     let last = s.stations[0].levels.last().unwrap();
     assert_eq!(last.height_m, 32309.0);
@@ -58,7 +62,10 @@ fn levels_match_the_raw_rows() {
 #[test]
 fn damaged_tables_are_one_error_naming_the_line() {
     let cases: Vec<(String, &str)> = vec![
-        (TABLE.replacen("-----", "=====", 1), "boi-list.txt:1: expected a rule of dashes (the TEXT:LIST table starts with one)"),
+        (
+            TABLE.replacen("-----", "=====", 1),
+            "boi-list.txt:1: expected a rule of dashes (the TEXT:LIST table starts with one)",
+        ),
         (TABLE.replacen("SKNT", "SPED", 1), "boi-list.txt:2: the header has no column \"SKNT\""),
         (TABLE.replacen("knot", " m/s", 1), "boi-list.txt:3: expected the unit knot under SKNT"),
         (TABLE.replacen("  919.0    874", "  919.0    8x4", 1), "boi-list.txt:7: HGHT is not a number: \"8x4\""),
