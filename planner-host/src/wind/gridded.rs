@@ -151,6 +151,10 @@ pub struct Stencil {
 /// file's microdegrees).
 const EDGE_TOLERANCE: f64 = 1e-9;
 
+/// The largest N of a Gaussian grid read (parallels between a pole and the equator); ECMWF's finest
+/// operational grids have N = 1280 (O1280) and N = 2560 is planned.
+pub const MAX_GAUSSIAN_N: u32 = 8192;
+
 impl LatLonGrid {
     /// The grid of a GRIB2 template 3.0, or why it cannot be used (scanning modes with `j` consecutive
     /// or alternating rows are refused).
@@ -189,6 +193,10 @@ impl LatLonGrid {
         let grid = &g.grid;
         if grid.ni == u32::MAX || g.i_direction_inc == u32::MAX {
             return Err("a reduced Gaussian grid (rows of different lengths) is not supported".into());
+        }
+        // Bounded before 2N latitudes are computed: a damaged N must not cost minutes or gigabytes.
+        if !(1..=MAX_GAUSSIAN_N).contains(&g.n) || grid.nj > 2 * g.n {
+            return Err(format!("N = {} with Nj = {} (N is 1 … {MAX_GAUSSIAN_N}, Nj at most 2N)", g.n, grid.nj));
         }
         // The rows' latitudes from the first to the last point, in the order j runs.
         let unit_deg = unit_deg(grid);
@@ -505,6 +513,60 @@ mod tests {
             }
         }
         values
+    }
+
+    /// A Gaussian grid of N = 32 with 128 columns from 0° E, rows from `first` to `last` (microdegrees).
+    fn gaussian(first: i32, last: i32, nj: u32, mode: u8) -> grib::def::grib2::template::param_set::GaussianGrid {
+        use grib::def::grib2::template::param_set::{GaussianGrid, Grid, ResolutionAndComponentFlags, ScanningMode};
+        GaussianGrid {
+            grid: Grid {
+                ni: 128,
+                nj,
+                initial_production_domain_basic_angle: 0,
+                basic_angle_subdivisions: u32::MAX,
+                first_point_lat: first,
+                first_point_lon: 0,
+                resolution_and_component_flags: ResolutionAndComponentFlags(0),
+                last_point_lat: last,
+                last_point_lon: 357_187_500,
+            },
+            i_direction_inc: 2_812_500,
+            n: 32,
+            scanning_mode: ScanningMode(mode),
+        }
+    }
+
+    /// Against ecCodes' N32 latitudes (`grib_get_data -L "%.6f %.6f"` on
+    /// `tests/data/uvt-1988-01-n32-gaussian.grib2`: 87.863799, 85.096527, …, 37.673090, 34.882521, …).
+    #[test]
+    fn gaussian_bands_and_scanning_directions() {
+        // A band of two rows, north to south.
+        let band = LatLonGrid::from_grib_gaussian(&gaussian(37_673_090, 34_882_521, 2, 0)).unwrap();
+        let lats = band.lats_deg.clone().unwrap();
+        assert!((lats[0] - 37.673090).abs() < 1e-6 && (lats[1] - 34.882521).abs() < 1e-6, "{lats:?}");
+        assert!(band.dj_deg < 0.0 && (band.di_deg - 2.8125).abs() < 1e-12 && band.is_global());
+        // The whole globe south to north (j scanning positively, mode 0x40).
+        let up = LatLonGrid::from_grib_gaussian(&gaussian(-87_863_799, 87_863_799, 64, 0x40)).unwrap();
+        let lats = up.lats_deg.unwrap();
+        assert!((lats[0] + 87.863799).abs() < 1e-6 && (lats[63] - 87.863799).abs() < 1e-6 && lats[1] > lats[0]);
+        // Refused: rows the wrong way for the scanning mode, a latitude that is not Gaussian, the wrong
+        // row count, a damaged N.
+        let refused = [
+            (gaussian(37_673_090, 34_882_521, 2, 0x40), "the other way"),
+            (gaussian(37_000_000, 34_882_521, 2, 0), "are not Gaussian latitudes of N = 32"),
+            (gaussian(37_673_090, 34_882_521, 3, 0), "2 rows between"),
+            (
+                grib::def::grib2::template::param_set::GaussianGrid {
+                    n: u32::MAX,
+                    ..gaussian(37_673_090, 34_882_521, 2, 0)
+                },
+                "N = 4294967295",
+            ),
+        ];
+        for (g, needle) in refused {
+            let err = LatLonGrid::from_grib_gaussian(&g).unwrap_err();
+            assert!(err.contains(needle), "{needle}: {err}");
+        }
     }
 
     fn grid(lat_first_deg: f64, lon_first_deg: f64, di_deg: f64, dj_deg: f64, ni: usize, nj: usize) -> LatLonGrid {

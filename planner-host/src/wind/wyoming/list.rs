@@ -96,9 +96,15 @@ pub fn parse_list(origin: &str, text: String, station: &ListStation<'_>) -> Resu
     if !is_rule(rule) {
         return Err(at(second)(Fault::Layout { expected: "a rule of dashes below the units" }));
     }
+    // Without a final line end the last line may be cut anywhere: it is not read, and the sounding is cut.
+    let last_line = body.lines().count();
+    let cut = (!body.ends_with('\n')).then(|| at(last_line)(Fault::NoFinalNewline));
     let mut levels = Vec::new();
     let mut first_row = None;
     for (line, raw) in lines.filter(|(_, l)| !l.trim().is_empty()) {
+        if cut.is_some() && line == last_line {
+            break;
+        }
         if !raw.is_ascii() {
             return Err(at(line)(Fault::NotAscii));
         }
@@ -123,7 +129,6 @@ pub fn parse_list(origin: &str, text: String, station: &ListStation<'_>) -> Resu
     let Some(line) = first_row else {
         return Err(StationError::NoSoundings { file: origin.to_string() });
     };
-    let cut = (!body.ends_with('\n')).then(|| at(body.lines().count())(Fault::NoFinalNewline));
     let (lat_deg, lon_deg) = check_position(station.lat_deg, station.lon_deg).map_err(at(line))?;
     let raw = RawSounding { line, time: station.time, id: station.id.to_string(), lat_deg, lon_deg, levels, cut };
     select(origin, text.clone(), vec![raw], Some(station.time))

@@ -71,6 +71,11 @@ fn damaged_tables_are_one_error_naming_the_line() {
         (TABLE.replacen("  919.0    874", "  919.0    8x4", 1), "boi-list.txt:7: HGHT is not a number: \"8x4\""),
         (format!("{TABLE}</PRE><H3>Station information</H3>\n"), "boi-list.txt:140: PRES is not a number"),
         (TABLE.trim_end().to_string(), "boi-list.txt:138: the last record has no line end: the file is cut"),
+        // Cut inside line 100's temperature (`-5` of `-59.7`), which alone would read as a number.
+        (
+            TABLE[..TABLE.match_indices('\n').nth(98).unwrap().0 + 18].to_string(),
+            "boi-list.txt:100: the last record has no line end",
+        ),
         (TABLE.lines().take(4).map(|l| format!("{l}\n")).collect(), "boi-list.txt: no sounding in the file"),
     ];
     for (text, expected) in cases {
