@@ -67,7 +67,8 @@ fn each_cells_kappa_and_rho_are_the_hand_computed_spread_of_the_members() {
     //             v 5.099998 5.199998 5.099998 4.999998 | 4.339999 4.939999 3.739999 4.839999
     //   member 2: u 13.129999 12.829999 9.329999 7.629999 | 2.419998 3.219998 -1.580002 -2.180002;
     //             v 9.4 9.5 9.4 9.3 | 8.399998 9.199998 7.699998 8.999998
-    // In python (independently of the planner): bilinear with ti = (263.7 − 262.5)/2.5, tj = (37.5 − 35.6)/2.5,
+    // In python (tests/data/hand-ensemble-kappa-rho.py, independently of the planner): bilinear with
+    // ti = (263.7 − 262.5)/2.5, tj = (37.5 − 35.6)/2.5,
     // gh → geometric z = R·H/(R − H), R = 6 356 766 m (z70 = 18 558.468 m, z50 = 20 616.642 m), u and v
     // linear in z at 19 400 m: members (east, north) = (5.965124, 5.990438), (8.968052, 4.780388),
     // (5.361984, 8.990437); mean (6.765053, 6.587088); speeds 8.453878, 10.162581, 10.467991;
