@@ -151,15 +151,16 @@ pub struct Stencil {
 /// file's microdegrees).
 const EDGE_TOLERANCE: f64 = 1e-9;
 
+/// The largest N of a Gaussian grid read (parallels between a pole and the equator); ECMWF's finest
+/// operational grids have N = 1280 (O1280) and N = 2560 is planned.
+pub const MAX_GAUSSIAN_N: u32 = 8192;
+
 impl LatLonGrid {
     /// The grid of a GRIB2 template 3.0, or why it cannot be used (scanning modes with `j` consecutive
     /// or alternating rows are refused).
     pub fn from_grib(g: &grib::def::grib2::template::param_set::LatLonGrid) -> Result<LatLonGrid, String> {
         let grid = &g.grid;
-        let unit_deg = match (grid.initial_production_domain_basic_angle, grid.basic_angle_subdivisions) {
-            (0, _) | (_, 0) | (_, u32::MAX) => 1e-6,
-            (angle, subdivisions) => f64::from(angle) / f64::from(subdivisions),
-        };
+        let unit_deg = unit_deg(grid);
         let mode = g.scanning_mode.0;
         if mode & 0x30 != 0 {
             return Err(format!("scanning mode 0x{mode:02x} (j consecutive or alternating rows) is not supported"));
@@ -181,6 +182,72 @@ impl LatLonGrid {
             dj_deg: if mode & 0x40 != 0 { dj } else { -dj },
             lats_deg: None,
         })
+    }
+
+    /// The grid of a GRIB2 template 3.40 (a regular Gaussian grid), or why it cannot be used: the rows'
+    /// latitudes are the Gaussian latitudes of its `N` (the roots of the Legendre polynomial of degree
+    /// 2N, the `grib` crate's `compute_gaussian_latitudes`), those from the first to the last grid point
+    /// — the whole globe or a band of it. A reduced Gaussian grid (a different count of points per row,
+    /// `Ni` missing) is refused, and so are the scanning modes [`LatLonGrid::from_grib`] refuses.
+    pub fn from_grib_gaussian(g: &grib::def::grib2::template::param_set::GaussianGrid) -> Result<LatLonGrid, String> {
+        let grid = &g.grid;
+        if grid.ni == u32::MAX || g.i_direction_inc == u32::MAX {
+            return Err("a reduced Gaussian grid (rows of different lengths) is not supported".into());
+        }
+        // Bounded before 2N latitudes are computed: a damaged N must not cost minutes or gigabytes.
+        if !(1..=MAX_GAUSSIAN_N).contains(&g.n) || grid.nj > 2 * g.n {
+            return Err(format!("N = {} with Nj = {} (N is 1 … {MAX_GAUSSIAN_N}, Nj at most 2N)", g.n, grid.nj));
+        }
+        // The rows' latitudes from the first to the last point, in the order j runs.
+        let unit_deg = unit_deg(grid);
+        let all: Vec<f64> = grib::utils::compute_gaussian_latitudes(2 * g.n as usize)
+            .map(|lat| lat.map(f64::to_degrees))
+            .collect::<Option<_>>()
+            .ok_or_else(|| format!("the Gaussian latitudes of N = {} cannot be computed", g.n))?;
+        let (first, last) = (f64::from(grid.first_point_lat) * unit_deg, f64::from(grid.last_point_lat) * unit_deg);
+        // The file gives latitudes to its unit (10⁻⁶ degrees): a row matches within 2 units.
+        let row = |lat: f64| all.iter().position(|l| (l - lat).abs() <= 2.0 * unit_deg);
+        let (Some(a), Some(b)) = (row(first), row(last)) else {
+            return Err(format!(
+                "first and last latitudes {first}° and {last}° are not Gaussian latitudes of N = {}",
+                g.n
+            ));
+        };
+        let mut lats: Vec<f64> = all[a.min(b)..=a.max(b)].to_vec();
+        if a > b {
+            lats.reverse(); // the Gaussian latitudes run north to south; this grid's rows south to north
+        }
+        if lats.len() != grid.nj as usize {
+            return Err(format!("{} rows between latitudes {first}° and {last}°, but Nj = {}", lats.len(), grid.nj));
+        }
+        let regular = grib::def::grib2::template::param_set::LatLonGrid {
+            grid: grid.clone(),
+            i_direction_inc: g.i_direction_inc,
+            // Stands in for the step until the rows are set: nonzero, with the sign of the scanning mode.
+            j_direction_inc: 1,
+            scanning_mode: g.scanning_mode,
+        };
+        let mut out = LatLonGrid::from_grib(&regular)?;
+        if (out.dj_deg < 0.0) != (last < first) {
+            return Err(format!("the scanning mode runs the rows the other way than from {first}° to {last}°"));
+        }
+        // The columns' step from the first and last longitudes, as ecCodes does: files round Di (ecCodes'
+        // own N32 sample gives 2.813° for 360°/128 = 2.8125°), which would drift a column over the grid.
+        let span_deg =
+            ((f64::from(grid.last_point_lon) - f64::from(grid.first_point_lon)) * unit_deg * out.di_deg.signum())
+                .rem_euclid(360.0);
+        let di_deg = span_deg / (out.ni - 1) as f64;
+        if (di_deg - out.di_deg.abs()).abs() > 1e-3 {
+            return Err(format!(
+                "Di = {}° but the first and last longitudes are {di_deg}° apart per column",
+                out.di_deg.abs()
+            ));
+        }
+        out.di_deg = di_deg.copysign(out.di_deg);
+        out.lat_first_deg = lats[0];
+        out.dj_deg = (lats[lats.len() - 1] - lats[0]) / (lats.len() - 1) as f64;
+        out.lats_deg = Some(lats);
+        Ok(out)
     }
 
     /// Number of points.
@@ -217,6 +284,15 @@ impl LatLonGrid {
             index: [at(i0, j0), at(i1, j0), at(i0, j0 + 1), at(i1, j0 + 1)],
             weight: [(1.0 - ti) * (1.0 - tj), ti * (1.0 - tj), (1.0 - ti) * tj, ti * tj],
         })
+    }
+}
+
+/// The unit of a GRIB2 grid's angles, degrees: 10⁻⁶ unless the basic angle and its subdivisions say
+/// otherwise.
+fn unit_deg(grid: &grib::def::grib2::template::param_set::Grid) -> f64 {
+    match (grid.initial_production_domain_basic_angle, grid.basic_angle_subdivisions) {
+        (0, _) | (_, 0) | (_, u32::MAX) => 1e-6,
+        (angle, subdivisions) => f64::from(angle) / f64::from(subdivisions),
     }
 }
 
@@ -437,6 +513,60 @@ mod tests {
             }
         }
         values
+    }
+
+    /// A Gaussian grid of N = 32 with 128 columns from 0° E, rows from `first` to `last` (microdegrees).
+    fn gaussian(first: i32, last: i32, nj: u32, mode: u8) -> grib::def::grib2::template::param_set::GaussianGrid {
+        use grib::def::grib2::template::param_set::{GaussianGrid, Grid, ResolutionAndComponentFlags, ScanningMode};
+        GaussianGrid {
+            grid: Grid {
+                ni: 128,
+                nj,
+                initial_production_domain_basic_angle: 0,
+                basic_angle_subdivisions: u32::MAX,
+                first_point_lat: first,
+                first_point_lon: 0,
+                resolution_and_component_flags: ResolutionAndComponentFlags(0),
+                last_point_lat: last,
+                last_point_lon: 357_187_500,
+            },
+            i_direction_inc: 2_812_500,
+            n: 32,
+            scanning_mode: ScanningMode(mode),
+        }
+    }
+
+    /// Against ecCodes' N32 latitudes (`grib_get_data -L "%.6f %.6f"` on
+    /// `tests/data/uvt-1988-01-n32-gaussian.grib2`: 87.863799, 85.096527, …, 37.673090, 34.882521, …).
+    #[test]
+    fn gaussian_bands_and_scanning_directions() {
+        // A band of two rows, north to south.
+        let band = LatLonGrid::from_grib_gaussian(&gaussian(37_673_090, 34_882_521, 2, 0)).unwrap();
+        let lats = band.lats_deg.clone().unwrap();
+        assert!((lats[0] - 37.673090).abs() < 1e-6 && (lats[1] - 34.882521).abs() < 1e-6, "{lats:?}");
+        assert!(band.dj_deg < 0.0 && (band.di_deg - 2.8125).abs() < 1e-12 && band.is_global());
+        // The whole globe south to north (j scanning positively, mode 0x40).
+        let up = LatLonGrid::from_grib_gaussian(&gaussian(-87_863_799, 87_863_799, 64, 0x40)).unwrap();
+        let lats = up.lats_deg.unwrap();
+        assert!((lats[0] + 87.863799).abs() < 1e-6 && (lats[63] - 87.863799).abs() < 1e-6 && lats[1] > lats[0]);
+        // Refused: rows the wrong way for the scanning mode, a latitude that is not Gaussian, the wrong
+        // row count, a damaged N.
+        let refused = [
+            (gaussian(37_673_090, 34_882_521, 2, 0x40), "the other way"),
+            (gaussian(37_000_000, 34_882_521, 2, 0), "are not Gaussian latitudes of N = 32"),
+            (gaussian(37_673_090, 34_882_521, 3, 0), "2 rows between"),
+            (
+                grib::def::grib2::template::param_set::GaussianGrid {
+                    n: u32::MAX,
+                    ..gaussian(37_673_090, 34_882_521, 2, 0)
+                },
+                "N = 4294967295",
+            ),
+        ];
+        for (g, needle) in refused {
+            let err = LatLonGrid::from_grib_gaussian(&g).unwrap_err();
+            assert!(err.contains(needle), "{needle}: {err}");
+        }
     }
 
     fn grid(lat_first_deg: f64, lon_first_deg: f64, di_deg: f64, dj_deg: f64, ni: usize, nj: usize) -> LatLonGrid {
