@@ -28,6 +28,7 @@ pub mod plot;
 pub mod report;
 pub mod scenario;
 pub mod solve;
+pub mod timed_plan;
 pub mod wind;
 
 #[cfg(test)]

@@ -91,6 +91,32 @@ pub fn arrival_bytes(scenario: &Scenario, geometry: &Geometry) -> u64 {
         .saturating_add((geometry.cells() as u64).saturating_mul(per_cell))
 }
 
+/// Bytes per state and bin of the backward induction: its value and action.
+const TIMED_PER_STATE_BIN: usize = size_of::<f64>() + size_of::<Option<u8>>();
+/// Bytes per cell and bin (and one beyond the horizon) of the backward induction: the cell values and
+/// their gathered neighbours.
+const TIMED_PER_CELL_BIN: usize = size_of::<f64>() + size_of::<[f64; 8]>();
+
+/// Estimated peak memory of a time-aware plan of `bins` bins on `geometry`, bytes: as if no two bins
+/// shared an MDP (the worst case; identical bin winds share one), every bin's MDP with its uncertain
+/// wind ([`estimate_bytes`], which also covers the two working value vectors), the per-bin values and
+/// actions, and the cell values of every bin and of the horizon.
+pub fn timed_bytes(scenario: &Scenario, geometry: &Geometry, bins: usize) -> u64 {
+    let bins = bins as u64;
+    let per_bin = (geometry.states() as u64).saturating_mul(TIMED_PER_STATE_BIN as u64);
+    let cells = (geometry.cells() as u64).saturating_mul(TIMED_PER_CELL_BIN as u64);
+    bins.saturating_mul(estimate_bytes(scenario, geometry).saturating_add(per_bin))
+        .saturating_add(bins.saturating_add(1).saturating_mul(cells))
+}
+
+/// Refuses a time-aware plan of `bins` bins if its estimate ([`timed_bytes`]) exceeds `have_bytes`.
+pub fn check_timed(scenario: &Scenario, geometry: &Geometry, bins: usize, have_bytes: Option<u64>) -> Result<(), TooLarge> {
+    let states = geometry.states();
+    refuse_above(timed_bytes(scenario, geometry, bins), have_bytes, states.saturating_mul(bins), || {
+        format!("the time-aware MDP of {bins} bins × {states} states")
+    })
+}
+
 /// A command whose peak is one plan and what it computes from it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Work {

@@ -16,6 +16,9 @@ pub enum PlanError {
     /// The soundings could not be read or do not cover the grid.
     #[error(transparent)]
     Wind(#[from] SoundingError),
+    /// The time-varying wind could not be read, or a bin lies outside its valid times.
+    #[error(transparent)]
+    TimedWind(#[from] crate::wind::timed::TimedWindError),
     /// The MDP would not fit in this machine's memory.
     #[error(transparent)]
     TooLarge(#[from] crate::memory::TooLarge),
@@ -65,7 +68,7 @@ pub enum Progress {
     Hidden,
 }
 
-fn bar(progress: Progress, len: u64, what: &str) -> Option<indicatif::ProgressBar> {
+pub(crate) fn bar(progress: Progress, len: u64, what: &str) -> Option<indicatif::ProgressBar> {
     use std::io::IsTerminal;
     if progress == Progress::Hidden || !std::io::stderr().is_terminal() {
         return None;

@@ -9,6 +9,7 @@ pub mod export_mdp;
 pub mod inspect;
 pub mod paths;
 pub mod plan;
+pub mod plan_timed;
 pub mod plot;
 pub mod reach;
 pub mod scenario;

@@ -27,6 +27,7 @@ pub mod transitions;
 
 #[cfg(test)]
 mod tests;
+pub mod timed;
 
 use crate::grid::Geometry;
 use crate::scenario::{Objective, Scenario};

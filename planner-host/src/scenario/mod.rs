@@ -33,6 +33,10 @@ pub struct Scenario {
     pub solver: SolverSpec,
     /// Evaluation settings (`reach`, `paths`, `evaluate`).
     pub evaluation: Evaluation,
+    /// Time-aware planning (`[time]`, docs/architecture.md §10): absent, the plan is the stationary one.
+    /// Not written when absent, so the canonical text of a scenario without it is unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<TimeSpec>,
     /// Folder that relative paths in the file are resolved against (not part of the file).
     #[serde(skip)]
     pub base_dir: Option<PathBuf>,
@@ -157,13 +161,7 @@ impl WindSpec {
 
     /// `wind.time` parsed: RFC 3339 in UTC (`Z` or `+00:00`); `None` when absent.
     pub fn valid_time(&self) -> Result<Option<chrono::DateTime<chrono::Utc>>, String> {
-        let Some(text) = &self.time else { return Ok(None) };
-        let parsed =
-            chrono::DateTime::parse_from_rfc3339(text).map_err(|e| format!("not an RFC 3339 time ({e}): {text:?}"))?;
-        if parsed.offset().local_minus_utc() != 0 {
-            return Err(format!("must be in UTC, ending in Z: {text:?}"));
-        }
-        Ok(Some(parsed.with_timezone(&chrono::Utc)))
+        self.time.as_deref().map(parse_utc).transpose()
     }
 }
 
@@ -315,6 +313,71 @@ pub struct Evaluation {
     pub mission_limit_h: f64,
     /// Continuous simulator: seconds between decisions.
     pub decision_period_s: f64,
+}
+
+/// `[time]`: the time-aware MDP (docs/architecture.md §10). The wind holds several valid times; the
+/// plan has `horizon_h / bin_h` bins of `bin_h` hours from `epoch`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// Length of one time bin, hours.
+    #[serde(default = "TimeSpec::default_bin_h")]
+    pub bin_h: f64,
+    /// Planning horizon from the epoch, hours (a whole number of bins).
+    #[serde(default = "TimeSpec::default_horizon_h")]
+    pub horizon_h: f64,
+    /// UTC start of bin 0, RFC 3339; absent: the first valid time used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub epoch: Option<String>,
+    /// The valid times of the wind file to use, RFC 3339 UTC; empty (the default): every valid time the
+    /// file holds (a CSV file holds one, undated).
+    #[serde(default)]
+    pub valid_times: Vec<String>,
+}
+
+impl TimeSpec {
+    fn default_bin_h() -> f64 {
+        1.0
+    }
+    fn default_horizon_h() -> f64 {
+        24.0
+    }
+
+    /// Number of bins, `horizon_h / bin_h` (validated to be a whole number ≥ 1).
+    pub fn bins(&self) -> usize {
+        (self.horizon_h / self.bin_h).round() as usize
+    }
+
+    /// `epoch` parsed (RFC 3339 in UTC); `None` when absent.
+    pub fn epoch_time(&self) -> Result<Option<chrono::DateTime<chrono::Utc>>, String> {
+        self.epoch.as_deref().map(parse_utc).transpose()
+    }
+
+    /// `valid_times` parsed, in the order given.
+    pub fn valid_time_list(&self) -> Result<Vec<chrono::DateTime<chrono::Utc>>, String> {
+        self.valid_times.iter().map(|t| parse_utc(t)).collect()
+    }
+}
+
+impl Default for TimeSpec {
+    fn default() -> TimeSpec {
+        TimeSpec {
+            bin_h: TimeSpec::default_bin_h(),
+            horizon_h: TimeSpec::default_horizon_h(),
+            epoch: None,
+            valid_times: Vec::new(),
+        }
+    }
+}
+
+/// An RFC 3339 time that must be in UTC (`Z` or `+00:00`).
+fn parse_utc(text: &str) -> Result<chrono::DateTime<chrono::Utc>, String> {
+    let parsed =
+        chrono::DateTime::parse_from_rfc3339(text).map_err(|e| format!("not an RFC 3339 time ({e}): {text:?}"))?;
+    if parsed.offset().local_minus_utc() != 0 {
+        return Err(format!("must be in UTC, ending in Z: {text:?}"));
+    }
+    Ok(parsed.with_timezone(&chrono::Utc))
 }
 
 crate::names::named_enum! {

@@ -261,7 +261,57 @@ impl Scenario {
         )?;
         positive(e.mission_limit_h, "evaluation.mission_limit_h")?;
         positive(e.decision_period_s, "evaluation.decision_period_s")?;
-        self.check_ranges()
+        self.check_ranges()?;
+        self.check_time()
+    }
+
+    /// The `[time]` section (docs/architecture.md §10): ranges, a whole number of bins, parseable times,
+    /// and a wind that can hold several times.
+    fn check_time(&self) -> Result<(), ScenarioError> {
+        let Some(t) = &self.time else { return Ok(()) };
+        for (range, value) in TIME_RANGES.iter().zip([t.bin_h, t.horizon_h]) {
+            range.check(value)?;
+        }
+        let bins = t.horizon_h / t.bin_h;
+        check(
+            (bins - bins.round()).abs() <= 1e-9 * bins.max(1.0) && bins.round() >= 1.0,
+            "time.horizon_h",
+            &format!("must be a whole number (≥ 1) of time.bin_h = {} h bins (got {} h)", t.bin_h, t.horizon_h),
+        )?;
+        check(
+            bins.round() <= MAX_TIME_BINS as f64,
+            "time.horizon_h",
+            &format!("at most {MAX_TIME_BINS} bins of time.bin_h (got {})", bins.round()),
+        )?;
+        if let Err(message) = t.epoch_time() {
+            return Err(ScenarioError::new("time.epoch", message));
+        }
+        let times = t.valid_time_list().map_err(|m| ScenarioError::new("time.valid_times", m))?;
+        check(
+            times.windows(2).all(|p| p[0] < p[1]),
+            "time.valid_times",
+            "must be in increasing order, each time once",
+        )?;
+        check(
+            self.wind.time.is_none(),
+            "wind.time",
+            "picks one time; with a [time] section list the times in time.valid_times instead",
+        )?;
+        check(
+            self.wind.format() != WindFormat::Csv || times.is_empty(),
+            "time.valid_times",
+            "a CSV soundings file holds one undated time: leave time.valid_times empty",
+        )?;
+        check(
+            self.wind.format() != WindFormat::Csv || t.epoch.is_some(),
+            "time.epoch",
+            "is needed with CSV soundings (the file holds no time to start from)",
+        )?;
+        check(
+            self.wind.uncertainty != Some(crate::scenario::Uncertainty::Ensemble),
+            "wind.uncertainty",
+            "\"ensemble\" is not available with a [time] section (the time-aware wind interpolates mean winds)",
+        )
     }
 
     /// Changes one setting and checks the result with [`Scenario::validate`], the file's own rules (there
@@ -363,6 +413,10 @@ pub enum Setting {
     Trials(u32),
     /// `platform.calm_wind_mps`.
     CalmWindMps(f64),
+    /// `time.bin_h` (adds a default `[time]` section when there is none).
+    TimeBinH(f64),
+    /// `time.horizon_h` (adds a default `[time]` section when there is none).
+    TimeHorizonH(f64),
 }
 
 impl Setting {
@@ -375,6 +429,8 @@ impl Setting {
             Setting::MissionLimitH(_) => "evaluation.mission_limit_h",
             Setting::Trials(_) => "evaluation.trials",
             Setting::CalmWindMps(_) => "platform.calm_wind_mps",
+            Setting::TimeBinH(_) => "time.bin_h",
+            Setting::TimeHorizonH(_) => "time.horizon_h",
         }
     }
 
@@ -386,9 +442,20 @@ impl Setting {
             Setting::MissionLimitH(v) => s.evaluation.mission_limit_h = v,
             Setting::CalmWindMps(v) => s.platform.calm_wind_mps = v,
             Setting::Trials(v) => s.evaluation.trials = v,
+            Setting::TimeBinH(v) => s.time.get_or_insert_with(Default::default).bin_h = v,
+            Setting::TimeHorizonH(v) => s.time.get_or_insert_with(Default::default).horizon_h = v,
         }
     }
 }
+
+/// Most time bins of a `[time]` section: each bin holds a value and an action per state.
+pub const MAX_TIME_BINS: usize = 10_000;
+
+/// The ranges of the `[time]` keys, in the order [`Scenario::check_time`] lists them.
+const TIME_RANGES: [Range; 2] = [
+    Range { key: "time.bin_h", min: 0.01, max: 1_000.0, why: "hours, from 36 s to about six weeks" },
+    Range { key: "time.horizon_h", min: 0.01, max: 10_000.0, why: "hours, at most about 14 months" },
+];
 
 /// Mean Earth radius of the local frame, m (policy-runtime's, docs/architecture.md §2).
 const EARTH_RADIUS_M: f64 = policy_runtime::EARTH_RADIUS_M;

@@ -15,6 +15,7 @@ pub mod netcdf;
 pub mod normal;
 pub mod sounding;
 pub mod standard_atmosphere;
+pub mod timed;
 pub mod station_source;
 pub mod uncertain;
 pub mod wyoming;

@@ -1,0 +1,214 @@
+//! Backward induction over the time bins of a [`TimedMdp`] (docs/architecture.md §10), for either
+//! objective: `time` (expected hours, γ = 1) or `paper` (Eq. 16–22, discounted per hop by γ as the
+//! static solver does).
+//!
+//! `Q_b(s, a) = (1 − f)·[R_b(s, a) + γ Σ_d P_b(d | s, h)·W_{b+k}(j_d)] + f·[R_b(s, a) + γ Σ_d P_b(d | s, h)·W_{b+k+1}(j_d)]`
+//! with `(k, f)` the split of the hop's δt̂ ([`advance`]), `R_b`, `P_b` of bin `b`'s MDP, and
+//! `W_c(j) = Σ_o P_c(o | j)·V_c(j, o)` with the observation masses of bin `c` (the wind met on arrival).
+//! Both brackets are [`Mdp::q`] of the static MDP against the cell values of bin `c`, so no transition
+//! arithmetic is repeated here.
+//!
+//! * **Beyond the horizon** (`c ≥ bins`): `V = ` [`TERMINAL_VALUE`] (−200, the failure reward of leaving
+//!   the grid) for every state but the goal's, which stays 0: a hop that reaches the goal counts even if
+//!   it ends after the horizon.
+//! * **Within a bin.** Hops shorter than a bin (`k = 0`) make `V_b` depend on itself with weight
+//!   `(1 − f)·γ·P(stay on grid) < 1`, so bin `b`'s values are the fixed point of that contraction: value
+//!   iteration within the bin, warm-started from `V_{b+1}`, stopped by the static rule (`max |ΔV| < ε`
+//!   or the sweep cap, reported per bin), with `solver.evaluation_sweeps` policy-evaluation sweeps between
+//!   Bellman sweeps as in the static solver. Only then does the induction move to bin `b − 1`.
+//! * Ties go to the lowest action index; every state is computed independently in a fixed order, so the
+//!   result does not depend on the thread count.
+
+use crate::mdp::timed::{advance, TimedMdp};
+use crate::mdp::{CellValues, Mdp};
+use crate::scenario::Convergence;
+use chrono::{DateTime, Utc};
+use rayon::prelude::*;
+
+/// Value of every non-goal state beyond the horizon: the failure reward of leaving the grid.
+pub const TERMINAL_VALUE: f64 = crate::mdp::reward::OFF_GRID;
+
+/// How the fixed point of one bin was reached.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct BinStats {
+    /// Bellman sweeps within the bin.
+    pub sweeps: u32,
+    /// Policy-evaluation sweeps within the bin.
+    pub evaluation_sweeps: u32,
+    /// `max |V_{n+1} − V_n|` of the last Bellman sweep.
+    pub residual: f64,
+    /// Whether the residual fell below ε before the sweep cap.
+    pub converged: bool,
+}
+
+/// The solved time-aware MDP: per bin, the action and value of every static state, in the static
+/// table's state order (`Geometry::state`), the layout [`crate::solve::Solution::policy`] and the
+/// static compile use.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimePolicy {
+    /// UTC start of bin 0.
+    pub epoch: DateTime<Utc>,
+    /// Length of one bin, seconds.
+    pub bin_s: f64,
+    /// γ used.
+    pub gamma: f64,
+    /// Per bin, the greedy action of every state (`None` in the goal column).
+    pub policy: Vec<Vec<Option<u8>>>,
+    /// Per bin, the value of every state.
+    pub value: Vec<Vec<f64>>,
+    /// Per bin, how its fixed point was reached.
+    pub stats: Vec<BinStats>,
+}
+
+impl TimePolicy {
+    /// Number of bins.
+    pub fn bins(&self) -> usize {
+        self.policy.len()
+    }
+
+    /// The policy of every bin as slices, for an encoder that takes one action array per bin.
+    pub fn bin_policies(&self) -> Vec<&[Option<u8>]> {
+        self.policy.iter().map(Vec::as_slice).collect()
+    }
+
+    /// Whether every bin converged.
+    pub fn converged(&self) -> bool {
+        self.stats.iter().all(|s| s.converged)
+    }
+}
+
+/// What one backup reads: bin `b`'s MDP, the cell values of bins `0..=bins` (the last one is beyond the
+/// horizon), the bin length and γ.
+struct Backup<'a> {
+    mdp: &'a Mdp,
+    b: usize,
+    w: &'a [CellValues],
+    bin_h: f64,
+    gamma: f64,
+}
+
+impl Backup<'_> {
+    /// `Q_b(s, a)` of the module doc, `None` when `a` is not allowed in `s`.
+    #[inline]
+    fn q(&self, s: usize, a: usize) -> Option<f64> {
+        let step = self.mdp.step(s, a)?;
+        let adv = advance(f64::from(step.hop_h), self.bin_h);
+        let last = self.w.len() - 1;
+        let first = (self.b + adv.bins).min(last);
+        let q0 = self.mdp.q(s, a, &self.w[first], self.gamma)?;
+        if adv.p_next == 0.0 {
+            return Some(q0);
+        }
+        let q1 = self.mdp.q(s, a, &self.w[(first + 1).min(last)], self.gamma)?;
+        Some((1.0 - adv.p_next) * q0 + adv.p_next * q1)
+    }
+
+    /// The best action of `s` and its value (ties to the lowest index), `None` for terminal states.
+    #[inline]
+    fn best(&self, s: usize) -> Option<(u8, f64)> {
+        let mut best: Option<(u8, f64)> = None;
+        for a in 0..crate::mdp::actions::ACTIONS {
+            if let Some(q) = self.q(s, a) {
+                if best.is_none_or(|(_, b)| q > b) {
+                    best = Some((a as u8, q));
+                }
+            }
+        }
+        best
+    }
+}
+
+const CHUNK: usize = 512;
+
+/// Backward induction over all bins (module doc); `progress` advances once per bin.
+pub fn backward_induction(
+    timed: &TimedMdp,
+    rule: &Convergence,
+    evaluation: u32,
+    progress: Option<&indicatif::ProgressBar>,
+) -> TimePolicy {
+    let bins = timed.bins.bins;
+    let states = timed.states();
+    let last = timed.mdp(bins - 1);
+    let terminal: Vec<f64> = (0..states).map(|s| if last.is_terminal(s) { 0.0 } else { TERMINAL_VALUE }).collect();
+    let mut w: Vec<CellValues> = (0..=bins).map(|_| last.new_cell_values()).collect();
+    last.cell_values(&terminal, &mut w[bins]);
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); bins];
+    let mut policies: Vec<Vec<Option<u8>>> = vec![Vec::new(); bins];
+    let mut stats = Vec::with_capacity(bins);
+    let mut warm = terminal;
+    for b in (0..bins).rev() {
+        let mdp = timed.mdp(b);
+        let (value, policy, stat) = solve_bin(mdp, b, &mut w, warm, timed.bins.bin_h, rule, evaluation);
+        warm = value.clone();
+        values[b] = value;
+        policies[b] = policy;
+        stats.push(stat);
+        if let Some(bar) = progress {
+            bar.inc(1);
+        }
+    }
+    stats.reverse();
+    TimePolicy {
+        epoch: timed.bins.epoch,
+        bin_s: timed.bins.bin_s(),
+        gamma: rule.gamma,
+        policy: policies,
+        value: values,
+        stats,
+    }
+}
+
+/// The fixed point of bin `b` from the warm start `value`; leaves `w[b]` holding its cell values.
+fn solve_bin(
+    mdp: &Mdp,
+    b: usize,
+    w: &mut [CellValues],
+    mut value: Vec<f64>,
+    bin_h: f64,
+    rule: &Convergence,
+    evaluation: u32,
+) -> (Vec<f64>, Vec<Option<u8>>, BinStats) {
+    let states = value.len();
+    let mut next = vec![0.0; states];
+    let mut policy: Vec<Option<u8>> = vec![None; states];
+    let mut stat = BinStats { sweeps: 0, evaluation_sweeps: 0, residual: f64::INFINITY, converged: false };
+    while stat.sweeps < rule.max_sweeps {
+        mdp.cell_values(&value, &mut w[b]);
+        let backup = Backup { mdp, b, w: &*w, bin_h, gamma: rule.gamma };
+        stat.residual = next
+            .par_chunks_mut(CHUNK)
+            .zip(policy.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(chunk, (next, policy))| {
+                let mut residual = 0.0f64;
+                for (i, (v, p)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
+                    let s = chunk * CHUNK + i;
+                    (*p, *v) = match backup.best(s) {
+                        Some((a, q)) => (Some(a), q),
+                        None => (None, 0.0),
+                    };
+                    residual = residual.max((*v - value[s]).abs());
+                }
+                residual
+            })
+            .reduce(|| 0.0, f64::max);
+        std::mem::swap(&mut value, &mut next);
+        stat.sweeps += 1;
+        if stat.residual < rule.epsilon {
+            stat.converged = true;
+            break;
+        }
+        for _ in 0..evaluation {
+            mdp.cell_values(&value, &mut w[b]);
+            let backup = Backup { mdp, b, w: &*w, bin_h, gamma: rule.gamma };
+            next.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(s, v)| {
+                *v = policy[s].and_then(|a| backup.q(s, usize::from(a))).unwrap_or(0.0);
+            });
+            std::mem::swap(&mut value, &mut next);
+            stat.evaluation_sweeps += 1;
+        }
+    }
+    mdp.cell_values(&value, &mut w[b]);
+    (value, policy, stat)
+}

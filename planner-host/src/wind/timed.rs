@@ -1,0 +1,188 @@
+//! Wind that changes in time (docs/architecture.md §10): a wind source at several valid times, and the
+//! wind at any time between them.
+//!
+//! * **Valid times.** `time.valid_times` names them; empty, every time the file holds is used:
+//!   the soundings' times of an IGRA2 or Wyoming file, the valid times (forecast steps) of a GRIB2 or
+//!   NetCDF file. A CSV file is undated: one time. Each valid time is read by the existing reader with
+//!   `wind.time` set to it ([`WindModel::build`]), so no reader is duplicated here.
+//! * **Interpolation.** Between two valid times `t_i ≤ t ≤ t_{i+1}` the mean wind of every cell (and
+//!   layer) is linear in time on its east and north components,
+//!   `m(t) = (1 − w)·m_i + w·m_{i+1}`, `w = (t − t_i)/(t_{i+1} − t_i)`; at a valid time it is that time's
+//!   wind exactly. Before the first or after the last valid time it is [`TimedWindError::OutOfSpan`],
+//!   never an extrapolation. With a single valid time the wind holds at every time.
+//! * **Uncertainty.** The uncertain-wind model (von Mises direction, Normal speed, Eq. 6–7, 13) is then
+//!   built per time from the interpolated mean with the scenario's κ and ρ ([`WindModel::from_means`]).
+
+use super::{SoundingError, WindModel, WindSource};
+use crate::grid::Geometry;
+use crate::scenario::{Scenario, WindFormat};
+use chrono::{DateTime, Utc};
+use nalgebra::Vector2;
+
+/// Why a time-varying wind cannot be built or asked for.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum TimedWindError {
+    /// A valid time could not be read or does not cover the grid.
+    #[error(transparent)]
+    Wind(#[from] SoundingError),
+    /// A time outside the valid times' span.
+    #[error(
+        "{source_name}: the wind is asked for at {time}, outside its valid times {first} … {last} \
+         (no extrapolation: move time.epoch or shorten time.horizon_h)"
+    )]
+    OutOfSpan {
+        /// The file.
+        source_name: String,
+        /// The time asked for, RFC 3339.
+        time: String,
+        /// First valid time, RFC 3339.
+        first: String,
+        /// Last valid time, RFC 3339.
+        last: String,
+    },
+    /// The file names no valid time at all that could be listed.
+    #[error("{source_name}: time.valid_times: the file holds no dated wind")]
+    NoTimes {
+        /// The file.
+        source_name: String,
+    },
+}
+
+/// The mean wind of every cell at several valid times.
+#[derive(Clone, Debug)]
+pub struct TimedWind {
+    /// The valid times, increasing; empty for an undated (CSV) source, which holds at every time.
+    pub times: Vec<DateTime<Utc>>,
+    /// Per valid time (one entry for an undated source), the (east, north) mean wind per cell, m/s.
+    pub means: Vec<Vec<Vector2<f64>>>,
+    /// Per valid time, the source it was read from (kept for reports and the fingerprint).
+    pub sources: Vec<WindSource>,
+    /// von Mises concentration κ of the direction, rad⁻² (Eq. 6).
+    pub kappa: f64,
+    /// Speed spread ρ as a fraction of the mean (Eq. 7).
+    pub rho: f64,
+}
+
+/// Every valid time a scenario's wind file holds (empty for CSV, which is undated), increasing.
+pub fn list_valid_times(scenario: &Scenario) -> Result<Vec<DateTime<Utc>>, SoundingError> {
+    let w = &scenario.wind;
+    let base = scenario.base_dir.as_deref();
+    let mut times: Vec<DateTime<Utc>> = match w.format() {
+        WindFormat::Csv => Vec::new(),
+        WindFormat::Igra2 | WindFormat::Igra2Derived => {
+            let (origin, text) = super::sounding::read_source(&w.soundings, base)?;
+            let kind = match w.station_position_deg {
+                Some([lat_deg, lon_deg]) if w.format() == WindFormat::Igra2Derived => {
+                    super::igra2::Igra2Kind::Derived { lat_deg, lon_deg }
+                }
+                _ => super::igra2::Igra2Kind::Data,
+            };
+            super::igra2::list_times(&origin, &text, kind)?.into_iter().map(|t| t.to_chrono()).collect()
+        }
+        WindFormat::WyomingCsv => {
+            let (origin, text) = super::sounding::read_source(&w.soundings, base)?;
+            super::wyoming::list_times(&origin, &text)?.into_iter().map(|t| t.to_chrono()).collect()
+        }
+        WindFormat::Grib2 => {
+            let path = super::sounding::source_path(&w.soundings, base);
+            let inventory = super::grib2::Inventory::scan(&path)?;
+            inventory
+                .forecasts()
+                .into_iter()
+                .filter(|k| w.member.is_none_or(|m| k.member == Some(m)))
+                .map(|k| k.valid)
+                .collect()
+        }
+        #[cfg(feature = "netcdf")]
+        WindFormat::Netcdf => {
+            let path = super::sounding::source_path(&w.soundings, base);
+            let file = super::netcdf::NetcdfFile::open(&path).map_err(super::gridded::GriddedError::from)?;
+            file.times.iter().flatten().copied().collect()
+        }
+        #[cfg(not(feature = "netcdf"))]
+        WindFormat::Netcdf => return Err(super::gridded::GriddedError::NoNetcdf.into()),
+    };
+    times.sort();
+    times.dedup();
+    Ok(times)
+}
+
+impl TimedWind {
+    /// Reads the scenario's wind at each valid time of `time.valid_times` (every time the file holds when
+    /// that is empty or there is no `[time]` section) on `geometry`.
+    pub fn load(scenario: &Scenario, geometry: &Geometry) -> Result<TimedWind, TimedWindError> {
+        let w = &scenario.wind;
+        let chosen = scenario.time.as_ref().map(|t| t.valid_time_list()).transpose().map_err(SoundingError::BadTime)?;
+        let times = match chosen {
+            Some(list) if !list.is_empty() => list,
+            _ => list_valid_times(scenario)?,
+        };
+        if times.is_empty() && w.format() != WindFormat::Csv {
+            return Err(TimedWindError::NoTimes { source_name: w.soundings.clone() });
+        }
+        let mut means = Vec::new();
+        let mut sources = Vec::new();
+        let mut read = |time: Option<DateTime<Utc>>| -> Result<(), TimedWindError> {
+            let mut at = scenario.clone();
+            at.wind.time = time.map(super::grib2::rfc3339);
+            let model = WindModel::build(&at, geometry)?;
+            means.push(model.cells.iter().map(|c| c.mean_mps).collect());
+            sources.push(model.source);
+            Ok(())
+        };
+        if times.is_empty() {
+            read(None)?;
+        }
+        for t in &times {
+            read(Some(*t))?;
+        }
+        Ok(TimedWind { times, means, sources, kappa: w.kappa, rho: w.rho })
+    }
+
+    /// The file or builtin the wind comes from.
+    pub fn origin(&self) -> &str {
+        self.sources[0].origin()
+    }
+
+    /// The two valid times bracketing `time` and the weight `w` of the later one (see the module doc), or
+    /// [`TimedWindError::OutOfSpan`]. With one valid time (or none: undated), `(0, 0, 0.0)`.
+    pub fn bracket(&self, time: DateTime<Utc>) -> Result<(usize, usize, f64), TimedWindError> {
+        if self.means.len() == 1 {
+            return Ok((0, 0, 0.0));
+        }
+        let (first, last) = (self.times[0], self.times[self.times.len() - 1]);
+        if time < first || time > last {
+            return Err(TimedWindError::OutOfSpan {
+                source_name: self.origin().to_string(),
+                time: super::grib2::rfc3339(time),
+                first: super::grib2::rfc3339(first),
+                last: super::grib2::rfc3339(last),
+            });
+        }
+        // The last valid time ≤ `time`, but never the very last one (then the weight is 1).
+        let i = self.times.partition_point(|t| *t <= time).clamp(1, self.times.len() - 1) - 1;
+        let span_s = (self.times[i + 1] - self.times[i]).num_milliseconds() as f64 / 1000.0;
+        let into_s = (time - self.times[i]).num_milliseconds() as f64 / 1000.0;
+        Ok((i, i + 1, into_s / span_s))
+    }
+
+    /// The (east, north) mean wind of every cell at `time`, m/s: linear in time between the bracketing
+    /// valid times (module doc).
+    pub fn means_at(&self, time: DateTime<Utc>) -> Result<Vec<Vector2<f64>>, TimedWindError> {
+        let (i, j, w) = self.bracket(time)?;
+        if w == 0.0 {
+            return Ok(self.means[i].clone());
+        }
+        if w == 1.0 {
+            return Ok(self.means[j].clone());
+        }
+        Ok(self.means[i].iter().zip(&self.means[j]).map(|(a, b)| a * (1.0 - w) + b * w).collect())
+    }
+
+    /// The uncertain wind model at `time` (Eq. 6–7, 13 on the interpolated mean, κ and ρ of the scenario);
+    /// its source is that of the earlier bracketing valid time.
+    pub fn model_at(&self, time: DateTime<Utc>) -> Result<WindModel, TimedWindError> {
+        let (i, _, _) = self.bracket(time)?;
+        Ok(WindModel::from_means(self.sources[i].clone(), self.means_at(time)?, self.kappa, self.rho))
+    }
+}
