@@ -286,6 +286,37 @@ mod tests {
     }
 
     #[test]
+    fn a_time_aware_plan_counts_every_bin_as_its_own_mdp_and_is_refused_before_anything_is_built() {
+        let scenario = Scenario::default_scenario();
+        let g = Geometry::new(&scenario, Mode::ThreeD);
+        // Per bin: the whole static plan (567 B a state, 256 a cell) and 8 + 2 bytes a state; per bin and
+        // one more, 8 + 64 bytes a cell.
+        assert_eq!((TIMED_PER_STATE_BIN, TIMED_PER_CELL_BIN), (10, 72));
+        let per_bin = 43_659 * 567 + 4_851 * 256 + 43_659 * 10;
+        assert_eq!(timed_bytes(&scenario, &g, 24), 24 * per_bin + 25 * 4_851 * 72);
+        // 0.59 GiB for the 24-bin default: under the 1 GB the README asks of it.
+        assert!(timed_bytes(&scenario, &g, 24) < 1 << 30);
+        let need = timed_bytes(&scenario, &g, 24);
+        assert_eq!(check_timed(&scenario, &g, 24, Some(need)), Ok(()));
+        let e = check_timed(&scenario, &g, 24, Some(need - 1)).unwrap_err();
+        assert_eq!(e.states, 24 * 43_659);
+        assert!(e.to_string().starts_with("grid: the time-aware MDP of 24 bins × 43659 states needs about"), "{e}");
+        // Through the pipeline: a horizon of 10 000 bins of the default grid is refused at once.
+        let mut huge = scenario.clone();
+        huge.time = Some(crate::scenario::TimeSpec {
+            bin_h: 0.1,
+            horizon_h: 1000.0,
+            epoch: Some("1999-05-04T00:00:00Z".into()),
+            valid_times: Vec::new(),
+        });
+        huge.validate().unwrap();
+        let started = std::time::Instant::now();
+        let e = crate::timed_plan::TimedPlan::run(&huge, Mode::ThreeD, crate::scenario::Objective::Time, Progress::Hidden);
+        assert!(matches!(e, Err(PlanError::TooLarge(_))), "{:?}", e.err());
+        assert!(started.elapsed().as_secs_f64() < 1.0, "refused before the wind is read");
+    }
+
+    #[test]
     fn each_command_adds_its_own_arrays_to_the_plan() {
         let scenario = Scenario::default_scenario();
         let g = Geometry::new(&scenario, Mode::ThreeD);

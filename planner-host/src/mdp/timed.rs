@@ -139,3 +139,43 @@ impl TimedMdp {
         self.mdps[0].states()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_split_rule_keeps_the_expected_elapsed_time_exact() {
+        // By hand: 0.3 h in 1 h bins stays with 0.7, moves one bin with 0.3; 2.5 h in 1 h bins moves 2
+        // or 3 bins with 0.5 each; 0.75 h in 0.5 h bins is 1.5 bins; 3 h in 1 h bins is exactly 3.
+        assert_eq!(advance(0.3, 1.0), Advance { bins: 0, p_next: 0.3 });
+        assert_eq!(advance(2.5, 1.0), Advance { bins: 2, p_next: 0.5 });
+        assert_eq!(advance(0.75, 0.5), Advance { bins: 1, p_next: 0.5 });
+        assert_eq!(advance(3.0, 1.0), Advance { bins: 3, p_next: 0.0 });
+        for (hop_h, bin_h) in [(0.3, 1.0), (2.5, 1.0), (0.1, 0.25), (7.77, 2.0), (15.6, 1.0), (0.0, 1.0)] {
+            let a = advance(hop_h, bin_h);
+            assert!((0.0..1.0).contains(&a.p_next));
+            let expected_bins = a.bins as f64 * (1.0 - a.p_next) + (a.bins + 1) as f64 * a.p_next;
+            assert!((expected_bins * bin_h - hop_h).abs() < 1e-12, "{hop_h} h in {bin_h} h bins: {a:?}");
+        }
+    }
+
+    #[test]
+    fn bins_use_the_wind_at_their_centre() {
+        let wind = TimedWind {
+            times: vec!["2010-06-01T00:00:00Z".parse().unwrap()],
+            means: vec![vec![]],
+            sources: vec![],
+            kappa: 1.0,
+            rho: 0.0,
+        };
+        let mut s = crate::test_support::small(3, 1, [1, 1], [0, 1]);
+        s.time = Some(crate::scenario::TimeSpec { bin_h: 0.5, horizon_h: 3.0, ..Default::default() });
+        let bins = TimeBins::new(&s, &wind);
+        assert_eq!(bins.bins, 6);
+        assert_eq!(bins.bin_s(), 1800.0);
+        assert_eq!(crate::wind::grib2::rfc3339(bins.epoch), "2010-06-01T00:00:00Z");
+        assert_eq!(crate::wind::grib2::rfc3339(bins.centre(0)), "2010-06-01T00:15:00Z");
+        assert_eq!(crate::wind::grib2::rfc3339(bins.centre(5)), "2010-06-01T02:45:00Z");
+    }
+}

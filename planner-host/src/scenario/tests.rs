@@ -172,3 +172,65 @@ fn a_flag_override_is_checked_by_the_file_rule_and_named_by_its_flag() {
         assert_eq!(s.clone().set(bad).unwrap_err().key, bad.key());
     }
 }
+
+/// The default scenario with a `[time]` section holding `body`.
+fn with_time(body: &str) -> String {
+    format!("{DEFAULT_TOML}\n[time]\n{body}\n")
+}
+
+#[test]
+fn a_time_section_is_read_and_its_faults_are_named_by_key() {
+    let s = Scenario::from_toml(&with_time("epoch = \"1999-05-04T00:00:00Z\"\nbin_h = 0.5\nhorizon_h = 6"), "t").unwrap();
+    let t = s.time.as_ref().unwrap();
+    assert_eq!((t.bin_h, t.horizon_h, t.bins()), (0.5, 6.0, 12));
+    assert_eq!(t.epoch_time().unwrap().unwrap().to_rfc3339(), "1999-05-04T00:00:00+00:00");
+    // Absent keys take the defaults: 24 bins of 1 h.
+    let d = Scenario::from_toml(&with_time("epoch = \"1999-05-04T00:00:00Z\""), "t").unwrap();
+    assert_eq!(d.time.unwrap().bins(), 24);
+    let epoch = "epoch = \"1999-05-04T00:00:00Z\"\n";
+    for (body, key, says) in [
+        (format!("{epoch}bin_h = 0"), "time.bin_h", "must be within 0.01 … 1000"),
+        (format!("{epoch}bin_h = 1\nhorizon_h = 2.5"), "time.horizon_h", "whole number"),
+        (format!("{epoch}bin_h = 0.01\nhorizon_h = 1000"), "time.horizon_h", "at most 10000 bins"),
+        ("epoch = \"1999-05-04T00:00:00+02:00\"".to_string(), "time.epoch", "UTC"),
+        ("bin_h = 1".to_string(), "time.epoch", "needed with CSV soundings"),
+        (format!("{epoch}valid_times = [\"1999-05-04T00:00:00Z\"]"), "time.valid_times", "CSV"),
+        (format!("{epoch}valid_times = [\"yesterday\"]"), "time.valid_times", "not an RFC 3339 time"),
+        (format!("{epoch}cadence = 3"), "", "unknown field `cadence`"),
+    ] {
+        let e = error_of(&with_time(&body));
+        assert_eq!(e.key, key, "{body}: {e}");
+        assert!(e.to_string().contains(says), "{body}: {e}");
+    }
+}
+
+#[test]
+fn a_time_section_with_a_gridded_file_needs_its_times_in_order_and_not_wind_time() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/gfs-plains-2011-10-11-00z.toml"))
+        .unwrap();
+    let e = error_of(&format!("{text}\n[time]\nbin_h = 1\n"));
+    assert_eq!(e.key, "wind.time", "{e}");
+    let untimed = text.replace("time = \"2011-10-11T00:00:00Z\"", "");
+    let e = error_of(&format!(
+        "{untimed}\n[time]\nvalid_times = [\"2011-10-11T06:00:00Z\", \"2011-10-11T00:00:00Z\"]\n"
+    ));
+    assert_eq!(e.key, "time.valid_times", "{e}");
+    assert!(e.to_string().contains("increasing order"), "{e}");
+    Scenario::from_toml(&format!("{untimed}\n[time]\nvalid_times = [\"2011-10-11T00:00:00Z\"]\n"), "t").unwrap();
+}
+
+#[test]
+fn the_time_flags_are_checked_by_the_file_rule_and_named_by_their_flag() {
+    let s = Scenario::from_toml(&with_time("epoch = \"1999-05-04T00:00:00Z\""), "t").unwrap();
+    let mut set = s.clone();
+    set.set_by_flag("--bin-h", Setting::TimeBinH(2.0)).unwrap();
+    set.set_by_flag("--horizon-h", Setting::TimeHorizonH(12.0)).unwrap();
+    assert_eq!(set.time.as_ref().unwrap().bins(), 6);
+    let mut kept = s.clone();
+    let e = kept.set_by_flag("--horizon-h", Setting::TimeHorizonH(13.5)).unwrap_err();
+    assert_eq!(kept, s);
+    assert!(e.to_string().starts_with("--horizon-h: must be a whole number"), "{e}");
+    // On a scenario without [time] the flag adds one with the defaults (and CSV soundings need an epoch).
+    let e = Scenario::default_scenario().set_by_flag("--bin-h", Setting::TimeBinH(1.0)).unwrap_err();
+    assert_eq!(e.key, "time.epoch", "{e}");
+}

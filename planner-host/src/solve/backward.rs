@@ -212,3 +212,7 @@ fn solve_bin(
     mdp.cell_values(&value, &mut w[b]);
     (value, policy, stat)
 }
+
+#[cfg(test)]
+#[path = "backward_tests.rs"]
+mod tests;

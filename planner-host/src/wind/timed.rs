@@ -186,3 +186,109 @@ impl TimedWind {
         Ok(WindModel::from_means(self.sources[i].clone(), self.means_at(time)?, self.kappa, self.rho))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn utc(text: &str) -> DateTime<Utc> {
+        text.parse().unwrap()
+    }
+
+    /// Two cells at 00 and 12 UTC: cell 0 from (1, 0) to (3, 4) m/s, cell 1 from (−2, 2) to (−2, −6).
+    fn two_times() -> TimedWind {
+        let source = WindSource::Soundings(crate::test_support::uniform_soundings(&crate::test_support::small(3, 1, [1, 1], [0, 1]), 1.0, 0.0));
+        TimedWind {
+            times: vec![utc("2010-06-01T00:00:00Z"), utc("2010-06-01T12:00:00Z")],
+            means: vec![
+                vec![Vector2::new(1.0, 0.0), Vector2::new(-2.0, 2.0)],
+                vec![Vector2::new(3.0, 4.0), Vector2::new(-2.0, -6.0)],
+            ],
+            sources: vec![source.clone(), source],
+            kappa: 8.2,
+            rho: 0.2,
+        }
+    }
+
+    #[test]
+    fn the_wind_is_linear_in_time_on_east_and_north_between_valid_times() {
+        let w = two_times();
+        // By hand: at 03 UTC w = 3/12 = 0.25: cell 0 (1 + 0.25·2, 0 + 0.25·4) = (1.5, 1.0),
+        // cell 1 (−2, 2 − 0.25·8) = (−2, 0); at 09 UTC w = 0.75: (2.5, 3.0) and (−2, −4);
+        // at 10:30 w = 10.5/12 = 0.875: (2.75, 3.5) and (−2, −5).
+        let cases = [
+            ("2010-06-01T03:00:00Z", [(1.5, 1.0), (-2.0, 0.0)]),
+            ("2010-06-01T09:00:00Z", [(2.5, 3.0), (-2.0, -4.0)]),
+            ("2010-06-01T10:30:00Z", [(2.75, 3.5), (-2.0, -5.0)]),
+            ("2010-06-01T00:00:00Z", [(1.0, 0.0), (-2.0, 2.0)]),
+            ("2010-06-01T12:00:00Z", [(3.0, 4.0), (-2.0, -6.0)]),
+        ];
+        for (time, want) in cases {
+            let got = w.means_at(utc(time)).unwrap();
+            for (g, (e, n)) in got.iter().zip(want) {
+                assert!((g.x - e).abs() < 1e-12 && (g.y - n).abs() < 1e-12, "{time}: {g:?} vs ({e}, {n})");
+            }
+        }
+        // The uncertain model is built per time on the interpolated mean (Eq. 6–7, 13).
+        let model = w.model_at(utc("2010-06-01T03:00:00Z")).unwrap();
+        assert_eq!(model.cells[0].mean_mps, Vector2::new(1.5, 1.0));
+        assert_eq!(model.cells[0].kappa, 8.2);
+    }
+
+    #[test]
+    fn a_time_outside_the_valid_times_is_an_error_never_an_extrapolation() {
+        let w = two_times();
+        for time in ["2010-05-31T23:59:59Z", "2010-06-01T12:00:01Z", "2011-01-01T00:00:00Z"] {
+            let e = w.means_at(utc(time)).unwrap_err();
+            assert_eq!(
+                e,
+                TimedWindError::OutOfSpan {
+                    source_name: "uniform.csv".into(),
+                    time: time.into(),
+                    first: "2010-06-01T00:00:00Z".into(),
+                    last: "2010-06-01T12:00:00Z".into(),
+                }
+            );
+            assert!(e.to_string().contains("outside its valid times"), "{e}");
+        }
+    }
+
+    #[test]
+    fn one_valid_time_holds_at_every_time() {
+        let mut w = two_times();
+        w.times.truncate(1);
+        w.means.truncate(1);
+        for time in ["1900-01-01T00:00:00Z", "2010-06-01T05:00:00Z", "2100-01-01T00:00:00Z"] {
+            assert_eq!(w.means_at(utc(time)).unwrap(), w.means[0]);
+        }
+    }
+
+    #[test]
+    fn the_real_igra2_series_reads_both_soundings_and_its_midpoint_is_their_mean() {
+        let mut s = crate::test_support::small(5, 3, [2, 2], [0, 2]);
+        s.grid.center_lat_deg = 71.2889;
+        s.grid.center_lon_deg = -156.7833;
+        s.wind.soundings = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/USM00070026-data.txt").into();
+        s.wind.format = Some(WindFormat::Igra2);
+        s.wind.stations.clear();
+        s.time = Some(crate::scenario::TimeSpec {
+            valid_times: vec!["2010-06-01T00:00:00Z".into(), "2010-06-01T12:00:00Z".into()],
+            ..Default::default()
+        });
+        s.validate().unwrap();
+        let g = Geometry::new(&s, crate::scenario::Mode::ThreeD);
+        let w = TimedWind::load(&s, &g).unwrap();
+        assert_eq!(w.times, [utc("2010-06-01T00:00:00Z"), utc("2010-06-01T12:00:00Z")]);
+        assert_ne!(w.means[0], w.means[1], "two different soundings");
+        let mid = w.means_at(utc("2010-06-01T06:00:00Z")).unwrap();
+        for c in 0..g.cells() {
+            let mean = (w.means[0][c] + w.means[1][c]) / 2.0;
+            assert!((mid[c] - mean).norm() < 1e-12);
+        }
+        // Listing every time of this file fails on its third sounding, whose levels are cut off.
+        let mut all = s.clone();
+        all.time.as_mut().unwrap().valid_times.clear();
+        let e = TimedWind::load(&all, &g).unwrap_err();
+        assert!(e.to_string().contains("147 level records, but 0 follow"), "{e}");
+    }
+}

@@ -1,0 +1,123 @@
+//! Backward induction against the stationary solver on a static wind, state by state.
+
+use crate::pipeline::{Plan, Progress};
+use crate::scenario::{Mode, Objective, Scenario, TimeSpec, TransitionMethod};
+use crate::timed_plan::TimedPlan;
+
+/// A 7 × 7 × 3 scenario over the real plains soundings, planned in time over `horizon_h` hours of 1 h
+/// bins from the soundings' time (CSV soundings are undated: one valid time, the same wind in every bin).
+fn timed(horizon_h: f64) -> Scenario {
+    let mut s = crate::test_support::small(7, 3, [3, 3], [0, 3]);
+    s.solver.transitions = TransitionMethod::Quadrature;
+    s.time = Some(TimeSpec {
+        bin_h: 1.0,
+        horizon_h,
+        epoch: Some("1999-05-04T00:00:00Z".into()),
+        valid_times: Vec::new(),
+    });
+    s.validate().unwrap();
+    s
+}
+
+/// How the first bin's policy departs from the stationary one, by reason.
+#[derive(Debug, Default)]
+struct Exceptions {
+    /// Same action.
+    same: usize,
+    /// A different action whose stationary Q is within `tie_h` of the stationary optimum: a tie.
+    ties: usize,
+    /// A state whose stationary value is below `−horizon`: its expected cost (hours, or failures at −200)
+    /// is beyond what the horizon can hold, so the terminal cost decides its action.
+    beyond_horizon: usize,
+    /// Anything else: must not happen.
+    unexplained: Vec<usize>,
+}
+
+fn compare(plan: &Plan, timed: &[Option<u8>], horizon: f64, tie: f64) -> Exceptions {
+    let (static_mdp, value, policy) = (&plan.mdp, &plan.solution.value, &plan.solution.policy);
+    let mut w = static_mdp.new_cell_values();
+    static_mdp.cell_values(value, &mut w);
+    let gamma = plan.solution.gamma;
+    let mut e = Exceptions::default();
+    for s in 0..static_mdp.states() {
+        if policy[s] == timed[s] {
+            e.same += 1;
+            continue;
+        }
+        let (Some(a), Some(t)) = (policy[s], timed[s]) else {
+            e.unexplained.push(s); // terminal in one and not the other
+            continue;
+        };
+        let best = static_mdp.q(s, usize::from(a), &w, gamma).unwrap();
+        let other = static_mdp.q(s, usize::from(t), &w, gamma).unwrap();
+        if value[s] < -horizon {
+            e.beyond_horizon += 1;
+        } else if best - other <= tie {
+            e.ties += 1;
+        } else {
+            e.unexplained.push(s);
+        }
+    }
+    e
+}
+
+/// Plans `objective` both ways over `horizon_h` and checks the first three bins state by state; returns
+/// the exceptions of bin 0. `tie` is the tie tolerance in the objective's units, `beyond` the stationary
+/// value below which a state's cost is beyond the horizon.
+fn first_bins_match(objective: Objective, horizon_h: f64, tie: f64, beyond: f64, values: bool) -> Exceptions {
+    let scenario = timed(horizon_h);
+    let mut stationary = scenario.clone();
+    stationary.time = None;
+    let plan = Plan::run(&stationary, Mode::ThreeD, objective, Progress::Hidden).unwrap();
+    assert!(plan.solution.converged);
+    let tp = TimedPlan::run(&scenario, Mode::ThreeD, objective, Progress::Hidden).unwrap();
+    assert_eq!(tp.mdp.distinct(), 1, "identical bin winds share one MDP");
+    assert_eq!(tp.policy.bins(), horizon_h as usize);
+    assert!(tp.policy.converged());
+    let states = plan.mdp.states();
+    let mut first = None;
+    for b in 0..3 {
+        let e = compare(&plan, &tp.policy.policy[b], beyond, tie);
+        assert!(e.unexplained.is_empty(), "bin {b}: states {:?} differ without a tie or the horizon", e.unexplained);
+        assert!(e.ties <= states / 50, "bin {b}: {e:?}");
+        assert!(e.same + e.ties + e.beyond_horizon == states);
+        first.get_or_insert(e);
+    }
+    // The values of the states that arrive well within the horizon agree to the tie tolerance.
+    for s in (0..states).filter(|_| values) {
+        let v = plan.solution.value[s];
+        if v > beyond / 2.0 {
+            assert!((tp.policy.value[0][s] - v).abs() <= tie, "state {s}: {} vs {v}", tp.policy.value[0][s]);
+        }
+    }
+    first.unwrap()
+}
+
+#[test]
+fn a_static_wind_over_a_long_horizon_gives_the_stationary_time_policy_in_the_first_bins() {
+    // Objective time: values are minus expected hours (−200 per failure). The stationary values are
+    // within a few ε of the fixed point and the per-bin fixed points within ε of theirs (ε = 0.001 h);
+    // 0.01 h (36 s) separates a tie from a real preference. Over 150 h no state of this grid is beyond
+    // the horizon, so every state must match but ties.
+    let e = first_bins_match(Objective::Time, 150.0, 0.01, -150.0, true);
+    assert_eq!(e.beyond_horizon, 0, "{e:?}");
+    assert!(e.same >= 1323 - 1323 / 50, "{e:?}");
+}
+
+#[test]
+fn a_static_wind_gives_the_stationary_paper_policy_in_the_first_bins() {
+    // Objective paper, γ = 0.95 per hop: after 150 one-hour bins the terminal −200 weighs at most
+    // 200·0.95^n for the n hops that fit; ε = 0.01 so ties are within 0.1.
+    let e = first_bins_match(Objective::Paper, 150.0, 0.1, -150.0, true);
+    assert!(e.same >= 1323 * 9 / 10, "{e:?}");
+}
+
+#[test]
+fn a_short_horizon_changes_only_the_states_it_cannot_hold() {
+    // 6 h: states whose expected time exceeds what fits before the terminal cost act on the deadline.
+    // (Measured: 228 of the 1323 states differ in bin 0, every one with a stationary value below −6 h.)
+    // Their values differ too (the chance of missing the deadline costs −200), so only the policy is
+    // compared.
+    let e = first_bins_match(Objective::Time, 6.0, 0.01, -6.0, false);
+    assert!(e.beyond_horizon > 0, "a 6 h horizon must bind somewhere: {e:?}");
+}
