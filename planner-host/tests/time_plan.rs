@@ -1,0 +1,70 @@
+//! Time-aware planning through the binary on a real radiosonde series: the IGRA2 soundings of
+//! Utqiagvik of 2010-06-01 00 and 12 UTC (`scenarios/igra2-utqiagvik-2010-06-01.toml`).
+
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_planner-host");
+const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/igra2-utqiagvik-2010-06-01.toml");
+
+fn plan(extra: &[&str]) -> Output {
+    Command::new(BIN).args(["plan", "--scenario", SCENARIO, "--mode", "2d"]).args(extra).output().unwrap()
+}
+
+#[test]
+fn the_igra2_series_plans_in_time_with_one_mdp_per_bin_and_reports_every_bin() {
+    let out = plan(&["--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["time_aware"], true);
+    assert_eq!(json["epoch"], "2010-06-01T00:00:00Z");
+    assert_eq!(json["bin_s"], 3600.0);
+    assert_eq!(json["bins"], 12);
+    // 2D: 21 × 21 cells × 9 observations.
+    assert_eq!(json["states_per_bin"], 3969);
+    assert_eq!(json["valid_times"], serde_json::json!(["2010-06-01T00:00:00Z", "2010-06-01T12:00:00Z"]));
+    // The wind changes between the soundings, so no two bin centres share a wind.
+    assert_eq!(json["distinct_mdps"], 12);
+    assert_eq!(json["converged"], true);
+    let bins = json["per_bin"].as_array().unwrap();
+    assert_eq!(bins.len(), 12);
+    assert_eq!(bins[0]["start"], "2010-06-01T00:00:00Z");
+    assert_eq!(bins[0]["wind_time"], "2010-06-01T00:30:00Z");
+    assert_eq!(bins[11]["wind_time"], "2010-06-01T11:30:00Z");
+    for b in bins {
+        let values = b["start_values"].as_array().unwrap();
+        assert_eq!(values.len(), 5);
+        // Objective time: minus expected hours, at worst the −200 of failing plus the hours spent.
+        for v in values {
+            let v = v.as_f64().unwrap();
+            assert!(v < 0.0 && v > -200.0 - 12.0 - 20.0, "{b}");
+        }
+    }
+    // In the last bin only a hop that reaches the goal escapes the terminal −200.
+    let last = bins[11]["start_values"][0].as_f64().unwrap();
+    let first = bins[0]["start_values"][0].as_f64().unwrap();
+    assert!(first > last, "more time left is worth more: {first} vs {last}");
+
+    let text = plan(&[]);
+    assert!(text.status.success());
+    let text = String::from_utf8(text.stdout).unwrap();
+    assert!(text.contains("time-aware: 12 bins of 1 h from 2010-06-01T00:00:00Z"), "{text}");
+    let rows: Vec<&str> =
+        text.lines().filter(|l| l.split_whitespace().next().is_some_and(|w| w.parse::<usize>().is_ok())).collect();
+    assert_eq!(rows.len(), 12, "{text}");
+    assert!(rows[11].trim_start().starts_with("11  2010-06-01T11:00:00Z   11 "), "{text}");
+}
+
+#[test]
+fn a_horizon_beyond_the_last_sounding_is_refused_in_one_line() {
+    let out = plan(&["--horizon-h", "24"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    // Bin 12's centre, 12:30 UTC, is the first outside 00 … 12 UTC.
+    assert!(err.contains("at 2010-06-01T12:30:00Z, outside its valid times 2010-06-01T00:00:00Z … 2010-06-01T12:00:00Z"), "{err}");
+    let out = plan(&["--bin-h", "0"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("--bin-h: must be within 0.01 … 1000"), "{err}");
+}
