@@ -332,6 +332,55 @@ impl Mdp {
     }
 }
 
+impl Mdp {
+    /// [`Mdp::best`] when the future depends on the hop's duration (the time-aware MDP,
+    /// docs/architecture.md §10): for each horizontal action, `mix(δt̂)` names the two cell values the hop
+    /// lands in and the weight `f` of the second, and
+    /// `Q(s, a) = R(s, a) + γ·[(1 − f)·Σ_d P(d)·W₀(j_d) + f·Σ_d P(d)·W₁(j_d)]` (the second sum is skipped
+    /// when `f = 0`). Ties go to the lowest action index; `None` for terminal states.
+    #[inline]
+    pub fn best_mixed<'w>(
+        &self,
+        s: usize,
+        gamma: f64,
+        mix: impl Fn(f32) -> (&'w CellValues, &'w CellValues, f64),
+    ) -> Option<(usize, f64)> {
+        let column = (s / OBSERVATIONS) % self.geometry.columns();
+        let layers = &self.next_layer[s * ACTIONS..(s + 1) * ACTIONS];
+        let rewards = &self.reward[s * ACTIONS..(s + 1) * ACTIONS];
+        let mut best: Option<(usize, f64)> = None;
+        for h in 0..HORIZONTAL {
+            let a0 = h * actions::VERTICAL;
+            if layers[a0..a0 + actions::VERTICAL].iter().all(|&l| l == INVALID) {
+                continue;
+            }
+            let prob = &self.prob[s * HORIZONTAL + h];
+            let (w0, w1, f) = mix(self.hop_h[s * HORIZONTAL + h]);
+            let mut last_layer = INVALID;
+            let mut future = 0.0;
+            for v in 0..actions::VERTICAL {
+                let a = a0 + v;
+                let layer = layers[a];
+                if layer == INVALID {
+                    continue;
+                }
+                if layer != last_layer {
+                    future = self.future(prob, column, layer, w0);
+                    if f != 0.0 {
+                        future = (1.0 - f) * future + f * self.future(prob, column, layer, w1);
+                    }
+                    last_layer = layer;
+                }
+                let q = f64::from(rewards[a]) + gamma * future;
+                if best.is_none_or(|(_, b)| q > b) {
+                    best = Some((a, q));
+                }
+            }
+        }
+        best
+    }
+}
+
 /// The index of the largest of N probabilities, ties to the lowest index: the most probable class of a
 /// distribution (`P(o | cell)` over the nine observations, or `P(d | s, h)` over the 8 sectors), the
 /// rule of the most likely path and of the figures' arrows.

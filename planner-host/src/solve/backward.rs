@@ -88,33 +88,33 @@ struct Backup<'a> {
 }
 
 impl Backup<'_> {
-    /// `Q_b(s, a)` of the module doc, `None` when `a` is not allowed in `s`.
+    /// The two cell values a hop of `hop_h` hours lands in and the weight of the second ([`advance`];
+    /// indices past the horizon read the terminal values).
+    #[inline(always)]
+    fn landing(&self, hop_h: f32) -> (&CellValues, &CellValues, f64) {
+        let adv = advance(f64::from(hop_h), self.bin_h);
+        let last = self.w.len() - 1;
+        let first = (self.b + adv.bins).min(last);
+        (&self.w[first], &self.w[(first + 1).min(last)], adv.p_next)
+    }
+
+    /// `Q_b(s, a)` of the module doc from [`Mdp::q`], `None` when `a` is not allowed in `s`.
     #[inline]
     fn q(&self, s: usize, a: usize) -> Option<f64> {
         let step = self.mdp.step(s, a)?;
-        let adv = advance(f64::from(step.hop_h), self.bin_h);
-        let last = self.w.len() - 1;
-        let first = (self.b + adv.bins).min(last);
-        let q0 = self.mdp.q(s, a, &self.w[first], self.gamma)?;
-        if adv.p_next == 0.0 {
+        let (w0, w1, f) = self.landing(step.hop_h);
+        let q0 = self.mdp.q(s, a, w0, self.gamma)?;
+        if f == 0.0 {
             return Some(q0);
         }
-        let q1 = self.mdp.q(s, a, &self.w[(first + 1).min(last)], self.gamma)?;
-        Some((1.0 - adv.p_next) * q0 + adv.p_next * q1)
+        Some((1.0 - f) * q0 + f * self.mdp.q(s, a, w1, self.gamma)?)
     }
 
-    /// The best action of `s` and its value (ties to the lowest index), `None` for terminal states.
+    /// The best action of `s` and its value (ties to the lowest index), `None` for terminal states
+    /// ([`Mdp::best_mixed`], the same `Q_b` as [`Backup::q`]).
     #[inline]
     fn best(&self, s: usize) -> Option<(u8, f64)> {
-        let mut best: Option<(u8, f64)> = None;
-        for a in 0..crate::mdp::actions::ACTIONS {
-            if let Some(q) = self.q(s, a) {
-                if best.is_none_or(|(_, b)| q > b) {
-                    best = Some((a as u8, q));
-                }
-            }
-        }
-        best
+        self.mdp.best_mixed(s, self.gamma, |hop_h| self.landing(hop_h)).map(|(a, q)| (a as u8, q))
     }
 }
 
