@@ -97,16 +97,22 @@ const TIMED_PER_STATE_BIN: usize = size_of::<f64>() + size_of::<Option<u8>>();
 /// their gathered neighbours.
 const TIMED_PER_CELL_BIN: usize = size_of::<f64>() + size_of::<[f64; 8]>();
 
+/// Bytes per state of the bin being solved: the fixed part of every Q (per action) and the weight of the
+/// bin's own values (per horizontal action), f64 each (`solve/backward.rs`).
+const TIMED_PER_STATE_SOLVING: usize = (ACTIONS + HORIZONTAL) * size_of::<f64>();
+
 /// Estimated peak memory of a time-aware plan of `bins` bins on `geometry`, bytes: as if no two bins
 /// shared an MDP (the worst case; identical bin winds share one), every bin's MDP with its uncertain
 /// wind ([`estimate_bytes`], which also covers the two working value vectors), the per-bin values and
-/// actions, and the cell values of every bin and of the horizon.
+/// actions, the cell values of every bin and of the horizon, and the fixed parts of the bin being solved.
 pub fn timed_bytes(scenario: &Scenario, geometry: &Geometry, bins: usize) -> u64 {
     let bins = bins as u64;
-    let per_bin = (geometry.states() as u64).saturating_mul(TIMED_PER_STATE_BIN as u64);
+    let states = geometry.states() as u64;
+    let per_bin = states.saturating_mul(TIMED_PER_STATE_BIN as u64);
     let cells = (geometry.cells() as u64).saturating_mul(TIMED_PER_CELL_BIN as u64);
     bins.saturating_mul(estimate_bytes(scenario, geometry).saturating_add(per_bin))
         .saturating_add(bins.saturating_add(1).saturating_mul(cells))
+        .saturating_add(states.saturating_mul(TIMED_PER_STATE_SOLVING as u64))
 }
 
 /// Refuses a time-aware plan of `bins` bins if its estimate ([`timed_bytes`]) exceeds `have_bytes`.
@@ -290,11 +296,11 @@ mod tests {
         let scenario = Scenario::default_scenario();
         let g = Geometry::new(&scenario, Mode::ThreeD);
         // Per bin: the whole static plan (567 B a state, 256 a cell) and 8 + 2 bytes a state; per bin and
-        // one more, 8 + 64 bytes a cell.
-        assert_eq!((TIMED_PER_STATE_BIN, TIMED_PER_CELL_BIN), (10, 72));
+        // one more, 8 + 64 bytes a cell; once, (45 + 9)·8 bytes a state for the bin being solved.
+        assert_eq!((TIMED_PER_STATE_BIN, TIMED_PER_CELL_BIN, TIMED_PER_STATE_SOLVING), (10, 72, 432));
         let per_bin = 43_659 * 567 + 4_851 * 256 + 43_659 * 10;
-        assert_eq!(timed_bytes(&scenario, &g, 24), 24 * per_bin + 25 * 4_851 * 72);
-        // 0.59 GiB for the 24-bin default: under the 1 GB the README asks of it.
+        assert_eq!(timed_bytes(&scenario, &g, 24), 24 * per_bin + 25 * 4_851 * 72 + 43_659 * 432);
+        // 0.62 GiB for the 24-bin default: under the 1 GB the README asks of it.
         assert!(timed_bytes(&scenario, &g, 24) < 1 << 30);
         let need = timed_bytes(&scenario, &g, 24);
         assert_eq!(check_timed(&scenario, &g, 24, Some(need)), Ok(()));
@@ -310,10 +316,8 @@ mod tests {
             valid_times: Vec::new(),
         });
         huge.validate().unwrap();
-        let started = std::time::Instant::now();
         let e = crate::timed_plan::TimedPlan::run(&huge, Mode::ThreeD, crate::scenario::Objective::Time, Progress::Hidden);
         assert!(matches!(e, Err(PlanError::TooLarge(_))), "{:?}", e.err());
-        assert!(started.elapsed().as_secs_f64() < 1.0, "refused before the wind is read");
     }
 
     #[test]

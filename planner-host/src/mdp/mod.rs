@@ -333,45 +333,37 @@ impl Mdp {
 }
 
 impl Mdp {
-    /// [`Mdp::best`] when the future depends on the hop's duration (the time-aware MDP,
-    /// docs/architecture.md §10): for each horizontal action, `mix(δt̂)` names the two cell values the hop
-    /// lands in and the weight `f` of the second, and
-    /// `Q(s, a) = R(s, a) + γ·[(1 − f)·Σ_d P(d)·W₀(j_d) + f·Σ_d P(d)·W₁(j_d)]` (the second sum is skipped
-    /// when `f = 0`). Ties go to the lowest action index; `None` for terminal states.
+    /// [`Mdp::best`] for a backup that is affine in `W`: `Q(s, a) = constant[a] + coef[h]·Σ_d P(d | s, h)·W(j_d,
+    /// layer_a)` over the allowed actions `a = (h, v)` (the time-aware MDP, docs/architecture.md §10,
+    /// where `constant` holds the reward and the later bins' part and `coef[h] = γ·(1 − f)` the weight of
+    /// the current bin). Each reached layer's sum is computed once per `h`, and not at all when
+    /// `coef[h] = 0`. Ties go to the lowest action index; `None` for terminal states.
     #[inline]
-    pub fn best_mixed<'w>(
+    pub fn best_affine(
         &self,
         s: usize,
-        gamma: f64,
-        mix: impl Fn(f32) -> (&'w CellValues, &'w CellValues, f64),
+        w: &CellValues,
+        constant: &[f64; ACTIONS],
+        coef: &[f64; HORIZONTAL],
     ) -> Option<(usize, f64)> {
         let column = (s / OBSERVATIONS) % self.geometry.columns();
         let layers = &self.next_layer[s * ACTIONS..(s + 1) * ACTIONS];
-        let rewards = &self.reward[s * ACTIONS..(s + 1) * ACTIONS];
         let mut best: Option<(usize, f64)> = None;
         for h in 0..HORIZONTAL {
-            let a0 = h * actions::VERTICAL;
-            if layers[a0..a0 + actions::VERTICAL].iter().all(|&l| l == INVALID) {
-                continue;
-            }
             let prob = &self.prob[s * HORIZONTAL + h];
-            let (w0, w1, f) = mix(self.hop_h[s * HORIZONTAL + h]);
             let mut last_layer = INVALID;
             let mut future = 0.0;
             for v in 0..actions::VERTICAL {
-                let a = a0 + v;
+                let a = h * actions::VERTICAL + v;
                 let layer = layers[a];
                 if layer == INVALID {
                     continue;
                 }
-                if layer != last_layer {
-                    future = self.future(prob, column, layer, w0);
-                    if f != 0.0 {
-                        future = (1.0 - f) * future + f * self.future(prob, column, layer, w1);
-                    }
+                if layer != last_layer && coef[h] != 0.0 {
+                    future = coef[h] * self.future(prob, column, layer, w);
                     last_layer = layer;
                 }
-                let q = f64::from(rewards[a]) + gamma * future;
+                let q = constant[a] + future;
                 if best.is_none_or(|(_, b)| q > b) {
                     best = Some((a, q));
                 }

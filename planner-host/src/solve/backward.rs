@@ -20,6 +20,7 @@
 //!   result does not depend on the thread count.
 
 use crate::mdp::timed::{advance, TimedMdp};
+use crate::mdp::actions::{ACTIONS, HORIZONTAL, VERTICAL};
 use crate::mdp::{CellValues, Mdp};
 use crate::scenario::Convergence;
 use chrono::{DateTime, Utc};
@@ -110,11 +111,24 @@ impl Backup<'_> {
         Some((1.0 - f) * q0 + f * self.mdp.q(s, a, w1, self.gamma)?)
     }
 
-    /// The best action of `s` and its value (ties to the lowest index), `None` for terminal states
-    /// ([`Mdp::best_mixed`], the same `Q_b` as [`Backup::q`]).
-    #[inline]
-    fn best(&self, s: usize) -> Option<(u8, f64)> {
-        self.mdp.best_mixed(s, self.gamma, |hop_h| self.landing(hop_h)).map(|(a, q)| (a as u8, q))
+    /// The parts of `Q_b(s, ·)` that do not change while bin `b`'s fixed point is iterated: per action
+    /// the reward and the later bins' term, per horizontal action the weight `γ·(1 − f)` of bin `b`'s own
+    /// cell values (0 when the hop leaves the bin for sure, `k ≥ 1`). Built from [`Mdp::q`]:
+    /// `k = 0`: `(1 − f)·R + f·q(W_{b+1})`; `k ≥ 1`: `(1 − f)·q(W_{b+k}) + f·q(W_{b+k+1})`.
+    fn fixed_part(&self, s: usize, constant: &mut [f64; ACTIONS], coef: &mut [f64; HORIZONTAL]) {
+        *coef = [0.0; HORIZONTAL];
+        for a in 0..ACTIONS {
+            let Some(step) = self.mdp.step(s, a) else { continue };
+            let adv = advance(f64::from(step.hop_h), self.bin_h);
+            let (w0, w1, f) = self.landing(step.hop_h);
+            let q1 = if f == 0.0 { 0.0 } else { self.mdp.q(s, a, w1, self.gamma).unwrap_or(0.0) };
+            constant[a] = if adv.bins == 0 {
+                coef[a / VERTICAL] = self.gamma * (1.0 - f);
+                (1.0 - f) * f64::from(step.reward) + f * q1
+            } else {
+                (1.0 - f) * self.mdp.q(s, a, w0, self.gamma).unwrap_or(0.0) + f * q1
+            };
+        }
     }
 }
 
@@ -173,9 +187,18 @@ fn solve_bin(
     let mut next = vec![0.0; states];
     let mut policy: Vec<Option<u8>> = vec![None; states];
     let mut stat = BinStats { sweeps: 0, evaluation_sweeps: 0, residual: f64::INFINITY, converged: false };
+    // The later bins' part of every Q, fixed while this bin's values are iterated.
+    let mut constant = vec![[0.0; ACTIONS]; states];
+    let mut coef = vec![[0.0; HORIZONTAL]; states];
+    {
+        let backup = Backup { mdp, b, w: &*w, bin_h, gamma: rule.gamma };
+        (constant.par_iter_mut(), coef.par_iter_mut()).into_par_iter().enumerate().with_min_len(CHUNK).for_each(
+            |(s, (c, k))| backup.fixed_part(s, c, k),
+        );
+    }
     while stat.sweeps < rule.max_sweeps {
         mdp.cell_values(&value, &mut w[b]);
-        let backup = Backup { mdp, b, w: &*w, bin_h, gamma: rule.gamma };
+        let own = &w[b];
         stat.residual = next
             .par_chunks_mut(CHUNK)
             .zip(policy.par_chunks_mut(CHUNK))
@@ -184,8 +207,8 @@ fn solve_bin(
                 let mut residual = 0.0f64;
                 for (i, (v, p)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
                     let s = chunk * CHUNK + i;
-                    (*p, *v) = match backup.best(s) {
-                        Some((a, q)) => (Some(a), q),
+                    (*p, *v) = match mdp.best_affine(s, own, &constant[s], &coef[s]) {
+                        Some((a, q)) => (Some(a as u8), q),
                         None => (None, 0.0),
                     };
                     residual = residual.max((*v - value[s]).abs());
