@@ -81,6 +81,7 @@ fn first_bins_match(objective: Objective, horizon_h: f64, tie: f64, beyond: f64,
         assert!(e.unexplained.is_empty(), "bin {b}: states {:?} differ without a tie or the horizon", e.unexplained);
         assert!(e.ties <= states / 50, "bin {b}: {e:?}");
         assert!(e.same + e.ties + e.beyond_horizon == states);
+        eprintln!("{objective:?} over {horizon_h} h, bin {b}: {e:?}");
         first.get_or_insert(e);
     }
     // The values of the states that arrive well within the horizon agree to the tie tolerance.
