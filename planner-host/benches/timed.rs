@@ -20,7 +20,8 @@ fn scenario(transitions: TransitionMethod) -> Scenario {
 fn time_default(c: &mut Criterion) {
     let mut group = c.benchmark_group("time_default_24_bins");
     group.sample_size(10);
-    for (name, method) in [("quadrature", TransitionMethod::Quadrature), ("monte_carlo", TransitionMethod::MonteCarlo)] {
+    for (name, method) in [("quadrature", TransitionMethod::Quadrature), ("monte_carlo", TransitionMethod::MonteCarlo)]
+    {
         let s = scenario(method);
         group.bench_function(name, |b| {
             b.iter(|| TimedPlan::run(&s, Mode::ThreeD, Objective::Time, Progress::Hidden).expect("plan"));

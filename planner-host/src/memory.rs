@@ -116,7 +116,12 @@ pub fn timed_bytes(scenario: &Scenario, geometry: &Geometry, bins: usize) -> u64
 }
 
 /// Refuses a time-aware plan of `bins` bins if its estimate ([`timed_bytes`]) exceeds `have_bytes`.
-pub fn check_timed(scenario: &Scenario, geometry: &Geometry, bins: usize, have_bytes: Option<u64>) -> Result<(), TooLarge> {
+pub fn check_timed(
+    scenario: &Scenario,
+    geometry: &Geometry,
+    bins: usize,
+    have_bytes: Option<u64>,
+) -> Result<(), TooLarge> {
     let states = geometry.states();
     refuse_above(timed_bytes(scenario, geometry, bins), have_bytes, states.saturating_mul(bins), || {
         format!("the time-aware MDP of {bins} bins × {states} states")
@@ -316,7 +321,8 @@ mod tests {
             valid_times: Vec::new(),
         });
         huge.validate().unwrap();
-        let e = crate::timed_plan::TimedPlan::run(&huge, Mode::ThreeD, crate::scenario::Objective::Time, Progress::Hidden);
+        let e =
+            crate::timed_plan::TimedPlan::run(&huge, Mode::ThreeD, crate::scenario::Objective::Time, Progress::Hidden);
         assert!(matches!(e, Err(PlanError::TooLarge(_))), "{:?}", e.err());
     }
 

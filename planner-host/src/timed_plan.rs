@@ -29,7 +29,12 @@ pub struct TimedPlan {
 impl TimedPlan {
     /// Checks memory ([`crate::memory::check_timed`]), reads the wind at its valid times, builds the bins'
     /// MDPs and solves them backward.
-    pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, progress: Progress) -> Result<TimedPlan, PlanError> {
+    pub fn run(
+        scenario: &Scenario,
+        mode: Mode,
+        objective: Objective,
+        progress: Progress,
+    ) -> Result<TimedPlan, PlanError> {
         let t0 = Instant::now();
         let geometry = Geometry::new(scenario, mode);
         let bins = scenario.time.clone().unwrap_or_default().bins();

@@ -62,7 +62,10 @@ fn a_horizon_beyond_the_last_sounding_is_refused_in_one_line() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert_eq!(err.lines().count(), 1, "{err}");
     // Bin 12's centre, 12:30 UTC, is the first outside 00 … 12 UTC.
-    assert!(err.contains("at 2010-06-01T12:30:00Z, outside its valid times 2010-06-01T00:00:00Z … 2010-06-01T12:00:00Z"), "{err}");
+    assert!(
+        err.contains("at 2010-06-01T12:30:00Z, outside its valid times 2010-06-01T00:00:00Z … 2010-06-01T12:00:00Z"),
+        "{err}"
+    );
     let out = plan(&["--bin-h", "0"]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8(out.stderr).unwrap();

@@ -29,11 +29,8 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
     let plan = TimedPlan::run(scenario, mode, objective, Progress::Terminal)?;
     let (g, tp, bins) = (&plan.geometry, &plan.policy, &plan.mdp.bins);
     let rule = scenario.solver.convergence(objective);
-    let cells: Vec<usize> = scenario
-        .starts
-        .iter()
-        .map(|s| g.cell(g.column(s.cell[0], s.cell[1]), usize::from(g.station_layer)))
-        .collect();
+    let cells: Vec<usize> =
+        scenario.starts.iter().map(|s| g.cell(g.column(s.cell[0], s.cell[1]), usize::from(g.station_layer))).collect();
     let reports: Vec<BinReport> = (0..tp.bins())
         .map(|b| {
             let mdp = plan.mdp.mdp(b);
@@ -98,7 +95,8 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
         if valid_times.is_empty() { "none (undated: the same wind at every time)".to_string() } else { valid_times.join(", ") },
         plan.mdp.distinct()
     )?;
-    let verdict = if tp.converged() { "every bin converged".to_string() } else { "NOT CONVERGED in some bin".to_string() };
+    let verdict =
+        if tp.converged() { "every bin converged".to_string() } else { "NOT CONVERGED in some bin".to_string() };
     writeln!(
         out,
         "backward induction: beyond the horizon every state but the goal's is worth {}; {verdict} (ε = {})",
@@ -111,7 +109,11 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
         plan.seconds.wind, plan.seconds.transitions, plan.seconds.solve
     )?;
     let names: Vec<&str> = scenario.starts.iter().map(|s| s.name.as_str()).collect();
-    writeln!(out, "bin  start                 mdp  sweeps  residual   value at start (station layer): {}", names.join(" "))?;
+    writeln!(
+        out,
+        "bin  start                 mdp  sweeps  residual   value at start (station layer): {}",
+        names.join(" ")
+    )?;
     for r in &reports {
         let values: Vec<String> = r.start_values.iter().map(|v| format!("{v:.2}")).collect();
         writeln!(

@@ -349,7 +349,7 @@ impl Mdp {
         let column = (s / OBSERVATIONS) % self.geometry.columns();
         let layers = &self.next_layer[s * ACTIONS..(s + 1) * ACTIONS];
         let mut best: Option<(usize, f64)> = None;
-        for h in 0..HORIZONTAL {
+        for (h, &weight) in coef.iter().enumerate() {
             let prob = &self.prob[s * HORIZONTAL + h];
             let mut last_layer = INVALID;
             let mut future = 0.0;
@@ -359,8 +359,8 @@ impl Mdp {
                 if layer == INVALID {
                     continue;
                 }
-                if layer != last_layer && coef[h] != 0.0 {
-                    future = coef[h] * self.future(prob, column, layer, w);
+                if layer != last_layer && weight != 0.0 {
+                    future = weight * self.future(prob, column, layer, w);
                     last_layer = layer;
                 }
                 let q = constant[a] + future;

@@ -180,7 +180,8 @@ fn with_time(body: &str) -> String {
 
 #[test]
 fn a_time_section_is_read_and_its_faults_are_named_by_key() {
-    let s = Scenario::from_toml(&with_time("epoch = \"1999-05-04T00:00:00Z\"\nbin_h = 0.5\nhorizon_h = 6"), "t").unwrap();
+    let s =
+        Scenario::from_toml(&with_time("epoch = \"1999-05-04T00:00:00Z\"\nbin_h = 0.5\nhorizon_h = 6"), "t").unwrap();
     let t = s.time.as_ref().unwrap();
     assert_eq!((t.bin_h, t.horizon_h, t.bins()), (0.5, 6.0, 12));
     assert_eq!(t.epoch_time().unwrap().unwrap().to_rfc3339(), "1999-05-04T00:00:00+00:00");
@@ -206,14 +207,14 @@ fn a_time_section_is_read_and_its_faults_are_named_by_key() {
 
 #[test]
 fn a_time_section_with_a_gridded_file_needs_its_times_in_order_and_not_wind_time() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/gfs-plains-2011-10-11-00z.toml"))
-        .unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/gfs-plains-2011-10-11-00z.toml"))
+            .unwrap();
     let e = error_of(&format!("{text}\n[time]\nbin_h = 1\n"));
     assert_eq!(e.key, "wind.time", "{e}");
     let untimed = text.replace("time = \"2011-10-11T00:00:00Z\"", "");
-    let e = error_of(&format!(
-        "{untimed}\n[time]\nvalid_times = [\"2011-10-11T06:00:00Z\", \"2011-10-11T00:00:00Z\"]\n"
-    ));
+    let e =
+        error_of(&format!("{untimed}\n[time]\nvalid_times = [\"2011-10-11T06:00:00Z\", \"2011-10-11T00:00:00Z\"]\n"));
     assert_eq!(e.key, "time.valid_times", "{e}");
     assert!(e.to_string().contains("increasing order"), "{e}");
     Scenario::from_toml(&format!("{untimed}\n[time]\nvalid_times = [\"2011-10-11T00:00:00Z\"]\n"), "t").unwrap();

@@ -19,8 +19,8 @@
 //! * Ties go to the lowest action index; every state is computed independently in a fixed order, so the
 //!   result does not depend on the thread count.
 
-use crate::mdp::timed::{advance, TimedMdp};
 use crate::mdp::actions::{ACTIONS, HORIZONTAL, VERTICAL};
+use crate::mdp::timed::{advance, TimedMdp};
 use crate::mdp::{CellValues, Mdp};
 use crate::scenario::Convergence;
 use chrono::{DateTime, Utc};
@@ -192,9 +192,11 @@ fn solve_bin(
     let mut coef = vec![[0.0; HORIZONTAL]; states];
     {
         let backup = Backup { mdp, b, w: &*w, bin_h, gamma: rule.gamma };
-        (constant.par_iter_mut(), coef.par_iter_mut()).into_par_iter().enumerate().with_min_len(CHUNK).for_each(
-            |(s, (c, k))| backup.fixed_part(s, c, k),
-        );
+        (constant.par_iter_mut(), coef.par_iter_mut())
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(s, (c, k))| backup.fixed_part(s, c, k));
     }
     while stat.sweeps < rule.max_sweeps {
         mdp.cell_values(&value, &mut w[b]);

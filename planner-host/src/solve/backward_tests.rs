@@ -9,12 +9,8 @@ use crate::timed_plan::TimedPlan;
 fn timed(horizon_h: f64) -> Scenario {
     let mut s = crate::test_support::small(7, 3, [3, 3], [0, 3]);
     s.solver.transitions = TransitionMethod::Quadrature;
-    s.time = Some(TimeSpec {
-        bin_h: 1.0,
-        horizon_h,
-        epoch: Some("1999-05-04T00:00:00Z".into()),
-        valid_times: Vec::new(),
-    });
+    s.time =
+        Some(TimeSpec { bin_h: 1.0, horizon_h, epoch: Some("1999-05-04T00:00:00Z".into()), valid_times: Vec::new() });
     s.validate().unwrap();
     s
 }

@@ -15,8 +15,8 @@ pub mod netcdf;
 pub mod normal;
 pub mod sounding;
 pub mod standard_atmosphere;
-pub mod timed;
 pub mod station_source;
+pub mod timed;
 pub mod uncertain;
 pub mod wyoming;
 

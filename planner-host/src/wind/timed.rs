@@ -197,7 +197,11 @@ mod tests {
 
     /// Two cells at 00 and 12 UTC: cell 0 from (1, 0) to (3, 4) m/s, cell 1 from (−2, 2) to (−2, −6).
     fn two_times() -> TimedWind {
-        let source = WindSource::Soundings(crate::test_support::uniform_soundings(&crate::test_support::small(3, 1, [1, 1], [0, 1]), 1.0, 0.0));
+        let source = WindSource::Soundings(crate::test_support::uniform_soundings(
+            &crate::test_support::small(3, 1, [1, 1], [0, 1]),
+            1.0,
+            0.0,
+        ));
         TimedWind {
             times: vec![utc("2010-06-01T00:00:00Z"), utc("2010-06-01T12:00:00Z")],
             means: vec![
@@ -281,10 +285,11 @@ mod tests {
         assert_eq!(w.times, [utc("2010-06-01T00:00:00Z"), utc("2010-06-01T12:00:00Z")]);
         assert_ne!(w.means[0], w.means[1], "two different soundings");
         let mid = w.means_at(utc("2010-06-01T06:00:00Z")).unwrap();
-        for c in 0..g.cells() {
+        for (c, m) in mid.iter().enumerate() {
             let mean = (w.means[0][c] + w.means[1][c]) / 2.0;
-            assert!((mid[c] - mean).norm() < 1e-12);
+            assert!((m - mean).norm() < 1e-12);
         }
+        assert_eq!(mid.len(), g.cells());
         // Listing every time of this file fails on its third sounding, whose levels are cut off.
         let mut all = s.clone();
         all.time.as_mut().unwrap().valid_times.clear();
