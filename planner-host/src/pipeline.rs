@@ -19,6 +19,12 @@ pub enum PlanError {
     /// The time-varying wind could not be read, or a bin lies outside its valid times.
     #[error(transparent)]
     TimedWind(#[from] crate::wind::timed::TimedWindError),
+    /// A scenario with a `[time]` section given to a command that plans the stationary MDP.
+    #[error(
+        "time: this command plans the stationary MDP; a scenario with a [time] section is planned in time by \
+         `plan` only (remove the section to use it here)"
+    )]
+    TimeAware,
     /// The MDP would not fit in this machine's memory.
     #[error(transparent)]
     TooLarge(#[from] crate::memory::TooLarge),
@@ -97,6 +103,9 @@ impl Plan {
         objective: Objective,
         progress: Progress,
     ) -> Result<Plan, PlanError> {
+        if scenario.time.is_some() {
+            return Err(PlanError::TimeAware);
+        }
         let t0 = Instant::now();
         let geometry = Geometry::new(scenario, mode);
         crate::memory::check_work(work, scenario, &geometry, crate::memory::machine_bytes())?;
@@ -173,5 +182,14 @@ mod tests {
         edited.set_umax(2.5).unwrap();
         let direct = Plan::run(&edited, Mode::ThreeD, Objective::Time, Progress::Hidden).unwrap();
         assert_eq!(direct.solution.value, plans[1].as_ref().unwrap().solution.value);
+    }
+
+    #[test]
+    fn a_scenario_planned_in_time_is_refused_by_the_stationary_pipeline() {
+        let mut s = crate::test_support::small(3, 1, [1, 1], [0, 1]);
+        s.time = Some(crate::scenario::TimeSpec { epoch: Some("1999-05-04T00:00:00Z".into()), ..Default::default() });
+        let e = Plan::run(&s, Mode::TwoD, Objective::Time, Progress::Hidden).err().unwrap();
+        assert!(matches!(e, PlanError::TimeAware), "{e}");
+        assert!(e.to_string().starts_with("time: this command plans the stationary MDP"), "{e}");
     }
 }

@@ -76,6 +76,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             "mode": mode,
             "objective": objective,
             "umax_mps": scenario.platform.umax_mps,
+            "time_aware": false,
             "states": plan.mdp.states(),
             "actions": planner_host::mdp::actions::ACTIONS,
             "sweeps": sol.sweeps,
