@@ -118,3 +118,91 @@ fn a_short_horizon_changes_only_the_states_it_cannot_hold() {
     let e = first_bins_match(Objective::Time, 6.0, 0.01, -6.0, false);
     assert!(e.beyond_horizon > 0, "a 6 h horizon must bind somewhere: {e:?}");
 }
+
+/// The time-aware Bellman equation of docs/architecture.md §10, evaluated directly from the public
+/// chain of each bin's MDP (`Step::expect`, `observation_mass`), not through the solver's fixed parts:
+/// `max_a (1 − f)·[R + γ·E W_{b+k}] + f·[R + γ·E W_{b+k+1}]`, with the terminal values past the horizon.
+fn bellman(tp: &TimedPlan, b: usize, s: usize, gamma: f64) -> Option<(u8, f64)> {
+    let bins = tp.policy.bins();
+    let value_of = |c: usize, cell: usize| -> f64 {
+        let mdp = tp.mdp.mdp(c.min(bins - 1));
+        let mass = mdp.observation_mass(cell);
+        (0..9)
+            .map(|o| {
+                let s = cell * 9 + o;
+                let v = if c >= bins {
+                    if mdp.is_terminal(s) {
+                        0.0
+                    } else {
+                        super::TERMINAL_VALUE
+                    }
+                } else {
+                    tp.policy.value[c][s]
+                };
+                mass[o] * v
+            })
+            .sum()
+    };
+    let mdp = tp.mdp.mdp(b);
+    let mut best: Option<(u8, f64)> = None;
+    for a in 0..crate::mdp::actions::ACTIONS {
+        let Some(step) = mdp.step(s, a) else { continue };
+        let x = f64::from(step.hop_h) / tp.mdp.bins.bin_h;
+        let (k, f) = (x.floor() as usize, x - x.floor());
+        let r = f64::from(step.reward);
+        let q0 = r + gamma * step.expect(|j| value_of(b + k, j));
+        let q1 = r + gamma * step.expect(|j| value_of(b + k + 1, j));
+        let q = (1.0 - f) * q0 + f * q1;
+        if best.is_none_or(|(_, v)| q > v) {
+            best = Some((a as u8, q));
+        }
+    }
+    best
+}
+
+#[test]
+fn on_the_igra2_series_every_bin_satisfies_the_time_aware_bellman_equation() {
+    // A 5 × 5 × 3 grid at Utqiagvik over the 00 and 12 UTC soundings. Bins of 0.25 h make most hops
+    // cross one or more bins (k ≥ 1), bins of 3 h keep them inside (k = 0, the within-bin fixed point).
+    for (bin_h, objective) in [(0.25, Objective::Time), (3.0, Objective::Time), (3.0, Objective::Paper)] {
+        let mut s = crate::test_support::small(5, 3, [2, 2], [0, 2]);
+        s.grid.center_lat_deg = 71.2889;
+        s.grid.center_lon_deg = -156.7833;
+        s.wind.soundings = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/USM00070026-data.txt").into();
+        s.wind.format = Some(crate::scenario::WindFormat::Igra2);
+        s.wind.stations.clear();
+        s.solver.transitions = TransitionMethod::Quadrature;
+        s.time = Some(TimeSpec {
+            bin_h,
+            horizon_h: 12.0,
+            epoch: None,
+            valid_times: vec!["2010-06-01T00:00:00Z".into(), "2010-06-01T12:00:00Z".into()],
+        });
+        s.validate().unwrap();
+        let tp = TimedPlan::run(&s, Mode::ThreeD, objective, Progress::Hidden).unwrap();
+        assert_eq!(tp.mdp.distinct(), tp.policy.bins(), "the wind changes in every bin");
+        assert!(tp.policy.converged());
+        let rule = s.solver.convergence(objective);
+        let states = tp.mdp.states();
+        let mut crossing = 0;
+        for b in 0..tp.policy.bins() {
+            for st in 0..states {
+                let direct = bellman(&tp, b, st, rule.gamma);
+                let v = tp.policy.value[b][st];
+                match direct {
+                    None => assert_eq!((tp.policy.policy[b][st], v), (None, 0.0)),
+                    Some((_, q)) => {
+                        // Within a bin the values are a fixed point to the stopping rule's ε.
+                        assert!((q - v).abs() <= rule.epsilon, "{bin_h} h, bin {b}, state {st}: {q} vs {v}");
+                        let a = usize::from(tp.policy.policy[b][st].unwrap());
+                        let step = tp.mdp.mdp(b).step(st, a).unwrap();
+                        crossing += usize::from(f64::from(step.hop_h) >= bin_h);
+                    }
+                }
+            }
+        }
+        if bin_h < 1.0 {
+            assert!(crossing > 0, "some hops cross a whole bin");
+        }
+    }
+}
