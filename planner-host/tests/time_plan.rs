@@ -71,3 +71,29 @@ fn a_horizon_beyond_the_last_sounding_is_refused_in_one_line() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("--bin-h: must be within 0.01 … 1000"), "{err}");
 }
+
+#[test]
+fn a_grib2_file_lists_its_valid_times_and_one_time_holds_in_every_bin() {
+    // grib_get -p validityDate,validityTime planner-host/data/gfs-2011-10-08-00z-f072-2p5deg-strat.grib2
+    //   | sort | uniq -c → "27 20111011 0": one valid time, 2011-10-11 00 UTC.
+    let gfs = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gfs-2011-10-08-00z-f072-2p5deg-strat.grib2");
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/gfs-plains-2011-10-11-00z.toml"))
+            .unwrap()
+            .replace("../planner-host/data/gfs-2011-10-08-00z-f072-2p5deg-strat.grib2", gfs)
+            .replace("time = \"2011-10-11T00:00:00Z\"", "");
+    let dir = std::env::temp_dir().join(format!("aerostat-time-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("gfs-time.toml");
+    std::fs::write(&path, format!("{text}\n[time]\nbin_h = 2.0\nhorizon_h = 6.0\n")).unwrap();
+    let out = Command::new(BIN).args(["plan", "--mode", "2d", "--json", "--scenario"]).arg(&path).output().unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["valid_times"], serde_json::json!(["2011-10-11T00:00:00Z"]));
+    assert_eq!(json["epoch"], "2011-10-11T00:00:00Z", "the epoch defaults to the first valid time");
+    assert_eq!((json["bins"].as_u64(), json["bin_s"].as_f64()), (Some(3), Some(7200.0)));
+    assert_eq!(json["distinct_mdps"], 1, "one valid time: the same wind, one shared MDP");
+    let bins = json["per_bin"].as_array().unwrap();
+    assert_eq!(bins.iter().map(|b| b["mdp"].as_u64().unwrap()).collect::<Vec<_>>(), [0, 0, 0]);
+}
