@@ -6,7 +6,9 @@
 //! with `(k, f)` the split of the hop's δt̂ ([`advance`]), `R_b`, `P_b` of bin `b`'s MDP, and
 //! `W_c(j) = Σ_o P_c(o | j)·V_c(j, o)` with the observation masses of bin `c` (the wind met on arrival).
 //! Both brackets are [`Mdp::q`] of the static MDP against the cell values of bin `c`, so no transition
-//! arithmetic is repeated here.
+//! arithmetic is repeated here: the part that is fixed while bin `b` is iterated (the reward and the
+//! later bins) is computed once per bin from [`Mdp::q`] (`Backup::fixed_part`), and each sweep adds the
+//! bin's own term `γ·(1 − f)·Σ_d P_b(d)·W_b(j_d)` with [`Mdp::best_affine`].
 //!
 //! * **Beyond the horizon** (`c ≥ bins`): `V = ` [`TERMINAL_VALUE`] (−200, the failure reward of leaving
 //!   the grid) for every state but the goal's, which stays 0: a hop that reaches the goal counts even if
