@@ -10,6 +10,7 @@ pub mod inspect;
 pub mod keygen;
 pub mod paths;
 pub mod plan;
+pub mod plan_timed;
 pub mod plot;
 pub mod reach;
 pub mod scenario;

@@ -27,6 +27,7 @@ pub mod transitions;
 
 #[cfg(test)]
 mod tests;
+pub mod timed;
 
 use crate::grid::Geometry;
 use crate::scenario::{Objective, Scenario};
@@ -322,6 +323,47 @@ impl Mdp {
                     last_layer = layer;
                 }
                 let q = f64::from(rewards[a]) + gamma * future;
+                if best.is_none_or(|(_, b)| q > b) {
+                    best = Some((a, q));
+                }
+            }
+        }
+        best
+    }
+}
+
+impl Mdp {
+    /// [`Mdp::best`] for a backup that is affine in `W`: `Q(s, a) = constant[a] + coef[h]·Σ_d P(d | s, h)·W(j_d,
+    /// layer_a)` over the allowed actions `a = (h, v)` (the time-aware MDP, docs/architecture.md §12,
+    /// where `constant` holds the reward and the later bins' part and `coef[h] = γ·(1 − f)` the weight of
+    /// the current bin). Each reached layer's sum is computed once per `h`, and not at all when
+    /// `coef[h] = 0`. Ties go to the lowest action index; `None` for terminal states.
+    #[inline]
+    pub fn best_affine(
+        &self,
+        s: usize,
+        w: &CellValues,
+        constant: &[f64; ACTIONS],
+        coef: &[f64; HORIZONTAL],
+    ) -> Option<(usize, f64)> {
+        let column = (s / OBSERVATIONS) % self.geometry.columns();
+        let layers = &self.next_layer[s * ACTIONS..(s + 1) * ACTIONS];
+        let mut best: Option<(usize, f64)> = None;
+        for (h, &weight) in coef.iter().enumerate() {
+            let prob = &self.prob[s * HORIZONTAL + h];
+            let mut last_layer = INVALID;
+            let mut future = 0.0;
+            for v in 0..actions::VERTICAL {
+                let a = h * actions::VERTICAL + v;
+                let layer = layers[a];
+                if layer == INVALID {
+                    continue;
+                }
+                if layer != last_layer && weight != 0.0 {
+                    future = weight * self.future(prob, column, layer, w);
+                    last_layer = layer;
+                }
+                let q = constant[a] + future;
                 if best.is_none_or(|(_, b)| q > b) {
                     best = Some((a, q));
                 }

@@ -16,6 +16,7 @@ pub mod normal;
 pub mod sounding;
 pub mod standard_atmosphere;
 pub mod station_source;
+pub mod timed;
 pub mod uncertain;
 pub mod wyoming;
 
