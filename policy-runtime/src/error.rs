@@ -93,7 +93,27 @@ pub enum Rule {
     /// Two alphabet commands have the same action index.
     DuplicateCommand,
     /// An entry of the goal cell (some layer or observation) is not alphabet index 0, station keeping.
+    /// In a time-sliced table: in some slice.
     GoalNotStationKeeping,
+    /// Time-sliced table: no slice, a bin of 0 s, or a horizon `epoch + slices·bin_s` beyond `i64`.
+    Horizon,
+    /// Time-sliced table: `block_states` is 0.
+    BlockSize,
+    /// Time-sliced table: the block starts do not begin at 0, do not increase strictly (every block
+    /// has at least its slice-0 change), or do not end at the number of changes.
+    BlockStarts,
+    /// Time-sliced table: a block's changes do not begin at slice 0, are not in strictly increasing
+    /// slice order, or name a slice `≥ slices`.
+    ChangeSlices,
+    /// Time-sliced table: a change's data offset is not where the previous change's block data ends
+    /// (block data is stored in change order, without gaps).
+    BlockOffset,
+    /// Time-sliced table: a block's palette is empty, longer than the alphabet, not strictly
+    /// ascending, names a command outside the alphabet, or has an entry no state of the block uses.
+    Palette,
+    /// Time-sliced table: a change stores the same actions as the block's previous change (it must
+    /// be left out: one table, one image).
+    UnchangedBlock,
 }
 
 impl Display for Rule {
@@ -110,6 +130,13 @@ impl Display for Rule {
             Self::StationKeepingFirst => "alphabet entry 0 is not station keeping",
             Self::DuplicateCommand => "two alphabet commands have the same action",
             Self::GoalNotStationKeeping => "a goal-cell entry is not station keeping",
+            Self::Horizon => "no slices, a zero bin length, or a horizon beyond the time range",
+            Self::BlockSize => "zero states per block",
+            Self::BlockStarts => "block starts not strictly increasing from 0 to the change count",
+            Self::ChangeSlices => "a block's changes do not start at slice 0 and increase within the slices",
+            Self::BlockOffset => "a block's data does not start where the previous block's ends",
+            Self::Palette => "a block palette is empty, unsorted, outside the alphabet or has an unused entry",
+            Self::UnchangedBlock => "a block change repeats the previous slice's actions",
         })
     }
 }
@@ -158,6 +185,10 @@ pub enum DecideError {
     OutsideBand,
     /// A cell, layer, observation or state index passed in directly is out of range.
     IndexOutOfRange,
+    /// Time-sliced table: the time is before the table's epoch (the start of slice 0).
+    BeforeEpoch,
+    /// Time-sliced table: the time is at or after the end of the last slice, `epoch + slices·bin_s`.
+    AfterHorizon,
 }
 
 impl Display for DecideError {
@@ -167,6 +198,8 @@ impl Display for DecideError {
             Self::OutsideGrid => "position outside the grid",
             Self::OutsideBand => "altitude outside the layer band",
             Self::IndexOutOfRange => "state index out of range",
+            Self::BeforeEpoch => "time before the table's first slice",
+            Self::AfterHorizon => "time after the table's last slice",
         })
     }
 }

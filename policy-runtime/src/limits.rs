@@ -14,6 +14,15 @@ pub const MAGIC: [u8; 4] = *b"AERO";
 /// field type or meaning; a runtime rejects every version but its own.
 pub const FORMAT_VERSION: u16 = 2;
 
+/// Format version of a time-sliced table ([`SlicedTable`](crate::SlicedTable)): one policy per time
+/// bin, compressed. [`Policy`](crate::Policy) reads only [`FORMAT_VERSION`],
+/// [`SlicedPolicy`](crate::SlicedPolicy) only this one, [`AnyPolicy`](crate::AnyPolicy) either.
+pub const SLICED_FORMAT_VERSION: u16 = 3;
+
+/// Bytes of one change record of a time-sliced table: the slice (`u16`) and the block data offset
+/// (`u32`), both little-endian.
+pub const CHANGE_RECORD_BYTES: usize = 6;
+
 /// Number of wind / movement direction sectors (45° each, clockwise from north, docs/architecture.md §2).
 pub const SECTORS: u8 = 8;
 

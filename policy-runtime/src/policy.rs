@@ -11,7 +11,7 @@ use crate::limits::{CALM, FORMAT_VERSION, MAGIC, MAX_IMAGE_BYTES, OBSERVATIONS};
 use crate::pack::unpack_entry;
 use crate::sector::sector_of_finite;
 use crate::table::{Table, CRC32, CRC_LEN};
-use crate::Command;
+use crate::{Command, Grid};
 
 /// Where the vehicle is: in the grid's local frame, or as a GNSS fix.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,20 +70,21 @@ pub struct Quantised {
 pub struct Policy<'a> {
     table: Table<'a>,
     crc32: u32,
+    states: usize,
+    frame: Frame,
+}
+
+/// What a decision needs besides the entries, cached at load for every format version: the grid,
+/// the projection's metres per degree (so a lat/lon decision calls no `cos`), the squared calm-wind
+/// threshold (so the calm test needs no `sqrt`) and the quantiser's constants. One copy of the
+/// quantisation, used by [`Policy`] and [`SlicedPolicy`](crate::SlicedPolicy).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Frame {
+    grid: Grid,
     east_m_per_deg: f32,
     north_m_per_deg: f32,
     min_wind_sq_mps2: f32,
-    states: usize,
     quantiser: Quantiser,
-}
-
-/// Maps a postcard decoding error onto the table's error.
-fn decode_error(e: postcard::Error) -> TableError {
-    match e {
-        postcard::Error::DeserializeUnexpectedEnd => TableError::Truncated,
-        postcard::Error::DeserializeBadCrc => TableError::BadCrc,
-        _ => TableError::Decode,
-    }
 }
 
 impl<'a> Policy<'a> {
@@ -104,16 +105,7 @@ impl<'a> Policy<'a> {
     /// Postcard checks the CRC after decoding, so damage can surface as `Decode` or `Truncated`
     /// rather than `BadCrc`: all are rejections.
     pub fn from_bytes(bytes: &'a [u8]) -> Result<Policy<'a>, TableError> {
-        if bytes.len() > MAX_IMAGE_BYTES {
-            return Err(TableError::TooLarge);
-        }
-        let Some((magic, after_magic)) = bytes.split_first_chunk::<4>() else {
-            return Err(if MAGIC.starts_with(bytes) { TableError::Truncated } else { TableError::BadMagic });
-        };
-        if *magic != MAGIC {
-            return Err(TableError::BadMagic);
-        }
-        let (version, _) = postcard::take_from_bytes::<u16>(after_magic).map_err(decode_error)?;
+        let version = read_version(bytes)?;
         if version != FORMAT_VERSION {
             return Err(TableError::BadVersion(version));
         }
@@ -128,11 +120,9 @@ impl<'a> Policy<'a> {
         table.check()?;
         // Decoding succeeded with nothing left over, so the image ends with the CRC.
         let crc32 = bytes.split_last_chunk::<CRC_LEN>().map_or(0, |(_, crc)| u32::from_le_bytes(*crc));
-        let (east_m_per_deg, north_m_per_deg) = table.grid.metres_per_deg();
-        let min_wind_sq_mps2 = table.min_wind_mps * table.min_wind_mps;
         let states = table.grid.state_count();
-        let quantiser = Quantiser::new(&table.grid);
-        Ok(Policy { quantiser, table, crc32, east_m_per_deg, north_m_per_deg, min_wind_sq_mps2, states })
+        let frame = Frame::new(&table.grid, table.min_wind_mps);
+        Ok(Policy { frame, table, crc32, states })
     }
 
     /// The validated table.
@@ -205,7 +195,75 @@ impl<'a> Policy<'a> {
     ///    the wind.
     #[inline]
     pub fn quantise(&self, obs: &Observation) -> Result<Quantised, DecideError> {
-        let grid = &self.table.grid;
+        self.frame.quantise(obs)
+    }
+
+    /// The command for an observation: [`Policy::quantise`], then the table lookup. Errors are
+    /// those of `quantise` (the lookup itself cannot fail on a checked table).
+    ///
+    /// At the goal cell the stored entry is returned like any other: the host stores the
+    /// station-keeping command ([`Command::STATION_KEEPING`]) there, so no special case is needed.
+    /// A calm measured wind is an observation like a sector: its state has its own command.
+    #[inline]
+    pub fn decide(&self, obs: &Observation) -> Result<Command, DecideError> {
+        let q = self.quantise(obs)?;
+        self.command_for_state(q.state)
+    }
+
+    /// [`Policy::decide`] for a time-aware caller: a static (version 2) table holds one policy for
+    /// all times, so `time_unix_s` (UTC, seconds since 1970-01-01) is ignored and never an error.
+    /// The same call on a [`SlicedPolicy`](crate::SlicedPolicy) picks the time's slice, so flight
+    /// software written against [`AnyPolicy`](crate::AnyPolicy) flies either kind.
+    #[inline]
+    pub fn decide_at(&self, time_unix_s: i64, obs: &Observation) -> Result<Command, DecideError> {
+        let _ = time_unix_s;
+        self.decide(obs)
+    }
+}
+
+/// Maps a postcard decoding error onto the table's error.
+pub(crate) fn decode_error(e: postcard::Error) -> TableError {
+    match e {
+        postcard::Error::DeserializeUnexpectedEnd => TableError::Truncated,
+        postcard::Error::DeserializeBadCrc => TableError::BadCrc,
+        _ => TableError::Decode,
+    }
+}
+
+/// The image's magic (the first four bytes) and its version varint, read before anything else:
+/// [`TableError::BadMagic`] or [`TableError::Truncated`] if fewer than four bytes match the magic so
+/// far, [`TableError::TooLarge`] above [`MAX_IMAGE_BYTES`]. Shared by every format version.
+pub(crate) fn read_version(bytes: &[u8]) -> Result<u16, TableError> {
+    if bytes.len() > MAX_IMAGE_BYTES {
+        return Err(TableError::TooLarge);
+    }
+    let Some((magic, after_magic)) = bytes.split_first_chunk::<4>() else {
+        return Err(if MAGIC.starts_with(bytes) { TableError::Truncated } else { TableError::BadMagic });
+    };
+    if *magic != MAGIC {
+        return Err(TableError::BadMagic);
+    }
+    let (version, _) = postcard::take_from_bytes::<u16>(after_magic).map_err(decode_error)?;
+    Ok(version)
+}
+
+impl Frame {
+    /// The constants of `grid` and the calm threshold `min_wind_mps` (m/s) of a checked table.
+    pub(crate) fn new(grid: &Grid, min_wind_mps: f32) -> Frame {
+        let (east_m_per_deg, north_m_per_deg) = grid.metres_per_deg();
+        Frame {
+            grid: *grid,
+            east_m_per_deg,
+            north_m_per_deg,
+            min_wind_sq_mps2: min_wind_mps * min_wind_mps,
+            quantiser: Quantiser::new(grid),
+        }
+    }
+
+    /// [`Policy::quantise`].
+    #[inline]
+    pub(crate) fn quantise(&self, obs: &Observation) -> Result<Quantised, DecideError> {
+        let grid = &self.grid;
         let (wind_e, wind_n) = (obs.wind_east_mps, obs.wind_north_mps);
         if !(obs.alt_m.is_finite() && wind_e.is_finite() && wind_n.is_finite()) {
             return Err(DecideError::NotFinite);
@@ -245,15 +303,4 @@ impl<'a> Policy<'a> {
         })
     }
 
-    /// The command for an observation: [`Policy::quantise`], then the table lookup. Errors are
-    /// those of `quantise` (the lookup itself cannot fail on a checked table).
-    ///
-    /// At the goal cell the stored entry is returned like any other: the host stores the
-    /// station-keeping command ([`Command::STATION_KEEPING`]) there, so no special case is needed.
-    /// A calm measured wind is an observation like a sector: its state has its own command.
-    #[inline]
-    pub fn decide(&self, obs: &Observation) -> Result<Command, DecideError> {
-        let q = self.quantise(obs)?;
-        self.command_for_state(q.state)
-    }
 }

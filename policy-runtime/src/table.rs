@@ -80,6 +80,42 @@ pub fn check_min_wind(min_wind_mps: f32) -> Result<(), TableError> {
     }
 }
 
+/// The header rules shared by every format version, after the grid: the goal inside the grid
+/// ([`TableError::BadGoal`]), `min_wind_mps` ([`check_min_wind`]), an alphabet of 1..=46 commands
+/// ([`TableError::BadAlphabet`]), each valid and canonical for its action ([`Command::check`]), no
+/// action twice ([`Rule::DuplicateCommand`]) and entry 0 station keeping
+/// ([`Rule::StationKeepingFirst`]). Commands are canonical for their action, so "the same action"
+/// and "the same command" coincide; one bit per action (bit 45 for `NO_ACTION`) finds a repeat in
+/// one pass.
+pub(crate) fn check_goal_wind_alphabet(
+    grid: &Grid,
+    goal: (u16, u16),
+    min_wind_mps: f32,
+    alphabet: &[Command],
+) -> Result<(), TableError> {
+    if goal.0 >= grid.nx || goal.1 >= grid.ny {
+        return Err(TableError::BadGoal);
+    }
+    check_min_wind(min_wind_mps)?;
+    if alphabet.is_empty() || alphabet.len() > MAX_ALPHABET {
+        return Err(TableError::BadAlphabet);
+    }
+    let mut seen: u64 = 0;
+    for command in alphabet {
+        command.check()?;
+        let bit = if command.action == NO_ACTION { MDP_ACTIONS } else { command.action };
+        let mask = 1u64.checked_shl(u32::from(bit)).unwrap_or(0);
+        if seen & mask != 0 {
+            return Err(TableError::Invalid(Rule::DuplicateCommand));
+        }
+        seen |= mask;
+    }
+    match alphabet.first() {
+        Some(first) if first.action == NO_ACTION => Ok(()),
+        _ => Err(TableError::Invalid(Rule::StationKeepingFirst)),
+    }
+}
+
 impl<'a> Table<'a> {
     /// Full validation (`table-format.md`, "Valid tables"); after `Ok`, every index
     /// [`Policy`](crate::Policy) can form is in bounds and the table means what it says.
@@ -110,14 +146,7 @@ impl<'a> Table<'a> {
         if self.entries.len() > MAX_IMAGE_BYTES {
             return Err(TableError::TooLarge);
         }
-        if self.goal.0 >= self.grid.nx || self.goal.1 >= self.grid.ny {
-            return Err(TableError::BadGoal);
-        }
-        check_min_wind(self.min_wind_mps)?;
-        if self.alphabet.is_empty() || self.alphabet.len() > MAX_ALPHABET {
-            return Err(TableError::BadAlphabet);
-        }
-        self.check_alphabet()?;
+        check_goal_wind_alphabet(&self.grid, self.goal, self.min_wind_mps, &self.alphabet)?;
         let bits = self.bits_per_entry;
         if bits != bits_for(self.alphabet.len()) {
             return Err(TableError::BadBits);
@@ -143,27 +172,6 @@ impl<'a> Table<'a> {
             }
         }
         self.check_goal_entries()
-    }
-
-    /// Every command valid and canonical ([`Command::check`]), no action index twice, and entry 0
-    /// station keeping. Commands are canonical for their action, so "the same action" and
-    /// "the same command" coincide; one bit per action (bit 45 for `NO_ACTION`) finds a repeat in
-    /// one pass.
-    fn check_alphabet(&self) -> Result<(), TableError> {
-        let mut seen: u64 = 0;
-        for command in &self.alphabet {
-            command.check()?;
-            let bit = if command.action == NO_ACTION { MDP_ACTIONS } else { command.action };
-            let mask = 1u64.checked_shl(u32::from(bit)).unwrap_or(0);
-            if seen & mask != 0 {
-                return Err(TableError::Invalid(Rule::DuplicateCommand));
-            }
-            seen |= mask;
-        }
-        match self.alphabet.first() {
-            Some(first) if first.action == NO_ACTION => Ok(()),
-            _ => Err(TableError::Invalid(Rule::StationKeepingFirst)),
-        }
     }
 
     /// The goal is absorbing: at the goal cell, at every layer and for every observation (the eight
@@ -243,7 +251,7 @@ impl<'a> Table<'a> {
 
 /// Bytes of the unsigned LEB128 varint of `v` as postcard writes it: one per started group of 7
 /// bits, at least one.
-fn varint_len(v: u64) -> usize {
+pub(crate) fn varint_len(v: u64) -> usize {
     let bits = u64::BITS.wrapping_sub((v | 1).leading_zeros());
     (bits.wrapping_add(6) / 7) as usize
 }

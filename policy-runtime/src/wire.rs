@@ -62,3 +62,26 @@ pub(crate) mod f32x4_le {
         }
     }
 }
+
+/// `i64` as 8 little-endian bytes (two's complement), not postcard's zigzag varint: a fixed-width
+/// field an independent decoder reads without a varint routine.
+pub(crate) mod i64_le {
+    use super::*;
+    use serde::Serialize;
+
+    pub(crate) fn serialize<S: Serializer>(v: &i64, s: S) -> Result<S::Ok, S::Error> {
+        if s.is_human_readable() {
+            s.serialize_i64(*v)
+        } else {
+            v.to_le_bytes().serialize(s)
+        }
+    }
+
+    pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<i64, D::Error> {
+        if d.is_human_readable() {
+            i64::deserialize(d)
+        } else {
+            <[u8; 8]>::deserialize(d).map(i64::from_le_bytes)
+        }
+    }
+}

@@ -19,6 +19,7 @@
 
 pub mod canonical;
 pub mod fingerprint;
+pub mod sliced;
 
 use crate::grid::Geometry;
 use crate::pipeline::Plan;
@@ -151,6 +152,45 @@ pub enum CompileError {
         #[source]
         source: policy_runtime::DecideError,
     },
+    /// A time-sliced table was asked for with no slice.
+    #[error("a time-sliced table needs at least one slice")]
+    NoSlices,
+    /// More slices than the format's 65 535.
+    #[error("{0} slices, more than a time-sliced table holds (65535)")]
+    TooManySlices(usize),
+    /// The time bins are impossible: a bin of 0 s, or a horizon beyond the `i64` seconds.
+    #[error("epoch {epoch_unix_s} s, bins of {bin_s} s: the bin must be ≥ 1 s and the horizon end within i64 seconds")]
+    Horizon {
+        /// Epoch, UTC seconds.
+        epoch_unix_s: i64,
+        /// Bin length, s.
+        bin_s: u32,
+    },
+    /// One slice's policy is inconsistent (the cause says how).
+    #[error("slice {slice}")]
+    InSlice {
+        /// The slice (time bin) number.
+        slice: usize,
+        /// What is wrong with its policy.
+        #[source]
+        source: Box<CompileError>,
+    },
+    /// The table is larger than the slot it is meant for.
+    #[error("the table is {bytes} bytes, larger than the {limit}-byte limit (--max-bytes)")]
+    TooLarge {
+        /// The image's size, bytes.
+        bytes: usize,
+        /// The limit, bytes.
+        limit: usize,
+    },
+    /// A (slice, state) of the loaded time-sliced table is not the policy's command.
+    #[error("the encoded table does not read back as the policy: slice {slice}, state {state} differs")]
+    SliceReadback {
+        /// The slice.
+        slice: usize,
+        /// The state.
+        state: usize,
+    },
     /// A state's entry of the loaded table is not the policy's command.
     #[error(
         "the encoded table does not read back as the policy: state {state} reads back as entry {entry}, not {action:?}"
@@ -166,15 +206,15 @@ pub enum CompileError {
 }
 
 /// The command alphabet of a policy and the alphabet index of each action.
-struct Alphabet {
-    commands: heapless::Vec<Command, MAX_ALPHABET>,
+pub(crate) struct Alphabet {
+    pub(crate) commands: heapless::Vec<Command, MAX_ALPHABET>,
     /// Alphabet index of each MDP action, if the policy uses it.
     index_of: [Option<u8>; MDP_ACTIONS as usize],
 }
 
 impl Alphabet {
     /// Station keeping, then the used actions in ascending index.
-    fn new(used: &[bool; MDP_ACTIONS as usize]) -> Result<Alphabet, CompileError> {
+    pub(crate) fn new(used: &[bool; MDP_ACTIONS as usize]) -> Result<Alphabet, CompileError> {
         let full = |_| CompileError::Table(TableError::BadAlphabet);
         let mut commands: heapless::Vec<Command, MAX_ALPHABET> = heapless::Vec::new();
         let mut index_of = [None; MDP_ACTIONS as usize];
@@ -188,13 +228,16 @@ impl Alphabet {
     }
 
     /// Alphabet index of a policy entry (`None`, the goal, is station keeping at 0).
-    fn index(&self, action: Option<u8>) -> u8 {
+    pub(crate) fn index(&self, action: Option<u8>) -> u8 {
         action.and_then(|a| self.index_of.get(usize::from(a)).copied().flatten()).unwrap_or(0)
     }
 }
 
 /// Checks the policy against the geometry (step 1 of the module doc) and returns which actions it uses.
-fn used_actions(geometry: &Geometry, policy: &[Option<u8>]) -> Result<[bool; MDP_ACTIONS as usize], CompileError> {
+pub(crate) fn used_actions(
+    geometry: &Geometry,
+    policy: &[Option<u8>],
+) -> Result<[bool; MDP_ACTIONS as usize], CompileError> {
     let expected = geometry.states();
     if policy.len() != expected {
         return Err(CompileError::PolicyLength { expected, found: policy.len() });
@@ -214,11 +257,37 @@ fn used_actions(geometry: &Geometry, policy: &[Option<u8>]) -> Result<[bool; MDP
     Ok(used)
 }
 
+/// What a table's header takes from the plan besides its geometry: the checked calm-wind threshold
+/// ([`min_wind_mps`]) and the input [`fingerprint`]. Shared by the static and the time-sliced
+/// encoder ([`sliced`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Header {
+    /// The table's `min_wind_mps`, m/s.
+    pub min_wind_mps: f32,
+    /// SHA-256 of the inputs.
+    pub fingerprint: [u8; 32],
+}
+
+impl Header {
+    /// The header of `plan`'s table: [`CompileError::MinWind`], [`CompileError::Fingerprint`].
+    pub fn of(plan: &Plan) -> Result<Header, CompileError> {
+        let min_wind = min_wind_mps(plan);
+        policy_runtime::check_min_wind(min_wind).map_err(|_| CompileError::MinWind(min_wind))?;
+        let fingerprint = fingerprint::fingerprint(
+            &plan.scenario,
+            plan.geometry.mode,
+            plan.mdp.objective(),
+            plan.wind.source.fingerprint_bytes(),
+        )
+        .map_err(CompileError::Fingerprint)?;
+        Ok(Header { min_wind_mps: min_wind, fingerprint })
+    }
+}
+
 /// Compiles a solved plan into a policy table image (see the module doc for the steps); the calm-wind
 /// threshold is the plan's own ([`min_wind_mps`]).
 pub fn compile(plan: &Plan) -> Result<CompiledTable, CompileError> {
-    let min_wind = min_wind_mps(plan);
-    policy_runtime::check_min_wind(min_wind).map_err(|_| CompileError::MinWind(min_wind))?;
+    let Header { min_wind_mps: min_wind, fingerprint } = Header::of(plan)?;
     let geometry = &plan.geometry;
     let policy = &plan.solution.policy;
     let used = used_actions(geometry, policy)?;
@@ -228,13 +297,6 @@ pub fn compile(plan: &Plan) -> Result<CompiledTable, CompileError> {
     let len = packed_len(states, bits).ok_or(CompileError::Table(TableError::SizeMismatch))?;
     let mut entries = vec![0u8; len];
     pack_entries(policy.iter().map(|&a| alphabet.index(a)), bits, &mut entries).map_err(CompileError::Table)?;
-    let fingerprint = fingerprint::fingerprint(
-        &plan.scenario,
-        geometry.mode,
-        plan.mdp.objective(),
-        plan.wind.source.fingerprint_bytes(),
-    )
-    .map_err(CompileError::Fingerprint)?;
     let table = Table {
         magic: MAGIC,
         version: FORMAT_VERSION,

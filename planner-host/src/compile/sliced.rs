@@ -1,0 +1,240 @@
+//! Per-bin policies → a time-sliced table (format version 3), encoded through policy-runtime's
+//! [`SlicedTable`] (the wire format is defined there once; `policy-runtime/table-format.md`,
+//! "Version 3").
+//!
+//! [`compile_sliced`] takes what the static compile takes (the plan's geometry and [`Header`]: calm
+//! threshold and fingerprint) plus the epoch, the bin length and one policy per bin in the static
+//! table's state order, and:
+//! 1. checks every slice as the static compile checks its one policy ([`used_actions`]: length, goal,
+//!    actions) and builds one alphabet for all of them ([`Alphabet`]: station keeping, then every action
+//!    any slice uses, ascending);
+//! 2. for each candidate block size ([`BLOCK_CANDIDATES`]) lays out the blocks (a block's change at
+//!    slice 0 and at every slice where its alphabet indices differ from the slice before; its data the
+//!    ascending palette of its distinct indices and the packed palette indices) and keeps the
+//!    smallest image (ties: the smaller block);
+//! 3. encodes with [`SlicedTable::encode`] (which runs the runtime's full check), refuses an image
+//!    over `max_bytes` ([`CompileError::TooLarge`]);
+//! 4. loads the bytes with [`SlicedPolicy::from_bytes`] and compares every (slice, state) with the
+//!    input.
+//!
+//! Deterministic: the bytes are a function of the inputs only.
+
+use super::{used_actions, Alphabet, CompileError, Header};
+use crate::grid::Geometry;
+use crate::pipeline::Plan;
+use policy_runtime::{
+    bits_for, block_bits, pack_entries, packed_len, Command, SlicedPolicy, SlicedTable, TableError, CHANGE_RECORD_BYTES,
+    MAGIC, MDP_ACTIONS, SLICED_FORMAT_VERSION,
+};
+
+/// Block sizes (states) the encoder tries: multiples of the 9 observations of a cell and layer, from
+/// one cell to 64 cells of a row.
+pub const BLOCK_CANDIDATES: [u16; 7] = [9, 18, 36, 72, 144, 288, 576];
+
+/// The time axis and the policy of every bin.
+#[derive(Clone, Copy, Debug)]
+pub struct TimeSlices<'p> {
+    /// Start of bin 0, UTC seconds since 1970-01-01.
+    pub epoch_unix_s: i64,
+    /// Bin length, s.
+    pub bin_s: u32,
+    /// Per bin, the action of every state in the static table's state order (`None` at the goal), as
+    /// the static compile takes `plan.solution.policy`.
+    pub policies: &'p [Vec<Option<u8>>],
+}
+
+/// A compiled time-sliced table and its facts.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CompiledSliced {
+    /// The image.
+    pub bytes: Vec<u8>,
+    /// States per slice.
+    pub states: usize,
+    /// Number of slices.
+    pub slices: usize,
+    /// Commands in the shared alphabet.
+    pub alphabet_len: usize,
+    /// The block size chosen, states.
+    pub block_states: u16,
+    /// Number of change records (stored blocks).
+    pub changes: usize,
+    /// What the slices take as static (version 2) entries, `slices · ceil(states · bits_for(alphabet) / 8)`
+    /// bytes: the numerator of the compression ratio.
+    pub raw_entry_bytes: usize,
+    /// The CRC-32 in the image's last four bytes.
+    pub crc32: u32,
+    /// SHA-256 of the inputs.
+    pub fingerprint: [u8; 32],
+}
+
+/// [`encode_sliced`] with the plan's geometry and header ([`Header::of`]).
+pub fn compile_sliced(
+    plan: &Plan,
+    slices: &TimeSlices<'_>,
+    max_bytes: Option<usize>,
+) -> Result<CompiledSliced, CompileError> {
+    encode_sliced(&plan.geometry, &Header::of(plan)?, slices, max_bytes)
+}
+
+/// The layout of one block size: the three arrays of [`SlicedTable`].
+struct Layout {
+    block_states: u16,
+    block_starts: Vec<u8>,
+    changes: Vec<u8>,
+    data: Vec<u8>,
+}
+
+impl Layout {
+    fn stored_bytes(&self) -> usize {
+        self.block_starts.len() + self.changes.len() + self.data.len()
+    }
+}
+
+/// Appends one block's data (palette length, ascending palette, packed palette indices).
+fn push_block(data: &mut Vec<u8>, values: &[u8]) -> Result<(), CompileError> {
+    let mut present = [false; 256];
+    for &v in values {
+        present[usize::from(v)] = true;
+    }
+    let palette: Vec<u8> = (0..=255u8).filter(|&v| present[usize::from(v)]).collect();
+    let mut slot = [0u8; 256];
+    for (i, &p) in palette.iter().enumerate() {
+        slot[usize::from(p)] = i as u8;
+    }
+    data.push(palette.len() as u8);
+    data.extend_from_slice(&palette);
+    let bits = block_bits(palette.len());
+    if bits > 0 {
+        let len = packed_len(values.len(), bits).ok_or(CompileError::Table(TableError::SizeMismatch))?;
+        let start = data.len();
+        data.resize(start + len, 0);
+        pack_entries(values.iter().map(|&v| slot[usize::from(v)]), bits, &mut data[start..])
+            .map_err(CompileError::Table)?;
+    }
+    Ok(())
+}
+
+/// Lays out the blocks of `indices` (alphabet indices per slice) for one block size.
+fn layout(indices: &[Vec<u8>], states: usize, block_states: u16) -> Result<Layout, CompileError> {
+    let size = usize::from(block_states);
+    let (mut block_starts, mut changes, mut data) = (Vec::new(), Vec::new(), Vec::new());
+    let mut records: u32 = 0;
+    let too_big = || CompileError::Table(TableError::TooLarge);
+    for first in (0..states).step_by(size) {
+        block_starts.extend_from_slice(&records.to_le_bytes());
+        let range = first..(first + size).min(states);
+        let mut previous: Option<&[u8]> = None;
+        for (slice, values) in indices.iter().enumerate() {
+            let values = &values[range.clone()];
+            if previous == Some(values) {
+                continue;
+            }
+            changes.extend_from_slice(&(slice as u16).to_le_bytes());
+            changes.extend_from_slice(&u32::try_from(data.len()).map_err(|_| too_big())?.to_le_bytes());
+            push_block(&mut data, values)?;
+            records = records.checked_add(1).ok_or_else(too_big)?;
+            previous = Some(values);
+        }
+    }
+    block_starts.extend_from_slice(&records.to_le_bytes());
+    debug_assert_eq!(changes.len(), records as usize * CHANGE_RECORD_BYTES);
+    Ok(Layout { block_states, block_starts, changes, data })
+}
+
+/// Encodes per-bin policies on `geometry` with `header` (see the module doc for the steps).
+pub fn encode_sliced(
+    geometry: &Geometry,
+    header: &Header,
+    slices: &TimeSlices<'_>,
+    max_bytes: Option<usize>,
+) -> Result<CompiledSliced, CompileError> {
+    let policies = slices.policies;
+    if policies.is_empty() {
+        return Err(CompileError::NoSlices);
+    }
+    let slice_count = u16::try_from(policies.len()).map_err(|_| CompileError::TooManySlices(policies.len()))?;
+    let horizon = i64::from(slice_count).checked_mul(i64::from(slices.bin_s));
+    if slices.bin_s == 0 || horizon.and_then(|h| slices.epoch_unix_s.checked_add(h)).is_none() {
+        return Err(CompileError::Horizon { epoch_unix_s: slices.epoch_unix_s, bin_s: slices.bin_s });
+    }
+    let mut used = [false; MDP_ACTIONS as usize];
+    for (slice, policy) in policies.iter().enumerate() {
+        let in_slice = |e| CompileError::InSlice { slice, source: Box::new(e) };
+        let slice_used = used_actions(geometry, policy).map_err(in_slice)?;
+        used.iter_mut().zip(slice_used).for_each(|(u, s)| *u |= s);
+    }
+    let alphabet = Alphabet::new(&used)?;
+    let indices: Vec<Vec<u8>> =
+        policies.iter().map(|p| p.iter().map(|&a| alphabet.index(a)).collect()).collect();
+    let states = geometry.states();
+    let mut best: Option<Layout> = None;
+    for block_states in BLOCK_CANDIDATES {
+        let candidate = layout(&indices, states, block_states)?;
+        if best.as_ref().is_none_or(|b| candidate.stored_bytes() < b.stored_bytes()) {
+            best = Some(candidate);
+        }
+    }
+    let best = best.ok_or(CompileError::NoSlices)?;
+    let table = SlicedTable {
+        magic: MAGIC,
+        version: SLICED_FORMAT_VERSION,
+        fingerprint: header.fingerprint,
+        grid: geometry.grid,
+        goal: geometry.goal,
+        min_wind_mps: header.min_wind_mps,
+        alphabet: alphabet.commands.clone(),
+        epoch_unix_s: slices.epoch_unix_s,
+        bin_s: slices.bin_s,
+        slices: slice_count,
+        block_states: best.block_states,
+        block_starts: &best.block_starts,
+        changes: &best.changes,
+        data: &best.data,
+    };
+    let mut bytes = vec![0u8; table.encoded_len()];
+    let used_len = table.encode(&mut bytes).map_err(CompileError::Table)?.len();
+    bytes.truncate(used_len);
+    if let Some(limit) = max_bytes.filter(|&limit| bytes.len() > limit) {
+        return Err(CompileError::TooLarge { bytes: bytes.len(), limit });
+    }
+    let crc32 = verify(&bytes, &table, policies)?;
+    let bits = bits_for(alphabet.commands.len());
+    let raw_entry_bytes = packed_len(states, bits).unwrap_or(usize::MAX).saturating_mul(policies.len());
+    Ok(CompiledSliced {
+        states,
+        slices: policies.len(),
+        alphabet_len: alphabet.commands.len(),
+        block_states: best.block_states,
+        changes: best.changes.len() / CHANGE_RECORD_BYTES,
+        raw_entry_bytes,
+        crc32,
+        fingerprint: header.fingerprint,
+        bytes,
+    })
+}
+
+/// Step 4: the flight side's loader reads `bytes` as `table`, and every (slice, state) as the input
+/// policy's command (or station keeping at the goal); returns the CRC-32.
+fn verify(bytes: &[u8], table: &SlicedTable<'_>, policies: &[Vec<Option<u8>>]) -> Result<u32, CompileError> {
+    let loaded = SlicedPolicy::from_bytes(bytes).map_err(CompileError::Reload)?;
+    if loaded.table() != table {
+        return Err(CompileError::Differs);
+    }
+    let alphabet = &loaded.table().alphabet;
+    for (slice, policy) in policies.iter().enumerate() {
+        for (state, &action) in policy.iter().enumerate() {
+            let expected = match action {
+                Some(a) => Command::from_action(a),
+                None => Some(Command::STATION_KEEPING),
+            };
+            let entry = loaded.entry_at(slice as u16, state).ok();
+            if entry.and_then(|e| alphabet.get(usize::from(e))) != expected.as_ref() {
+                return Err(CompileError::SliceReadback { slice, state });
+            }
+        }
+    }
+    Ok(loaded.crc32())
+}
+
+#[cfg(test)]
+mod tests;
