@@ -111,6 +111,15 @@ pub enum Rule {
     /// Time-sliced table: a block's palette is empty, longer than the alphabet, not strictly
     /// ascending, names a command outside the alphabet, or has an entry no state of the block uses.
     Palette,
+    /// Time-sliced table: a patch's base is not the offset of the block's latest full change (or the
+    /// block has none before it).
+    PatchBase,
+    /// Time-sliced table: a patch lists a position `≥` the block's states or out of ascending order,
+    /// or a state whose value is the base's.
+    Patch,
+    /// Time-sliced table: a change is a patch although the full block would not be longer, or a full
+    /// block although a patch on the latest full change would be shorter.
+    BlockForm,
     /// Time-sliced table: a change stores the same actions as the block's previous change (it must
     /// be left out: one table, one image).
     UnchangedBlock,
@@ -136,6 +145,9 @@ impl Display for Rule {
             Self::ChangeSlices => "a block's changes do not start at slice 0 and increase within the slices",
             Self::BlockOffset => "a block's data does not start where the previous block's ends",
             Self::Palette => "a block palette is empty, unsorted, outside the alphabet or has an unused entry",
+            Self::PatchBase => "a patch's base is not the block's latest full change",
+            Self::Patch => "a patch position is unsorted or out of range, or repeats its base",
+            Self::BlockForm => "a block change does not use the shorter of patch and full block",
             Self::UnchangedBlock => "a block change repeats the previous slice's actions",
         })
     }

@@ -302,5 +302,4 @@ impl Frame {
             state: grid.state_index_in_range(ix, iy, iz, observation),
         })
     }
-
 }

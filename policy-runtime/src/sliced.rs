@@ -96,14 +96,99 @@ pub(crate) fn change(changes: &[u8], j: usize) -> Option<(u16, usize)> {
     Some((slice, offset as usize))
 }
 
-/// The alphabet index of state `i` of the block whose data starts at `offset`.
+/// Bytes of a patch's header: the tag 0, the base offset (`u32`) and the count (`u16`).
+pub const PATCH_HEADER_BYTES: usize = 1 + 4 + 2;
+
+/// Bytes a patch stores per listed state: its position (`u16`) and its alphabet index (`u8`).
+pub const PATCH_ENTRY_BYTES: usize = 3;
+
+/// Length in bytes of a full block of `count` states whose palette has `k` entries:
+/// `1 + k + ceil(count·block_bits(k)/8)`.
+pub const fn full_block_len(count: usize, k: usize) -> usize {
+    let bits = block_bits(k) as usize;
+    1 + k + (count * bits).div_ceil(8)
+}
+
+/// Length in bytes of a patch listing `c` states: `7 + 3·c`.
+pub const fn patch_len(c: usize) -> usize {
+    PATCH_HEADER_BYTES + PATCH_ENTRY_BYTES * c
+}
+
+/// The alphabet index of state `i` of the full block at `offset` (palette length `k ≥ 1` first).
 #[inline]
-pub(crate) fn block_value(data: &[u8], offset: usize, i: usize) -> Option<u8> {
+fn full_value(data: &[u8], offset: usize, i: usize) -> Option<u8> {
     let block = data.get(offset..)?;
     let (&k, rest) = block.split_first()?;
     let bits = block_bits(usize::from(k));
     let index = if bits == 0 { 0 } else { unpack_entry(rest.get(usize::from(k)..)?, bits, i)? };
     rest.get(usize::from(index)).copied()
+}
+
+/// A patch's parts: base offset, positions (`2·c` bytes) and values (`c` bytes).
+#[inline]
+fn patch_parts(data: &[u8], offset: usize) -> Option<(usize, &[u8], &[u8])> {
+    let block = data.get(offset..)?;
+    let base = read_u32(block, 1)? as usize;
+    let c = usize::from(read_u16(block, 5)?);
+    let body = block.get(PATCH_HEADER_BYTES..)?;
+    let (positions, rest) = body.split_at_checked(c.checked_mul(2)?)?;
+    Some((base, positions, rest.get(..c)?))
+}
+
+/// The alphabet index of state `i` of the block (full, or a patch on a full block) at `offset`.
+/// A patch is binary-searched for `i` (O(log c)); a state it does not list is the base's.
+#[inline]
+pub(crate) fn block_value(data: &[u8], offset: usize, i: usize) -> Option<u8> {
+    if *data.get(offset)? != 0 {
+        return full_value(data, offset, i);
+    }
+    let (base, positions, values) = patch_parts(data, offset)?;
+    let (mut lo, mut len) = (0usize, values.len());
+    while len > 0 {
+        let half = len / 2;
+        let mid = lo.checked_add(half)?;
+        let p = usize::from(read_u16(positions, mid.checked_mul(2)?)?);
+        if p == i {
+            return values.get(mid).copied();
+        }
+        if p < i {
+            lo = mid.checked_add(1)?;
+            len = len.checked_sub(half)?.checked_sub(1)?;
+        } else {
+            len = half;
+        }
+    }
+    full_value(data, base, i)
+}
+
+/// Checks the patch at `offset` for `count` states on the full block at `base` (the block's latest
+/// full change) and returns its length in bytes.
+fn check_patch(
+    data: &[u8],
+    offset: usize,
+    count: usize,
+    alphabet_len: usize,
+    base: Option<usize>,
+) -> Result<usize, TableError> {
+    let (stored_base, positions, values) = patch_parts(data, offset).ok_or(TableError::SizeMismatch)?;
+    if base != Some(stored_base) {
+        return Err(TableError::Invalid(Rule::PatchBase));
+    }
+    let mut previous: Option<usize> = None;
+    for (j, &v) in values.iter().enumerate() {
+        let p = usize::from(read_u16(positions, j.saturating_mul(2)).ok_or(TableError::SizeMismatch)?);
+        if p >= count || previous.is_some_and(|q| p <= q) {
+            return Err(TableError::Invalid(Rule::Patch));
+        }
+        if usize::from(v) >= alphabet_len {
+            return Err(TableError::EntryOutOfRange);
+        }
+        if full_value(data, stored_base, p) == Some(v) {
+            return Err(TableError::Invalid(Rule::Patch));
+        }
+        previous = Some(p);
+    }
+    Ok(patch_len(values.len()))
 }
 
 /// Checks the block at `offset` of `data` for `count` states (palette and indices, see
@@ -112,6 +197,7 @@ fn check_block(data: &[u8], offset: usize, count: usize, alphabet_len: usize) ->
     let block = data.get(offset..).ok_or(TableError::SizeMismatch)?;
     let (&k, rest) = block.split_first().ok_or(TableError::SizeMismatch)?;
     let k = usize::from(k);
+    // k = 0 is a patch, checked by `check_patch`.
     if k == 0 || k > alphabet_len {
         return Err(TableError::Invalid(Rule::Palette));
     }
@@ -219,6 +305,7 @@ impl<'a> SlicedTable<'a> {
             let first_state = b.saturating_mul(block_states);
             let count = states.saturating_sub(first_state).min(block_states);
             let mut previous: Option<(u16, usize)> = None;
+            let mut latest_full: Option<usize> = None;
             for j in lo..hi {
                 let (slice, offset) = change(self.changes, j).ok_or(TableError::SizeMismatch)?;
                 let in_order = match previous {
@@ -231,12 +318,24 @@ impl<'a> SlicedTable<'a> {
                 if offset != end {
                     return Err(TableError::Invalid(Rule::BlockOffset));
                 }
-                let len = check_block(self.data, offset, count, alphabet_len)?;
+                let is_patch = self.data.get(offset) == Some(&0);
+                let len = if is_patch {
+                    check_patch(self.data, offset, count, alphabet_len, latest_full)?
+                } else {
+                    check_block(self.data, offset, count, alphabet_len)?
+                };
                 if let Some((_, prev_offset)) = previous {
-                    let same = (0..count).all(|i| block_value(self.data, prev_offset, i) == block_value(self.data, offset, i));
+                    let same =
+                        (0..count).all(|i| block_value(self.data, prev_offset, i) == block_value(self.data, offset, i));
                     if same {
                         return Err(TableError::Invalid(Rule::UnchangedBlock));
                     }
+                }
+                if let Some(base) = latest_full {
+                    self.check_form(offset, base, count, is_patch)?;
+                }
+                if !is_patch {
+                    latest_full = Some(offset);
                 }
                 end = end.saturating_add(len);
                 previous = Some((slice, offset));
@@ -246,6 +345,26 @@ impl<'a> SlicedTable<'a> {
             return Err(TableError::SizeMismatch);
         }
         self.check_goal_entries(states)
+    }
+
+    /// The form rule: the change at `offset` is a patch on the block's latest full change `base`
+    /// exactly when the patch would be shorter than the full block of the same actions
+    /// ([`Rule::BlockForm`]). Both lengths follow from the actions: the full block's from the number of
+    /// distinct indices, the patch's from the number of states that differ from `base`.
+    fn check_form(&self, offset: usize, base: usize, count: usize, is_patch: bool) -> Result<(), TableError> {
+        let mut distinct: u64 = 0;
+        let mut differing: usize = 0;
+        for i in 0..count {
+            let v = block_value(self.data, offset, i).ok_or(TableError::SizeMismatch)?;
+            distinct |= 1u64.checked_shl(u32::from(v)).unwrap_or(0);
+            differing = differing.saturating_add(usize::from(full_value(self.data, base, i) != Some(v)));
+        }
+        let full = full_block_len(count, distinct.count_ones() as usize);
+        if is_patch == (patch_len(differing) < full) {
+            Ok(())
+        } else {
+            Err(TableError::Invalid(Rule::BlockForm))
+        }
     }
 
     /// Every goal-cell entry (every layer and observation) of every slice is 0, station keeping.

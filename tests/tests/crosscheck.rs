@@ -14,10 +14,8 @@ use proptest::prelude::*;
 /// Budget of the default 3D table (40 KiB, one flash slot of `firmware-example/memory.x`).
 const TABLE_BUDGET_BYTES: usize = 40 * 1024;
 
-/// The default scenario's calm threshold (`platform.calm_wind_mps`), m/s.
-const CALM_MPS: f64 = 0.5;
-
 use tests::default_compiled as compiled;
+use tests::{state_parts, wind_for, wind_toward, CALM_MPS};
 
 /// The command the host's policy gives state `s`: its action's canonical command, or station keeping at
 /// the goal (where the policy has no action).
@@ -26,30 +24,6 @@ fn host_command(plan: &Plan, s: usize) -> Command {
         Some(a) => Command::from_action(a).expect("an MDP action"),
         None => Command::STATION_KEEPING,
     }
-}
-
-/// `(ix, iy, iz, observation)` of state `s`, from the table's order
-/// `((iz·ny + iy)·nx + ix)·9 + observation`, computed here rather than by either side's helpers.
-fn state_parts(grid: &Grid, s: usize) -> (u16, u16, u16, u8) {
-    let (nx, ny) = (usize::from(grid.nx), usize::from(grid.ny));
-    let cell = s / 9;
-    ((cell % nx) as u16, ((cell / nx) % ny) as u16, (cell / (nx * ny)) as u16, (s % 9) as u8)
-}
-
-/// A measured wind for observation `k`: 7 m/s toward the middle of sector `k`, or for calm (`k = 8`)
-/// 0.3 m/s, below the threshold, toward a bearing that varies with the state.
-fn wind_for(k: u8, s: usize) -> (f32, f32) {
-    if k == 8 {
-        wind_toward((s % 360) as f64, 0.6 * CALM_MPS)
-    } else {
-        wind_toward(45.0 * f64::from(k), 7.0)
-    }
-}
-
-/// A wind of `speed` m/s blowing toward `bearing_deg` (clockwise from north), `(east, north)`.
-fn wind_toward(bearing_deg: f64, speed: f64) -> (f32, f32) {
-    let r = bearing_deg.to_radians();
-    ((speed * r.sin()) as f32, (speed * r.cos()) as f32)
 }
 
 /// Latitude/longitude of the local point `(east, north)`, inverting the runtime's projection.

@@ -23,13 +23,13 @@ use super::{used_actions, Alphabet, CompileError, Header};
 use crate::grid::Geometry;
 use crate::pipeline::Plan;
 use policy_runtime::{
-    bits_for, block_bits, pack_entries, packed_len, Command, SlicedPolicy, SlicedTable, TableError, CHANGE_RECORD_BYTES,
-    MAGIC, MDP_ACTIONS, SLICED_FORMAT_VERSION,
+    bits_for, block_bits, full_block_len, pack_entries, packed_len, patch_len, Command, SlicedPolicy, SlicedTable,
+    TableError, CHANGE_RECORD_BYTES, MAGIC, MDP_ACTIONS, SLICED_FORMAT_VERSION,
 };
 
 /// Block sizes (states) the encoder tries: multiples of the 9 observations of a cell and layer, from
-/// one cell to 64 cells of a row.
-pub const BLOCK_CANDIDATES: [u16; 7] = [9, 18, 36, 72, 144, 288, 576];
+/// one cell to 256 cells.
+pub const BLOCK_CANDIDATES: [u16; 9] = [9, 18, 36, 72, 144, 288, 576, 1152, 2304];
 
 /// The time axis and the policy of every bin.
 #[derive(Clone, Copy, Debug)]
@@ -114,7 +114,29 @@ fn push_block(data: &mut Vec<u8>, values: &[u8]) -> Result<(), CompileError> {
     Ok(())
 }
 
-/// Lays out the blocks of `indices` (alphabet indices per slice) for one block size.
+/// Appends a patch on the full block at `base` whose values are `keyframe`: the positions where
+/// `values` differ, and their values.
+fn push_patch(data: &mut Vec<u8>, base: u32, keyframe: &[u8], values: &[u8]) {
+    let differing: Vec<usize> = (0..values.len()).filter(|&i| values[i] != keyframe[i]).collect();
+    data.push(0);
+    data.extend_from_slice(&base.to_le_bytes());
+    data.extend_from_slice(&(differing.len() as u16).to_le_bytes());
+    for &i in &differing {
+        data.extend_from_slice(&(i as u16).to_le_bytes());
+    }
+    data.extend(differing.iter().map(|&i| values[i]));
+}
+
+/// Number of distinct values of a block.
+fn distinct(values: &[u8]) -> usize {
+    let mut present = [false; 256];
+    values.iter().for_each(|&v| present[usize::from(v)] = true);
+    present.iter().filter(|&&p| p).count()
+}
+
+/// Lays out the blocks of `indices` (alphabet indices per slice) for one block size: per block a
+/// change wherever the values differ from the slice before, stored as a patch on the block's latest
+/// full change when that is shorter than a full block (the format's form rule), else in full.
 fn layout(indices: &[Vec<u8>], states: usize, block_states: u16) -> Result<Layout, CompileError> {
     let size = usize::from(block_states);
     let (mut block_starts, mut changes, mut data) = (Vec::new(), Vec::new(), Vec::new());
@@ -124,14 +146,25 @@ fn layout(indices: &[Vec<u8>], states: usize, block_states: u16) -> Result<Layou
         block_starts.extend_from_slice(&records.to_le_bytes());
         let range = first..(first + size).min(states);
         let mut previous: Option<&[u8]> = None;
+        let mut keyframe: Option<(u32, &[u8])> = None;
         for (slice, values) in indices.iter().enumerate() {
             let values = &values[range.clone()];
             if previous == Some(values) {
                 continue;
             }
+            let offset = u32::try_from(data.len()).map_err(|_| too_big())?;
             changes.extend_from_slice(&(slice as u16).to_le_bytes());
-            changes.extend_from_slice(&u32::try_from(data.len()).map_err(|_| too_big())?.to_le_bytes());
-            push_block(&mut data, values)?;
+            changes.extend_from_slice(&offset.to_le_bytes());
+            let full_len = full_block_len(values.len(), distinct(values));
+            match keyframe {
+                Some((base, key)) if patch_len(values.iter().zip(key).filter(|(v, k)| v != k).count()) < full_len => {
+                    push_patch(&mut data, base, key, values)
+                }
+                _ => {
+                    push_block(&mut data, values)?;
+                    keyframe = Some((offset, values));
+                }
+            }
             records = records.checked_add(1).ok_or_else(too_big)?;
             previous = Some(values);
         }
@@ -164,8 +197,7 @@ pub fn encode_sliced(
         used.iter_mut().zip(slice_used).for_each(|(u, s)| *u |= s);
     }
     let alphabet = Alphabet::new(&used)?;
-    let indices: Vec<Vec<u8>> =
-        policies.iter().map(|p| p.iter().map(|&a| alphabet.index(a)).collect()).collect();
+    let indices: Vec<Vec<u8>> = policies.iter().map(|p| p.iter().map(|&a| alphabet.index(a)).collect()).collect();
     let states = geometry.states();
     let mut best: Option<Layout> = None;
     for block_states in BLOCK_CANDIDATES {
