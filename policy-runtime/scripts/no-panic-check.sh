@@ -3,8 +3,10 @@
 #
 # Builds no-panic-check/ (a no_std thumbv7em-none-eabihf binary whose panic handler calls an
 # undefined symbol) with LTO. It links only if the optimiser removed every panic path from the
-# calls it makes: Policy::from_bytes, decide, quantise, command_at, entry, Table::check, the Grid
-# methods, sector_of, pack_entries, unpack_entry, ... (Table::encode is host-side and left out:
+# calls it makes: Policy::from_bytes, decide, decide_at, quantise, command_at, entry, Table::check,
+# the time-sliced SlicedPolicy::from_bytes, decide_at, slice_at, entry_at, command_at,
+# SlicedTable::check and entry, AnyPolicy::from_bytes and decide_at, the Grid methods, sector_of,
+# pack_entries, unpack_entry, ... (Table::encode and SlicedTable::encode are host-side and left out:
 # postcard's varint writer keeps an unreachable bounds check.)
 #
 # Usage: policy-runtime/scripts/no-panic-check.sh

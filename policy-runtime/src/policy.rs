@@ -193,7 +193,7 @@ impl<'a> Policy<'a> {
     ///    [`CALM`] when `wind_east² + wind_north² < min_wind_mps²` or the wind is exactly zero (its
     ///    direction is not usable; the table holds a command for that state too), else the sector of
     ///    the wind.
-    #[inline]
+    #[inline(always)]
     pub fn quantise(&self, obs: &Observation) -> Result<Quantised, DecideError> {
         self.frame.quantise(obs)
     }
@@ -261,7 +261,7 @@ impl Frame {
     }
 
     /// [`Policy::quantise`].
-    #[inline]
+    #[inline(always)]
     pub(crate) fn quantise(&self, obs: &Observation) -> Result<Quantised, DecideError> {
         let grid = &self.grid;
         let (wind_e, wind_n) = (obs.wind_east_mps, obs.wind_north_mps);

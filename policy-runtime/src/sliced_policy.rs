@@ -136,8 +136,10 @@ impl<'a> SlicedPolicy<'a> {
 }
 
 /// A validated table of either kind, chosen by the image's version: a static (version 2)
-/// [`Policy`] or a time-sliced (version 3) [`SlicedPolicy`].
+/// [`Policy`] or a time-sliced (version 3) [`SlicedPolicy`]. `#[non_exhaustive]`: a later format
+/// version may add a kind.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub enum AnyPolicy<'a> {
     /// Format version 2: one policy for all times.
     Static(Policy<'a>),

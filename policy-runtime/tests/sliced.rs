@@ -160,7 +160,8 @@ fn the_hand_made_table_reads_as_specified() {
     // 1 + 3·18, epoch 8, bin 2 (3600 = `90 1C`), slices 1, block states 1, block starts 1 + 16,
     // changes 1 + 36, data 1 + 43, CRC 4: 244 bytes.
     assert_eq!(image.len(), 244);
-    assert_eq!(&image[37 + 32 + 2 + 4 + 55..][..8], &EPOCH_S.to_le_bytes());
+    // The epoch as the spec's worked example gives it (python3 `(925776000).to_bytes(8, 'little')`).
+    assert_eq!(&image[37 + 32 + 2 + 4 + 55..][..8], &[0x80, 0x38, 0x2E, 0x37, 0, 0, 0, 0]);
     assert_eq!(&image[37 + 32 + 2 + 4 + 55 + 8..][..4], &[0x90, 0x1C, 0x03, 0x24]);
     assert_eq!(zlib_crc(&image[..240]), u32::from_le_bytes(image[240..].try_into().unwrap()));
 }

@@ -8,7 +8,8 @@
 //! rejected; each loader refuses the other's version and `AnyPolicy` reads both.
 //!
 //! `cargo test --release -p tests --test sliced -- --nocapture` prints the sizes and compression
-//! ratios the README quotes.
+//! ratios the README quotes; with `SLICED_TABLE_OUT=FILE` it also writes the default stand-in's image
+//! there (for `policy-runtime/scripts/callgrind-decide.sh FILE`).
 
 use planner_host::compile::sliced::{compile_sliced, CompiledSliced, TimeSlices};
 use planner_host::compile::CompileError;
@@ -115,6 +116,10 @@ fn every_slice_and_state_agrees(bytes: &[u8], policies: &[Vec<Option<u8>>], epoc
 fn default_stand_in_compresses_and_every_slice_agrees() {
     let (plan, policies, compiled) = default_stand_in();
     report("default stand-in (IEM → HWM93)", compiled);
+    // `policy-runtime/scripts/callgrind-decide.sh` measures `decide_at` on this image.
+    if let Some(path) = std::env::var_os("SLICED_TABLE_OUT") {
+        std::fs::write(&path, &compiled.bytes).expect("SLICED_TABLE_OUT is writable");
+    }
     let (rates, mean) = change_rates(policies);
     eprintln!("  states changed from the slice before, %: {rates:.1?}, mean {mean:.1}");
     // Real policies do change between the slices (else the stand-in proves nothing).

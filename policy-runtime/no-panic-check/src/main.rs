@@ -4,7 +4,8 @@
 
 use core::hint::black_box;
 use policy_runtime::{
-    bits_for, pack_entries, packed_len, sector_of, unpack_entry, Command, Observation, Policy, Position,
+    bits_for, block_bits, full_block_len, pack_entries, packed_len, patch_len, sector_of, unpack_entry, AnyPolicy,
+    Command, Observation, Policy, Position, SlicedPolicy,
 };
 
 #[panic_handler]
@@ -65,6 +66,38 @@ pub extern "C" fn _start() -> ! {
         sum = sum.wrapping_add(g.checked_state_count().unwrap_or(0) as u32);
         sum = sum.wrapping_add(u32::from(g.check().is_ok()));
     }
+    // The time-sliced table (format version 3) and the loader of either version.
+    if let Ok(p) = SlicedPolicy::from_bytes(image) {
+        let t = black_box(black_box(5i64).wrapping_mul(1_000_000_007));
+        for o in [&obs, &local] {
+            if let Ok(c) = p.decide_at(t, o) {
+                sum = sum.wrapping_add(u32::from(c.action));
+            }
+            if let Ok(q) = p.quantise(o) {
+                sum = sum.wrapping_add(q.state as u32);
+            }
+        }
+        sum = sum.wrapping_add(p.slice_at(t).map_or(0, u32::from));
+        sum = sum.wrapping_add(p.entry_at(black_box(2), black_box(7)).map_or(0, u32::from));
+        let at = p.command_at(black_box(2), black_box(1), black_box(2), black_box(3), black_box(4));
+        sum = sum.wrapping_add(at.map_or(0, |c| u32::from(c.action)));
+        sum = sum.wrapping_add(p.crc32() ^ p.state_count() as u32 ^ u32::from(p.slice_count()));
+        sum = sum.wrapping_add(u32::from(p.goal_command().action));
+        let t = black_box(p.table());
+        sum = sum.wrapping_add(u32::from(t.check().is_ok()));
+        sum = sum.wrapping_add(t.encoded_len() as u32 ^ t.blocks().unwrap_or(0) as u32);
+        sum = sum.wrapping_add(t.entry(black_box(1), black_box(9)).map_or(0, u32::from));
+        sum = sum.wrapping_add(t.horizon_end_unix_s().unwrap_or(0) as u32);
+    }
+    if let Ok(p) = AnyPolicy::from_bytes(image) {
+        let t = black_box(7i64);
+        sum = sum.wrapping_add(p.decide_at(t, &obs).map_or(0, |c| u32::from(c.action)) ^ p.crc32());
+    }
+    if let Ok(p) = Policy::from_bytes(image) {
+        sum = sum.wrapping_add(p.decide_at(black_box(3), &local).map_or(0, |c| u32::from(c.action)));
+    }
+    sum = sum.wrapping_add(u32::from(block_bits(black_box(5))));
+    sum = sum.wrapping_add(full_block_len(black_box(36), black_box(3)) as u32 ^ patch_len(black_box(4)) as u32);
     let c = black_box(Command::from_action(black_box(7)));
     sum = sum.wrapping_add(u32::from(c.is_some_and(|c| c.check().is_ok())));
     let mut out = [0u8; 16];
