@@ -419,3 +419,21 @@ fn inspect_reads_a_bounded_prefix_and_names_the_goal_command_from_the_table() {
     let v = json(&run(&["inspect", path.to_str().unwrap(), "--json"]));
     assert_eq!(v["goal_command"]["station_keeping"], true);
 }
+
+/// `--max-bytes` refuses a table larger than the slot with one line naming both sizes, writes nothing,
+/// and lets a table of exactly the limit through. The 2D table's size is the one `--json` reports.
+#[test]
+fn compile_refuses_a_table_larger_than_max_bytes() {
+    let (_, report) = table_2d();
+    let size = report["size_bytes"].as_u64().unwrap() as usize;
+    let dir = temp_dir("max-bytes");
+    let target = dir.join("small-slot.bin");
+    let limit = (size - 1).to_string();
+    let line =
+        fails_with_one_line(&run(&["compile", "--mode", "2d", "--max-bytes", &limit, "-o", target.to_str().unwrap()]));
+    assert!(line.contains(&format!("the table is {size} bytes, larger than the {limit}-byte limit")), "{line}");
+    assert!(files_in(&dir).is_empty(), "{:?}", files_in(&dir));
+    let exact = size.to_string();
+    ok(&run(&["compile", "--mode", "2d", "--max-bytes", &exact, "-o", target.to_str().unwrap()]));
+    assert_eq!(std::fs::metadata(&target).unwrap().len() as usize, size);
+}

@@ -106,12 +106,12 @@ pub const PATCH_ENTRY_BYTES: usize = 3;
 /// `1 + k + ceil(count·block_bits(k)/8)`.
 pub const fn full_block_len(count: usize, k: usize) -> usize {
     let bits = block_bits(k) as usize;
-    1 + k + (count * bits).div_ceil(8)
+    1usize.saturating_add(k).saturating_add(count.saturating_mul(bits).div_ceil(8))
 }
 
 /// Length in bytes of a patch listing `c` states: `7 + 3·c`.
 pub const fn patch_len(c: usize) -> usize {
-    PATCH_HEADER_BYTES + PATCH_ENTRY_BYTES * c
+    PATCH_HEADER_BYTES.saturating_add(PATCH_ENTRY_BYTES.saturating_mul(c))
 }
 
 /// The alphabet index of state `i` of the full block at `offset` (palette length `k ≥ 1` first).
@@ -286,7 +286,7 @@ impl<'a> SlicedTable<'a> {
         }
         let blocks = self.blocks().ok_or(TableError::Invalid(Rule::BlockSize))?;
         let starts_len = blocks.checked_add(1).and_then(|b| b.checked_mul(4)).ok_or(TableError::SizeMismatch)?;
-        if self.block_starts.len() != starts_len || self.changes.len() % CHANGE_RECORD_BYTES != 0 {
+        if self.block_starts.len() != starts_len || !self.changes.len().is_multiple_of(CHANGE_RECORD_BYTES) {
             return Err(TableError::SizeMismatch);
         }
         let records = self.changes.len() / CHANGE_RECORD_BYTES;

@@ -43,9 +43,12 @@ fn scenario(file: &str) -> Scenario {
     Scenario::from_file(&path).expect("scenario loads")
 }
 
+/// A plan, its per-bin policies and their compiled table.
+type StandIn = (Plan, Vec<Vec<Option<u8>>>, CompiledSliced);
+
 /// The default stand-in (IEM → HWM93, 1999-05-04 00Z), compiled without a size limit.
-fn default_stand_in() -> &'static (Plan, Vec<Vec<Option<u8>>>, CompiledSliced) {
-    static CELL: OnceLock<(Plan, Vec<Vec<Option<u8>>>, CompiledSliced)> = OnceLock::new();
+fn default_stand_in() -> &'static StandIn {
+    static CELL: OnceLock<StandIn> = OnceLock::new();
     CELL.get_or_init(|| {
         let other = scenario("hwm93-plains-1999-05-04-00z.toml");
         let (plan, policies) = tests::stand_in_slices(&Scenario::default_scenario(), &other, Mode::ThreeD, SLICES);
@@ -163,7 +166,7 @@ fn random_slices_that_share_nothing_encode_and_agree() {
 }
 
 /// A small sliced table of the default 2D plan: three slices, the middle one with some states changed.
-fn small_sliced() -> (Plan, Vec<Vec<Option<u8>>>, CompiledSliced) {
+fn small_sliced() -> StandIn {
     let plan = Plan::run(
         &Scenario::default_scenario(),
         Mode::TwoD,

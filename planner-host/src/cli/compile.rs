@@ -2,8 +2,8 @@
 
 use super::common::PlanArgs;
 use planner_host::atomic::{check_target, write_atomically};
-use planner_host::compile::compile;
 use planner_host::compile::fingerprint::hex;
+use planner_host::compile::{check_size, compile};
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::Setting;
 use std::io::Write;
@@ -22,6 +22,10 @@ pub struct Args {
     /// the table stores it for the flight code.
     #[arg(long, value_name = "MPS", allow_hyphen_values = true)]
     min_wind_mps: Option<f64>,
+    /// Refuse a table larger than this many bytes (the flight computer's slot), with an error naming
+    /// both sizes; nothing is written.
+    #[arg(long, value_name = "BYTES")]
+    max_bytes: Option<usize>,
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -38,6 +42,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     check_target(&args.output).map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
     let table = compile(&plan)?;
+    check_size(table.bytes.len(), args.max_bytes)?;
     write_atomically(&args.output, |out| out.write_all(&table.bytes))
         .map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
     let sol = &plan.solution;

@@ -315,6 +315,15 @@ pub fn compile(plan: &Plan) -> Result<CompiledTable, CompileError> {
     Ok(CompiledTable { states, bits_per_entry: bits, alphabet_len: alphabet.commands.len(), crc32, fingerprint, bytes })
 }
 
+/// [`CompileError::TooLarge`] if a table of `bytes` bytes exceeds `max_bytes` (the flight computer's
+/// slot); no limit when `None`. The static `compile` command and the time-sliced encoder both use it.
+pub fn check_size(bytes: usize, max_bytes: Option<usize>) -> Result<(), CompileError> {
+    match max_bytes {
+        Some(limit) if bytes > limit => Err(CompileError::TooLarge { bytes, limit }),
+        _ => Ok(()),
+    }
+}
+
 /// Step 6: loads `bytes` as the flight side would and checks that it is `table`, and that every state's
 /// stored command is the policy's (the canonical command of its action, or station keeping at the goal);
 /// returns the image's CRC-32.

@@ -9,9 +9,10 @@
 //!    actions) and builds one alphabet for all of them ([`Alphabet`]: station keeping, then every action
 //!    any slice uses, ascending);
 //! 2. for each candidate block size ([`BLOCK_CANDIDATES`]) lays out the blocks (a block's change at
-//!    slice 0 and at every slice where its alphabet indices differ from the slice before; its data the
-//!    ascending palette of its distinct indices and the packed palette indices) and keeps the
-//!    smallest image (ties: the smaller block);
+//!    slice 0 and at every slice where its alphabet indices differ from the slice before; its data a
+//!    full block — the ascending palette of its distinct indices and the packed palette indices — or,
+//!    when shorter, as the format requires, a patch listing the states that differ from the block's
+//!    latest full change) and keeps the smallest image (ties: the smaller block);
 //! 3. encodes with [`SlicedTable::encode`] (which runs the runtime's full check), refuses an image
 //!    over `max_bytes` ([`CompileError::TooLarge`]);
 //! 4. loads the bytes with [`SlicedPolicy::from_bytes`] and compares every (slice, state) with the
@@ -226,9 +227,7 @@ pub fn encode_sliced(
     let mut bytes = vec![0u8; table.encoded_len()];
     let used_len = table.encode(&mut bytes).map_err(CompileError::Table)?.len();
     bytes.truncate(used_len);
-    if let Some(limit) = max_bytes.filter(|&limit| bytes.len() > limit) {
-        return Err(CompileError::TooLarge { bytes: bytes.len(), limit });
-    }
+    super::check_size(bytes.len(), max_bytes)?;
     let crc32 = verify(&bytes, &table, policies)?;
     let bits = bits_for(alphabet.commands.len());
     let raw_entry_bytes = packed_len(states, bits).unwrap_or(usize::MAX).saturating_mul(policies.len());
