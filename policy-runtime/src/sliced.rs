@@ -388,6 +388,9 @@ impl<'a> SlicedTable<'a> {
     /// changes for the last one at or before `slice`, then one palette lookup.
     #[inline]
     pub fn entry(&self, slice: u16, state: usize) -> Option<u8> {
+        if slice >= self.slices {
+            return None;
+        }
         let block_states = usize::from(self.block_states);
         let b = state.checked_div(block_states)?;
         let i = state.checked_rem(block_states)?;
