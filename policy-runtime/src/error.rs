@@ -158,7 +158,12 @@ impl Display for TableError {
         match self {
             Self::BadMagic => f.write_str("not a policy table (bad magic)"),
             Self::BadVersion(v) => {
-                write!(f, "table format version {v}, this runtime reads version {}", crate::FORMAT_VERSION)
+                write!(
+                    f,
+                    "table format version {v}, not the one this loader reads (version {} static, {} time-sliced)",
+                    crate::FORMAT_VERSION,
+                    crate::SLICED_FORMAT_VERSION
+                )
             }
             Self::BadCrc => f.write_str("table CRC-32 mismatch"),
             Self::Truncated => f.write_str("table image is truncated"),
