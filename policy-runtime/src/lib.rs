@@ -42,6 +42,13 @@
 //! }
 //! ```
 //!
+//! A **time-sliced** table (format version 3, [`SlicedTable`]) holds one policy per time bin,
+//! compressed by blocks of states (a change list per block, palettes, patches); load it with
+//! [`SlicedPolicy::from_bytes`] and decide with [`SlicedPolicy::decide_at`]`(time_unix_s, obs)`,
+//! which is [`DecideError::BeforeEpoch`] / [`DecideError::AfterHorizon`] outside its bins. Flight
+//! software that must fly either kind uses [`AnyPolicy`]; a static table's
+//! [`Policy::decide_at`] ignores the time.
+//!
 //! The byte layout is specified in `table-format.md` beside this crate; the signed envelope that can
 //! wrap a table (key id, sequence number, Ed25519 signature) in `signed-envelope.md`, parsed by
 //! [`envelope`].
@@ -75,6 +82,8 @@ mod limits;
 mod pack;
 mod policy;
 mod sector;
+mod sliced;
+mod sliced_policy;
 mod table;
 mod wire;
 
@@ -82,13 +91,15 @@ pub use command::{Ballonet, Command, DIAGONAL_THROTTLE, VERTICAL_RATES};
 pub use error::{DecideError, Rule, TableError};
 pub use grid::Grid;
 pub use limits::{
-    CALM, EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_ALT_M, MAX_BITS_PER_ENTRY, MAX_CELL_M,
-    MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, MAX_IMAGE_BYTES, MAX_LAYER_SPACING_M, MDP_ACTIONS, MIN_ALT_M, MIN_CELL_M,
-    MIN_LAYER_SPACING_M, NO_ACTION, OBSERVATIONS, SECTORS,
+    CALM, CHANGE_RECORD_BYTES, EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_ALT_M, MAX_BITS_PER_ENTRY,
+    MAX_CELL_M, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, MAX_IMAGE_BYTES, MAX_LAYER_SPACING_M, MDP_ACTIONS, MIN_ALT_M,
+    MIN_CELL_M, MIN_LAYER_SPACING_M, NO_ACTION, OBSERVATIONS, SECTORS, SLICED_FORMAT_VERSION,
 };
 pub use pack::{bits_for, pack_entries, packed_len, unpack_entry};
 pub use policy::{Observation, Policy, Position, Quantised};
 pub use sector::{sector_key, sector_of, sector_of_key};
+pub use sliced::{block_bits, full_block_len, patch_len, SlicedTable, PATCH_ENTRY_BYTES, PATCH_HEADER_BYTES};
+pub use sliced_policy::{AnyPolicy, SlicedPolicy};
 pub use table::{check_min_wind, crc32, Table, CRC_LEN};
 
 /// Re-export of the `heapless` version used by [`Table::alphabet`], so the host builds the

@@ -2,9 +2,9 @@
 
 use super::common::PlanArgs;
 use planner_host::atomic::{check_target, write_atomically};
-use planner_host::compile::compile;
 use planner_host::compile::fingerprint::hex;
 use planner_host::compile::sign::{read_signing_key, seal};
+use planner_host::compile::{check_size, compile};
 use planner_host::pipeline::{Plan, Progress};
 use planner_host::scenario::Setting;
 use std::io::Write;
@@ -31,6 +31,10 @@ pub struct Args {
     /// if its sequence is above the active table's, so each uplink takes a larger one. Only with --sign.
     #[arg(long, value_name = "N", requires = "sign", value_parser = clap::value_parser!(u32).range(1..))]
     sequence: Option<u32>,
+    /// Refuse a table larger than this many bytes (the flight computer's slot), with an error naming
+    /// both sizes; nothing is written.
+    #[arg(long, value_name = "BYTES")]
+    max_bytes: Option<usize>,
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -49,6 +53,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let signer = args.sign.as_deref().map(read_signing_key).transpose()?;
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
     let table = compile(&plan)?;
+    check_size(table.bytes.len(), args.max_bytes)?;
     let signed = match (&signer, args.sequence) {
         (Some(key), Some(sequence)) => Some((seal(&table.bytes, key, sequence)?, key, sequence)),
         _ => None,

@@ -68,7 +68,8 @@ pub fn list_valid_times(scenario: &Scenario) -> Result<Vec<DateTime<Utc>>, Sound
     let w = &scenario.wind;
     let base = scenario.base_dir.as_deref();
     let mut times: Vec<DateTime<Utc>> = match w.format() {
-        WindFormat::Csv => Vec::new(),
+        // A Wyoming TEXT:LIST table carries no time either (its time comes from `wind.time`).
+        WindFormat::Csv | WindFormat::WyomingList => Vec::new(),
         WindFormat::Igra2 | WindFormat::Igra2Derived => {
             let (origin, text) = super::sounding::read_source(&w.soundings, base)?;
             let kind = match w.station_position_deg {
