@@ -1,9 +1,26 @@
 //! `Policy::from_bytes` on any bytes never panics; an accepted image re-encodes to exactly the same
-//! bytes (one table, one encoding), and `decide()` on observations read from the input never panics.
+//! bytes (one table, one encoding), answers `decide` at cell centres and layer altitudes (corners and
+//! middle of the grid, each wind: calm, eight directions) with the command `command_at` gives for the
+//! quantised state, and `decide` on observations read from the input (any float, NaN and infinities
+//! included) never panics.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use policy_runtime::{Observation, Policy, Position};
+
+/// Winds probed at every cell (east, north) m/s: calm, then one in each 45° sector and a slow one.
+const WINDS_MPS: [(f32, f32); 10] = [
+    (0.0, 0.0),
+    (0.0, 9.0),
+    (6.0, 6.0),
+    (9.0, 0.0),
+    (6.0, -6.0),
+    (0.0, -9.0),
+    (-6.0, -6.0),
+    (-9.0, 0.0),
+    (-6.0, 6.0),
+    (0.1, 0.1),
+];
 
 fuzz_target!(|data: &[u8]| {
     let Ok(policy) = Policy::from_bytes(data) else { return };
@@ -11,6 +28,33 @@ fuzz_target!(|data: &[u8]| {
     let mut buf = vec![0u8; table.encoded_len_bound()];
     let encoded = table.encode(&mut buf).expect("an accepted table encodes");
     assert_eq!(&encoded[..], data, "an accepted image re-encodes to itself");
+
+    let grid = table.grid;
+    let cells = [(0, 0), (grid.nx - 1, 0), (0, grid.ny - 1), (grid.nx - 1, grid.ny - 1), (grid.nx / 2, grid.ny / 2)];
+    for (ix, iy) in cells {
+        let (east_m, north_m) = grid.cell_centre_m(ix, iy);
+        for iz in [0, grid.nz / 2, grid.nz - 1] {
+            for (wind_east_mps, wind_north_mps) in WINDS_MPS {
+                let position = Position::Local { east_m, north_m };
+                let obs = Observation { position, alt_m: grid.layer_alt_m(iz), wind_east_mps, wind_north_mps };
+                let q = policy.quantise(&obs).unwrap_or_else(|e| panic!("cell ({ix}, {iy}) layer {iz}: {e}"));
+                assert_eq!((q.ix, q.iy, q.iz), (ix, iy, iz), "a cell centre quantises to its cell and layer");
+                let command = policy.decide(&obs).expect("a state of the grid has a command");
+                assert_eq!(Ok(command), policy.command_at(ix, iy, iz, q.observation));
+            }
+        }
+        // The same cell as a GNSS fix: any answer but a panic (near the poles the projection is not
+        // one-to-one).
+        let (lat_deg, lon_deg) = grid.cell_centre_latlon(ix, iy);
+        let obs = Observation {
+            position: Position::LatLon { lat_deg, lon_deg },
+            alt_m: grid.layer_alt_m(0),
+            wind_east_mps: 3.0,
+            wind_north_mps: 1.0,
+        };
+        let _ = policy.decide(&obs);
+    }
+
     // Observations from the tail of the input: any float, including NaN and infinities.
     let f = |i: usize| {
         let at = data.len().saturating_sub(4 * (i + 1));

@@ -127,6 +127,36 @@ fn the_classic_header_places_the_data_end_at_the_end_of_the_file() {
     assert!(planner_host::wind::netcdf::classic_data_end(&classic[..1000]).is_err(), "a cut header");
 }
 
+/// Files with a record (unlimited) dimension, two records, in each classic variant, written by `ncgen -k
+/// 1|2|5 -o ncgen-record-cdfK.nc ncgen-record.cdl` (netCDF 4.9): the last record ends the file, so the
+/// data end is the file's length (`stat -c %s`: 892, 920 and 1172 bytes).
+#[test]
+fn record_variables_end_where_ncgen_ends_the_file_in_all_three_variants() {
+    for (file, len) in [("ncgen-record-cdf1.nc", 892), ("ncgen-record-cdf2.nc", 920), ("ncgen-record-cdf5.nc", 1172)] {
+        let bytes = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(file)).unwrap();
+        assert_eq!(bytes.len(), len, "{file}");
+        assert_eq!(planner_host::wind::netcdf::classic_data_end(&bytes), Ok(len as u64), "{file}");
+    }
+}
+
+/// Found by `fuzz/run netcdf_classic` (mutating `ncgen-record-cdf5.nc`): a CDF-5 header whose third
+/// dimension name is 2⁶⁴ − 1 bytes long (`xxd`: the second name is 5 bytes `leve\xff` at 0x34, its
+/// length 0xffff_ffff_ffff_ffff at 0x3C, then the third name's length, bytes 0x44–0x4B, all `ff`). Rounding that up to a multiple of 4 overflowed (a panic with overflow checks,
+/// a 0-byte skip without); it is refused as too long.
+#[test]
+fn a_name_length_near_2_pow_64_is_refused_not_wrapped() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz/netcdf-cdf5-name-length-near-2-64.nc");
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(planner_host::wind::netcdf::classic_data_end(&bytes), Err("too long".to_string()));
+    // The same fault, built by hand: `CDF` 5, numrecs 0, a dimension list of one, its name u64::MAX long.
+    let mut header = b"CDF\x05".to_vec();
+    header.extend_from_slice(&0u64.to_be_bytes());
+    header.extend_from_slice(&0x0Au32.to_be_bytes());
+    header.extend_from_slice(&1u64.to_be_bytes());
+    header.extend_from_slice(&u64::MAX.to_be_bytes());
+    assert_eq!(planner_host::wind::netcdf::classic_data_end(&header), Err("too long".to_string()));
+}
+
 #[test]
 fn sources_lists_times_levels_variables_and_grid() {
     let out = run(&["sources", CLASSIC, "--json"]);

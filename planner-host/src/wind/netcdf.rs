@@ -444,7 +444,8 @@ pub fn classic_data_end(bytes: &[u8]) -> Result<u64, String> {
             }
         }
         fn skip_padded(&mut self, n: u64) -> Result<(), String> {
-            let n = usize::try_from(n.div_ceil(4) * 4).map_err(|_| "too long")?;
+            // Checked: a count near 2⁶⁴ (CDF-5) must be refused, not wrapped to a short skip.
+            let n = n.div_ceil(4).checked_mul(4).and_then(|n| usize::try_from(n).ok()).ok_or("too long")?;
             self.take(n).map(|_| ())
         }
         fn name(&mut self) -> Result<(), String> {
