@@ -13,8 +13,11 @@
 //! `‖V − V*‖ ≤ ε·γ/(1−γ)`, while far fewer full sweeps are needed. With `m = 0` (the default) this is
 //! plain value iteration, the paper's method and the semantics `export-mdp` documents.
 
+mod backup;
 #[cfg(test)]
 mod tests;
+
+pub use backup::Backup;
 
 use crate::mdp::Mdp;
 use crate::scenario::Convergence;
@@ -60,6 +63,7 @@ pub fn modified_policy_iteration(
     let mut value = vec![0.0f64; states];
     let mut next = vec![0.0f64; states];
     let mut policy: Vec<Option<u8>> = vec![None; states];
+    let mut backup = Backup::new(mdp);
     let mut w = mdp.new_cell_values();
     let mut rows = crate::mdp::PolicyRows::default();
     let mut sweeps = 0;
@@ -68,8 +72,7 @@ pub fn modified_policy_iteration(
     let (mut bellman_seconds, mut evaluation_seconds) = (0.0, 0.0);
     while sweeps < rule.max_sweeps {
         let started = std::time::Instant::now();
-        mdp.cell_values(&value, &mut w);
-        residual = sweep(mdp, &w, rule.gamma, &value, &mut next, &mut policy);
+        residual = backup.sweep(rule.gamma, &value, &mut next, &mut policy);
         std::mem::swap(&mut value, &mut next);
         sweeps += 1;
         bellman_seconds += started.elapsed().as_secs_f64();
@@ -108,38 +111,4 @@ pub fn modified_policy_iteration(
 /// One synchronous sweep of policy evaluation: `next(s) = Q(s, policy(s))`, from the policy's rows.
 fn evaluate(mdp: &Mdp, w: &crate::mdp::CellValues, gamma: f64, rows: &crate::mdp::PolicyRows, next: &mut [f64]) {
     next.par_iter_mut().enumerate().with_min_len(512).for_each(|(s, v)| *v = mdp.q_of_rows(s, rows, w, gamma));
-}
-
-/// One synchronous Bellman sweep; returns `max |next − value|`.
-fn sweep(
-    mdp: &Mdp,
-    w: &crate::mdp::CellValues,
-    gamma: f64,
-    value: &[f64],
-    next: &mut [f64],
-    policy: &mut [Option<u8>],
-) -> f64 {
-    const CHUNK: usize = 512;
-    next.par_chunks_mut(CHUNK)
-        .zip(policy.par_chunks_mut(CHUNK))
-        .enumerate()
-        .map(|(chunk, (next, policy))| {
-            let mut residual = 0.0f64;
-            for (i, (v, p)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
-                let s = chunk * CHUNK + i;
-                match mdp.best(s, w, gamma) {
-                    Some((a, q)) => {
-                        *v = q;
-                        *p = Some(a as u8);
-                    }
-                    None => {
-                        *v = 0.0;
-                        *p = None;
-                    }
-                }
-                residual = residual.max((*v - value[s]).abs());
-            }
-            residual
-        })
-        .reduce(|| 0.0, f64::max)
 }

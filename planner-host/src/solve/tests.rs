@@ -104,3 +104,34 @@ fn modified_policy_iteration_agrees_with_value_iteration() {
     }
     assert!(differ * 100 < mdp.states(), "{differ} ties");
 }
+
+/// The compact sweep against the MDP's own backup ([`crate::mdp::Mdp::best`] on
+/// [`crate::mdp::Mdp::cell_values`], the code the sweep ran before it): every value and every action the
+/// same, over the first sweeps of value iteration, in 3D and 2D (the default scenario at 200 draws).
+#[test]
+fn the_compact_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
+    let mut s = crate::scenario::Scenario::default_scenario();
+    s.solver.samples = 200;
+    for mode in [Mode::ThreeD, Mode::TwoD] {
+        let g = crate::grid::Geometry::new(&s, mode);
+        let wind = crate::wind::WindModel::build(&s, &g).unwrap();
+        let mdp = crate::mdp::Mdp::build(&s, &g, &wind, Objective::Paper, None);
+        let gamma = s.solver.paper.gamma;
+        let mut backup = Backup::new(&mdp);
+        let n = mdp.states();
+        let (mut value, mut next, mut policy) = (vec![0.0; n], vec![0.0; n], vec![None; n]);
+        let mut w = mdp.new_cell_values();
+        for sweep in 0..12 {
+            backup.sweep(gamma, &value, &mut next, &mut policy);
+            mdp.cell_values(&value, &mut w);
+            for st in 0..n {
+                let (a, q) = mdp.best(st, &w, gamma).map_or((None, 0.0), |(a, q)| (Some(a as u8), q));
+                assert_eq!((next[st].to_bits(), policy[st]), (q.to_bits(), a), "{mode:?} sweep {sweep} state {st}");
+            }
+            std::mem::swap(&mut value, &mut next);
+        }
+        // Both kinds of row were exercised.
+        let (dense, all) = backup.row_counts();
+        assert!(dense > 0 && dense < all / 2, "{mode:?}: {dense} dense rows of {all}");
+    }
+}

@@ -1,0 +1,55 @@
+//! One Bellman backup (one value-iteration sweep: the cell values `W`, then `max_a Q(s, a)` for every
+//! state) of the default static 3D MDP, its transition rows already built (`sweep/default_3d`), and the
+//! machine's memory bandwidth, a streaming read of a buffer far larger than the caches
+//! (`memory/stream_read_*`), so the sweep's bytes can be set against what the memory delivers. The bytes
+//! a sweep moves are printed at the start ([`Backup::bytes_per_sweep`]).
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use planner_host::grid::Geometry;
+use planner_host::mdp::Mdp;
+use planner_host::scenario::{Mode, Objective, Scenario};
+use planner_host::solve::Backup;
+use planner_host::wind::WindModel;
+use rayon::prelude::*;
+
+fn sweep(c: &mut Criterion) {
+    let scenario = Scenario::default_scenario();
+    let geometry = Geometry::new(&scenario, Mode::ThreeD);
+    let wind = WindModel::build(&scenario, &geometry).expect("default wind");
+    let mdp = Mdp::build(&scenario, &geometry, &wind, Objective::Paper, None);
+    let gamma = scenario.solver.paper.gamma;
+    let mut backup = Backup::new(&mdp);
+    let states = mdp.states();
+    let (mut value, mut next, mut policy) = (vec![0.0; states], vec![0.0; states], vec![None; states]);
+    // Values of 30 sweeps in, not the all-zero start: every future term then has its real operands.
+    for _ in 0..30 {
+        backup.sweep(gamma, &value, &mut next, &mut policy);
+        std::mem::swap(&mut value, &mut next);
+    }
+    let bytes = backup.bytes_per_sweep();
+    eprintln!("sweep/default_3d: {states} states, {bytes} bytes read and written per sweep");
+    let mut group = c.benchmark_group("sweep");
+    group.throughput(Throughput::Bytes(bytes as u64));
+    group.bench_function("default_3d", |b| b.iter(|| backup.sweep(gamma, &value, &mut next, &mut policy)));
+    group.finish();
+}
+
+/// Sum of a 1 GiB buffer of `u64`, on one thread and on all (rayon, as the sweep runs): a read stream
+/// over twice the 480 MiB last-level cache this VM reports, so it measures DRAM, not cache.
+fn memory(c: &mut Criterion) {
+    const BYTES: usize = 1 << 30;
+    let buffer: Vec<u64> = (0..BYTES / 8).map(|i| i as u64).collect();
+    let mut group = c.benchmark_group("memory");
+    group.sample_size(10);
+    group.throughput(Throughput::Bytes(BYTES as u64));
+    group.bench_function("stream_read_1_thread", |b| {
+        b.iter(|| buffer.iter().fold(0u64, |s, &x| s.wrapping_add(x)));
+    });
+    group.bench_function("stream_read_all_threads", |b| {
+        b.iter(|| buffer.par_chunks(1 << 16).map(|c| c.iter().fold(0u64, |s, &x| s.wrapping_add(x))).sum::<u64>());
+    });
+    group.finish();
+}
+
+criterion_group!(benches, sweep, memory);
+criterion_main!(benches);
