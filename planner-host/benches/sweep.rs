@@ -1,5 +1,6 @@
 //! One Bellman backup (one value-iteration sweep: the cell values `W`, then `max_a Q(s, a)` for every
-//! state) of the default static 3D MDP, its transition rows already built (`sweep/default_3d`), and the
+//! state) of the default static 3D MDP, its transition rows already built (`sweep/default_3d`; and
+//! `sweep/default_3d_direct`, the same sweep on the MDP's own rows, as it ran before the compact copy), and the
 //! machine's memory bandwidth, a streaming read of a buffer far larger than the caches
 //! (`memory/stream_read_*`), so the sweep's bytes can be set against what the memory delivers. The bytes
 //! a sweep moves are printed at the start ([`Backup::bytes_per_sweep`]).
@@ -31,6 +32,11 @@ fn sweep(c: &mut Criterion) {
     let mut group = c.benchmark_group("sweep");
     group.throughput(Throughput::Bytes(bytes as u64));
     group.bench_function("default_3d", |b| b.iter(|| backup.sweep(gamma, &value, &mut next, &mut policy)));
+    let mut direct = Backup::direct(&mdp);
+    let bytes = direct.bytes_per_sweep();
+    eprintln!("sweep/default_3d_direct: {bytes} bytes read and written per sweep");
+    group.throughput(Throughput::Bytes(bytes as u64));
+    group.bench_function("default_3d_direct", |b| b.iter(|| direct.sweep(gamma, &value, &mut next, &mut policy)));
     group.finish();
 }
 

@@ -11,8 +11,9 @@
 //!   state (see [`crate::mdp`] for the layout): movement probabilities and hop times per horizontal
 //!   action, next layer and reward per action, two value vectors and the policy, the policy-evaluation
 //!   rows when modified policy iteration is on, and per cell the uncertain wind, its sector masses and
-//!   the gathered cell values. On the large scenario it is 1.01 GiB against a measured peak RSS of
-//!   1.02 GiB.
+//!   the gathered cell values; plus the sweep's compact copy of the rows, at most 670 bytes a state, for
+//!   MDPs of up to 2²⁰ states ([`crate::solve::sweep_extra_bytes`]; the default 3D MDP's takes 399). On
+//!   the large scenario (no copy) it is 1.01 GiB against a measured peak RSS of 1.02 GiB.
 //! * **arrival-time DP** ([`arrival_bytes`], on top of its plan): per state the hop length in bins and the
 //!   state values of the current bin; per cell the ring of `longest hop + 1` rows
 //!   ([`crate::analysis::reach::ring_rows`]) with the longest hop bounded by the longest hop distance over
@@ -68,6 +69,7 @@ pub fn estimate_bytes(scenario: &Scenario, geometry: &Geometry) -> u64 {
     (geometry.states() as u64)
         .saturating_mul(per_state as u64)
         .saturating_add((geometry.cells() as u64).saturating_mul(PER_CELL as u64))
+        .saturating_add(crate::solve::sweep_extra_bytes(geometry.states(), geometry.cells()))
 }
 
 /// The longest hop any policy can take, in bins of [`BIN_H`]: the longest hop distance (a diagonal) over
@@ -245,9 +247,10 @@ mod tests {
     fn the_estimate_counts_the_layout_and_refuses_what_does_not_fit() {
         let scenario = Scenario::default_scenario();
         let g = Geometry::new(&scenario, Mode::ThreeD);
-        // 9·36 + 45·5 + 16 + 2 = 567 bytes a state; 112 + 72 + 8 + 64 = 256 a cell.
+        // 9·36 + 45·5 + 16 + 2 = 567 bytes a state; 112 + 72 + 8 + 64 = 256 a cell; and the sweep's copy
+        // at most 9·(12 + 32) + 4 + 45·6 = 670 a state and 8 a cell.
         assert_eq!((PER_STATE, PER_CELL), (567, 256));
-        assert_eq!(estimate_bytes(&scenario, &g), 43_659 * 567 + 4_851 * PER_CELL as u64);
+        assert_eq!(estimate_bytes(&scenario, &g), 43_659 * (567 + 670) + 4_851 * (PER_CELL as u64 + 8));
         let mut mpi = scenario.clone();
         mpi.solver.evaluation_sweeps = 5;
         assert_eq!(estimate_bytes(&mpi, &g) - estimate_bytes(&scenario, &g), 43_659 * 37);
@@ -256,7 +259,7 @@ mod tests {
         assert_eq!(check(&scenario, &g, None), Ok(()), "unknown machine: not checked");
         let e = check(&scenario, &g, Some(need - 1)).unwrap_err();
         assert_eq!((e.states, e.need_bytes, e.have_bytes), (43_659, need, need - 1));
-        assert!(e.to_string().starts_with("grid: the MDP of 43659 states needs about 0.0 GiB"), "{e}");
+        assert!(e.to_string().starts_with("grid: the MDP of 43659 states needs about 0.1 GiB"), "{e}");
     }
 
     #[test]

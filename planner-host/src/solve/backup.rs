@@ -15,8 +15,10 @@
 //! * `W` is read straight from a per-layer copy with one zero slot per layer for "off the grid", so no
 //!   per-cell gather of the eight neighbours is streamed.
 //!
-//! The copy costs [`BYTES_PER_STATE`] bytes a state at most (`crate::memory` counts it) and is built
-//! once per solve, in parallel, from [`Mdp::step`].
+//! The copy costs up to [`BYTES_PER_STATE`] bytes a state (`crate::memory` counts it, [`extra_bytes`])
+//! and is built once per solve, in parallel, from [`Mdp::step`]. An MDP of more than
+//! [`COMPACT_MAX_STATES`] states gets no copy: there memory counts more than a sweep's milliseconds
+//! (the large scenario must plan in 2 GB), and the sweep runs [`Mdp::best`] itself.
 
 use crate::mdp::actions::{ACTIONS, HORIZONTAL, VERTICAL};
 use crate::mdp::simd::with_simd;
@@ -55,10 +57,25 @@ pub const BYTES_PER_STATE: usize = HORIZONTAL * (std::mem::size_of::<Row>() + st
     + std::mem::size_of::<u32>()
     + ACTIONS * (2 * std::mem::size_of::<u8>() + std::mem::size_of::<f32>());
 
+/// The largest MDP, in states, whose sweep gets the compact copy (2²⁰: the 41 × 41 × 13 grid of the
+/// scaling table has 196 677 states, the large scenario 1 927 881).
+pub const COMPACT_MAX_STATES: usize = 1 << 20;
+
+/// Bytes the sweep adds to an MDP of `states` states and `cells` cells: at most [`BYTES_PER_STATE`] a
+/// state and `W` once more per cell for the compact copy, nothing above [`COMPACT_MAX_STATES`].
+pub fn extra_bytes(states: usize, cells: usize) -> u64 {
+    if states > COMPACT_MAX_STATES {
+        return 0;
+    }
+    (states * BYTES_PER_STATE + cells * std::mem::size_of::<f64>()) as u64
+}
+
 /// The Bellman sweep of one MDP: `V_{n+1}(s) = max_a Q(s, a)` for every state from `V_n`.
 #[derive(Debug)]
 pub struct Backup<'m> {
     mdp: &'m Mdp,
+    /// Whether the compact copy below was made (else its arrays are empty, [`COMPACT_MAX_STATES`]).
+    compact: bool,
     /// Per (state, h): the movement row.
     rows: Vec<Row>,
     /// Rows with three or more non-zero probabilities, all eight.
@@ -83,6 +100,22 @@ pub struct Backup<'m> {
 impl<'m> Backup<'m> {
     /// The sweep of `mdp`: copies its rows into the compact layout.
     pub fn new(mdp: &'m Mdp) -> Backup<'m> {
+        Backup::with_copy(mdp, mdp.states() <= COMPACT_MAX_STATES)
+    }
+
+    /// The sweep of `mdp` without the compact copy, on the MDP's own rows ([`Mdp::best`]): what
+    /// [`Backup::new`] gives above [`COMPACT_MAX_STATES`], and the bench's reference.
+    pub fn direct(mdp: &'m Mdp) -> Backup<'m> {
+        Backup::with_copy(mdp, false)
+    }
+
+    /// The sweep of `mdp`, with or without the compact copy.
+    fn with_copy(mdp: &'m Mdp, compact: bool) -> Backup<'m> {
+        if !compact {
+            let w = mdp.new_cell_values();
+            let (rows, dense, start, action, layer, reward, neighbour) = Default::default();
+            return Backup { mdp, compact, rows, dense, start, action, layer, reward, neighbour, w_slots: vec![], w };
+        }
         let states = mdp.states();
         let geometry = mdp.geometry();
         let columns = geometry.columns();
@@ -148,7 +181,7 @@ impl<'m> Backup<'m> {
         let layer = parts.iter().flat_map(|p| p.layer.iter().copied()).collect();
         let reward = parts.iter().flat_map(|p| p.reward.iter().copied()).collect();
         let w_slots = vec![0.0; geometry.layers() * (columns + 1)];
-        Backup { mdp, rows, dense, start, action, layer, reward, neighbour, w_slots, w: mdp.new_cell_values() }
+        Backup { mdp, compact, rows, dense, start, action, layer, reward, neighbour, w_slots, w: mdp.new_cell_values() }
     }
 
     /// Bytes one sweep reads and writes: the compact rows, next layers and rewards, the values read
@@ -166,6 +199,8 @@ impl<'m> Backup<'m> {
             + size_of_val(&self.reward[..])
             + states * (3 * 8 + 2)
             + cells * (OBSERVATIONS * 8 + 8 * 8 + 3 * 8)
+            // Without the copy: the MDP's own rows (8 probabilities per h; next layer and reward per a).
+            + if self.compact { 0 } else { states * (HORIZONTAL * 32 + ACTIONS * 5) }
     }
 
     /// `(dense rows, all rows)`: how many (state, h) rows have three or more non-zero probabilities.
@@ -180,7 +215,7 @@ impl<'m> Backup<'m> {
         let geometry = self.mdp.geometry();
         let columns = geometry.columns();
         self.mdp.cell_values(value, &mut self.w);
-        for (cell, slot) in (0..geometry.cells()).map(|cell| {
+        for (cell, slot) in (0..if self.compact { geometry.cells() } else { 0 }).map(|cell| {
             let (column, layer) = geometry.cell_parts(cell);
             (cell, layer * (columns + 1) + column)
         }) {
@@ -207,7 +242,9 @@ impl<'m> Backup<'m> {
     fn sweep_chunk(&self, first: usize, gamma: f64, value: &[f64], next: &mut [f64], policy: &mut [Option<u8>]) -> f64 {
         let mut residual = 0.0f64;
         for (s, ((v, p), old)) in next.iter_mut().zip(policy.iter_mut()).zip(&value[first..]).enumerate() {
-            (*v, *p) = match self.best(first + s, gamma) {
+            let best =
+                if self.compact { self.best(first + s, gamma) } else { self.mdp.best(first + s, &self.w, gamma) };
+            (*v, *p) = match best {
                 Some((a, q)) => (q, Some(a as u8)),
                 None => (0.0, None),
             };

@@ -17,7 +17,7 @@ mod backup;
 #[cfg(test)]
 mod tests;
 
-pub use backup::Backup;
+pub use backup::{extra_bytes as sweep_extra_bytes, Backup, COMPACT_MAX_STATES};
 
 use crate::mdp::Mdp;
 use crate::scenario::Convergence;
