@@ -1,5 +1,6 @@
-//! Benchmarks of the default 3D scenario (21 × 21 × 11 × 8 = 38,808 states × 45 actions): building the
-//! transitions, one value-iteration sweep, and the whole build + solve; and the sector count of the
+//! Benchmarks of the default 3D scenario (21 × 21 × 11 × 9 = 43,659 states × 45 actions): building the
+//! transitions, value iteration capped at one sweep (since the compact sweep, this includes making its
+//! copy of the rows; `benches/sweep.rs` times the sweep alone), and the whole build + solve; and the sector count of the
 //! transition build's hot loop in each vector variant (`movement/baseline`, `movement/avx2`,
 //! `movement/avx512`), so that a variant that stops vectorising shows here although it gives the same
 //! numbers (a variant the CPU lacks is reported as skipped).
