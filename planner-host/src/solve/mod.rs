@@ -13,8 +13,8 @@
 //! `‖V − V*‖ ≤ ε·γ/(1−γ)`, while far fewer full sweeps are needed. With `m = 0` (the default) this is
 //! plain value iteration, the paper's method and the semantics `export-mdp` documents.
 
-pub mod backward;
 mod backup;
+pub mod backward;
 #[cfg(test)]
 mod tests;
 
