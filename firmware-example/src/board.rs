@@ -302,7 +302,7 @@ fn boot(out: &mut Console) -> Result<Slots<CodeFlash>, BootError> {
     }
     // SAFETY: `boot` runs once per reset, so the flash is taken once.
     let flash = unsafe { CodeFlash::take() };
-    let (slots, report) = Slots::boot(flash, crate::DEFAULT_TABLE).map_err(|(_, e)| e)?;
+    let (slots, report) = Slots::boot_with(flash, crate::DEFAULT_TABLE, crate::KEY_POLICY).map_err(|(_, e)| e)?;
     let _ = write_boot(out, &slots, &report);
     Ok(slots)
 }

@@ -22,7 +22,8 @@
 use core::fmt;
 
 use crate::flash::{Flash, FlashError};
-use crate::slots::{check_committed, commit, detach, erase_slot, read_record, Rejection, Slots, Writer, SLOTS};
+use crate::signature::KeyPolicy;
+use crate::slots::{check_committed, commit, detach, erase_slot, read_record, Rejection, Slots, Trust, Writer, SLOTS};
 use crate::trailer::State;
 
 /// One slot as the boot found it.
@@ -83,12 +84,12 @@ impl fmt::Display for BootError {
 }
 
 /// Slot `slot` as found, and whether its commit word is written.
-fn inspect<F: Flash>(flash: &F, slot: usize) -> Result<(SlotStatus, bool), FlashError> {
+fn inspect<F: Flash>(flash: &F, slot: usize, trust: Trust<'_>) -> Result<(SlotStatus, bool), FlashError> {
     let (record, committed) = read_record(flash, slot)?;
     if record.state != State::Confirmed {
         return Ok((SlotStatus::Uncommitted(record.state), committed));
     }
-    match check_committed(flash, slot, &record) {
+    match check_committed(flash, slot, &record, trust) {
         Ok(policy) => Ok((SlotStatus::Valid { seq: record.seq, crc: policy.crc32() }, committed)),
         Err(Rejection::Flash(e)) => Err(e),
         Err(r) => Ok((SlotStatus::Rejected(r), committed)),
@@ -110,20 +111,35 @@ pub fn select(slots: &[SlotStatus; 2]) -> Option<usize> {
 }
 
 /// Installs `factory` into slot A with sequence 0.
-fn install_factory<F: Flash>(flash: &mut F, factory: &[u8]) -> Result<(), Rejection> {
+fn install_factory<F: Flash>(flash: &mut F, trust: Trust<'_>) -> Result<(), Rejection> {
+    let factory = trust.factory;
     erase_slot(flash, 0)?;
     let mut writer = Writer::new(SLOTS[0]);
     writer.write(flash, factory);
     let flushed = writer.flush(flash)?;
-    commit(flash, 0, flushed, 0, |_| Ok(())).map(|_| ())
+    commit(flash, 0, flushed, 0, trust, |_| Ok(())).map(|_| ())
 }
 
 impl<F: Flash> Slots<F> {
-    /// Boots (module doc): picks the slot to fly, installing `factory` first if no table was ever
-    /// committed. On failure the flash is handed back with the error.
+    /// Boots with no key configured: raw tables fly ([`Slots::boot_with`], [`KeyPolicy::Unsigned`]).
     #[allow(clippy::result_large_err)]
-    pub fn boot(mut flash: F, factory: &[u8]) -> Result<(Slots<F>, BootReport), (F, BootError)> {
-        let found = [inspect(&flash, 0), inspect(&flash, 1)];
+    pub fn boot(flash: F, factory: &[u8]) -> Result<(Slots<F>, BootReport), (F, BootError)> {
+        Slots::boot_with(flash, factory, KeyPolicy::Unsigned)
+    }
+
+    /// Boots (module doc): picks the slot to fly, installing `factory` first if no table was ever
+    /// committed. Every slot is checked under `keys` (a signed slot's signature is verified again,
+    /// so a slot altered in flash does not fly; the factory table is trusted as it is), and the
+    /// uplinks are checked under them afterwards. On failure the flash is handed back with the
+    /// error.
+    #[allow(clippy::result_large_err)]
+    pub fn boot_with(
+        mut flash: F,
+        factory: &[u8],
+        keys: KeyPolicy<'static>,
+    ) -> Result<(Slots<F>, BootReport), (F, BootError)> {
+        let trust = Trust { keys, factory };
+        let found = [inspect(&flash, 0, trust), inspect(&flash, 1, trust)];
         let [Ok((a, a_committed)), Ok((b, b_committed))] = found else {
             let e = found.iter().find_map(|r| r.err()).unwrap_or(FlashError::PowerLost);
             return Err((flash, BootError::Flash(e)));
@@ -133,11 +149,11 @@ impl<F: Flash> Slots<F> {
             if a_committed || b_committed {
                 return Err((flash, BootError::NoValidTable(report.slots)));
             }
-            if let Err(r) = install_factory(&mut flash, factory) {
+            if let Err(r) = install_factory(&mut flash, trust) {
                 return Err((flash, BootError::Factory(r)));
             }
             report.factory_installed = true;
-            match inspect(&flash, 0) {
+            match inspect(&flash, 0, trust) {
                 Ok((status, _)) => report.slots[0] = status,
                 Err(e) => return Err((flash, BootError::Flash(e))),
             }
@@ -149,12 +165,12 @@ impl<F: Flash> Slots<F> {
             Ok((record, _)) => record,
             Err(e) => return Err((flash, BootError::Flash(e))),
         };
-        let policy = match check_committed(&flash, active, &record) {
+        let policy = match check_committed(&flash, active, &record, trust) {
             // SAFETY: `active` is never written while active (slots module doc, "Soundness").
             Ok(policy) => unsafe { detach(policy) },
             Err(r) => return Err((flash, BootError::NoValidTable(report.slots).or_flash(r))),
         };
-        Ok((Slots { policy, flash, active, seq: record.seq }, report))
+        Ok((Slots { policy, flash, active, seq: record.seq, keys }, report))
     }
 }
 

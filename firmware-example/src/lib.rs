@@ -62,6 +62,13 @@ pub mod trailer;
 /// ([`boot`]).
 pub const DEFAULT_TABLE: &[u8] = include_bytes!("../tables/default-3d.bin");
 
+include!(concat!(env!("OUT_DIR"), "/uplink_key.rs"));
+
+/// The key policy the flight computer boots with: [`KeyPolicy::Signed`](signature::KeyPolicy) by
+/// the key built in with `FIRMWARE_UPLINK_KEY=path/KEY.pub` (README, "Signed tables"), else
+/// unsigned.
+pub const KEY_POLICY: signature::KeyPolicy<'static> = signature::KeyPolicy::from_keys(UPLINK_KEYS);
+
 /// The default scenario's 2D table (`planner-host compile --mode 2d`), committed in `tables/`: the
 /// "new table" of the embedded flight's uplinks.
 pub static UPLINK_TABLE: &[u8] = include_bytes!("../tables/default-2d.bin");

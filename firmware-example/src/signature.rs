@@ -191,4 +191,4 @@ pub fn accept<'a>(image: &'a [u8], policy: KeyPolicy<'_>) -> Result<Accepted<'a>
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

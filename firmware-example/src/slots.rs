@@ -31,9 +31,11 @@
 
 use core::fmt;
 
+use policy_runtime::envelope::{is_envelope, Envelope};
 use policy_runtime::{Policy, TableError, FORMAT_VERSION, MAGIC};
 
 use crate::flash::{Flash, FlashError, ERASED_WORD, WORD};
+use crate::signature::{self, check_sequence, KeyPolicy, SignatureError};
 use crate::trailer::{self, Record, State, TRAILER_LEN};
 
 /// CRC-32/ISO-HDLC, the table format's CRC (`policy-runtime/table-format.md`), computed bit by
@@ -80,6 +82,10 @@ pub enum Validation {
     /// own CRC-32 over all but its last 4 bytes equals those 4 bytes: checked before a single
     /// field is parsed.
     Crc,
+    /// The key policy ([`signature::accept`]): with keys configured, an envelope whose Ed25519
+    /// signature verifies with one of them, and whose signed sequence is the record's; without, a
+    /// raw table. The stages after it read the envelope's inner table.
+    Signature,
     /// The magic is `"AERO"` and the format version is the one this runtime reads.
     Version,
     /// The runtime's own load: postcard decode, nothing after the CRC, and `Table::check`
@@ -98,6 +104,7 @@ impl Validation {
         match self {
             Validation::Size => "size",
             Validation::Crc => "crc",
+            Validation::Signature => "signature",
             Validation::Version => "version",
             Validation::Check => "check",
             Validation::Mission => "mission",
@@ -139,6 +146,16 @@ pub enum Rejection {
         /// The active table's.
         active: u32,
     },
+    /// The key policy refused the image ([`signature::accept`]), or a signed table's sequence is
+    /// not above the active one's ([`SignatureError::Rollback`], stage [`Validation::Sequence`]).
+    Signature(SignatureError),
+    /// A committed signed table whose record names another sequence than its envelope signs.
+    RecordSequence {
+        /// The record's `seq`.
+        record: u32,
+        /// The envelope's signed sequence.
+        signed: u32,
+    },
     /// The flash failed (on the host simulator: the power was cut).
     Flash(FlashError),
 }
@@ -152,7 +169,8 @@ impl Rejection {
             Rejection::Table(TableError::BadMagic | TableError::BadVersion(_)) => Validation::Version,
             Rejection::Table(_) => Validation::Check,
             Rejection::Mission => Validation::Mission,
-            Rejection::Sequence { .. } => Validation::Sequence,
+            Rejection::Sequence { .. } | Rejection::Signature(SignatureError::Rollback { .. }) => Validation::Sequence,
+            Rejection::Signature(_) | Rejection::RecordSequence { .. } => Validation::Signature,
             Rejection::Flash(_) => return None,
         })
     }
@@ -177,6 +195,10 @@ impl fmt::Display for Rejection {
             Rejection::Table(e) => write!(f, "{e:?}"),
             Rejection::Mission => f.write_str("grid or goal differs from the active table"),
             Rejection::Sequence { new, active } => write!(f, "sequence {new} is not above the active {active}"),
+            Rejection::Signature(e) => write!(f, "{e}"),
+            Rejection::RecordSequence { record, signed } => {
+                write!(f, "the record says sequence {record}, the envelope signs {signed}")
+            }
             Rejection::Flash(e) => write!(f, "{e}"),
         }
     }
@@ -217,9 +239,49 @@ pub fn read_record<F: Flash>(flash: &F, slot: usize) -> Result<(Record, bool), F
     Ok((trailer::decode(bytes), trailer::committed(bytes)))
 }
 
-/// Re-validates a committed slot's image in place: the record's length and CRC, then every stage up
-/// to [`Validation::Check`]. The `Policy` borrows the flash.
-pub fn check_committed<'f, F: Flash>(flash: &'f F, slot: usize, record: &Record) -> Result<Policy<'f>, Rejection> {
+/// Which images a slot may hold: the key policy, and the firmware's own factory table, which is
+/// trusted as a raw table at sequence 0 whatever the keys (it is part of the firmware image).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Trust<'a> {
+    /// The keys uplinks must be signed with, or none.
+    pub keys: KeyPolicy<'a>,
+    /// The factory table ([`Slots::boot`]'s), or empty.
+    pub factory: &'a [u8],
+}
+
+/// The sequence number an image carries: a well-formed envelope's signed one, else `fallback`
+/// (a raw table's, given by the uplink). Not yet verified: [`check_committed`] does that.
+pub fn image_sequence(image: &[u8], fallback: u32) -> u32 {
+    match Envelope::parse(image) {
+        Ok(envelope) => envelope.sequence,
+        Err(_) => fallback,
+    }
+}
+
+/// The table bytes an image may fly under `trust` ([`Validation::Signature`]): a raw table under
+/// no key or the factory table at sequence 0, else the inner table of an envelope that verifies
+/// and signs the record's sequence.
+fn trusted_table<'i>(image: &'i [u8], record: &Record, trust: Trust<'_>) -> Result<&'i [u8], Rejection> {
+    let factory = record.seq == 0 && !is_envelope(image) && image == trust.factory;
+    if factory {
+        return Ok(image);
+    }
+    match signature::accept(image, trust.keys).map_err(Rejection::Signature)? {
+        signature::Accepted::Unsigned(table) => Ok(table),
+        signature::Accepted::Signed(v) if v.sequence == record.seq => Ok(v.table),
+        signature::Accepted::Signed(v) => Err(Rejection::RecordSequence { record: record.seq, signed: v.sequence }),
+    }
+}
+
+/// Re-validates a committed slot's image in place: the record's length and CRC, the key policy
+/// ([`Validation::Signature`]), then every stage up to [`Validation::Check`] on the table it
+/// yields (an envelope's inner table, decoded in place). The `Policy` borrows the flash.
+pub fn check_committed<'f, F: Flash>(
+    flash: &'f F,
+    slot: usize,
+    record: &Record,
+    trust: Trust<'_>,
+) -> Result<Policy<'f>, Rejection> {
     let region = SLOTS.get(slot).ok_or(FlashError::NoSector(slot))?;
     let len = record.len as usize;
     if len > region.capacity() {
@@ -230,7 +292,7 @@ pub fn check_committed<'f, F: Flash>(flash: &'f F, slot: usize, record: &Record)
     if computed != record.crc {
         return Err(Rejection::Crc { stored: record.crc, computed });
     }
-    validate(image, region.capacity())
+    validate(trusted_table(image, record, trust)?, region.capacity())
 }
 
 /// Erases slot `slot`, the sector holding its trailer first (so its record is gone before its
@@ -338,6 +400,7 @@ pub fn commit<'f, F: Flash>(
     slot: usize,
     (len, crc): (usize, u32),
     seq: u32,
+    trust: Trust<'_>,
     stages: impl FnOnce(&Policy<'_>) -> Result<(), Rejection>,
 ) -> Result<Policy<'f>, Rejection> {
     let len_word =
@@ -348,14 +411,14 @@ pub fn commit<'f, F: Flash>(
     program_field(flash, slot, trailer::WRITTEN_AT, trailer::WRITTEN)?;
     {
         let record = Record { len: len_word, crc, seq, state: State::Written };
-        let candidate = check_committed(&*flash, slot, &record)?;
+        let candidate = check_committed(&*flash, slot, &record, trust)?;
         stages(&candidate)?;
     }
     program_field(flash, slot, trailer::VALIDATED_AT, trailer::VALIDATED)?;
     // The commit point: one word program.
     program_field(flash, slot, trailer::CONFIRMED_AT, trailer::CONFIRMED)?;
     let record = Record { len: len_word, crc, seq, state: State::Confirmed };
-    check_committed(&*flash, slot, &record)
+    check_committed(&*flash, slot, &record, trust)
 }
 
 /// Extends a policy's borrow of the flash to `'static`.
@@ -376,6 +439,7 @@ pub struct Slots<F: Flash> {
     pub(crate) flash: F,
     pub(crate) active: usize,
     pub(crate) seq: u32,
+    pub(crate) keys: KeyPolicy<'static>,
 }
 
 impl<F: Flash> Slots<F> {
@@ -404,8 +468,13 @@ impl<F: Flash> Slots<F> {
         self.seq
     }
 
-    /// The sequence number the next uplink gets (saturating: at `u32::MAX` every uplink is
-    /// rejected at [`Validation::Sequence`]).
+    /// The key policy uplinks are checked against.
+    pub fn keys(&self) -> KeyPolicy<'static> {
+        self.keys
+    }
+
+    /// The sequence number the next raw uplink gets (saturating: at `u32::MAX` every uplink is
+    /// rejected at [`Validation::Sequence`]); a signed table brings its own.
     pub fn next_sequence(&self) -> u32 {
         self.seq.saturating_add(1)
     }
@@ -461,12 +530,16 @@ impl<F: Flash> Receiver<'_, F> {
         self.writer.len()
     }
 
-    /// Writes the record with `sequence`, validates the image in flash and, if it passes every
-    /// stage, commits and activates it. On rejection the active slot and table are untouched.
+    /// Writes the record, validates the image in flash and, if it passes every stage, commits and
+    /// activates it. On rejection the active slot and table are untouched. The record's sequence
+    /// is a signed envelope's own (it must pass [`check_sequence`] against the active one), or
+    /// `sequence` for a raw table (above the active one).
     pub fn finish(self, sequence: u32) -> Result<Accepted, Rejection> {
         let Receiver { slots, writer } = self;
         let target = 1 - slots.active;
         let flushed = writer.flush(&mut slots.flash)?;
+        let sequence = image_sequence(slots.flash.read(SLOTS[target].offset, flushed.0)?, sequence);
+        let (keys, signed) = (slots.keys, matches!(slots.keys, KeyPolicy::Signed(_)));
         let (active_seq, old) = (slots.seq, slots.policy.table());
         let (old_grid, old_goal) = (old.grid, old.goal);
         let stages = |candidate: &Policy<'_>| {
@@ -479,12 +552,16 @@ impl<F: Flash> Receiver<'_, F> {
             if !same_mission {
                 return Err(Rejection::Mission);
             }
+            if signed {
+                return check_sequence(sequence, active_seq).map_err(Rejection::Signature);
+            }
             if sequence <= active_seq {
                 return Err(Rejection::Sequence { new: sequence, active: active_seq });
             }
             Ok(())
         };
-        let policy = commit(&mut slots.flash, target, flushed, sequence, stages)?;
+        let trust = Trust { keys, factory: &[] };
+        let policy = commit(&mut slots.flash, target, flushed, sequence, trust, stages)?;
         let crc = policy.crc32();
         // SAFETY: `target` is the active slot from here on, never written while active (module doc).
         let policy = unsafe { detach(policy) };
@@ -501,7 +578,7 @@ mod tests {
     use crate::flash::sim::SimFlash;
     use policy_runtime::{heapless, Ballonet, Command, Grid, Table, SECTORS};
 
-    fn table_bytes(nx: u16, goal: (u16, u16), action: u8) -> Vec<u8> {
+    pub(super) fn table_bytes(nx: u16, goal: (u16, u16), action: u8) -> Vec<u8> {
         let grid = Grid {
             center_lat_deg: 35.6,
             center_lon_deg: -96.3,
@@ -545,7 +622,7 @@ mod tests {
         Slots::boot(SimFlash::new(), factory).unwrap().0
     }
 
-    fn uplink(slots: &mut Slots<SimFlash>, image: &[u8], packet: usize) -> Result<Accepted, Rejection> {
+    pub(super) fn uplink(slots: &mut Slots<SimFlash>, image: &[u8], packet: usize) -> Result<Accepted, Rejection> {
         let seq = slots.next_sequence();
         let mut rx = slots.receive();
         for chunk in image.chunks(packet) {
@@ -555,7 +632,7 @@ mod tests {
         rx.finish(seq)
     }
 
-    fn action_now(slots: &Slots<SimFlash>) -> u8 {
+    pub(super) fn action_now(slots: &Slots<SimFlash>) -> u8 {
         slots.policy().command_at(0, 0, 0, 4).unwrap().action
     }
 
@@ -585,7 +662,7 @@ mod tests {
 
     /// CRC-32/ISO-HDLC by the textbook bitwise loop (reflected polynomial 0xEDB88320), written out
     /// independently of the `crc` crate the firmware uses.
-    fn crc32_of(data: &[u8]) -> u32 {
+    pub(super) fn crc32_of(data: &[u8]) -> u32 {
         let mut c = u32::MAX;
         for &b in data {
             c ^= u32::from(b);
@@ -678,3 +755,6 @@ mod tests {
         assert_eq!(r.stage(), Some(Validation::Crc));
     }
 }
+
+#[cfg(test)]
+mod signed_tests;

@@ -27,7 +27,7 @@ const OTHER_SEED: [u8; 32] = [
 ];
 
 /// An envelope of `table` naming key id `id`, signed by `signer`.
-fn seal(table: &[u8], id: [u8; 8], sequence: u32, signer: &SigningKey) -> Vec<u8> {
+pub(crate) fn seal(table: &[u8], id: [u8; 8], sequence: u32, signer: &SigningKey) -> Vec<u8> {
     let mut image = header(&id, sequence, table.len()).unwrap().to_vec();
     image.extend_from_slice(table);
     let signature = signer.sign(&image);
