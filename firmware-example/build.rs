@@ -13,8 +13,8 @@ fn uplink_key(out: &std::path::Path) {
         Some(path) => {
             let path = PathBuf::from(path);
             println!("cargo:rerun-if-changed={}", path.display());
-            let text = fs::read_to_string(&path)
-                .unwrap_or_else(|e| panic!("FIRMWARE_UPLINK_KEY: {}: {e}", path.display()));
+            let text =
+                fs::read_to_string(&path).unwrap_or_else(|e| panic!("FIRMWARE_UPLINK_KEY: {}: {e}", path.display()));
             let hex = text.strip_suffix('\n').unwrap_or(&text);
             let bytes: Option<Vec<u8>> = (hex.len() == 64 && hex.is_ascii())
                 .then(|| (0..32).map(|i| u8::from_str_radix(&hex[2 * i..2 * i + 2], 16).ok()).collect())

@@ -18,6 +18,7 @@ pub mod analysis;
 pub mod atomic;
 pub mod compile;
 pub mod export;
+pub mod flash_image;
 pub mod grid;
 pub mod limits;
 pub mod mdp;

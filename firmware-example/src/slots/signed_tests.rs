@@ -34,7 +34,10 @@ static FACTORY: std::sync::LazyLock<Vec<u8>> = std::sync::LazyLock::new(|| table
 fn the_test_key_file_is_the_rfc_8032_test_1_key() {
     // RFC 8032 §7.1 TEST 1: PUBLIC KEY d75a9801…511a (`keys/test.pub` holds the same hex).
     assert_eq!(test_signer().verifying_key().to_bytes(), KEYS[0].0);
-    assert_eq!(include_str!("../../keys/test.pub").trim(), "d75a980182b10ab7d54bfed3c964073a0ee172f3daa62325af021a68f707511a");
+    assert_eq!(
+        include_str!("../../keys/test.pub").trim(),
+        "d75a980182b10ab7d54bfed3c964073a0ee172f3daa62325af021a68f707511a"
+    );
 }
 
 #[test]
@@ -63,8 +66,8 @@ fn unsigned_wrong_key_tampered_and_replayed_tables_are_refused() {
     assert_eq!((r, r.stage()), (Rejection::Signature(SignatureError::Unsigned), Some(Validation::Signature)));
     // RFC 8032 §7.1 TEST 2's key, naming its own key id: unknown; naming ours: bad signature.
     let other = SigningKey::from_bytes(&[
-        0x4c, 0xcd, 0x08, 0x9b, 0x28, 0xff, 0x96, 0xda, 0x9d, 0xb6, 0xc3, 0x46, 0xec, 0x11, 0x4e, 0x0f, 0x5b, 0x8a, 0x31,
-        0x9f, 0x35, 0xab, 0xa6, 0x24, 0xda, 0x8c, 0x5d, 0x5f, 0xb2, 0x3c, 0x4f, 0x2d,
+        0x4c, 0xcd, 0x08, 0x9b, 0x28, 0xff, 0x96, 0xda, 0x9d, 0xb6, 0xc3, 0x46, 0xec, 0x11, 0x4e, 0x0f, 0x5b, 0x8a,
+        0x31, 0x9f, 0x35, 0xab, 0xa6, 0x24, 0xda, 0x8c, 0x5d, 0x5f, 0xb2, 0x3c, 0x4f, 0x2d,
     ]);
     let other_id = policy_runtime::envelope::key_id(&other.verifying_key().to_bytes());
     let r = uplink(&mut slots, &seal(&good, other_id, 6, &other), 64).unwrap_err();
@@ -82,15 +85,29 @@ fn unsigned_wrong_key_tampered_and_replayed_tables_are_refused() {
     // An older (or the same) signed sequence: the anti-rollback rule.
     for old in [1, 5] {
         let r = uplink(&mut slots, &signed(&good, old), 64).unwrap_err();
-        assert_eq!((r, r.stage()), (Rejection::Signature(SignatureError::Rollback { new: old, active: 5 }), Some(Validation::Sequence)));
-        assert_eq!(read_record(slots.flash(), 0).unwrap().0, Record { len: (good.len() + 86) as u32, crc: crc32_of(&signed(&good, old)), seq: old, state: State::Written });
+        assert_eq!(
+            (r, r.stage()),
+            (Rejection::Signature(SignatureError::Rollback { new: old, active: 5 }), Some(Validation::Sequence))
+        );
+        assert_eq!(
+            read_record(slots.flash(), 0).unwrap().0,
+            Record {
+                len: (good.len() + 86) as u32,
+                crc: crc32_of(&signed(&good, old)),
+                seq: old,
+                state: State::Written
+            }
+        );
     }
     assert_eq!((slots.active_slot(), slots.sequence(), action_now(&slots)), ('B', 5, 12));
     uplink(&mut slots, &signed(&good, 6), 64).unwrap();
     assert_eq!((slots.active_slot(), slots.sequence(), action_now(&slots)), ('A', 6, 17));
     // Without a key, an envelope cannot be checked and is refused.
     let mut unsigned = Slots::boot(SimFlash::new(), &FACTORY).unwrap().0;
-    assert_eq!(uplink(&mut unsigned, &signed(&good, 6), 64), Err(Rejection::Signature(SignatureError::NoKeyConfigured)));
+    assert_eq!(
+        uplink(&mut unsigned, &signed(&good, 6), 64),
+        Err(Rejection::Signature(SignatureError::NoKeyConfigured))
+    );
 }
 
 /// Rewrites slot `slot`'s record over `mem` with the trailer encoder.

@@ -6,6 +6,7 @@ pub mod compile;
 pub mod decide;
 pub mod evaluate;
 pub mod export_mdp;
+pub mod flash_image;
 pub mod inspect;
 pub mod keygen;
 pub mod paths;
@@ -45,6 +46,8 @@ pub enum Command {
     /// Check a policy table with the flight runtime and print its header and alphabet (and, with
     /// --key, verify its signature).
     Inspect(inspect::Args),
+    /// Write a table or signed envelope as an Intel HEX image of one flash slot (image and committed record).
+    FlashImage(flash_image::Args),
     /// Create an Ed25519 key pair for signing tables: KEY (private, mode 0600) and KEY.pub.
     Keygen(keygen::Args),
     /// Print the command the flight runtime takes from a table for one observation.
@@ -115,6 +118,7 @@ fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Compile(a) => compile::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Keygen(a) => keygen::run(a),
+        Command::FlashImage(a) => flash_image::run(a),
         Command::Decide(a) => decide::run(a),
         Command::Evaluate(a) => evaluate::run(a),
         Command::Reach(a) => reach::run(a),
