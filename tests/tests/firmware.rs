@@ -119,15 +119,20 @@ impl HostSlots {
     fn policy(&self) -> Policy<'_> {
         Policy::from_bytes(self.tables[self.active].as_deref().unwrap()).unwrap()
     }
-    /// An uplink: `Some(stage)` if the firmware must reject it at that stage.
+    /// An uplink: `Some(stage)` if the firmware must reject it at that stage (`"stage: reason"`
+    /// for the whole line).
     fn uplink(&mut self, image: &[u8], rejected_at: Option<&str>) -> String {
+        self.uplink_flying(image, image, self.seq + 1, rejected_at)
+    }
+    /// An uplink of `image` that flies `table` (a signed envelope's inner table) with `seq`.
+    fn uplink_flying(&mut self, image: &[u8], table: &[u8], seq: u32, rejected_at: Option<&str>) -> String {
         let target = 1 - self.active;
         let head = format!("{} bytes", image.len());
         match rejected_at {
             None => {
-                self.tables[target] = Some(image.to_vec());
+                self.tables[target] = Some(table.to_vec());
                 self.active = target;
-                self.seq += 1;
+                self.seq = seq;
                 let p = self.policy();
                 let g = p.table().grid;
                 format!(
@@ -143,7 +148,8 @@ impl HostSlots {
             }
             Some(stage) => {
                 self.tables[target] = None;
-                format!("{head} -> slot {}: rejected at {stage}:", Self::name(target))
+                let colon = if stage.contains(':') { "" } else { ":" };
+                format!("{head} -> slot {}: rejected at {stage}{colon}", Self::name(target))
             }
         }
     }
@@ -306,11 +312,37 @@ fn firmware_elf() -> Option<&'static Path> {
     .as_deref()
 }
 
+/// The firmware built with the committed test key (`FIRMWARE_UPLINK_KEY=firmware-example/keys/test.pub`),
+/// in its own target directory so that it never replaces the unsigned build; `None` when skipping.
+fn signed_firmware_elf() -> Option<&'static Path> {
+    static ELF: OnceLock<Option<PathBuf>> = OnceLock::new();
+    firmware_elf()?;
+    ELF.get_or_init(|| {
+        let key = Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware-example/keys/test.pub");
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("signed-firmware");
+        Some(build_firmware_with(Some((&key, &dir))))
+    })
+    .as_deref()
+}
+
 /// `cargo build -p firmware-example --profile firmware --target thumbv7em-none-eabihf`; the ELF's path.
 fn build_firmware() -> PathBuf {
+    build_firmware_with(None)
+}
+
+/// The build, with `FIRMWARE_UPLINK_KEY` and a target directory when given.
+fn build_firmware_with(key: Option<(&Path, &Path)>) -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let out = Process::new(cargo)
+    let mut build = Process::new(cargo);
+    build.env_remove("FIRMWARE_UPLINK_KEY");
+    if let Some((key, dir)) = key {
+        build
+            .env("FIRMWARE_UPLINK_KEY", key)
+            .arg("--config")
+            .arg("build.target-dir=\"".to_string() + dir.to_str().unwrap() + "\"");
+    }
+    let out = build
         .current_dir(root)
         .args(["build", "-p", "firmware-example", "--profile", "firmware", "--target", TARGET])
         .args(["--message-format", "json-render-diagnostics"])
@@ -469,6 +501,86 @@ mod qemu {
         assert!(got[2].ends_with("slot A uncommitted (no record)"), "{}", got[2]);
         let resumes = run.stdout.lines().filter(|l| l.starts_with("resume: after reset ")).count();
         assert_eq!(resumes, 3, "{}", run.stdout);
+    }
+
+    /// The firmware built with the test key: signed uplinks fly their inner table with their own
+    /// sequence; a raw table, another key's table, a tampered one and a replay of an older signed
+    /// table are refused with their one-line reasons; the boots after resets keep the highest
+    /// sequence (the host model's).
+    #[test]
+    fn a_signed_flight_accepts_signed_uplinks_and_refuses_a_replayed_older_one() {
+        let Some(elf) = signed_firmware_elf() else { return };
+        let signer = planner_host::compile::sign::read_signing_key(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware-example/keys/test.key"),
+        )
+        .unwrap();
+        let seal = |table: &[u8], seq| planner_host::compile::sign::seal(table, &signer, seq).unwrap();
+        let mut rng = Rng(0x5167_4ED0_F11E_0001);
+        let mut host = HostSlots::boot();
+        let (mut file, mut expected, mut boots) = (HEADER.to_vec(), Vec::new(), Vec::new());
+        let mut frame_index = 0;
+        let mut fly = |host: &HostSlots, file: &mut Vec<u8>, expected: &mut Vec<String>, rng: &mut Rng| {
+            let policy = host.policy();
+            for frame in frames(rng, &policy, 100) {
+                file.extend_from_slice(&frame.to_record());
+                expected.push(expected_frame_line(frame_index, host.active_name(), &policy, &frame));
+                frame_index += 1;
+            }
+        };
+        let mut k = 0;
+        let mut uplink = |host: &mut HostSlots,
+                          file: &mut Vec<u8>,
+                          expected: &mut Vec<String>,
+                          image: &[u8],
+                          table: &[u8],
+                          seq,
+                          why| {
+            file.extend_from_slice(&uplink_record_header(image.len() as u32));
+            file.extend_from_slice(image);
+            k += 1;
+            expected.push(format!("uplink {k}: {}", host.uplink_flying(image, table, seq, why)));
+        };
+        let mut tampered = seal(TABLE_3D, 9);
+        tampered[22 + 500] ^= 0x02;
+        let end = 22 + TABLE_3D.len();
+        let crc = policy_runtime::crc32(&tampered[22..end - 4]);
+        tampered[end - 4..end].copy_from_slice(&crc.to_le_bytes());
+        fly(&host, &mut file, &mut expected, &mut rng);
+        uplink(&mut host, &mut file, &mut expected, &seal(TABLE_2D, 4), TABLE_2D, 4, None); // → B, sequence 4
+        file.push(TAG_RESET);
+        boots.push(host.boot_line());
+        fly(&host, &mut file, &mut expected, &mut rng);
+        let unsigned = Some("signature: unsigned table, but a signature is required");
+        uplink(&mut host, &mut file, &mut expected, TABLE_3D, TABLE_3D, 0, unsigned);
+        let bad = Some("signature: signature does not verify");
+        uplink(&mut host, &mut file, &mut expected, &tampered, TABLE_3D, 0, bad);
+        let replay = Some("sequence: sequence 2 is not above the active table's 4 (rollback)");
+        uplink(&mut host, &mut file, &mut expected, &seal(TABLE_3D, 2), TABLE_3D, 0, replay);
+        fly(&host, &mut file, &mut expected, &mut rng);
+        uplink(&mut host, &mut file, &mut expected, &seal(TABLE_3D, 9), TABLE_3D, 9, None); // → A, sequence 9
+        file.push(TAG_RESET);
+        boots.push(host.boot_line());
+        fly(&host, &mut file, &mut expected, &mut rng);
+        assert_eq!((host.active_name(), host.seq), ('A', 9));
+
+        let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("firmware-signed-flight.bin");
+        std::fs::write(&path, &file).unwrap();
+        let run = qemu(elf, &[path.to_str().unwrap()]);
+        assert_lines(&run, &expected);
+        assert!(
+            run.stdout.contains(", 5 uplinks (2 accepted, 3 rejected, 0 cut by a reset), 2 resets"),
+            "{}",
+            run.stdout
+        );
+        let got: Vec<&str> = run.stdout.lines().filter(|l| l.starts_with("boot: slot")).collect();
+        assert_eq!(got.len(), 1 + boots.len(), "{}", run.stdout);
+        for (got, want) in got[1..].iter().zip(&boots) {
+            assert!(got.starts_with(want.as_str()), "firmware: {got}\nhost model: {want}…");
+        }
+        // The stack peak with the verifier in the uplink path (README, "The flight computer").
+        let peak = run.stdout.lines().find_map(|l| l.strip_prefix("stack: peak ")).expect("a stack line");
+        let bytes: usize = peak.split(' ').next().unwrap().parse().unwrap();
+        assert!(bytes < 32 * 1024, "stack peak {bytes} bytes");
     }
 
     /// The flight embedded in the image, as `cargo fw` runs it.
