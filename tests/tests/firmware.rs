@@ -148,8 +148,12 @@ impl HostSlots {
             }
             Some(stage) => {
                 self.tables[target] = None;
-                let colon = if stage.contains(':') { "" } else { ":" };
-                format!("{head} -> slot {}: rejected at {stage}{colon}", Self::name(target))
+                let line = format!("{head} -> slot {}: rejected at {stage}", Self::name(target));
+                if !stage.contains(':') {
+                    return line + ":"; // the stage only: the values after it are the firmware's
+                }
+                let active = (self.active_name(), self.policy().crc32());
+                format!("{line}; active slot {} crc={:#010x} keeps serving", active.0, active.1)
             }
         }
     }
