@@ -108,6 +108,25 @@ fn a_raw_slot_a_image_boots_unsigned() {
     let (slots, _) = Slots::boot(SimFlash::from_bytes(&mem), &[]).unwrap();
     assert_eq!((slots.active_slot(), slots.sequence()), ('A', 4));
     assert_eq!(slots.flash().read(SLOTS[0].offset, TABLE.len()).unwrap(), TABLE);
+    // --json: the record at 0x20000 + 0x40000 − 32 = 0x5FFE0 = 393184.
+    let out = Command::new(BIN)
+        .arg("flash-image")
+        .args([
+            input.as_os_str(),
+            "--base".as_ref(),
+            "0x20000".as_ref(),
+            "-o".as_ref(),
+            dir.join("j.hex").as_os_str(),
+            "--json".as_ref(),
+        ])
+        .output()
+        .unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (json["slot"].as_str(), json["record_address"].as_u64(), json["sequence"].as_u64()),
+        (Some("A"), Some(393_184), Some(1))
+    );
+    assert_eq!(json["image_bytes"].as_u64(), Some(2248));
 }
 
 #[test]

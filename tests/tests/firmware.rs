@@ -584,7 +584,7 @@ mod qemu {
         // The stack peak with the verifier in the uplink path (README, "The flight computer").
         let peak = run.stdout.lines().find_map(|l| l.strip_prefix("stack: peak ")).expect("a stack line");
         let bytes: usize = peak.split(' ').next().unwrap().parse().unwrap();
-        assert!(bytes < 32 * 1024, "stack peak {bytes} bytes");
+        assert!(bytes < 24 * 1024, "stack peak {bytes} bytes: more than 24 KiB");
     }
 
     /// The flight embedded in the image, as `cargo fw` runs it.

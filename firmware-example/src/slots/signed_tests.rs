@@ -49,7 +49,7 @@ fn a_signed_uplink_flies_its_inner_table_with_its_own_sequence() {
     assert_eq!((accepted.seq, accepted.crc), (40, crc32_of(&table[..table.len() - 4])));
     assert_eq!((slots.active_slot(), slots.sequence(), action_now(&slots)), ('B', 40, 12));
     // Decoded in place: the policy's table lies inside slot B, after the 22-byte envelope header.
-    let inner = &slots.flash().read(SLOTS[1].offset + 22, table.len()).unwrap()[..];
+    let inner = slots.flash().read(SLOTS[1].offset + 22, table.len()).unwrap();
     assert_eq!(inner, &table[..]);
     assert_eq!(read_record(slots.flash(), 1).unwrap().0.seq, 40);
     // It survives a reboot under the same key.
