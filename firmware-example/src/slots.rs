@@ -12,15 +12,18 @@
 //! 2. [`Receiver::write`] programs each packet, word by word, and keeps a CRC of the bytes as
 //!    received;
 //! 3. [`Receiver::finish`] writes the record's `len`, `crc`, `seq` and `written` words, validates
-//!    the image as it sits in flash ([`Validation`]: size, CRC, version, check, mission, sequence),
+//!    the image as it sits in flash ([`Validation`]: size, CRC, signature, version, check, mission,
+//!    sequence; under a [`KeyPolicy::Signed`] the stages after the signature read the envelope's
+//!    inner table, in place, and the record's `seq` is the envelope's signed sequence),
 //!    writes `validated`, and then the `confirmed` word: **the commit point**. Only then does the
 //!    active policy switch.
 //!
 //! A power cut before the commit leaves the old slot the newest committed one, so it boots; after
 //! it, the new one boots. A rejected image stops at `written` and never boots.
 //!
-//! A new validation stage (e.g. a signature check) goes into [`Receiver::finish`]'s list, between
-//! `written` and `validated`, with its own [`Validation`] and [`Rejection`] variants.
+//! A new validation stage goes into [`Receiver::finish`]'s list, between `written` and
+//! `validated`, with its own [`Validation`] and [`Rejection`] variants, as the signature did
+//! ([`Validation::Signature`], [`Rejection::Signature`]).
 //!
 //! # Soundness
 //! `Policy<'static>` borrows the active slot's bytes in the flash. This is sound because (1) the
