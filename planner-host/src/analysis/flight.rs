@@ -18,6 +18,7 @@
 use nalgebra::Vector2;
 use policy_runtime::{Ballonet, Command, DecideError, Observation, Policy, Position, TableError};
 
+use super::simulate::End;
 use crate::scenario::Platform;
 
 /// What a pilot knows at a decision.
@@ -29,6 +30,8 @@ pub struct Situation {
     pub alt_m: f64,
     /// Wind measured on board (east, north), m/s: the true wind of the current cell.
     pub wind_mps: Vector2<f64>,
+    /// Mission time since the epoch (launch), s: the flight computer's clock.
+    pub clock_s: f64,
 }
 
 /// The actuators' effect: horizontal airspeed from thrust and the vertical rate.
@@ -47,7 +50,22 @@ impl Control {
 
 /// A decision could not be made: the flight fails.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct NoDecision(pub DecideError);
+pub enum NoDecision {
+    /// The flight runtime refused the observation (outside the grid or band, not finite).
+    Runtime(DecideError),
+    /// A time-aware pilot's clock is past its last bin (or schedule).
+    OutOfHorizon,
+}
+
+impl NoDecision {
+    /// How the flight ends.
+    pub fn end(self) -> End {
+        match self {
+            NoDecision::Runtime(_) => End::NoDecision,
+            NoDecision::OutOfHorizon => End::OutOfHorizon,
+        }
+    }
+}
 
 /// Something that decides. It sees only what the flight computer sees (no memory of earlier controls:
 /// the flight code keeps none, and every observation, calm included, has a command).
@@ -99,8 +117,39 @@ impl Pilot for TablePilot<'_> {
         };
         match self.policy.decide(&obs) {
             Ok(command) => Ok(control_of(&command, &self.platform)),
-            Err(e) => Err(NoDecision(e)),
+            Err(e) => Err(NoDecision::Runtime(e)),
         }
+    }
+}
+
+/// Tables on a schedule of the clock: table `k` flies during `[k·period_s, (k+1)·period_s)`. A time-aware
+/// policy is one table per bin (`period_s` = the bin length, table `b` = bin `b`'s policy in the static
+/// state order); a re-planned one is the table the firmware accepted at each uplink. At or after the end
+/// of the schedule the pilot does not decide ([`NoDecision::OutOfHorizon`]).
+pub struct ScheduledPilot<'a> {
+    period_s: f64,
+    tables: Vec<TablePilot<'a>>,
+}
+
+impl<'a> ScheduledPilot<'a> {
+    /// Decodes every table with the flight side's loader.
+    pub fn new(period_s: f64, tables: &'a [Vec<u8>], platform: &Platform) -> Result<ScheduledPilot<'a>, TableError> {
+        let tables = tables.iter().map(|t| TablePilot::new(t, platform)).collect::<Result<_, _>>()?;
+        Ok(ScheduledPilot { period_s, tables })
+    }
+
+    /// The table flying at clock `clock_s`, if any.
+    pub fn table_at(&self, clock_s: f64) -> Option<&TablePilot<'a>> {
+        if !(clock_s >= 0.0) {
+            return None;
+        }
+        self.tables.get((clock_s / self.period_s).floor() as usize)
+    }
+}
+
+impl Pilot for ScheduledPilot<'_> {
+    fn decide(&self, situation: &Situation) -> Result<Control, NoDecision> {
+        self.table_at(situation.clock_s).ok_or(NoDecision::OutOfHorizon)?.decide(situation)
     }
 }
 

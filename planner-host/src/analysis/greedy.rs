@@ -63,7 +63,7 @@ impl Pilot for Greedy<'_> {
     fn decide(&self, s: &Situation) -> Result<Control, NoDecision> {
         let w = self.world;
         let platform = &w.platform;
-        let column = w.column_at(s.position_m).ok_or(NoDecision(DecideError::OutsideGrid))?;
+        let column = w.column_at(s.position_m).ok_or(NoDecision::Runtime(DecideError::OutsideGrid))?;
         let mut best: Option<((f64, f64), Control)> = None;
         // Level flight first, so that ties keep the altitude.
         for v in [LEVEL, 0, 1, 3, 4] {
@@ -112,7 +112,7 @@ mod tests {
             let world = World::new(&scenario, &geometry, &model);
             // Four cells west of the goal, at the station altitude.
             let column = geometry.column(6, 10);
-            let s = Situation { position_m: geometry.centre_m(column), alt_m: world.station_alt_m(), wind_mps: wind };
+            let s = Situation { position_m: geometry.centre_m(column), alt_m: world.station_alt_m(), wind_mps: wind, clock_s: 0.0 };
             for mode in [SimMode::Grid, SimMode::Continuous] {
                 let c = Greedy::new(&world, mode, 600.0).decide(&s).unwrap();
                 assert_eq!(c.climb_mps, 0.0, "{mode:?}: every layer has the same wind, so it stays level");

@@ -69,6 +69,9 @@ pub fn list_valid_times(scenario: &Scenario) -> Result<Vec<DateTime<Utc>>, Sound
     let base = scenario.base_dir.as_deref();
     let mut times: Vec<DateTime<Utc>> = match w.format() {
         WindFormat::Csv => Vec::new(),
+        // One sounding dated only by `wind.time`, which `[time]` refuses: never reached with `[time]`
+        // (validation stops it first); undated, like a CSV file.
+        WindFormat::WyomingList => Vec::new(),
         WindFormat::Igra2 | WindFormat::Igra2Derived => {
             let (origin, text) = super::sounding::read_source(&w.soundings, base)?;
             let kind = match w.station_position_deg {
@@ -170,13 +173,14 @@ impl TimedWind {
     /// valid times (module doc).
     pub fn means_at(&self, time: DateTime<Utc>) -> Result<Vec<Vector2<f64>>, TimedWindError> {
         let (i, j, w) = self.bracket(time)?;
-        if w == 0.0 {
-            return Ok(self.means[i].clone());
-        }
-        if w == 1.0 {
-            return Ok(self.means[j].clone());
-        }
-        Ok(self.means[i].iter().zip(&self.means[j]).map(|(a, b)| a * (1.0 - w) + b * w).collect())
+        Ok((0..self.means[i].len()).map(|c| lerp(self.means[i][c], self.means[j][c], w)).collect())
+    }
+
+    /// The (east, north) mean wind of one `cell` at `time`, m/s: the same interpolation as
+    /// [`TimedWind::means_at`] (the simulators ask for one cell at a time, at the simulated clock).
+    pub fn mean_at(&self, cell: usize, time: DateTime<Utc>) -> Result<Vector2<f64>, TimedWindError> {
+        let (i, j, w) = self.bracket(time)?;
+        Ok(lerp(self.means[i][cell], self.means[j][cell], w))
     }
 
     /// The uncertain wind model at `time` (Eq. 6–7, 13 on the interpolated mean, κ and ρ of the scenario);
@@ -184,6 +188,17 @@ impl TimedWind {
     pub fn model_at(&self, time: DateTime<Utc>) -> Result<WindModel, TimedWindError> {
         let (i, _, _) = self.bracket(time)?;
         Ok(WindModel::from_means(self.sources[i].clone(), self.means_at(time)?, self.kappa, self.rho))
+    }
+}
+
+/// `(1 − w)·a + w·b`, exactly `a` at `w = 0` and `b` at `w = 1`.
+fn lerp(a: Vector2<f64>, b: Vector2<f64>, w: f64) -> Vector2<f64> {
+    if w == 0.0 {
+        a
+    } else if w == 1.0 {
+        b
+    } else {
+        a * (1.0 - w) + b * w
     }
 }
 

@@ -2,7 +2,8 @@
 //!
 //! State: local position (east, north) and altitude, integrated with a fixed step `dt_s` (explicit
 //! Euler, exact for the piecewise-constant wind and control). The true wind is redrawn whenever the
-//! vehicle enters a new cell (column, or layer of its altitude); the pilot decides every
+//! vehicle enters a new cell (column, or layer of its altitude), in a world with a clock from the law
+//! at the time of entry, and held while the vehicle stays in the cell; the pilot decides every
 //! `decision_period_s` (first at launch) from the position and the measured wind, and the control is
 //! held between decisions. The flight succeeds at the end of the step that enters the goal column, fails
 //! at the end of the step that leaves the grid, and fails when the mission limit is reached.
@@ -44,18 +45,22 @@ pub fn fly(
             break End::TimeLimit;
         }
         let here = g.cell(column, world.layer_at(alt_m));
+        if world.clock.is_some_and(|c| t_s >= c.horizon_s) {
+            break End::OutOfHorizon;
+        }
         if here != cell {
             cell = here;
-            w = draws.draw(cell, &world.wind.cells[cell]).0;
+            let Ok(law) = world.cell_wind(cell, t_s) else { break End::OutOfHorizon };
+            w = draws.draw(cell, &law).0;
         }
         if step.is_multiple_of(steps_per_decision) {
             if record {
                 track.push(TrackPoint { t_h: t_s / 3600.0, east_m: p.x, north_m: p.y, alt_m });
             }
-            let situation = Situation { position_m: p, alt_m, wind_mps: w };
+            let situation = Situation { position_m: p, alt_m, wind_mps: w, clock_s: t_s };
             control = match pilot.decide(&situation) {
                 Ok(c) => c,
-                Err(_) => break End::NoDecision,
+                Err(e) => break e.end(),
             };
             decisions += 1;
         }

@@ -3,7 +3,8 @@
 //! Each hop: draw the true wind of the current cell (column, layer of the current altitude), let the
 //! pilot decide from the cell centre, the altitude and that wind; the ground velocity `v = w + u` picks
 //! the neighbour in its sector; the hop lasts `distance / |v|` (a zero ground speed never arrives: the
-//! flight runs out of time); the altitude moves by `rate × hop time`, clamped to the band.
+//! flight runs out of time); the altitude moves by `rate × hop time`, clamped to the band. In a world
+//! with a clock the wind is drawn at the hop's start time.
 
 use super::{movement_sector, End, Flight, SimSettings, TrackPoint, WindDraws, World};
 use crate::analysis::flight::{Pilot, Situation};
@@ -37,11 +38,12 @@ pub fn fly(
             break End::Goal;
         }
         let cell = g.cell(column, world.layer_at(alt_m));
-        let (w, bearing) = draws.draw(cell, &world.wind.cells[cell]);
-        let situation = Situation { position_m: g.centre_m(column), alt_m, wind_mps: w };
+        let Ok(law) = world.cell_wind(cell, t_s) else { break End::OutOfHorizon };
+        let (w, bearing) = draws.draw(cell, &law);
+        let situation = Situation { position_m: g.centre_m(column), alt_m, wind_mps: w, clock_s: t_s };
         let control = match pilot.decide(&situation) {
             Ok(c) => c,
-            Err(_) => break End::NoDecision,
+            Err(e) => break e.end(),
         };
         decisions += 1;
         let v = w + control.thrust_mps;

@@ -19,6 +19,16 @@
 //!   wind is redrawn on entering a new cell (column or layer); a decision is taken every
 //!   `decision_period_s` from the position and the measured wind.
 //!
+//! **Wind in time.** A world may have a [`Clock`]: a wind that changes in time (a scenario's `[time]`
+//! section, docs/architecture.md §12). The simulated clock is mission time since the epoch (every
+//! flight launches at the epoch). When a flight draws the true wind of a cell at clock `t`, the cell's
+//! law is built (Eq. 6–7, 13, the scenario's κ and ρ) on the mean wind at `epoch + t`, linear in time
+//! between valid times ([`TimedWind::mean_at`], the planner's own interpolation); the draw itself comes
+//! from the same seeded stream as in a static world. A flight whose clock reaches the end of the
+//! horizon before the goal ends [`End::OutOfHorizon`], a failure: the world (and a time-aware policy)
+//! is only defined up to there. A goal reached by a hop that started before it counts, as in the
+//! time-aware MDP.
+//!
 //! Both end a flight at the goal column (any layer; success), off the grid (failure) or past the
 //! mission limit (failure). Arrival differs by construction: the grid simulator counts the last hop to
 //! the goal cell's **centre** (as the MDP's hop times do), the continuous one stops when the vehicle
@@ -30,8 +40,11 @@ pub mod grid;
 use super::flight::Pilot;
 use crate::grid::Geometry;
 use crate::scenario::{Platform, Scenario};
+use crate::wind::timed::TimedWind;
 use crate::wind::{CellWind, WindModel};
+use chrono::{DateTime, Utc};
 use nalgebra::Vector2;
+use std::borrow::Cow;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -86,12 +99,50 @@ pub struct World<'a> {
     pub platform: Platform,
     /// Seed of the wind streams (the scenario's `solver.seed`).
     pub seed: u64,
+    /// The wind in time, if the world has one (then `wind` is its model at the epoch, which the greedy
+    /// baseline reads as its forecast).
+    pub clock: Option<Clock<'a>>,
+}
+
+/// A world's wind in time (see the module doc).
+#[derive(Clone, Copy)]
+pub struct Clock<'a> {
+    /// The mean wind at its valid times.
+    pub wind: &'a TimedWind,
+    /// UTC of clock 0 (launch).
+    pub epoch: DateTime<Utc>,
+    /// End of the horizon, seconds after the epoch.
+    pub horizon_s: f64,
+}
+
+/// The clock has reached the end of the horizon (or the wind's span): the flight ends
+/// [`End::OutOfHorizon`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OutOfHorizon;
+
+impl Clock<'_> {
+    /// UTC at `t_s` seconds after the epoch (to the millisecond).
+    pub fn at(&self, t_s: f64) -> DateTime<Utc> {
+        self.epoch + chrono::Duration::milliseconds((t_s * 1000.0).round() as i64)
+    }
 }
 
 impl<'a> World<'a> {
     /// The world of a 3D geometry and its wind.
     pub fn new(scenario: &Scenario, geometry: &'a Geometry, wind: &'a WindModel) -> World<'a> {
-        World { geometry, wind, platform: scenario.platform.clone(), seed: scenario.solver.seed }
+        World { geometry, wind, platform: scenario.platform.clone(), seed: scenario.solver.seed, clock: None }
+    }
+
+    /// The uncertain wind of `cell` at clock `t_s` (seconds after the epoch): the static model's cell, or
+    /// with a [`Clock`] the law on the mean wind at that time; [`OutOfHorizon`] from the end of the
+    /// horizon on, or outside the wind's valid times.
+    pub fn cell_wind(&self, cell: usize, t_s: f64) -> Result<Cow<'_, CellWind>, OutOfHorizon> {
+        let Some(clock) = &self.clock else { return Ok(Cow::Borrowed(&self.wind.cells[cell])) };
+        if t_s >= clock.horizon_s {
+            return Err(OutOfHorizon);
+        }
+        let mean = clock.wind.mean_at(cell, clock.at(t_s)).map_err(|_| OutOfHorizon)?;
+        Ok(Cow::Owned(CellWind::new(mean, clock.wind.kappa, clock.wind.rho)))
     }
 
     /// Lowest and highest layer altitude, m: the altitude is kept within them.
@@ -176,6 +227,9 @@ pub enum End {
     TimeLimit,
     /// The pilot could not decide (a runtime error: outside the grid or band, or not finite).
     NoDecision,
+    /// The clock reached the end of the world's horizon (a [`Clock`]) or of a time-aware policy's bins
+    /// before the goal (a failure).
+    OutOfHorizon,
 }
 
 /// One point of a flight's track.
