@@ -262,6 +262,30 @@ pub fn check_evaluate(
     })
 }
 
+/// Estimated peak of `evaluate` on a `[time]` scenario, bytes: the time-aware plan of `bins` bins
+/// ([`timed_bytes`]), two stationary plans alive at once (the static one and the re-plan being made),
+/// and one table (a byte a state, an upper bound on any entry width ≤ 8 bits) per bin and per uplink.
+pub fn evaluate_timed_bytes(scenario: &Scenario, geometry: &Geometry, bins: usize, uplinks: usize) -> u64 {
+    let tables = (bins.saturating_add(uplinks) as u64).saturating_mul(geometry.states() as u64);
+    timed_bytes(scenario, geometry, bins)
+        .saturating_add(estimate_bytes(scenario, geometry).saturating_mul(2))
+        .saturating_add(tables)
+}
+
+/// Refuses `evaluate` on a `[time]` scenario that would not fit ([`evaluate_timed_bytes`]).
+pub fn check_evaluate_timed(
+    scenario: &Scenario,
+    geometry: &Geometry,
+    bins: usize,
+    uplinks: usize,
+    have_bytes: Option<u64>,
+) -> Result<(), TooLarge> {
+    let states = geometry.states();
+    refuse_above(evaluate_timed_bytes(scenario, geometry, bins, uplinks), have_bytes, states.saturating_mul(bins), || {
+        format!("evaluate in time: the time-aware MDP of {bins} bins × {states} states, two stationary plans and {} tables", bins + uplinks)
+    })
+}
+
 /// Estimated peak memory of `wind` on `geometry` with `row_bytes` per printed cell, bytes.
 pub fn wind_bytes(geometry: &Geometry, row_bytes: usize) -> u64 {
     (geometry.cells() as u64).saturating_mul((size_of::<crate::wind::CellWind>() + row_bytes) as u64)

@@ -110,6 +110,22 @@ impl Plan {
         let geometry = Geometry::new(scenario, mode);
         crate::memory::check_work(work, scenario, &geometry, crate::memory::machine_bytes())?;
         let wind = WindModel::build(scenario, &geometry)?;
+        let mut plan = Plan::on_wind(scenario, geometry, wind, objective, progress);
+        plan.seconds.wind = (Instant::now() - t0).as_secs_f64();
+        Ok(plan)
+    }
+
+    /// The stages after the wind: builds the MDP of `scenario` on the given `wind` (a model of
+    /// `geometry`'s cells) for `objective` and solves it with the stationary solver. For a wind not read
+    /// from the scenario's file (the evaluation's wind at one time of a `[time]` series); the caller has
+    /// checked memory. `seconds.wind` is 0.
+    pub fn on_wind(
+        scenario: &Scenario,
+        geometry: Geometry,
+        wind: WindModel,
+        objective: Objective,
+        progress: Progress,
+    ) -> Plan {
         let t1 = Instant::now();
         let build_bar = bar(progress, geometry.cells() as u64, "transitions");
         let mdp = Mdp::build(scenario, &geometry, &wind, objective, build_bar.as_ref());
@@ -124,12 +140,9 @@ impl Plan {
             b.finish_and_clear();
         }
         let t3 = Instant::now();
-        let seconds = Timings {
-            wind: (t1 - t0).as_secs_f64(),
-            transitions: (t2 - t1).as_secs_f64(),
-            solve: (t3 - t2).as_secs_f64(),
-        };
-        Ok(Plan { scenario: scenario.clone(), geometry, wind, mdp, solution, seconds })
+        let seconds =
+            Timings { wind: 0.0, transitions: (t2 - t1).as_secs_f64(), solve: (t3 - t2).as_secs_f64() };
+        Plan { scenario: scenario.clone(), geometry, wind, mdp, solution, seconds }
     }
 
     /// The plan's label in reports and maps: `2D u_max 2`, `3D u_max 5`.

@@ -63,6 +63,17 @@ pub enum AnalysisError {
         #[source]
         source: crate::compile::CompileError,
     },
+    /// `--fly-in`: the truth scenario does not fit the planning one.
+    #[error("{0}")]
+    FlyIn(String),
+    /// The firmware's slots refused a re-planned table.
+    #[error("re-planning: uplink {k} was rejected by the firmware slots: {why}")]
+    Uplink {
+        /// Uplink number (0: the factory table at boot).
+        k: usize,
+        /// The firmware's reason.
+        why: String,
+    },
     /// The compiled table was rejected by the flight runtime.
     #[error("the {method} table was rejected by policy-runtime")]
     Table {

@@ -10,6 +10,8 @@
 //! * [`methods`]: `3d-mdp`, `3d-mdp-time`, `2d-mdp` and the `greedy` baseline, each ready to fly.
 //! * [`greedy`]: the `greedy` baseline's pilot.
 //! * [`evaluate`]: AFT, σ and success rate per start point and method (Table 5).
+//! * [`timed_eval`]: on a `[time]` scenario, the static, time-aware and re-planned policies (uplinked
+//!   through the firmware's slots) in a wind that changes in time.
 
 pub mod evaluate;
 pub mod expected;
@@ -20,3 +22,4 @@ pub mod methods;
 pub mod paths;
 pub mod reach;
 pub mod simulate;
+pub mod timed_eval;

@@ -24,9 +24,18 @@ pub struct Args {
     /// Continuous simulator: integration step, seconds.
     #[arg(long, value_name = "S", default_value_t = DEFAULT_DT_S, allow_hyphen_values = true)]
     dt: f64,
-    /// Methods to compare (comma-separated).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "3d-mdp,3d-mdp-time,2d-mdp,greedy")]
-    methods: Vec<Method>,
+    /// Methods to compare (comma-separated; default 3d-mdp,3d-mdp-time,2d-mdp,greedy). Not with a
+    /// [time] scenario, which compares the static, time-aware and re-planned policies.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    methods: Option<Vec<Method>>,
+    /// [time] scenario: re-plan every H hours of mission time on the newest forecast available then,
+    /// each table uplinked through the firmware's slots.
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
+    replan_every: Option<f64>,
+    /// Fly the --scenario's stationary plan (the forecast) in the wind of this [time] scenario (the
+    /// truth: same grid and goal), beside the truth's own static, time-aware and re-planned policies.
+    #[arg(long, value_name = "FILE")]
+    fly_in: Option<std::path::PathBuf>,
     /// Seed of the wind draws (default: the scenario's solver.seed).
     #[arg(long)]
     seed: Option<u64>,
@@ -54,8 +63,45 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     if let Some(seed) = args.seed {
         scenario.solver.seed = seed;
     }
+    if let Some(h) = args.replan_every {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!("--replan-every: must be a finite number of hours > 0 (got {h})").into());
+        }
+    }
+    let truth = match &args.fly_in {
+        Some(path) => {
+            let mut t = planner_host::scenario::Scenario::from_file(path).map_err(|e| format!("--fly-in: {e}"))?;
+            if t.time.is_none() {
+                return Err(format!("--fly-in: {}: the truth scenario needs a [time] section", path.display()).into());
+            }
+            if let Some(n) = args.trials {
+                t.set_by_flag("--trials", Setting::Trials(n))?;
+            }
+            if let Some(h) = args.max_hours {
+                t.set_by_flag("--max-hours", Setting::MissionLimitH(h))?;
+            }
+            t.solver.seed = scenario.solver.seed;
+            Some(t)
+        }
+        None => None,
+    };
+    if scenario.time.is_some() || truth.is_some() {
+        if args.methods.is_some() {
+            return Err("--methods: a [time] scenario (or --fly-in) compares the static, time-aware and re-planned                         policies, not methods"
+                .into());
+        }
+        let forecast = truth.as_ref().map(|_| &scenario);
+        let world = truth.as_ref().unwrap_or(&scenario);
+        let mut settings = SimSettings::from_scenario(world, args.sim);
+        settings.dt_s = args.dt;
+        return super::evaluate_timed::run(world, forecast, &settings, args.replan_every, args.json, &mut out);
+    }
+    if args.replan_every.is_some() {
+        return Err("--replan-every: applies to a scenario with a [time] section".into());
+    }
     let mut methods: Vec<Method> = Vec::new();
-    for m in &args.methods {
+    let asked = args.methods.unwrap_or_else(|| vec![Method::Mdp3d, Method::Mdp3dTime, Method::Mdp2d, Method::Greedy]);
+    for m in &asked {
         if !methods.contains(m) {
             methods.push(*m);
         }

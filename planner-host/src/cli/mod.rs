@@ -5,6 +5,7 @@ pub mod common;
 pub mod compile;
 pub mod decide;
 pub mod evaluate;
+pub mod evaluate_timed;
 pub mod export_mdp;
 pub mod inspect;
 pub mod keygen;

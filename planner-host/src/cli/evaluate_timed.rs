@@ -1,0 +1,94 @@
+//! `planner-host evaluate` on a `[time]` scenario (or with `--fly-in`): the static, time-aware and
+//! re-planned policies in a wind that changes in time ([`planner_host::analysis::timed_eval`]).
+
+use planner_host::analysis::simulate::{SimMode, SimSettings};
+use planner_host::analysis::timed_eval::{evaluate_timed, markdown_timed, TimedSetup, PACKET_LEN};
+use planner_host::pipeline::Progress;
+use planner_host::scenario::Scenario;
+use std::time::Instant;
+
+/// Plans, flies and prints. `world` has a `[time]` section; `forecast` is `--scenario` under `--fly-in`.
+pub fn run(
+    world: &Scenario,
+    forecast: Option<&Scenario>,
+    settings: &SimSettings,
+    replan_every_h: Option<f64>,
+    json: bool,
+    out: &mut super::Out,
+) -> Result<(), super::CliError> {
+    let objective = world.solver.objective;
+    let trials = world.evaluation.trials;
+    let t0 = Instant::now();
+    let setup = TimedSetup::new(world, objective, replan_every_h, forecast, Progress::Terminal)?;
+    let t1 = Instant::now();
+    let rows = evaluate_timed(&setup, trials, settings)?;
+    let t2 = Instant::now();
+    let p = &setup.plan.policy;
+    let epoch = planner_host::wind::grib2::rfc3339(p.epoch);
+    let bin_h = p.bin_s / 3600.0;
+    let horizon_h = bin_h * p.bins() as f64;
+    let uplinks = setup.replan.as_ref().map(|(_, u, _)| u.clone());
+    if json {
+        let json = serde_json::json!({
+            "time_aware": true,
+            "sim": settings.mode,
+            "trials": trials,
+            "mission_limit_h": settings.mission_limit_h,
+            "decision_period_s": settings.decision_period_s,
+            "dt_s": settings.dt_s,
+            "seed": world.solver.seed,
+            "objective": objective,
+            "umax_mps": world.platform.umax_mps,
+            "epoch": epoch,
+            "bin_h": bin_h,
+            "bins": p.bins(),
+            "horizon_h": horizon_h,
+            "static_planned_at": epoch,
+            "replan_every_h": replan_every_h,
+            "packet_bytes": PACKET_LEN,
+            "uplinks": uplinks,
+            "fly_in": forecast.is_some(),
+            "seconds": { "plans": (t1 - t0).as_secs_f64(), "flights": (t2 - t1).as_secs_f64() },
+            "rows": rows,
+        });
+        return out.json(&json);
+    }
+    let sim = match settings.mode {
+        SimMode::Grid => "grid simulator".to_string(),
+        SimMode::Continuous => format!("continuous simulator (step {} s)", settings.dt_s),
+    };
+    writeln!(
+        out,
+        "{trials} flights per start point and policy, {sim}, wind in time from {epoch}: {} bins of {bin_h} h \
+         (horizon {horizon_h} h), mission limit {} h, objective {objective:?}, u_max {} m/s, seed {}",
+        p.bins(),
+        settings.mission_limit_h,
+        world.platform.umax_mps,
+        world.solver.seed
+    )?;
+    writeln!(out)?;
+    write!(out, "{}", markdown_timed(&rows))?;
+    writeln!(out)?;
+    if let Some(uplinks) = &uplinks {
+        writeln!(out, "Re-planning every {} h; tables accepted by the firmware slots:", replan_every_h.unwrap_or(0.0))?;
+        for u in uplinks {
+            writeln!(
+                out,
+                "  at {} h: forecast {}, {} bytes in {} packets, sequence {}, crc {}",
+                u.at_h, u.forecast, u.bytes, u.packets, u.accepted_seq, u.crc32
+            )?;
+        }
+        writeln!(out)?;
+    }
+    writeln!(
+        out,
+        "static = stationary plan on the wind at the epoch; time-aware = backward induction, the table of the \
+         clock's bin; replan = stationary plan on the newest valid time <= the re-plan time; forecast = \
+         --scenario's plan flown in --fly-in's wind. Same seeded winds for every policy. A flight not at the goal \
+         by the end of the horizon fails. SE = standard error; cost - static = mean paired difference of the cost \
+         (hours + 200 per failure) on the same trial. Wall time: plans {:.2} s, flights {:.2} s.",
+        (t1 - t0).as_secs_f64(),
+        (t2 - t1).as_secs_f64()
+    )?;
+    Ok(())
+}
