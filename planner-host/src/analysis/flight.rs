@@ -159,6 +159,29 @@ mod tests {
     use crate::scenario::Scenario;
 
     #[test]
+    fn a_scheduled_pilot_flies_the_table_of_the_clocks_period_and_none_after_the_last() {
+        let platform = Scenario::default_scenario().platform;
+        let tables = vec![firmware_example::DEFAULT_TABLE.to_vec(); 3];
+        let pilot = ScheduledPilot::new(3600.0, &tables, &platform).unwrap();
+        let index = |clock_s: f64| {
+            pilot.table_at(clock_s).map(|t| pilot.tables.iter().position(|p| std::ptr::eq(p, t)).unwrap())
+        };
+        let got: Vec<Option<usize>> = [0.0, 3599.9, 3600.0, 7300.0, 10799.0, 10800.0, -1.0, f64::NAN]
+            .into_iter()
+            .map(index)
+            .collect();
+        assert_eq!(got, [Some(0), Some(0), Some(1), Some(2), Some(2), None, None, None]);
+        let s = Situation {
+            position_m: Vector2::zeros(),
+            alt_m: 19500.0,
+            wind_mps: Vector2::new(3.0, 0.0),
+            clock_s: 10800.0,
+        };
+        assert_eq!(pilot.decide(&s), Err(NoDecision::OutOfHorizon));
+        assert_eq!(NoDecision::OutOfHorizon.end(), End::OutOfHorizon);
+    }
+
+    #[test]
     fn commands_map_back_to_the_mdp_actions_thrust_and_rate() {
         let platform = Scenario::default_scenario().platform;
         for a in 0..45u8 {

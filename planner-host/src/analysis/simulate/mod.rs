@@ -296,3 +296,56 @@ pub(crate) fn movement_sector(v: Vector2<f64>, bearing_rad: f64) -> usize {
         .or_else(|| policy_runtime::sector_of(bearing_rad.sin() as f32, bearing_rad.cos() as f32))
         .map_or(0, usize::from)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Mode;
+    use crate::wind::WindSource;
+
+    fn utc(text: &str) -> DateTime<Utc> {
+        text.parse().unwrap()
+    }
+
+    /// Nine cells; cell `c` blows (c, 0) m/s at 00 UTC and (c + 2, −4) m/s at 12 UTC.
+    fn timed(scenario: &Scenario) -> TimedWind {
+        let source = WindSource::Soundings(crate::test_support::uniform_soundings(scenario, 1.0, 0.0));
+        TimedWind {
+            times: vec![utc("2010-06-01T00:00:00Z"), utc("2010-06-01T12:00:00Z")],
+            means: vec![
+                (0..9).map(|c| Vector2::new(c as f64, 0.0)).collect(),
+                (0..9).map(|c| Vector2::new(c as f64 + 2.0, -4.0)).collect(),
+            ],
+            sources: vec![source.clone(), source],
+            kappa: 8.2,
+            rho: 0.2,
+        }
+    }
+
+    #[test]
+    fn the_wind_at_the_clock_is_the_hand_interpolation_and_ends_at_the_horizon() {
+        let scenario = crate::test_support::small(3, 1, [1, 1], [0, 1]);
+        let geometry = Geometry::new(&scenario, Mode::TwoD);
+        let tw = timed(&scenario);
+        let at_epoch = tw.model_at(tw.times[0]).unwrap();
+        let mut world = World::new(&scenario, &geometry, &at_epoch);
+        world.clock = Some(Clock { wind: &tw, epoch: tw.times[0], horizon_s: 12.0 * 3600.0 });
+        // By hand: w = t / 12 h; mean = (1 − w)·(c, 0) + w·(c + 2, −4) = (c + 2w, −4w).
+        for (t_h, want) in [(0.0, (0.0, 0.0)), (3.0, (0.5, -1.0)), (9.0, (1.5, -3.0)), (10.8, (1.8, -3.6))] {
+            for cell in [0usize, 4, 8] {
+                let law = world.cell_wind(cell, t_h * 3600.0).unwrap();
+                let expect = Vector2::new(cell as f64 + want.0, want.1);
+                assert!((law.mean_mps - expect).norm() < 1e-12, "cell {cell} at {t_h} h: {:?}", law.mean_mps);
+                assert_eq!((law.kappa, law.rho), (8.2, 0.2));
+            }
+        }
+        assert_eq!(world.cell_wind(0, 12.0 * 3600.0).err(), Some(OutOfHorizon), "the horizon's end");
+        // A horizon longer than the wind's span ends where the valid times do.
+        world.clock = Some(Clock { wind: &tw, epoch: tw.times[0], horizon_s: 24.0 * 3600.0 });
+        assert!(world.cell_wind(0, 12.0 * 3600.0).is_ok());
+        assert_eq!(world.cell_wind(0, 13.0 * 3600.0).err(), Some(OutOfHorizon), "past the last valid time");
+        // Without a clock the static model's cell, whatever the time.
+        world.clock = None;
+        assert_eq!(world.cell_wind(5, 1e9).unwrap().mean_mps, Vector2::new(5.0, 0.0));
+    }
+}
