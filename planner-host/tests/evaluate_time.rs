@@ -1,0 +1,108 @@
+//! `evaluate` on a scenario with a `[time]` section, through the binary, on the IGRA2 soundings of
+//! Utqiagvik of 2010-06-01 00 and 12 UTC (`scenarios/igra2-utqiagvik-2010-06-01.toml`, 12 bins of 1 h):
+//! the static, time-aware and re-planned policies on the same seeded winds.
+
+use serde_json::Value;
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_planner-host");
+const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/igra2-utqiagvik-2010-06-01.toml");
+
+fn evaluate(extra: &[&str]) -> Output {
+    Command::new(BIN).args(["evaluate", "--scenario", SCENARIO]).args(extra).output().unwrap()
+}
+
+fn json(extra: &[&str]) -> Value {
+    let out = evaluate(extra);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+/// The time-aware policy is never worse than the static one on mean cost beyond the standard error, in
+/// a world whose wind changes (the requirement, tested on simulated means: it can fail); the uplinks go
+/// through the firmware slots with sequence numbers 0 (factory), 1, 2; the same inputs give the same
+/// numbers.
+#[test]
+fn time_aware_is_never_worse_than_static_and_replans_go_through_the_firmware_slots() {
+    let args = ["--json", "--replan-every", "4", "--trials", "200"];
+    let a = json(&args);
+    assert_eq!(a["time_aware"], true);
+    assert_eq!((a["bins"].as_u64(), f(&a["bin_h"]), f(&a["horizon_h"])), (Some(12), 1.0, 12.0));
+    assert_eq!(a["static_planned_at"], "2010-06-01T00:00:00Z");
+    // Re-plans at 0, 4 and 8 h (k·4 < 12); the newest sounding launched by then is always 00 UTC.
+    let uplinks = a["uplinks"].as_array().unwrap();
+    let seqs: Vec<u64> = uplinks.iter().map(|u| u["accepted_seq"].as_u64().unwrap()).collect();
+    assert_eq!(seqs, [0, 1, 2], "factory table at boot, then the firmware's next sequence numbers");
+    let at: Vec<f64> = uplinks.iter().map(|u| f(&u["at_h"])).collect();
+    assert_eq!(at, [0.0, 4.0, 8.0]);
+    for u in uplinks {
+        assert_eq!(u["forecast"], "2010-06-01T00:00:00Z", "{u}");
+        let bytes = u["bytes"].as_u64().unwrap();
+        let packets = u["packets"].as_u64().unwrap();
+        // 64-byte packets (the firmware replay's), none for the factory table.
+        assert_eq!(packets, if u["accepted_seq"] == 0 { 0 } else { bytes.div_ceil(64) }, "{u}");
+    }
+    let rows = a["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 15, "5 start points × static, time-aware, replan");
+    for start in ["SP1", "SP2", "SP3", "SP4", "SP5"] {
+        let of = |policy: &str| rows.iter().find(|r| r["start"] == start && r["policy"] == policy).unwrap();
+        let (st, ta, re) = (of("static"), of("time-aware"), of("replan"));
+        assert_eq!(st["trials"], 200);
+        // Paired on the same winds: mean(cost_time-aware − cost_static) ≤ 2 standard errors of it, and the
+        // unpaired means within 2 standard errors of their difference.
+        let (d, d_se) = (f(&ta["cost_minus_static_h"]), f(&ta["cost_minus_static_se_h"]));
+        assert!(d <= 2.0 * d_se, "{start}: time-aware worse than static by {d} h ± {d_se}");
+        let unpaired = (f(&ta["mean_cost_se_h"]).powi(2) + f(&st["mean_cost_se_h"]).powi(2)).sqrt();
+        assert!(f(&ta["mean_cost_h"]) <= f(&st["mean_cost_h"]) + 2.0 * unpaired, "{start}: {ta} vs {st}");
+        // The paired difference by hand from the two means (the mean of differences is the difference of
+        // the means).
+        assert!((d - (f(&ta["mean_cost_h"]) - f(&st["mean_cost_h"]))).abs() < 1e-9, "{start}");
+        // The re-plans all use the 00 UTC sounding, the static plan's wind (the epoch is a valid time):
+        // the same table, so the same flights.
+        assert_eq!(re["mean_cost_h"], st["mean_cost_h"], "{start}");
+        assert_eq!(f(&re["cost_minus_static_h"]), 0.0, "{start}");
+        assert_eq!(f(&st["cost_minus_static_se_h"]), 0.0);
+    }
+    // Seeded: the same inputs give the same numbers.
+    let b = json(&args);
+    assert_eq!(a["rows"], b["rows"]);
+    assert_eq!(a["uplinks"], b["uplinks"]);
+}
+
+#[test]
+fn the_text_report_has_one_row_per_start_and_policy() {
+    let out = evaluate(&["--trials", "10", "--sim", "continuous", "--dt", "60"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.starts_with("10 flights per start point and policy, continuous simulator (step 60 s), wind in time from 2010-06-01T00:00:00Z: 12 bins of 1 h (horizon 12 h)"), "{text}");
+    assert!(text.contains("| start | policy | AFT (h) | ± SE | SR (%) |"), "{text}");
+    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| SP")).collect();
+    assert_eq!(rows.len(), 10, "static and time-aware for 5 starts, no replan without the flag: {text}");
+    assert!(rows[0].starts_with("| SP1 | static |") && rows[1].starts_with("| SP1 | time-aware |"), "{text}");
+    assert!(!text.contains("Re-planning"), "{text}");
+}
+
+#[test]
+fn bad_replan_periods_and_methods_are_refused_in_one_line_naming_the_flag() {
+    for bad in ["0", "-2", "NaN", "inf"] {
+        let out = evaluate(&["--replan-every", bad]);
+        assert_eq!(out.status.code(), Some(1), "{bad}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("--replan-every: must be a finite number of hours > 0"), "{err}");
+        assert!(out.stdout.is_empty());
+    }
+    let out = evaluate(&["--methods", "greedy"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("--methods: a [time] scenario") && err.lines().count() == 1, "{err}");
+    // Without [time] (the default scenario) there is nothing to re-plan in time.
+    let out = Command::new(BIN).args(["evaluate", "--replan-every", "2", "--trials", "1"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("--replan-every: applies to a scenario with a [time] section"), "{err}");
+}
