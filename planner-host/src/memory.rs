@@ -281,9 +281,14 @@ pub fn check_evaluate_timed(
     have_bytes: Option<u64>,
 ) -> Result<(), TooLarge> {
     let states = geometry.states();
-    refuse_above(evaluate_timed_bytes(scenario, geometry, bins, uplinks), have_bytes, states.saturating_mul(bins), || {
-        format!("evaluate in time: the time-aware MDP of {bins} bins × {states} states, two stationary plans and {} tables", bins + uplinks)
-    })
+    refuse_above(
+        evaluate_timed_bytes(scenario, geometry, bins, uplinks),
+        have_bytes,
+        states.saturating_mul(bins),
+        || {
+            format!("evaluate in time: the time-aware MDP of {bins} bins × {states} states, two stationary plans and {} tables", bins + uplinks)
+        },
+    )
 }
 
 /// Estimated peak memory of `wind` on `geometry` with `row_bytes` per printed cell, bytes.

@@ -140,8 +140,7 @@ impl Plan {
             b.finish_and_clear();
         }
         let t3 = Instant::now();
-        let seconds =
-            Timings { wind: 0.0, transitions: (t2 - t1).as_secs_f64(), solve: (t3 - t2).as_secs_f64() };
+        let seconds = Timings { wind: 0.0, transitions: (t2 - t1).as_secs_f64(), solve: (t3 - t2).as_secs_f64() };
         Plan { scenario: scenario.clone(), geometry, wind, mdp, solution, seconds }
     }
 

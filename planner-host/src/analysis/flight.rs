@@ -140,7 +140,7 @@ impl<'a> ScheduledPilot<'a> {
 
     /// The table flying at clock `clock_s`, if any.
     pub fn table_at(&self, clock_s: f64) -> Option<&TablePilot<'a>> {
-        if !(clock_s >= 0.0) {
+        if clock_s.is_nan() || clock_s < 0.0 {
             return None;
         }
         self.tables.get((clock_s / self.period_s).floor() as usize)
@@ -166,10 +166,8 @@ mod tests {
         let index = |clock_s: f64| {
             pilot.table_at(clock_s).map(|t| pilot.tables.iter().position(|p| std::ptr::eq(p, t)).unwrap())
         };
-        let got: Vec<Option<usize>> = [0.0, 3599.9, 3600.0, 7300.0, 10799.0, 10800.0, -1.0, f64::NAN]
-            .into_iter()
-            .map(index)
-            .collect();
+        let got: Vec<Option<usize>> =
+            [0.0, 3599.9, 3600.0, 7300.0, 10799.0, 10800.0, -1.0, f64::NAN].into_iter().map(index).collect();
         assert_eq!(got, [Some(0), Some(0), Some(1), Some(2), Some(2), None, None, None]);
         let s = Situation {
             position_m: Vector2::zeros(),

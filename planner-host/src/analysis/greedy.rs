@@ -112,7 +112,12 @@ mod tests {
             let world = World::new(&scenario, &geometry, &model);
             // Four cells west of the goal, at the station altitude.
             let column = geometry.column(6, 10);
-            let s = Situation { position_m: geometry.centre_m(column), alt_m: world.station_alt_m(), wind_mps: wind, clock_s: 0.0 };
+            let s = Situation {
+                position_m: geometry.centre_m(column),
+                alt_m: world.station_alt_m(),
+                wind_mps: wind,
+                clock_s: 0.0,
+            };
             for mode in [SimMode::Grid, SimMode::Continuous] {
                 let c = Greedy::new(&world, mode, 600.0).decide(&s).unwrap();
                 assert_eq!(c.climb_mps, 0.0, "{mode:?}: every layer has the same wind, so it stays level");

@@ -24,10 +24,10 @@
 //! random numbers make precise). A flight not at the goal by the end of the horizon ends
 //! [`End::OutOfHorizon`](super::simulate::End::OutOfHorizon), a failure, for every policy.
 
+use super::evaluate::fly_all;
 use super::evaluate::{row, Row};
 use super::flight::{Pilot, ScheduledPilot, TablePilot};
 use super::methods::{compile_table, AnalysisError, Method};
-use super::evaluate::fly_all;
 use super::simulate::{Clock, Flight, SimSettings, World};
 use crate::pipeline::{Plan, PlanError, Progress};
 use crate::scenario::{Mode, Objective, Scenario};
@@ -185,8 +185,12 @@ fn replan_schedule(
         let table = match made.last() {
             Some((_, i, table)) if *i == newest => table.clone(),
             _ => {
-                let model =
-                    WindModel::from_means(wind.sources[newest].clone(), wind.means[newest].clone(), wind.kappa, wind.rho);
+                let model = WindModel::from_means(
+                    wind.sources[newest].clone(),
+                    wind.means[newest].clone(),
+                    wind.kappa,
+                    wind.rho,
+                );
                 let p = Plan::on_wind(base, plan.geometry.clone(), model, objective, progress);
                 compile_table(&p, Method::Mdp3dTime)?
             }
@@ -211,10 +215,13 @@ fn replan_schedule(
     Ok((uplinks, flown))
 }
 
+/// Per table, the accepted (sequence, CRC-32), and the bytes read back from the active slot.
+pub type Chain = (Vec<(u32, u32)>, Vec<Vec<u8>>);
+
 /// The firmware's uplink path on the host flash simulator: `tables[0]` is installed as the factory table
 /// at boot, every later one is sent in packets and committed with the next sequence number. Returns per
 /// table the accepted (sequence, CRC-32) and the bytes read back from the active slot.
-pub fn uplink_chain(tables: &[Vec<u8>]) -> Result<(Vec<(u32, u32)>, Vec<Vec<u8>>), AnalysisError> {
+pub fn uplink_chain(tables: &[Vec<u8>]) -> Result<Chain, AnalysisError> {
     let uplink_error = |k: usize, why: String| AnalysisError::Uplink { k, why };
     let Some(factory) = tables.first() else { return Ok((Vec::new(), Vec::new())) };
     let (mut slots, _) = Slots::boot(SimFlash::new(), factory).map_err(|(_, e)| uplink_error(0, format!("{e:?}")))?;

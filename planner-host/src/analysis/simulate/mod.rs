@@ -44,10 +44,10 @@ use crate::wind::timed::TimedWind;
 use crate::wind::{CellWind, WindModel};
 use chrono::{DateTime, Utc};
 use nalgebra::Vector2;
-use std::borrow::Cow;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
+use std::borrow::Cow;
 use std::collections::HashMap;
 
 crate::names::named_enum! {
