@@ -106,3 +106,21 @@ fn bad_replan_periods_and_methods_are_refused_in_one_line_naming_the_flag() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("--replan-every: applies to a scenario with a [time] section"), "{err}");
 }
+
+#[test]
+fn fly_in_needs_a_truth_in_time_on_the_same_grid() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/");
+    let run = |forecast: &str, truth: &str| {
+        let out = Command::new(BIN)
+            .args(["evaluate", "--scenario", &format!("{dir}{forecast}"), "--fly-in", &format!("{dir}{truth}")])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1));
+        assert!(out.stdout.is_empty());
+        String::from_utf8(out.stderr).unwrap()
+    };
+    let err = run("hwm93-37n86e-2023-07-15-06z.toml", "igra2-utqiagvik-2010-06-01.toml");
+    assert!(err.contains("--fly-in: the truth scenario's grid or goal differs") && err.lines().count() == 1, "{err}");
+    let err = run("igra2-utqiagvik-2010-06-01.toml", "hwm93-plains-1999-05-04-00z.toml");
+    assert!(err.contains("--fly-in: ") && err.contains("needs a [time] section") && err.lines().count() == 1, "{err}");
+}

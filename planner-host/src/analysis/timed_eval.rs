@@ -99,7 +99,8 @@ fn stationary(scenario: &Scenario) -> Scenario {
 impl TimedSetup {
     /// Plans the time-aware policy of `scenario` (which has a `[time]` section), the static one at the
     /// epoch, the re-plans every `replan_every_h` hours (if given) and, with `forecast`, the stationary
-    /// plan of that scenario (the same grid and goal, refused otherwise naming `--fly-in`).
+    /// plan of that scenario (the same grid and goal, refused otherwise naming `--fly-in`, before any
+    /// planning) with `scenario`'s objective.
     pub fn new(
         scenario: &Scenario,
         objective: Objective,
@@ -111,6 +112,14 @@ impl TimedSetup {
         let bins = spec.bins();
         let uplinks = replan_every_h.map_or(0, |h| (spec.horizon_h / h).ceil() as usize);
         let geometry = crate::grid::Geometry::new(scenario, Mode::ThreeD);
+        if let Some(f) = forecast {
+            let fg = crate::grid::Geometry::new(f, Mode::ThreeD);
+            if fg.grid != geometry.grid || fg.goal != geometry.goal {
+                return Err(AnalysisError::FlyIn(
+                    "--fly-in: the truth scenario's grid or goal differs from --scenario's (the forecast's)".into(),
+                ));
+            }
+        }
         crate::memory::check_evaluate_timed(scenario, &geometry, bins, uplinks, crate::memory::machine_bytes())
             .map_err(PlanError::from)?;
         let plan = TimedPlan::run(scenario, Mode::ThreeD, objective, progress)?;
@@ -134,11 +143,6 @@ impl TimedSetup {
         let forecast_table = match forecast {
             Some(f) => {
                 let fp = Plan::run(f, Mode::ThreeD, objective, progress)?;
-                if fp.geometry.grid != plan.geometry.grid || fp.geometry.goal != plan.geometry.goal {
-                    return Err(AnalysisError::FlyIn(
-                        "--fly-in: the truth scenario's grid or goal differs from the planning scenario's".into(),
-                    ));
-                }
                 Some(compile_table(&fp, Method::Mdp3dTime)?)
             }
             None => None,
