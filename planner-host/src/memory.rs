@@ -326,6 +326,18 @@ mod tests {
     }
 
     #[test]
+    fn evaluate_in_time_counts_the_time_aware_plan_two_stationary_plans_and_a_table_a_bin_and_uplink() {
+        let scenario = Scenario::default_scenario();
+        let g = Geometry::new(&scenario, Mode::ThreeD);
+        // 12 bins and 2 uplinks: 14 tables of at most a byte a state (43 659 states).
+        let need = evaluate_timed_bytes(&scenario, &g, 12, 2);
+        assert_eq!(need, timed_bytes(&scenario, &g, 12) + 2 * estimate_bytes(&scenario, &g) + 14 * 43_659);
+        assert_eq!(check_evaluate_timed(&scenario, &g, 12, 2, Some(need)), Ok(()));
+        let e = check_evaluate_timed(&scenario, &g, 12, 2, Some(need - 1)).unwrap_err();
+        assert!(e.to_string().contains("evaluate in time: the time-aware MDP of 12 bins × 43659 states"), "{e}");
+    }
+
+    #[test]
     fn a_time_aware_plan_counts_every_bin_as_its_own_mdp_and_is_refused_before_anything_is_built() {
         let scenario = Scenario::default_scenario();
         let g = Geometry::new(&scenario, Mode::ThreeD);
