@@ -264,6 +264,35 @@ pub fn check_evaluate(
     })
 }
 
+/// Estimated peak of `evaluate` on a `[time]` scenario, bytes: the time-aware plan of `bins` bins
+/// ([`timed_bytes`]), two stationary plans alive at once (the static one and the re-plan being made),
+/// and one table (a byte a state, an upper bound on any entry width ≤ 8 bits) per bin and per uplink.
+pub fn evaluate_timed_bytes(scenario: &Scenario, geometry: &Geometry, bins: usize, uplinks: usize) -> u64 {
+    let tables = (bins.saturating_add(uplinks) as u64).saturating_mul(geometry.states() as u64);
+    timed_bytes(scenario, geometry, bins)
+        .saturating_add(estimate_bytes(scenario, geometry).saturating_mul(2))
+        .saturating_add(tables)
+}
+
+/// Refuses `evaluate` on a `[time]` scenario that would not fit ([`evaluate_timed_bytes`]).
+pub fn check_evaluate_timed(
+    scenario: &Scenario,
+    geometry: &Geometry,
+    bins: usize,
+    uplinks: usize,
+    have_bytes: Option<u64>,
+) -> Result<(), TooLarge> {
+    let states = geometry.states();
+    refuse_above(
+        evaluate_timed_bytes(scenario, geometry, bins, uplinks),
+        have_bytes,
+        states.saturating_mul(bins),
+        || {
+            format!("evaluate in time: the time-aware MDP of {bins} bins × {states} states, two stationary plans and {} tables", bins + uplinks)
+        },
+    )
+}
+
 /// Estimated peak memory of `wind` on `geometry` with `row_bytes` per printed cell, bytes.
 pub fn wind_bytes(geometry: &Geometry, row_bytes: usize) -> u64 {
     (geometry.cells() as u64).saturating_mul((size_of::<crate::wind::CellWind>() + row_bytes) as u64)
@@ -297,6 +326,18 @@ mod tests {
         let e = check(&scenario, &g, Some(need - 1)).unwrap_err();
         assert_eq!((e.states, e.need_bytes, e.have_bytes), (43_659, need, need - 1));
         assert!(e.to_string().starts_with("grid: the MDP of 43659 states needs about 0.1 GiB"), "{e}");
+    }
+
+    #[test]
+    fn evaluate_in_time_counts_the_time_aware_plan_two_stationary_plans_and_a_table_a_bin_and_uplink() {
+        let scenario = Scenario::default_scenario();
+        let g = Geometry::new(&scenario, Mode::ThreeD);
+        // 12 bins and 2 uplinks: 14 tables of at most a byte a state (43 659 states).
+        let need = evaluate_timed_bytes(&scenario, &g, 12, 2);
+        assert_eq!(need, timed_bytes(&scenario, &g, 12) + 2 * estimate_bytes(&scenario, &g) + 14 * 43_659);
+        assert_eq!(check_evaluate_timed(&scenario, &g, 12, 2, Some(need)), Ok(()));
+        let e = check_evaluate_timed(&scenario, &g, 12, 2, Some(need - 1)).unwrap_err();
+        assert!(e.to_string().contains("evaluate in time: the time-aware MDP of 12 bins × 43659 states"), "{e}");
     }
 
     #[test]
