@@ -63,13 +63,20 @@ const EXPORT_PER_STATE: usize = ACTIONS * crate::export::npz::K * (size_of::<i32
     + size_of::<f64>()
     + size_of::<i32>();
 
-/// Estimated peak memory of planning `scenario` on `geometry`, bytes.
+/// Estimated peak memory of planning `scenario` on `geometry`, bytes: the MDP ([`mdp_bytes`]) and the
+/// stationary solver's compact copy of its rows.
 pub fn estimate_bytes(scenario: &Scenario, geometry: &Geometry) -> u64 {
+    mdp_bytes(scenario, geometry).saturating_add(crate::solve::sweep_extra_bytes(geometry.states(), geometry.cells()))
+}
+
+/// Estimated memory of one MDP of `scenario` on `geometry` with its uncertain wind and two value
+/// vectors, bytes, without the stationary solver's compact row copy (the time-aware backward induction
+/// sweeps each bin's MDP in place).
+fn mdp_bytes(scenario: &Scenario, geometry: &Geometry) -> u64 {
     let per_state = PER_STATE + if scenario.solver.evaluation_sweeps > 0 { PER_STATE_EVALUATION } else { 0 };
     (geometry.states() as u64)
         .saturating_mul(per_state as u64)
         .saturating_add((geometry.cells() as u64).saturating_mul(PER_CELL as u64))
-        .saturating_add(crate::solve::sweep_extra_bytes(geometry.states(), geometry.cells()))
 }
 
 /// The longest hop any policy can take, in bins of [`BIN_H`]: the longest hop distance (a diagonal) over
@@ -105,14 +112,14 @@ const TIMED_PER_STATE_SOLVING: usize = (ACTIONS + HORIZONTAL) * size_of::<f64>()
 
 /// Estimated peak memory of a time-aware plan of `bins` bins on `geometry`, bytes: as if no two bins
 /// shared an MDP (the worst case; identical bin winds share one), every bin's MDP with its uncertain
-/// wind ([`estimate_bytes`], which also covers the two working value vectors), the per-bin values and
+/// wind ([`mdp_bytes`], which also covers the two working value vectors), the per-bin values and
 /// actions, the cell values of every bin and of the horizon, and the fixed parts of the bin being solved.
 pub fn timed_bytes(scenario: &Scenario, geometry: &Geometry, bins: usize) -> u64 {
     let bins = bins as u64;
     let states = geometry.states() as u64;
     let per_bin = states.saturating_mul(TIMED_PER_STATE_BIN as u64);
     let cells = (geometry.cells() as u64).saturating_mul(TIMED_PER_CELL_BIN as u64);
-    bins.saturating_mul(estimate_bytes(scenario, geometry).saturating_add(per_bin))
+    bins.saturating_mul(mdp_bytes(scenario, geometry).saturating_add(per_bin))
         .saturating_add(bins.saturating_add(1).saturating_mul(cells))
         .saturating_add(states.saturating_mul(TIMED_PER_STATE_SOLVING as u64))
 }
