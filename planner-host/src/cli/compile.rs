@@ -38,6 +38,13 @@ pub struct Args {
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
+    /// Plan in time with bins of H hours and write the time-sliced table (format version 3), as
+    /// `plan --bin-h`. A scenario with a [time] section always gives a time-sliced table.
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
+    bin_h: Option<f64>,
+    /// Plan in time over H hours from the epoch (sets time.horizon_h, as --bin-h does).
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
+    horizon_h: Option<f64>,
 }
 
 /// Plans, compiles, writes (temporary file, then rename) and prints what was written.
@@ -46,6 +53,23 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let (mut scenario, mode, objective) = args.plan.resolve()?;
     if let Some(calm) = args.min_wind_mps {
         scenario.set_by_flag("--min-wind-mps", Setting::CalmWindMps(calm))?; // before the plan is solved
+    }
+    if let Some(h) = args.bin_h {
+        scenario.set_by_flag("--bin-h", Setting::TimeBinH(h))?;
+    }
+    if let Some(h) = args.horizon_h {
+        scenario.set_by_flag("--horizon-h", Setting::TimeHorizonH(h))?;
+    }
+    if scenario.time.is_some() {
+        drop(out);
+        let flags = super::compile_timed::Flags {
+            output: &args.output,
+            sign: args.sign.as_deref(),
+            sequence: args.sequence,
+            max_bytes: args.max_bytes,
+            json: args.json,
+        };
+        return super::compile_timed::run(&scenario, mode, objective, &flags);
     }
     // A bad output path is refused before the plan is solved.
     check_target(&args.output).map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;

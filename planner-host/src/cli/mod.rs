@@ -3,6 +3,7 @@
 
 pub mod common;
 pub mod compile;
+pub mod compile_timed;
 pub mod decide;
 pub mod evaluate;
 pub mod export_mdp;

@@ -167,6 +167,9 @@ pub enum CompileError {
         /// Bin length, s.
         bin_s: u32,
     },
+    /// A time-aware plan's bin is not a whole number of seconds (the table stores `bin_s` as a u32).
+    #[error("bins of {0} s: a time-sliced table needs a whole number of seconds per bin (1 … 4294967295); choose time.bin_h accordingly")]
+    BinSeconds(f64),
     /// One slice's policy is inconsistent (the cause says how).
     #[error("slice {slice}")]
     InSlice {

@@ -23,6 +23,7 @@
 use super::{used_actions, Alphabet, CompileError, Header};
 use crate::grid::Geometry;
 use crate::pipeline::Plan;
+use crate::timed_plan::TimedPlan;
 use policy_runtime::{
     bits_for, block_bits, full_block_len, pack_entries, packed_len, patch_len, Command, SlicedPolicy, SlicedTable,
     TableError, CHANGE_RECORD_BYTES, MAGIC, MDP_ACTIONS, SLICED_FORMAT_VERSION,
@@ -75,6 +76,37 @@ pub fn compile_sliced(
     max_bytes: Option<usize>,
 ) -> Result<CompiledSliced, CompileError> {
     encode_sliced(&plan.geometry, &Header::of(plan)?, slices, max_bytes)
+}
+
+/// The time-sliced table of a time-aware plan ([`TimedPlan::run`]): its epoch, bin length and per-bin
+/// policies through [`encode_sliced`], with the header of [`timed_header`].
+pub fn compile_timed(plan: &TimedPlan, max_bytes: Option<usize>) -> Result<CompiledSliced, CompileError> {
+    let tp = &plan.policy;
+    let bin_s = tp.bin_s.round();
+    if (tp.bin_s - bin_s).abs() > 1e-6 || !(1.0..=f64::from(u32::MAX)).contains(&bin_s) {
+        return Err(CompileError::BinSeconds(tp.bin_s));
+    }
+    let slices = TimeSlices { epoch_unix_s: tp.epoch.timestamp(), bin_s: bin_s as u32, policies: &tp.policy };
+    encode_sliced(&plan.geometry, &timed_header(plan)?, &slices, max_bytes)
+}
+
+/// The header of a time-aware plan's table: the calm threshold, and the fingerprint of the scenario
+/// (with its `[time]` section), the mode, the objective and the wind input of every valid time —
+/// per valid time its source's bytes, each preceded by its length as a u64 LE (one undated source:
+/// its bytes so prefixed).
+pub fn timed_header(plan: &TimedPlan) -> Result<Header, CompileError> {
+    let min_wind = plan.scenario.platform.calm_wind_mps as f32;
+    policy_runtime::check_min_wind(min_wind).map_err(|_| CompileError::MinWind(min_wind))?;
+    let mut wind_input = Vec::new();
+    for source in &plan.wind.sources {
+        let bytes = source.fingerprint_bytes();
+        wind_input.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+        wind_input.extend_from_slice(bytes);
+    }
+    let objective = plan.mdp.mdp(0).objective();
+    let fingerprint = super::fingerprint::fingerprint(&plan.scenario, plan.geometry.mode, objective, &wind_input)
+        .map_err(CompileError::Fingerprint)?;
+    Ok(Header { min_wind_mps: min_wind, fingerprint })
 }
 
 /// The layout of one block size: the three arrays of [`SlicedTable`].
