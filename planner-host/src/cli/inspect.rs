@@ -7,7 +7,7 @@ use planner_host::compile::fingerprint::hex;
 use planner_host::compile::sign::{open, read_public_key, SignError};
 use planner_host::report::{rejection, TableSummary};
 use policy_runtime::envelope::{is_envelope, Envelope};
-use policy_runtime::Policy;
+use policy_runtime::{AnyPolicy, Policy};
 use std::path::{Path, PathBuf};
 
 /// Flags.
@@ -45,8 +45,15 @@ pub fn load<'a>(file: &Path, bytes: &'a [u8]) -> Result<Policy<'a>, super::CliEr
     Policy::from_bytes(bytes).map_err(|e| format!("{}: invalid policy table: {}", file.display(), rejection(e)).into())
 }
 
+/// Loads `bytes` (read from `file`) as a table of either kind (static version 2, time-sliced version 3);
+/// errors as [`load`].
+pub fn load_any<'a>(file: &Path, bytes: &'a [u8]) -> Result<AnyPolicy<'a>, super::CliError> {
+    AnyPolicy::from_bytes(bytes)
+        .map_err(|e| format!("{}: invalid policy table: {}", file.display(), rejection(e)).into())
+}
+
 /// Latitude or longitude with its hemisphere letter.
-fn hemisphere(value: f64, positive: char, negative: char) -> String {
+pub fn hemisphere(value: f64, positive: char, negative: char) -> String {
     format!("{:.4}° {}", value.abs(), if value < 0.0 { negative } else { positive })
 }
 
@@ -80,9 +87,16 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
     let bytes = read(&args.file)?;
     let (table, signed) = unwrap(&args.file, &bytes, args.key.as_deref())?;
-    let policy = load(&args.file, table)?;
-    let s = TableSummary::new(&policy, table.len());
     let signature = if signed.as_ref().is_some_and(|s| s.verified) { "valid" } else { "not checked" };
+    let policy = match load_any(&args.file, table)? {
+        AnyPolicy::Static(policy) => policy,
+        AnyPolicy::Sliced(sliced) => {
+            let envelope = signed.as_ref().map(|s| (&s.envelope, bytes.len(), signature));
+            return super::inspect_sliced::print(&mut out, &args.file, &sliced, table.len(), envelope, args.json);
+        }
+        _ => return Err(format!("{}: a table kind this build cannot show", args.file.display()).into()),
+    };
+    let s = TableSummary::new(&policy, table.len());
     if args.json {
         let mut json = serde_json::to_value(&s)?;
         json["file"] = serde_json::Value::String(args.file.display().to_string());

@@ -8,6 +8,7 @@ pub mod decide;
 pub mod evaluate;
 pub mod export_mdp;
 pub mod inspect;
+pub mod inspect_sliced;
 pub mod keygen;
 pub mod paths;
 pub mod plan;
