@@ -10,7 +10,8 @@
 
 use crate::compile::fingerprint::hex;
 use policy_runtime::{
-    Ballonet, Command, DecideError, Observation, Policy, TableError, FORMAT_VERSION, NO_ACTION, VERTICAL_RATES,
+    Ballonet, Command, DecideError, Observation, Policy, SlicedPolicy, TableError, FORMAT_VERSION, NO_ACTION,
+    VERTICAL_RATES,
 };
 use serde::Serialize;
 use std::fmt;
@@ -284,5 +285,25 @@ impl Decision {
             entry: policy.entry(q.state)?,
             command: CommandSummary::new(&command),
         })
+    }
+
+    /// Decides `obs` at `time_unix_s` with a time-sliced table: [`SlicedPolicy::decide_at`] for the
+    /// command (its errors first: `BeforeEpoch`, `AfterHorizon`, then the quantisation's), and the
+    /// slice and state it came from.
+    pub fn at(policy: &SlicedPolicy<'_>, time_unix_s: i64, obs: &Observation) -> Result<(u16, Decision), DecideError> {
+        let command = policy.decide_at(time_unix_s, obs)?;
+        let slice = policy.slice_at(time_unix_s)?;
+        let q = policy.quantise(obs)?;
+        let decision = Decision {
+            cell: [q.ix, q.iy],
+            layer: q.iz,
+            observation: q.observation,
+            wind_toward: OBSERVATION_NAMES.get(usize::from(q.observation)).copied().unwrap_or("?"),
+            state: q.state,
+            goal: policy.table().goal == (q.ix, q.iy),
+            entry: policy.entry_at(slice, q.state)?,
+            command: CommandSummary::new(&command),
+        };
+        Ok((slice, decision))
     }
 }

@@ -1,9 +1,11 @@
 //! `planner-host decide`: the command the flight computer would take for one observation, computed by
-//! policy-runtime from the table file (the same `decide()` that flies).
+//! policy-runtime from the table file (the same `decide()` that flies). A time-sliced table (format
+//! version 3) needs the time (`--time` or `--time-unix-s`) and answers with `SlicedPolicy::decide_at`;
+//! a static table ignores a time given (and `--json` says so).
 
-use super::inspect::{load, read, unwrap};
+use super::inspect::{load_any, read, unwrap};
 use planner_host::report::Decision;
-use policy_runtime::{Observation, Position};
+use policy_runtime::{AnyPolicy, Observation, Position};
 use std::path::PathBuf;
 
 /// Flags. The position is either local metres (`--east-m` and `--north-m`) or a GNSS fix (`--lat-deg` and
@@ -41,9 +43,23 @@ pub struct Args {
     /// Measured wind toward north, m/s.
     #[arg(long, value_name = "V", allow_hyphen_values = true, value_parser = super::common::f32_value)]
     wind_north_mps: f32,
+    /// The time of the observation, RFC 3339 (`2010-06-01T05:30:00Z`; fractions of a second are
+    /// dropped): required for a time-sliced table, ignored by a static one.
+    #[arg(long, value_name = "RFC3339", value_parser = utc_seconds, conflicts_with = "time_unix_s")]
+    time: Option<i64>,
+    /// The time of the observation, UTC seconds since 1970-01-01 (as --time).
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    time_unix_s: Option<i64>,
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// An RFC 3339 time as UTC seconds since 1970-01-01 (rounded down to the second).
+fn utc_seconds(text: &str) -> Result<i64, String> {
+    chrono::DateTime::parse_from_rfc3339(text.trim())
+        .map(|t| t.timestamp())
+        .map_err(|e| format!("not an RFC 3339 time ({e}): {text:?}"))
 }
 
 /// Loads the table, decides and prints.
@@ -51,7 +67,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
     let bytes = read(&args.file)?;
     let (table, _) = unwrap(&args.file, &bytes, args.key.as_deref())?;
-    let policy = load(&args.file, table)?;
+    let any = load_any(&args.file, table)?;
     let position = match (args.east_m, args.north_m, args.lat_deg, args.lon_deg) {
         (Some(east_m), Some(north_m), _, _) => Position::Local { east_m, north_m },
         (_, _, Some(lat_deg), Some(lon_deg)) => Position::LatLon { lat_deg, lon_deg },
@@ -64,14 +80,42 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         wind_east_mps: args.wind_east_mps,
         wind_north_mps: args.wind_north_mps,
     };
-    let d = Decision::new(&policy, &obs).map_err(|e| format!("{}: no decision: {e}", args.file.display()))?;
+    let time = args.time.or(args.time_unix_s);
+    let no_decision = |e| format!("{}: no decision: {e}", args.file.display());
+    let (d, slice, grid) = match &any {
+        AnyPolicy::Static(policy) => (Decision::new(policy, &obs).map_err(no_decision)?, None, policy.table().grid),
+        AnyPolicy::Sliced(policy) => {
+            let Some(t) = time else {
+                return Err(format!(
+                    "{}: a time-sliced table needs the time of the observation: give --time RFC3339 or --time-unix-s N",
+                    args.file.display()
+                )
+                .into());
+            };
+            let (slice, d) = Decision::at(policy, t, &obs).map_err(no_decision)?;
+            (d, Some(slice), policy.table().grid)
+        }
+        _ => return Err(format!("{}: a table kind this build cannot decide with", args.file.display()).into()),
+    };
     if args.json {
         let mut json = serde_json::to_value(&d)?;
         json["file"] = serde_json::Value::String(args.file.display().to_string());
+        json["time_sliced"] = slice.is_some().into();
+        json["slice"] = slice.into();
+        json["time_unix_s"] = time.into();
+        json["time_used"] = (time.is_some() && slice.is_some()).into();
+        if time.is_some() && slice.is_none() {
+            json["note"] = "a static table holds one policy for all times: the time was ignored".into();
+        }
         out.json(&json)?;
         return Ok(());
     }
-    let alt = policy.table().grid.layer_alt_m(d.layer);
+    if let Some(slice) = slice {
+        writeln!(out, "time     slice {slice} of the time-sliced table")?;
+    } else if time.is_some() {
+        writeln!(out, "time     ignored: a static table holds one policy for all times")?;
+    }
+    let alt = grid.layer_alt_m(d.layer);
     let goal = if d.goal { ", the goal" } else { "" };
     writeln!(
         out,

@@ -7,7 +7,7 @@ use planner_host::compile::fingerprint::hex;
 use planner_host::compile::sign::{open, read_public_key, SignError};
 use planner_host::report::{rejection, TableSummary};
 use policy_runtime::envelope::{is_envelope, Envelope};
-use policy_runtime::{AnyPolicy, Policy};
+use policy_runtime::AnyPolicy;
 use std::path::{Path, PathBuf};
 
 /// Flags.
@@ -38,15 +38,9 @@ pub fn read(file: &Path) -> Result<Vec<u8>, super::CliError> {
     Ok(bytes)
 }
 
-/// Loads `bytes` (read from `file`) with policy-runtime; an invalid table is one line naming the file and
-/// the reason (bad magic, unsupported version, CRC mismatch, truncated, corrupt, trailing bytes,
-/// inconsistent).
-pub fn load<'a>(file: &Path, bytes: &'a [u8]) -> Result<Policy<'a>, super::CliError> {
-    Policy::from_bytes(bytes).map_err(|e| format!("{}: invalid policy table: {}", file.display(), rejection(e)).into())
-}
-
-/// Loads `bytes` (read from `file`) as a table of either kind (static version 2, time-sliced version 3);
-/// errors as [`load`].
+/// Loads `bytes` (read from `file`) with policy-runtime as a table of either kind (static version 2,
+/// time-sliced version 3); an invalid table is one line naming the file and the reason (bad magic,
+/// unsupported version, CRC mismatch, truncated, corrupt, trailing bytes, inconsistent).
 pub fn load_any<'a>(file: &Path, bytes: &'a [u8]) -> Result<AnyPolicy<'a>, super::CliError> {
     AnyPolicy::from_bytes(bytes)
         .map_err(|e| format!("{}: invalid policy table: {}", file.display(), rejection(e)).into())
