@@ -11,10 +11,11 @@
 //! ratios the README quotes; with `SLICED_TABLE_OUT=FILE` it also writes the default stand-in's image
 //! there (for `policy-runtime/scripts/callgrind-decide.sh FILE`).
 
-use planner_host::compile::sliced::{compile_sliced, CompiledSliced, TimeSlices};
+use planner_host::compile::sliced::{compile_sliced, compile_timed, CompiledSliced, TimeSlices};
 use planner_host::compile::CompileError;
-use planner_host::pipeline::Plan;
-use planner_host::scenario::{Mode, Scenario};
+use planner_host::pipeline::{Plan, Progress};
+use planner_host::scenario::{Mode, Scenario, TimeSpec};
+use planner_host::timed_plan::TimedPlan;
 use policy_runtime::{
     AnyPolicy, Command, DecideError, Observation, Policy, Position, SlicedPolicy, TableError, MDP_ACTIONS,
 };
@@ -133,6 +134,40 @@ fn default_stand_in_compresses_and_every_slice_agrees() {
     match compile_sliced(plan, &slices, Some(BUDGET_BYTES)) {
         Ok(c) => assert!(c.bytes.len() <= BUDGET_BYTES),
         Err(e) => assert_eq!(e, CompileError::TooLarge { bytes: compiled.bytes.len(), limit: BUDGET_BYTES }),
+    }
+}
+
+/// The real time-aware plans (`TimedPlan::run` → `compile_timed`, what `planner-host compile` writes for
+/// a `[time]` scenario): the default scenario over 24 hourly bins from 2026-01-01 00Z (its CSV wind
+/// has one, undated, valid time: every bin shares one MDP, so the slices differ only where the horizon
+/// binds) and the IGRA2 Utqiagvik series (12 bins between two soundings, a different MDP in every
+/// bin). Printed: size, ratio, change rates; asserted: every (slice, state) reads back, the same
+/// bytes twice, and the default's first and last slices really differ (the horizon binds).
+#[test]
+fn real_time_aware_plans_compile_deterministically_and_every_slice_agrees() {
+    let mut default = Scenario::default_scenario();
+    // 2026-01-01T00:00:00Z = 1 767 225 600 s (`date -u -d 2026-01-01T00:00:00Z +%s`).
+    let epoch_2026_s = 1_767_225_600;
+    let time =
+        TimeSpec { bin_h: 1.0, horizon_h: 24.0, epoch: Some("2026-01-01T00:00:00Z".into()), valid_times: vec![] };
+    default.time = Some(time);
+    let igra = scenario("igra2-utqiagvik-2010-06-01.toml");
+    // 2010-06-01T00:00:00Z (`date -u -d 2010-06-01T00:00:00Z +%s`).
+    let epoch_2010_s = 1_275_350_400;
+    for (what, scenario, epoch_s) in [
+        ("default planned in time, 24 × 1 h", default, epoch_2026_s),
+        ("IGRA2 Utqiagvik, 12 × 1 h", igra, epoch_2010_s),
+    ] {
+        let plan = TimedPlan::run(&scenario, Mode::ThreeD, scenario.solver.objective, Progress::Hidden).unwrap();
+        let compiled = compile_timed(&plan, None).expect("the time-aware plan compiles");
+        report(what, &compiled);
+        let (rates, mean) = change_rates(&plan.policy.policy);
+        eprintln!("  states changed from the slice before, %: {rates:.1?}, mean {mean:.1}");
+        assert_eq!(compile_timed(&plan, None).unwrap().bytes, compiled.bytes, "same plan, same bytes");
+        assert_eq!(SlicedPolicy::from_bytes(&compiled.bytes).unwrap().table().epoch_unix_s, epoch_s);
+        let policies = &plan.policy.policy;
+        assert_ne!(policies[0], policies[policies.len() - 1], "{what}: the slices are not all one policy");
+        every_slice_and_state_agrees(&compiled.bytes, policies, epoch_s);
     }
 }
 
