@@ -151,3 +151,14 @@ fn a_static_table_ignores_the_time_and_says_so() {
     assert_eq!(with["command"], without["command"]);
     assert_eq!(with["state"], without["state"]);
 }
+
+#[test]
+fn a_bin_of_a_fraction_of_a_second_is_refused_before_planning() {
+    let dir = temp_dir("axis");
+    // 12 h / 7 bins = 1.7142857… h = 6171.43 s: a whole number of bins, not of seconds.
+    let out =
+        run(&dir, &["compile", "--scenario", SCENARIO, "--mode", "2d", "--bin-h", "1.7142857142857142", "-o", "t.bin"]);
+    let e = fails_with_one_line(&out);
+    assert!(e.contains("6171.428") && e.contains("whole number of seconds"), "{e}");
+    assert!(!dir.join("t.bin").exists());
+}

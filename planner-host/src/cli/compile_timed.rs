@@ -6,7 +6,7 @@
 use planner_host::atomic::{check_target, write_atomically};
 use planner_host::compile::fingerprint::hex;
 use planner_host::compile::sign::{read_signing_key, seal};
-use planner_host::compile::sliced::compile_timed;
+use planner_host::compile::sliced::{compile_timed, time_axis};
 use planner_host::pipeline::Progress;
 use planner_host::scenario::{Mode, Objective, Scenario};
 use planner_host::timed_plan::TimedPlan;
@@ -34,6 +34,11 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, flags: &Flags<
     // A bad output path or signing key is refused before the plan is solved.
     check_target(output).map_err(|e| format!("{}: cannot write: {e}", output.display()))?;
     let signer = flags.sign.map(read_signing_key).transpose()?;
+    // So is a time axis the table cannot store (without time.epoch the epoch is the wind's first valid
+    // time, known only once the wind is read: compile_timed checks the axis again).
+    let spec = scenario.time.clone().unwrap_or_default();
+    let epoch = spec.epoch_time().ok().flatten().unwrap_or(chrono::DateTime::UNIX_EPOCH);
+    time_axis(epoch, spec.bin_h * 3600.0)?;
     let plan = TimedPlan::run(scenario, mode, objective, Progress::Terminal)?;
     let table = compile_timed(&plan, flags.max_bytes)?;
     let signed = match (&signer, flags.sequence) {

@@ -167,9 +167,15 @@ pub enum CompileError {
         /// Bin length, s.
         bin_s: u32,
     },
-    /// A time-aware plan's bin is not a whole number of seconds (the table stores `bin_s` as a u32).
-    #[error("bins of {0} s: a time-sliced table needs a whole number of seconds per bin (1 … 4294967295); choose time.bin_h accordingly")]
-    BinSeconds(f64),
+    /// A time-aware plan's epoch or bin is not a whole number of seconds (the table stores the epoch as
+    /// i64 and the bin as u32 seconds).
+    #[error("epoch {epoch}, bins of {bin_s} s: a time-sliced table needs a whole-second epoch and a whole number of seconds per bin (1 … 4294967295); choose time.epoch and time.bin_h accordingly")]
+    TimeAxis {
+        /// The epoch, RFC 3339.
+        epoch: String,
+        /// The bin length, s.
+        bin_s: f64,
+    },
     /// One slice's policy is inconsistent (the cause says how).
     #[error("slice {slice}")]
     InSlice {

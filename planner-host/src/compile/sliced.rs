@@ -82,12 +82,23 @@ pub fn compile_sliced(
 /// policies through [`encode_sliced`], with the header of [`timed_header`].
 pub fn compile_timed(plan: &TimedPlan, max_bytes: Option<usize>) -> Result<CompiledSliced, CompileError> {
     let tp = &plan.policy;
-    let bin_s = tp.bin_s.round();
-    if (tp.bin_s - bin_s).abs() > 1e-6 || !(1.0..=f64::from(u32::MAX)).contains(&bin_s) {
-        return Err(CompileError::BinSeconds(tp.bin_s));
-    }
-    let slices = TimeSlices { epoch_unix_s: tp.epoch.timestamp(), bin_s: bin_s as u32, policies: &tp.policy };
+    let (epoch_unix_s, bin_s) = time_axis(tp.epoch, tp.bin_s)?;
+    let slices = TimeSlices { epoch_unix_s, bin_s, policies: &tp.policy };
     encode_sliced(&plan.geometry, &timed_header(plan)?, &slices, max_bytes)
+}
+
+/// The table's time axis, `(epoch_unix_s, bin_s)`, of an epoch and a bin length in seconds: both must
+/// be whole seconds (the table stores an i64 and a u32), else [`CompileError::TimeAxis`]. The CLI
+/// checks a scenario's axis with it before planning.
+pub fn time_axis(epoch: chrono::DateTime<chrono::Utc>, bin_s: f64) -> Result<(i64, u32), CompileError> {
+    let whole = bin_s.round();
+    if (bin_s - whole).abs() > 1e-6
+        || !(1.0..=f64::from(u32::MAX)).contains(&whole)
+        || epoch.timestamp_subsec_nanos() != 0
+    {
+        return Err(CompileError::TimeAxis { epoch: epoch.to_rfc3339(), bin_s });
+    }
+    Ok((epoch.timestamp(), whole as u32))
 }
 
 /// The header of a time-aware plan's table: the calm threshold, and the fingerprint of the scenario
