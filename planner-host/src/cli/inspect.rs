@@ -7,7 +7,7 @@ use planner_host::compile::fingerprint::hex;
 use planner_host::compile::sign::{open, read_public_key, SignError};
 use planner_host::report::{rejection, TableSummary};
 use policy_runtime::envelope::{is_envelope, Envelope};
-use policy_runtime::Policy;
+use policy_runtime::AnyPolicy;
 use std::path::{Path, PathBuf};
 
 /// Flags.
@@ -38,15 +38,16 @@ pub fn read(file: &Path) -> Result<Vec<u8>, super::CliError> {
     Ok(bytes)
 }
 
-/// Loads `bytes` (read from `file`) with policy-runtime; an invalid table is one line naming the file and
-/// the reason (bad magic, unsupported version, CRC mismatch, truncated, corrupt, trailing bytes,
-/// inconsistent).
-pub fn load<'a>(file: &Path, bytes: &'a [u8]) -> Result<Policy<'a>, super::CliError> {
-    Policy::from_bytes(bytes).map_err(|e| format!("{}: invalid policy table: {}", file.display(), rejection(e)).into())
+/// Loads `bytes` (read from `file`) with policy-runtime as a table of either kind (static version 2,
+/// time-sliced version 3); an invalid table is one line naming the file and the reason (bad magic,
+/// unsupported version, CRC mismatch, truncated, corrupt, trailing bytes, inconsistent).
+pub fn load_any<'a>(file: &Path, bytes: &'a [u8]) -> Result<AnyPolicy<'a>, super::CliError> {
+    AnyPolicy::from_bytes(bytes)
+        .map_err(|e| format!("{}: invalid policy table: {}", file.display(), rejection(e)).into())
 }
 
 /// Latitude or longitude with its hemisphere letter.
-fn hemisphere(value: f64, positive: char, negative: char) -> String {
+pub fn hemisphere(value: f64, positive: char, negative: char) -> String {
     format!("{:.4}° {}", value.abs(), if value < 0.0 { negative } else { positive })
 }
 
@@ -80,9 +81,16 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
     let bytes = read(&args.file)?;
     let (table, signed) = unwrap(&args.file, &bytes, args.key.as_deref())?;
-    let policy = load(&args.file, table)?;
-    let s = TableSummary::new(&policy, table.len());
     let signature = if signed.as_ref().is_some_and(|s| s.verified) { "valid" } else { "not checked" };
+    let policy = match load_any(&args.file, table)? {
+        AnyPolicy::Static(policy) => policy,
+        AnyPolicy::Sliced(sliced) => {
+            let envelope = signed.as_ref().map(|s| (&s.envelope, bytes.len(), signature));
+            return super::inspect_sliced::print(&mut out, &args.file, &sliced, table.len(), envelope, args.json);
+        }
+        _ => return Err(format!("{}: a table kind this build cannot show", args.file.display()).into()),
+    };
+    let s = TableSummary::new(&policy, table.len());
     if args.json {
         let mut json = serde_json::to_value(&s)?;
         json["file"] = serde_json::Value::String(args.file.display().to_string());

@@ -3,12 +3,14 @@
 
 pub mod common;
 pub mod compile;
+pub mod compile_timed;
 pub mod decide;
 pub mod evaluate;
 pub mod evaluate_timed;
 pub mod export_mdp;
 pub mod flash_image;
 pub mod inspect;
+pub mod inspect_sliced;
 pub mod keygen;
 pub mod paths;
 pub mod plan;

@@ -23,6 +23,7 @@
 use super::{used_actions, Alphabet, CompileError, Header};
 use crate::grid::Geometry;
 use crate::pipeline::Plan;
+use crate::timed_plan::TimedPlan;
 use policy_runtime::{
     bits_for, block_bits, full_block_len, pack_entries, packed_len, patch_len, Command, SlicedPolicy, SlicedTable,
     TableError, CHANGE_RECORD_BYTES, MAGIC, MDP_ACTIONS, SLICED_FORMAT_VERSION,
@@ -75,6 +76,48 @@ pub fn compile_sliced(
     max_bytes: Option<usize>,
 ) -> Result<CompiledSliced, CompileError> {
     encode_sliced(&plan.geometry, &Header::of(plan)?, slices, max_bytes)
+}
+
+/// The time-sliced table of a time-aware plan ([`TimedPlan::run`]): its epoch, bin length and per-bin
+/// policies through [`encode_sliced`], with the header of [`timed_header`].
+pub fn compile_timed(plan: &TimedPlan, max_bytes: Option<usize>) -> Result<CompiledSliced, CompileError> {
+    let tp = &plan.policy;
+    let (epoch_unix_s, bin_s) = time_axis(tp.epoch, tp.bin_s)?;
+    let slices = TimeSlices { epoch_unix_s, bin_s, policies: &tp.policy };
+    encode_sliced(&plan.geometry, &timed_header(plan)?, &slices, max_bytes)
+}
+
+/// The table's time axis, `(epoch_unix_s, bin_s)`, of an epoch and a bin length in seconds: both must
+/// be whole seconds (the table stores an i64 and a u32), else [`CompileError::TimeAxis`]. The CLI
+/// checks a scenario's axis with it before planning.
+pub fn time_axis(epoch: chrono::DateTime<chrono::Utc>, bin_s: f64) -> Result<(i64, u32), CompileError> {
+    let whole = bin_s.round();
+    if (bin_s - whole).abs() > 1e-6
+        || !(1.0..=f64::from(u32::MAX)).contains(&whole)
+        || epoch.timestamp_subsec_nanos() != 0
+    {
+        return Err(CompileError::TimeAxis { epoch: epoch.to_rfc3339(), bin_s });
+    }
+    Ok((epoch.timestamp(), whole as u32))
+}
+
+/// The header of a time-aware plan's table: the calm threshold, and the fingerprint of the scenario
+/// (with its `[time]` section), the mode, the objective and the wind input of every valid time —
+/// per valid time its source's bytes, each preceded by its length as a u64 LE (one undated source:
+/// its bytes so prefixed).
+pub fn timed_header(plan: &TimedPlan) -> Result<Header, CompileError> {
+    let min_wind = plan.scenario.platform.calm_wind_mps as f32;
+    policy_runtime::check_min_wind(min_wind).map_err(|_| CompileError::MinWind(min_wind))?;
+    let mut wind_input = Vec::new();
+    for source in &plan.wind.sources {
+        let bytes = source.fingerprint_bytes();
+        wind_input.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+        wind_input.extend_from_slice(bytes);
+    }
+    let objective = plan.mdp.mdp(0).objective();
+    let fingerprint = super::fingerprint::fingerprint(&plan.scenario, plan.geometry.mode, objective, &wind_input)
+        .map_err(CompileError::Fingerprint)?;
+    Ok(Header { min_wind_mps: min_wind, fingerprint })
 }
 
 /// The layout of one block size: the three arrays of [`SlicedTable`].
