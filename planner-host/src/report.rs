@@ -36,7 +36,10 @@ pub fn rejection(e: TableError) -> String {
     match e {
         TableError::BadMagic => "bad magic: not a policy table".to_string(),
         TableError::BadVersion(v) => {
-            format!("unsupported format version {v} (this build reads version {FORMAT_VERSION})")
+            format!(
+                "unsupported format version {v} (this build reads version {FORMAT_VERSION}, static, and {}, time-sliced)",
+                policy_runtime::SLICED_FORMAT_VERSION
+            )
         }
         TableError::BadCrc => "CRC mismatch: the image is damaged".to_string(),
         TableError::Truncated => "truncated: the image ends before the table and its CRC".to_string(),

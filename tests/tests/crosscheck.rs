@@ -3,7 +3,7 @@
 //! compiled bytes — at the cell centre, at the layer's altitude, with a wind in the middle of the sector
 //! (or, for calm, a wind below the table's threshold), given both as local metres and as
 //! latitude/longitude — and must be the host's policy: 100 %. Also: the default 3D table fits the
-//! 40 KiB slot, and in 3D, points near cell, layer and sector edges and near the calm threshold reach
+//! 40 KiB budget, and in 3D, points near cell, layer and sector edges and near the calm threshold reach
 //! the state an f64 reference computes, with the host's command for it.
 
 use planner_host::pipeline::Plan;
@@ -11,7 +11,8 @@ use planner_host::scenario::Mode;
 use policy_runtime::{Command, DecideError, Grid, Observation, Policy, Position};
 use proptest::prelude::*;
 
-/// Budget of the default 3D table (40 KiB, one flash slot of `firmware-example/memory.x`).
+/// Budget of the default 3D table: 40 KiB, so that it stays well inside one 256 KiB flash slot of
+/// `firmware-example/memory.x` beside a time-sliced or signed table's growth (a size regression check).
 const TABLE_BUDGET_BYTES: usize = 40 * 1024;
 
 use tests::default_compiled as compiled;
