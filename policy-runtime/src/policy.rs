@@ -105,21 +105,7 @@ impl<'a> Policy<'a> {
     /// Postcard checks the CRC after decoding, so damage can surface as `Decode` or `Truncated`
     /// rather than `BadCrc`: all are rejections.
     pub fn from_bytes(bytes: &'a [u8]) -> Result<Policy<'a>, TableError> {
-        let version = read_version(bytes)?;
-        if version != FORMAT_VERSION {
-            return Err(TableError::BadVersion(version));
-        }
-        let (table, rest) =
-            postcard::take_from_bytes_crc32::<Table<'a>>(bytes, CRC32.digest()).map_err(decode_error)?;
-        if !rest.is_empty() {
-            return Err(TableError::TrailingBytes);
-        }
-        if bytes.len() != table.encoded_len() {
-            return Err(TableError::Invalid(Rule::NonCanonical));
-        }
-        table.check()?;
-        // Decoding succeeded with nothing left over, so the image ends with the CRC.
-        let crc32 = bytes.split_last_chunk::<CRC_LEN>().map_or(0, |(_, crc)| u32::from_le_bytes(*crc));
+        let (table, crc32) = decode_image::<Table<'a>>(bytes)?;
         let states = table.grid.state_count();
         let frame = Frame::new(&table.grid, table.min_wind_mps);
         Ok(Policy { frame, table, crc32, states })
@@ -222,6 +208,48 @@ impl<'a> Policy<'a> {
 }
 
 /// Maps a postcard decoding error onto the table's error.
+/// A table version's image: what [`decode_image`] needs to know of it.
+pub(crate) trait Image<'a>: serde::Deserialize<'a> {
+    /// The format version this layout is.
+    const VERSION: u16;
+    /// Bytes of its canonical encoding, CRC included.
+    fn canonical_len(&self) -> usize;
+    /// Every validity rule of the decoded table.
+    fn validate(&self) -> Result<(), TableError>;
+}
+
+impl<'a> Image<'a> for Table<'a> {
+    const VERSION: u16 = FORMAT_VERSION;
+    fn canonical_len(&self) -> usize {
+        self.encoded_len()
+    }
+    fn validate(&self) -> Result<(), TableError> {
+        self.check()
+    }
+}
+
+/// The decoding steps every version's image passes, in order (each version's `from_bytes` documents
+/// them): size and magic ([`read_version`]), the version ([`TableError::BadVersion`] unless
+/// `T::VERSION`), postcard decoding with the CRC-32, nothing after the CRC, the canonical length
+/// ([`Rule::NonCanonical`]), then the table's rules. Returns the table and the stored CRC-32.
+pub(crate) fn decode_image<'a, T: Image<'a>>(bytes: &'a [u8]) -> Result<(T, u32), TableError> {
+    let version = read_version(bytes)?;
+    if version != T::VERSION {
+        return Err(TableError::BadVersion(version));
+    }
+    let (table, rest) = postcard::take_from_bytes_crc32::<T>(bytes, CRC32.digest()).map_err(decode_error)?;
+    if !rest.is_empty() {
+        return Err(TableError::TrailingBytes);
+    }
+    if bytes.len() != table.canonical_len() {
+        return Err(TableError::Invalid(Rule::NonCanonical));
+    }
+    table.validate()?;
+    // Decoding succeeded with nothing left over, so the image ends with the CRC.
+    let crc32 = bytes.split_last_chunk::<CRC_LEN>().map_or(0, |(_, crc)| u32::from_le_bytes(*crc));
+    Ok((table, crc32))
+}
+
 pub(crate) fn decode_error(e: postcard::Error) -> TableError {
     match e {
         postcard::Error::DeserializeUnexpectedEnd => TableError::Truncated,

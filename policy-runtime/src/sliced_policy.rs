@@ -5,12 +5,21 @@
 //! only the lookup differs: the time picks the slice, the slice and the state pick the entry
 //! ([`SlicedTable::entry`]).
 
-use crate::error::{DecideError, Rule, TableError};
+use crate::error::{DecideError, TableError};
 use crate::limits::{FORMAT_VERSION, OBSERVATIONS, SLICED_FORMAT_VERSION};
-use crate::policy::{decode_error, read_version, Frame, Observation, Policy, Quantised};
+use crate::policy::{decode_image, read_version, Frame, Image, Observation, Policy, Quantised};
 use crate::sliced::SlicedTable;
-use crate::table::{CRC32, CRC_LEN};
 use crate::Command;
+
+impl<'a> Image<'a> for SlicedTable<'a> {
+    const VERSION: u16 = SLICED_FORMAT_VERSION;
+    fn canonical_len(&self) -> usize {
+        self.encoded_len()
+    }
+    fn validate(&self) -> Result<(), TableError> {
+        self.check()
+    }
+}
 
 /// A validated time-sliced table, borrowing the caller's bytes.
 #[derive(Clone, Debug)]
@@ -27,22 +36,9 @@ impl<'a> SlicedPolicy<'a> {
     /// Decodes and validates a time-sliced (version 3) image, in the order of
     /// [`Policy::from_bytes`]: size, magic, version ([`TableError::BadVersion`] unless
     /// [`SLICED_FORMAT_VERSION`]), postcard decoding and CRC, no trailing bytes, the canonical length
-    /// ([`Rule::NonCanonical`]), then [`SlicedTable::check`].
+    /// ([`Rule::NonCanonical`](crate::Rule::NonCanonical)), then [`SlicedTable::check`].
     pub fn from_bytes(bytes: &'a [u8]) -> Result<SlicedPolicy<'a>, TableError> {
-        let version = read_version(bytes)?;
-        if version != SLICED_FORMAT_VERSION {
-            return Err(TableError::BadVersion(version));
-        }
-        let (table, rest) =
-            postcard::take_from_bytes_crc32::<SlicedTable<'a>>(bytes, CRC32.digest()).map_err(decode_error)?;
-        if !rest.is_empty() {
-            return Err(TableError::TrailingBytes);
-        }
-        if bytes.len() != table.encoded_len() {
-            return Err(TableError::Invalid(Rule::NonCanonical));
-        }
-        table.check()?;
-        let crc32 = bytes.split_last_chunk::<CRC_LEN>().map_or(0, |(_, crc)| u32::from_le_bytes(*crc));
+        let (table, crc32) = decode_image::<SlicedTable<'a>>(bytes)?;
         let states = table.grid.state_count();
         let span_s = u64::from(table.slices).saturating_mul(u64::from(table.bin_s));
         let frame = Frame::new(&table.grid, table.min_wind_mps);
