@@ -203,6 +203,20 @@ fn a_section_shorter_than_its_header_is_refused_before_the_grib_crate_reads_it()
     assert!(line.contains("section number 0 at byte 143"), "{line}");
 }
 
+/// Found by fuzzing (`fuzz/ci`): a forecast time so far from the reference time that the valid time
+/// leaves chrono's range made the `grib` crate's `temporal_info` panic on its `DateTime + TimeDelta`.
+/// The fixture is the first message of `gefs-c00-v-on-shifted-grid.grib2` with Section 4 octet 18 set
+/// to 12 (twelve hours) and octets 19–22 to ff ff ff ff; `grib_ls -p
+/// indicatorOfUnitOfTimeRange,forecastTime` reads them as 12 and −2147483647 (the top bit is the sign).
+#[test]
+fn a_valid_time_outside_the_calendar_is_an_error_not_a_panic() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/fuzz/grib2-forecast-time-past-chrono-range.grib2");
+    let err = Inventory::scan(Path::new(file)).unwrap_err().to_string();
+    assert!(err.contains("forecast time -2147483647 × 43200 s from 2004-12-09 12:00:00 UTC"), "{err}");
+    let line = one_line_failure(&run(&["sources", file]));
+    assert!(line.contains("outside the years ±262 000"), "{line}");
+}
+
 #[test]
 fn a_wrong_time_or_member_a_layer_outside_the_levels_are_one_line_errors() {
     let dir = temp_dir("selection");

@@ -269,10 +269,7 @@ impl Inventory {
                     continue;
                 }
             };
-            let times = sub.temporal_info();
-            let (Some(reference), Some(valid)) = (times.ref_time, times.forecast_time_target) else {
-                return Err(corrupt(format!("{variable}: no reference or valid time")));
-            };
+            let (reference, valid) = times(&sub.temporal_raw_info()).map_err(|why| corrupt(format!("{variable}: {why}")))?;
             let level_pa = level.value();
             if !(level_pa.is_finite() && level_pa > 0.0) {
                 return Err(corrupt(format!("{variable}: isobaric level of {level_pa} Pa")));
@@ -640,4 +637,40 @@ impl GriddedSource for GribSource<'_, '_> {
         decoded.sort_by_key(|(message, _)| *message);
         decoded.into_iter().flat_map(|(_, d)| d.bytes).collect()
     }
+}
+
+/// The reference and valid times of a submessage, from its raw Section 1 date and Section 4 forecast
+/// time, with checked arithmetic.
+///
+/// Why not the crate's `temporal_info`: it adds the forecast time to the reference time with chrono's
+/// `+`, which panics when the sum leaves chrono's range (±262 000 years) — 2³¹ − 1 twelve-hour steps
+/// are 2.9 million years. Found by fuzzing; a hostile file must be an error, not an abort.
+fn times(raw: &grib::TemporalRawInfo) -> Result<(DateTime<Utc>, DateTime<Utc>), String> {
+    use chrono::{TimeDelta, TimeZone};
+    use grib::codetables::grib2::Table4_4;
+    let r = &raw.ref_time_unchecked;
+    let reference = Utc
+        .with_ymd_and_hms(r.year.into(), r.month.into(), r.day.into(), r.hour.into(), r.minute.into(), r.second.into())
+        .single()
+        .ok_or_else(|| format!("reference time {r} is not a date"))?;
+    let forecast = raw.forecast_time_diff.as_ref().ok_or("no forecast time (Section 4 template without one)")?;
+    let step_s: i64 = match forecast.unit {
+        grib::Code::Name(Table4_4::Second) => 1,
+        grib::Code::Name(Table4_4::Minute) => 60,
+        grib::Code::Name(Table4_4::Hour) => 3_600,
+        grib::Code::Name(Table4_4::ThreeHours) => 3 * 3_600,
+        grib::Code::Name(Table4_4::SixHours) => 6 * 3_600,
+        grib::Code::Name(Table4_4::TwelveHours) => 12 * 3_600,
+        grib::Code::Name(Table4_4::Day) => 86_400,
+        ref unit => return Err(format!("forecast time unit {unit:?} (code table 4.4) is not a fixed length of time")),
+    };
+    // GRIB2 codes negative numbers with the top bit as a sign (WMO Manual on Codes, regulation 92.1.5);
+    // the crate hands the four octets over unsigned, ecCodes reads them signed, as here.
+    let magnitude = i64::from(forecast.value & 0x7fff_ffff);
+    let steps = if forecast.value & 0x8000_0000 != 0 { -magnitude } else { magnitude };
+    // At most (2³¹ − 1) × 86 400 s ≈ 1.9 × 10¹⁴ s: the product fits an i64, the sum may leave chrono's range.
+    let valid = TimeDelta::try_seconds(steps * step_s)
+        .and_then(|delta| reference.checked_add_signed(delta))
+        .ok_or_else(|| format!("forecast time {steps} × {step_s} s from {reference} is outside the years ±262 000"))?;
+    Ok((reference, valid))
 }
