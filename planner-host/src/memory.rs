@@ -369,7 +369,7 @@ mod tests {
             bin_h: 0.1,
             horizon_h: 1000.0,
             epoch: Some("1999-05-04T00:00:00Z".into()),
-            valid_times: Vec::new(),
+            ..Default::default()
         });
         huge.validate().unwrap();
         let e =

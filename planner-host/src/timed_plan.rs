@@ -7,6 +7,7 @@ use crate::mdp::timed::{TimeBins, TimedMdp};
 use crate::pipeline::{PlanError, Progress, Timings};
 use crate::scenario::{Mode, Objective, Scenario};
 use crate::solve::backward::{backward_induction, TimePolicy};
+use crate::solve::hold::{hold_actions, Held};
 use crate::wind::timed::TimedWind;
 use std::time::Instant;
 
@@ -20,8 +21,10 @@ pub struct TimedPlan {
     pub wind: TimedWind,
     /// The per-bin MDPs.
     pub mdp: TimedMdp,
-    /// The solution.
+    /// The solution, its actions held across bins (`solve::hold`).
     pub policy: TimePolicy,
+    /// Per bin, the states whose action holding changed from the induction's.
+    pub held: Held,
     /// Stage times (`transitions` covers every distinct bin MDP, `solve` the whole induction).
     pub seconds: Timings,
 }
@@ -50,7 +53,10 @@ impl TimedPlan {
         let t2 = Instant::now();
         let rule = scenario.solver.convergence(objective);
         let bar = crate::pipeline::bar(progress, bins as u64, "bins");
-        let policy = backward_induction(&mdp, rule, scenario.solver.evaluation_sweeps, bar.as_ref());
+        let spec = scenario.time.clone().unwrap_or_default();
+        let mut policy =
+            backward_induction(&mdp, rule, scenario.solver.evaluation_sweeps, spec.beyond_horizon, bar.as_ref());
+        let held = hold_actions(&mdp, &mut policy, spec.hold_fraction);
         if let Some(b) = bar {
             b.finish_and_clear();
         }
@@ -60,6 +66,6 @@ impl TimedPlan {
             transitions: (t2 - t1).as_secs_f64(),
             solve: (t3 - t2).as_secs_f64(),
         };
-        Ok(TimedPlan { scenario: scenario.clone(), geometry, wind, mdp, policy, seconds })
+        Ok(TimedPlan { scenario: scenario.clone(), geometry, wind, mdp, policy, held, seconds })
     }
 }

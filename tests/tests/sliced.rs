@@ -148,8 +148,13 @@ fn real_time_aware_plans_compile_deterministically_and_every_slice_agrees() {
     let mut default = Scenario::default_scenario();
     // 2026-01-01T00:00:00Z = 1 767 225 600 s (`date -u -d 2026-01-01T00:00:00Z +%s`).
     let epoch_2026_s = 1_767_225_600;
-    let time =
-        TimeSpec { bin_h: 1.0, horizon_h: 24.0, epoch: Some("2026-01-01T00:00:00Z".into()), valid_times: vec![] };
+    let time = TimeSpec {
+        bin_h: 1.0,
+        horizon_h: 24.0,
+        epoch: Some("2026-01-01T00:00:00Z".into()),
+        valid_times: vec![],
+        ..Default::default()
+    };
     default.time = Some(time);
     let igra = scenario("igra2-utqiagvik-2010-06-01.toml");
     // 2010-06-01T00:00:00Z (`date -u -d 2010-06-01T00:00:00Z +%s`).

@@ -18,6 +18,10 @@ struct BinReport {
     evaluation_sweeps: u32,
     residual: f64,
     converged: bool,
+    /// States whose action differs from the bin before's (0 in bin 0): what the time-sliced table pays for.
+    changed: usize,
+    /// States that keep the bin before's action only by holding (`solve::hold`, `time.hold_fraction`).
+    held: usize,
     /// Per start point (scenario order), `W_b` of its cell at the station layer: the value averaged over
     /// the observation's distribution in that bin.
     start_values: Vec<f64>,
@@ -46,6 +50,12 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
                 evaluation_sweeps: st.evaluation_sweeps,
                 residual: st.residual,
                 converged: st.converged,
+                changed: if b == 0 {
+                    0
+                } else {
+                    tp.policy[b].iter().zip(&tp.policy[b - 1]).filter(|(now, before)| now != before).count()
+                },
+                held: plan.held[b],
                 start_values: cells.iter().map(|&c| w.of(c)).collect(),
             }
         })
@@ -70,6 +80,7 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
             "epsilon": rule.epsilon,
             "max_sweeps": rule.max_sweeps,
             "terminal_value": planner_host::solve::backward::TERMINAL_VALUE,
+            "hold_fraction": scenario.time.as_ref().map_or(0.0, |t| t.hold_fraction),
             "converged": tp.converged(),
             "seconds": plan.seconds,
             "starts": scenario.starts.iter().map(|s| &s.name).collect::<Vec<_>>(),
@@ -111,20 +122,22 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
     let names: Vec<&str> = scenario.starts.iter().map(|s| s.name.as_str()).collect();
     writeln!(
         out,
-        "bin  start                 mdp  sweeps  residual   value at start (station layer): {}",
+        "bin  start                 mdp  sweeps  residual   changed    held   value at start (station layer): {}",
         names.join(" ")
     )?;
     for r in &reports {
         let values: Vec<String> = r.start_values.iter().map(|v| format!("{v:.2}")).collect();
         writeln!(
             out,
-            "{:>3}  {}  {:>3}  {:>6}  {:.2e}{}  {}",
+            "{:>3}  {}  {:>3}  {:>6}  {:.2e}{}  {:>7}  {:>6}   {}",
             r.bin,
             r.start,
             r.mdp,
             r.sweeps,
             r.residual,
             if r.converged { " " } else { "!" },
+            r.changed,
+            r.held,
             values.join(" ")
         )?;
     }

@@ -336,9 +336,33 @@ pub struct TimeSpec {
     /// file holds (a CSV file holds one, undated).
     #[serde(default)]
     pub valid_times: Vec<String>,
+    /// Holding actions across bins (`solve::hold`, docs/architecture.md §12): a state keeps its action
+    /// of the bin before while that action's value is within this fraction of the bin's best value's
+    /// magnitude (dimensionless; 0.01 = 1 %). 0 only resolves exact ties.
+    #[serde(default = "TimeSpec::default_hold_fraction")]
+    pub hold_fraction: f64,
+    /// What a state is worth when a hop ends after the horizon.
+    #[serde(default)]
+    pub beyond_horizon: BeyondHorizon,
+}
+
+crate::names::named_enum! {
+    /// `[time] beyond_horizon`: the value of a state after the horizon (docs/architecture.md §12).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+    pub enum BeyondHorizon {
+        /// The mission ends at the horizon: every state but the goal's is worth the failure reward.
+        #[default]
+        Fail = "fail",
+        /// The flight goes on after the table: every state is worth its stationary value under the
+        /// last bin's wind (the last forecast held).
+        Continue = "continue",
+    }
 }
 
 impl TimeSpec {
+    fn default_hold_fraction() -> f64 {
+        0.01
+    }
     fn default_bin_h() -> f64 {
         1.0
     }
@@ -369,6 +393,8 @@ impl Default for TimeSpec {
             horizon_h: TimeSpec::default_horizon_h(),
             epoch: None,
             valid_times: Vec::new(),
+            hold_fraction: TimeSpec::default_hold_fraction(),
+            beyond_horizon: BeyondHorizon::default(),
         }
     }
 }

@@ -282,7 +282,7 @@ impl Scenario {
     /// and a wind that can hold several times.
     fn check_time(&self) -> Result<(), ScenarioError> {
         let Some(t) = &self.time else { return Ok(()) };
-        for (range, value) in TIME_RANGES.iter().zip([t.bin_h, t.horizon_h]) {
+        for (range, value) in TIME_RANGES.iter().zip([t.bin_h, t.horizon_h, t.hold_fraction]) {
             range.check(value)?;
         }
         let bins = t.horizon_h / t.bin_h;
@@ -465,9 +465,10 @@ impl Setting {
 pub const MAX_TIME_BINS: usize = 10_000;
 
 /// The ranges of the `[time]` keys, in the order [`Scenario::check_time`] lists them.
-const TIME_RANGES: [Range; 2] = [
+const TIME_RANGES: [Range; 3] = [
     Range { key: "time.bin_h", min: 0.01, max: 1_000.0, why: "hours, from 36 s to about six weeks" },
     Range { key: "time.horizon_h", min: 0.01, max: 10_000.0, why: "hours, at most about 14 months" },
+    Range { key: "time.hold_fraction", min: 0.0, max: 0.5, why: "a fraction of the best value's magnitude" },
 ];
 
 /// Mean Earth radius of the local frame, m (policy-runtime's, docs/architecture.md §2).

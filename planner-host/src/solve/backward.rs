@@ -24,7 +24,7 @@
 use crate::mdp::actions::{ACTIONS, HORIZONTAL, VERTICAL};
 use crate::mdp::timed::{advance, TimedMdp};
 use crate::mdp::{CellValues, Mdp};
-use crate::scenario::Convergence;
+use crate::scenario::{BeyondHorizon, Convergence};
 use chrono::{DateTime, Utc};
 use rayon::prelude::*;
 
@@ -59,6 +59,8 @@ pub struct TimePolicy {
     pub policy: Vec<Vec<Option<u8>>>,
     /// Per bin, the value of every state.
     pub value: Vec<Vec<f64>>,
+    /// The value of every state beyond the horizon ([`BeyondHorizon`]).
+    pub terminal: Vec<f64>,
     /// Per bin, how its fixed point was reached.
     pub stats: Vec<BinStats>,
 }
@@ -82,12 +84,12 @@ impl TimePolicy {
 
 /// What one backup reads: bin `b`'s MDP, the cell values of bins `0..=bins` (the last one is beyond the
 /// horizon), the bin length and γ.
-struct Backup<'a> {
-    mdp: &'a Mdp,
-    b: usize,
-    w: &'a [CellValues],
-    bin_h: f64,
-    gamma: f64,
+pub(super) struct Backup<'a> {
+    pub(super) mdp: &'a Mdp,
+    pub(super) b: usize,
+    pub(super) w: &'a [CellValues],
+    pub(super) bin_h: f64,
+    pub(super) gamma: f64,
 }
 
 impl Backup<'_> {
@@ -103,7 +105,7 @@ impl Backup<'_> {
 
     /// `Q_b(s, a)` of the module doc from [`Mdp::q`], `None` when `a` is not allowed in `s`.
     #[inline]
-    fn q(&self, s: usize, a: usize) -> Option<f64> {
+    pub(super) fn q(&self, s: usize, a: usize) -> Option<f64> {
         let step = self.mdp.step(s, a)?;
         let (w0, w1, f) = self.landing(step.hop_h);
         let q0 = self.mdp.q(s, a, w0, self.gamma)?;
@@ -136,23 +138,44 @@ impl Backup<'_> {
 
 const CHUNK: usize = 512;
 
+/// The cell values `W_b` of every bin from the values a [`TimePolicy`] stores, and beyond the horizon
+/// (index `bins`) the terminal values: what [`Backup`] reads, rebuilt after the induction.
+pub(super) fn cell_values_of(timed: &TimedMdp, policy: &TimePolicy) -> Vec<CellValues> {
+    let bins = policy.bins();
+    let last = timed.mdp(bins - 1);
+    let mut w: Vec<CellValues> = (0..=bins).map(|_| last.new_cell_values()).collect();
+    for (b, v) in policy.value.iter().enumerate() {
+        timed.mdp(b).cell_values(v, &mut w[b]);
+    }
+    last.cell_values(&policy.terminal, &mut w[bins]);
+    w
+}
+
+/// The values beyond the horizon: 0 at the goal, [`TERMINAL_VALUE`] elsewhere.
+fn terminal_values(mdp: &Mdp) -> Vec<f64> {
+    (0..mdp.states()).map(|s| if mdp.is_terminal(s) { 0.0 } else { TERMINAL_VALUE }).collect()
+}
+
 /// Backward induction over all bins (module doc); `progress` advances once per bin.
 pub fn backward_induction(
     timed: &TimedMdp,
     rule: &Convergence,
     evaluation: u32,
+    beyond: BeyondHorizon,
     progress: Option<&indicatif::ProgressBar>,
 ) -> TimePolicy {
     let bins = timed.bins.bins;
-    let states = timed.states();
     let last = timed.mdp(bins - 1);
-    let terminal: Vec<f64> = (0..states).map(|s| if last.is_terminal(s) { 0.0 } else { TERMINAL_VALUE }).collect();
+    let terminal = match beyond {
+        BeyondHorizon::Fail => terminal_values(last),
+        BeyondHorizon::Continue => crate::solve::modified_policy_iteration(last, rule, evaluation, None).value,
+    };
     let mut w: Vec<CellValues> = (0..=bins).map(|_| last.new_cell_values()).collect();
     last.cell_values(&terminal, &mut w[bins]);
     let mut values: Vec<Vec<f64>> = vec![Vec::new(); bins];
     let mut policies: Vec<Vec<Option<u8>>> = vec![Vec::new(); bins];
     let mut stats = Vec::with_capacity(bins);
-    let mut warm = terminal;
+    let mut warm = terminal.clone();
     for b in (0..bins).rev() {
         let mdp = timed.mdp(b);
         let (value, policy, stat) = solve_bin(mdp, b, &mut w, warm, timed.bins.bin_h, rule, evaluation);
@@ -171,6 +194,7 @@ pub fn backward_induction(
         gamma: rule.gamma,
         policy: policies,
         value: values,
+        terminal,
         stats,
     }
 }
@@ -242,4 +266,4 @@ fn solve_bin(
 
 #[cfg(test)]
 #[path = "backward_tests.rs"]
-mod tests;
+pub(crate) mod tests;

@@ -5,12 +5,18 @@ use crate::scenario::{Mode, Objective, Scenario, TimeSpec, TransitionMethod};
 use crate::timed_plan::TimedPlan;
 
 /// A 7 × 7 × 3 scenario over the real plains soundings, planned in time over `horizon_h` hours of 1 h
-/// bins from the soundings' time (CSV soundings are undated: one valid time, the same wind in every bin).
-fn timed(horizon_h: f64) -> Scenario {
+/// bins from the soundings' time (CSV soundings are undated: one valid time, the same wind in every bin),
+/// without holding actions across bins (`hold_fraction = 0`): the induction's own policy.
+pub(crate) fn timed(horizon_h: f64) -> Scenario {
     let mut s = crate::test_support::small(7, 3, [3, 3], [0, 3]);
     s.solver.transitions = TransitionMethod::Quadrature;
-    s.time =
-        Some(TimeSpec { bin_h: 1.0, horizon_h, epoch: Some("1999-05-04T00:00:00Z".into()), valid_times: Vec::new() });
+    s.time = Some(TimeSpec {
+        bin_h: 1.0,
+        horizon_h,
+        epoch: Some("1999-05-04T00:00:00Z".into()),
+        hold_fraction: 0.0,
+        ..Default::default()
+    });
     s.validate().unwrap();
     s
 }
@@ -119,10 +125,12 @@ fn a_short_horizon_changes_only_the_states_it_cannot_hold() {
     assert!(e.beyond_horizon > 0, "a 6 h horizon must bind somewhere: {e:?}");
 }
 
-/// The time-aware Bellman equation of docs/architecture.md §12, evaluated directly from the public
-/// chain of each bin's MDP (`Step::expect`, `observation_mass`), not through the solver's fixed parts:
-/// `max_a (1 − f)·[R + γ·E W_{b+k}] + f·[R + γ·E W_{b+k+1}]`, with the terminal values past the horizon.
-fn bellman(tp: &TimedPlan, b: usize, s: usize, gamma: f64) -> Option<(u8, f64)> {
+/// `Q_b(s, a)` of the time-aware Bellman equation of docs/architecture.md §12, evaluated directly from
+/// the public chain of each bin's MDP (`Step::expect`, `observation_mass`), not through the solver's
+/// fixed parts: `(1 − f)·[R + γ·E W_{b+k}] + f·[R + γ·E W_{b+k+1}]`, with the stored terminal values
+/// past the horizon (0 at the goal and −200 elsewhere under `beyond_horizon = "fail"`). `None` where
+/// `a` is not allowed.
+pub(crate) fn q_direct(tp: &TimedPlan, b: usize, s: usize, a: usize, gamma: f64) -> Option<f64> {
     let bins = tp.policy.bins();
     let value_of = |c: usize, cell: usize| -> f64 {
         let mdp = tp.mdp.mdp(c.min(bins - 1));
@@ -130,29 +138,25 @@ fn bellman(tp: &TimedPlan, b: usize, s: usize, gamma: f64) -> Option<(u8, f64)> 
         (0..9)
             .map(|o| {
                 let s = cell * 9 + o;
-                let v = if c >= bins {
-                    if mdp.is_terminal(s) {
-                        0.0
-                    } else {
-                        super::TERMINAL_VALUE
-                    }
-                } else {
-                    tp.policy.value[c][s]
-                };
+                let v = if c >= bins { tp.policy.terminal[s] } else { tp.policy.value[c][s] };
                 mass[o] * v
             })
             .sum()
     };
-    let mdp = tp.mdp.mdp(b);
+    let step = tp.mdp.mdp(b).step(s, a)?;
+    let x = f64::from(step.hop_h) / tp.mdp.bins.bin_h;
+    let (k, f) = (x.floor() as usize, x - x.floor());
+    let r = f64::from(step.reward);
+    let q0 = r + gamma * step.expect(|j| value_of(b + k, j));
+    let q1 = r + gamma * step.expect(|j| value_of(b + k + 1, j));
+    Some((1.0 - f) * q0 + f * q1)
+}
+
+/// `max_a Q_b(s, a)` of [`q_direct`] and its first maximiser.
+pub(crate) fn bellman(tp: &TimedPlan, b: usize, s: usize, gamma: f64) -> Option<(u8, f64)> {
     let mut best: Option<(u8, f64)> = None;
     for a in 0..crate::mdp::actions::ACTIONS {
-        let Some(step) = mdp.step(s, a) else { continue };
-        let x = f64::from(step.hop_h) / tp.mdp.bins.bin_h;
-        let (k, f) = (x.floor() as usize, x - x.floor());
-        let r = f64::from(step.reward);
-        let q0 = r + gamma * step.expect(|j| value_of(b + k, j));
-        let q1 = r + gamma * step.expect(|j| value_of(b + k + 1, j));
-        let q = (1.0 - f) * q0 + f * q1;
+        let Some(q) = q_direct(tp, b, s, a, gamma) else { continue };
         if best.is_none_or(|(_, v)| q > v) {
             best = Some((a as u8, q));
         }
@@ -177,6 +181,7 @@ fn on_the_igra2_series_every_bin_satisfies_the_time_aware_bellman_equation() {
             horizon_h: 12.0,
             epoch: None,
             valid_times: vec!["2010-06-01T00:00:00Z".into(), "2010-06-01T12:00:00Z".into()],
+            ..Default::default()
         });
         s.validate().unwrap();
         let tp = TimedPlan::run(&s, Mode::ThreeD, objective, Progress::Hidden).unwrap();
@@ -205,4 +210,25 @@ fn on_the_igra2_series_every_bin_satisfies_the_time_aware_bellman_equation() {
             assert!(crossing > 0, "some hops cross a whole bin");
         }
     }
+}
+
+#[test]
+fn beyond_the_horizon_continue_on_a_static_wind_gives_the_stationary_policy_in_every_bin() {
+    // With the last bin's stationary values as the terminal, a static wind has the stationary fixed
+    // point in every bin: no state acts on a deadline, so every bin matches but ties (no state is
+    // "beyond the horizon": the threshold −1e9 classes none so).
+    let mut scenario = timed(6.0);
+    scenario.time.as_mut().unwrap().beyond_horizon = crate::scenario::BeyondHorizon::Continue;
+    let mut stationary = scenario.clone();
+    stationary.time = None;
+    let plan = Plan::run(&stationary, Mode::ThreeD, Objective::Time, Progress::Hidden).unwrap();
+    let tp = TimedPlan::run(&scenario, Mode::ThreeD, Objective::Time, Progress::Hidden).unwrap();
+    for b in 0..tp.policy.bins() {
+        let e = compare(&plan, &tp.policy.policy[b], -1e9, 0.01);
+        assert!(e.unexplained.is_empty() && e.beyond_horizon == 0, "bin {b}: {e:?}");
+        assert!(e.ties <= 1323 / 50, "bin {b}: {e:?}");
+    }
+    // And the deadline's effect under "fail" is real on this grid (the control: 228 states differ).
+    let fail = TimedPlan::run(&timed(6.0), Mode::ThreeD, Objective::Time, Progress::Hidden).unwrap();
+    assert!(compare(&plan, &fail.policy.policy[0], -6.0, 0.01).beyond_horizon > 100);
 }

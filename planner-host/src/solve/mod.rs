@@ -15,6 +15,7 @@
 
 mod backup;
 pub mod backward;
+pub mod hold;
 #[cfg(test)]
 mod tests;
 
