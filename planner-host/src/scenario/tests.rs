@@ -187,7 +187,17 @@ fn a_time_section_is_read_and_its_faults_are_named_by_key() {
     assert_eq!(t.epoch_time().unwrap().unwrap().to_rfc3339(), "1999-05-04T00:00:00+00:00");
     // Absent keys take the defaults: 24 bins of 1 h.
     let d = Scenario::from_toml(&with_time("epoch = \"1999-05-04T00:00:00Z\""), "t").unwrap();
-    assert_eq!(d.time.unwrap().bins(), 24);
+    let d = d.time.unwrap();
+    assert_eq!(d.bins(), 24);
+    // Holding at 1 %, and the mission ending at the horizon.
+    assert_eq!((d.hold_fraction, d.beyond_horizon), (0.01, crate::scenario::BeyondHorizon::Fail));
+    let c = Scenario::from_toml(
+        &with_time("epoch = \"1999-05-04T00:00:00Z\"\nbeyond_horizon = \"continue\"\nhold_fraction = 0"),
+        "t",
+    )
+    .unwrap();
+    let c = c.time.unwrap();
+    assert_eq!((c.hold_fraction, c.beyond_horizon), (0.0, crate::scenario::BeyondHorizon::Continue));
     let epoch = "epoch = \"1999-05-04T00:00:00Z\"\n";
     for (body, key, says) in [
         (format!("{epoch}bin_h = 0"), "time.bin_h", "must be within 0.01 … 1000"),
@@ -198,6 +208,9 @@ fn a_time_section_is_read_and_its_faults_are_named_by_key() {
         (format!("{epoch}valid_times = [\"1999-05-04T00:00:00Z\"]"), "time.valid_times", "CSV"),
         (format!("{epoch}valid_times = [\"yesterday\"]"), "time.valid_times", "not an RFC 3339 time"),
         (format!("{epoch}cadence = 3"), "", "unknown field `cadence`"),
+        (format!("{epoch}hold_fraction = 0.6"), "time.hold_fraction", "must be within 0 … 0.5"),
+        (format!("{epoch}hold_fraction = -0.1"), "time.hold_fraction", "must be within 0 … 0.5"),
+        (format!("{epoch}beyond_horizon = \"stop\""), "", "unknown variant `stop`"),
     ] {
         let e = error_of(&with_time(&body));
         assert_eq!(e.key, key, "{body}: {e}");
