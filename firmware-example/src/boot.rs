@@ -3,7 +3,7 @@
 //! Every boot inspects both slots. A slot is a candidate only if its record is complete
 //! ([`State::Confirmed`]: the commit word is written) and its image validates again in place (the
 //! record's length and CRC, then [`validate`](crate::slots::validate): the table's CRC, version
-//! and the runtime's full `Policy::from_bytes`). The candidate with the highest sequence number
+//! and the runtime's full `AnyPolicy::from_bytes`, a static or a time-sliced table). The candidate with the highest sequence number
 //! boots (a tie, which the uplink never makes, goes to slot A); if it is the only one, it boots;
 //! if there is none, boot fails with a typed [`BootError`], never falling back to a half-written
 //! table.

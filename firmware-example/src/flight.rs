@@ -60,35 +60,42 @@ pub enum Step {
     Reset,
 }
 
-const fn frame(lat_deg: f64, lon_deg: f64, alt_m: f32, wind_east_mps: f32, wind_north_mps: f32) -> Step {
-    Step::Frame(Frame { lat_deg, lon_deg, alt_m, wind_east_mps, wind_north_mps })
+/// Launch of the embedded flight, UTC seconds since 1970-01-01: 1999-05-04T00:00:00Z, the time of
+/// the default scenario's soundings. The static tables it flies ignore the time; the frames carry it
+/// as a GNSS receiver would.
+pub const LAUNCH_UNIX_S: i64 = 925_776_000;
+
+/// A frame `minutes` after [`LAUNCH_UNIX_S`].
+const fn frame(minutes: i64, lat_deg: f64, lon_deg: f64, alt_m: f32, wind_east_mps: f32, wind_north_mps: f32) -> Step {
+    let time_unix_s = LAUNCH_UNIX_S + 60 * minutes;
+    Step::Frame(Frame { time_unix_s, lat_deg, lon_deg, alt_m, wind_east_mps, wind_north_mps })
 }
 
 /// The embedded flight (see the module doc).
 pub const DEFAULT_FLIGHT: &[Step] = &[
     // SP2 and the most likely path north-east, station altitude, 3D table (slot A).
-    frame(34.49973, -97.39239, 19_400.0, 1.80, 2.91),
-    frame(34.67959, -97.17118, 19_400.0, 1.75, 2.92),
-    frame(34.85945, -96.94997, 19_400.0, 1.69, 2.92),
-    frame(35.03932, -96.72877, 19_360.0, 1.63, 2.93),
-    frame(35.03932, -96.72877, 19_000.0, 1.34, 2.95),
+    frame(0, 34.49973, -97.39239, 19_400.0, 1.80, 2.91),
+    frame(20, 34.67959, -97.17118, 19_400.0, 1.75, 2.92),
+    frame(40, 34.85945, -96.94997, 19_400.0, 1.69, 2.92),
+    frame(60, 35.03932, -96.72877, 19_360.0, 1.63, 2.93),
+    frame(80, 35.03932, -96.72877, 19_000.0, 1.34, 2.95),
     // The 2D re-plan goes up, and the 3D table hands over to it.
     Step::Uplink(Link::Intact),
-    frame(35.21918, -96.50756, 19_400.0, 1.56, 2.93),
-    frame(35.21918, -96.50756, 19_000.0, 1.19, 2.93),
+    frame(100, 35.21918, -96.50756, 19_400.0, 1.56, 2.93),
+    frame(120, 35.21918, -96.50756, 19_000.0, 1.19, 2.93),
     // A commanded reset: the board boots again on the newest committed table, the 2D one in slot B.
     Step::Reset,
     // A resend with a flipped byte in the packed entries, then one cut off halfway.
     Step::Uplink(Link::Flip { offset: 1500, mask: 0x10 }),
-    frame(35.39905, -96.50756, 19_420.0, 1.49, 2.92),
+    frame(140, 35.39905, -96.50756, 19_420.0, 1.49, 2.92),
     Step::Uplink(Link::Cut { len: 1024 }),
-    frame(35.39905, -96.50756, 19_380.0, 1.49, 2.92),
+    frame(160, 35.39905, -96.50756, 19_380.0, 1.49, 2.92),
     // East of the goal, in the goal cell (station keeping), a GNSS glitch far outside the grid,
     // and east of the goal again in a calm too weak to have a direction (the calm observation).
-    frame(35.57891, -96.06514, 19_400.0, 1.43, 2.92),
-    frame(35.60000, -96.30000, 19_400.0, 1.42, 2.92),
-    frame(38.20000, -96.30000, 19_400.0, 1.42, 2.92),
-    frame(35.57891, -96.06514, 19_400.0, 0.20, 0.10),
+    frame(180, 35.57891, -96.06514, 19_400.0, 1.43, 2.92),
+    frame(200, 35.60000, -96.30000, 19_400.0, 1.42, 2.92),
+    frame(220, 38.20000, -96.30000, 19_400.0, 1.42, 2.92),
+    frame(240, 35.57891, -96.06514, 19_400.0, 0.20, 0.10),
 ];
 
 /// The embedded flight as a [`Source`]: frames as they are, uplinks streamed from the ground copy

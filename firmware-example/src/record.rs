@@ -5,8 +5,8 @@
 //! and the cross-check can demand equal commands, not "close" ones. All numbers little-endian.
 //!
 //! ```text
-//! file    = "AFLT" version:u8(=2) record*
-//! record  = 'F' lat_deg:f64 lon_deg:f64 alt_m:f32 wind_east_mps:f32 wind_north_mps:f32   (29 bytes)
+//! file    = "AFLT" version:u8(=3) record*
+//! record  = 'F' time_unix_s:i64 lat_deg:f64 lon_deg:f64 alt_m:f32 wind_east_mps:f32 wind_north_mps:f32   (37 bytes)
 //!         | 'U' len:u32 image:[u8; len]                                                  (5 + len)
 //!         | 'I' len:u32 cut:u32 image:[u8; len]                                          (9 + len)
 //!         | 'R'                                                                          (1 byte)
@@ -14,10 +14,15 @@
 //!
 //! `'I'` is an uplink interrupted by a board reset once `cut` of its bytes were programmed (the
 //! rest of the image is lost); `'R'` resets the board (`SYSRESETREQ`) between events. After either,
-//! the firmware boots again and continues with the next record. Version 1 had only `'F'` and `'U'`.
+//! the firmware boots again and continues with the next record. Version 1 had only `'F'` and `'U'`;
+//! version 2's frames had no time (the reader takes version 3 only: a frame must say when it was
+//! taken, since a time-sliced table decides with it).
 //!
-//! A frame is one GNSS fix (latitude, longitude, altitude above sea level) and the wind measured on
-//! board as `(east, north)` m/s, the way the air moves (docs/architecture.md §2). An uplink record carries the
+//! A frame is one GNSS fix — its time (UTC, whole seconds since 1970-01-01, two's complement, as
+//! the time-sliced table's epoch), latitude, longitude and altitude above sea level — and the wind
+//! measured on board as `(east, north)` m/s, the way the air moves (docs/architecture.md §2). A
+//! static table ignores the time; a time-sliced one picks its slice with it
+//! ([`AnyPolicy::decide_at`](policy_runtime::AnyPolicy::decide_at)). An uplink record carries the
 //! table image exactly as the radio delivered it, damage included: the firmware must find out on
 //! its own whether it is good. The file ends after a complete record; anything else is an error.
 
@@ -28,7 +33,7 @@ use policy_runtime::{Observation, Position};
 /// First four bytes of a flight file.
 pub const MAGIC: [u8; 4] = *b"AFLT";
 /// Format version, the byte after [`MAGIC`].
-pub const VERSION: u8 = 2;
+pub const VERSION: u8 = 3;
 /// The file header: [`MAGIC`] then [`VERSION`].
 pub const HEADER: [u8; 5] = [MAGIC[0], MAGIC[1], MAGIC[2], MAGIC[3], VERSION];
 /// Tag of a frame record.
@@ -40,11 +45,13 @@ pub const TAG_INTERRUPTED: u8 = b'I';
 /// Tag of a board reset.
 pub const TAG_RESET: u8 = b'R';
 /// Bytes of a frame record after its tag.
-pub const FRAME_LEN: usize = 28;
+pub const FRAME_LEN: usize = 36;
 
 /// One sensor frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Frame {
+    /// GNSS time of the fix, UTC seconds since 1970-01-01.
+    pub time_unix_s: i64,
     /// GNSS latitude, degrees north.
     pub lat_deg: f64,
     /// GNSS longitude, degrees east.
@@ -68,11 +75,12 @@ impl Frame {
         }
     }
 
-    /// The whole record: tag and the 28 payload bytes.
+    /// The whole record: tag and the 36 payload bytes.
     pub fn to_record(&self) -> [u8; 1 + FRAME_LEN] {
         let mut out = [0u8; 1 + FRAME_LEN];
-        let parts: [&[u8]; 6] = [
+        let parts: [&[u8]; 7] = [
             &[TAG_FRAME],
+            &self.time_unix_s.to_le_bytes(),
             &self.lat_deg.to_le_bytes(),
             &self.lon_deg.to_le_bytes(),
             &self.alt_m.to_le_bytes(),
@@ -89,14 +97,16 @@ impl Frame {
         out
     }
 
-    /// Decodes the 28 payload bytes of a frame record.
+    /// Decodes the 36 payload bytes of a frame record.
     pub fn from_payload(b: &[u8; FRAME_LEN]) -> Frame {
-        let (lat, rest) = split::<8>(b);
+        let (time, rest) = split::<8>(b);
+        let (lat, rest) = split::<8>(rest);
         let (lon, rest) = split::<8>(rest);
         let (alt, rest) = split::<4>(rest);
         let (east, rest) = split::<4>(rest);
         let (north, _) = split::<4>(rest);
         Frame {
+            time_unix_s: i64::from_le_bytes(time),
             lat_deg: f64::from_le_bytes(lat),
             lon_deg: f64::from_le_bytes(lon),
             alt_m: f32::from_le_bytes(alt),
@@ -305,6 +315,7 @@ mod tests {
 
     fn frame(i: u32) -> Frame {
         Frame {
+            time_unix_s: i64::MIN + i64::from(i),
             lat_deg: 35.6 + f64::from(i) * 1e-3,
             lon_deg: -96.3 - f64::from(i) * 1e-3,
             alt_m: 19_400.0 + i as f32,
@@ -327,7 +338,7 @@ mod tests {
         file.extend_from_slice(&[4, 5, 6]);
         let mut reader = RecordReader::new(&file[..]).unwrap();
         let Some(Event::Frame(f)) = reader.next_event().unwrap() else { panic!() };
-        assert_eq!(f.lat_deg, frame(1).lat_deg);
+        assert_eq!((f.time_unix_s, f.lat_deg), (i64::MIN + 1, frame(1).lat_deg));
         assert_eq!(f.wind_east_mps, -3.25);
         assert!(f.wind_north_mps.is_nan());
         assert_eq!(reader.next_event().unwrap(), Some(Event::Uplink { len: 3, note: "", reset_after: None }));
@@ -339,7 +350,7 @@ mod tests {
         // The second uplink's payload is never read: next_event skips it.
         assert_eq!(reader.next_event().unwrap(), Some(Event::Uplink { len: 2, note: "", reset_after: None }));
         let Some(Event::Frame(f)) = reader.next_event().unwrap() else { panic!() };
-        assert_eq!(f.alt_m, 19_402.0);
+        assert_eq!((f.time_unix_s, f.alt_m), (i64::MIN + 2, 19_402.0));
         assert_eq!(reader.next_event().unwrap(), Some(Event::Reset));
         assert_eq!(reader.next_event().unwrap(), Some(Event::Uplink { len: 3, note: "", reset_after: Some(2) }));
         assert_eq!(reader.payload(&mut buf).unwrap(), 2);
@@ -348,8 +359,31 @@ mod tests {
     }
 
     #[test]
+    fn a_frame_record_is_laid_out_as_documented() {
+        let f = Frame {
+            time_unix_s: 925_776_000, // 1999-05-04T00:00:00Z
+            lat_deg: 35.6,
+            lon_deg: -96.3,
+            alt_m: 19_400.0,
+            wind_east_mps: 0.0,
+            wind_north_mps: -3.0,
+        };
+        let r = f.to_record();
+        assert_eq!(r.len(), 37);
+        // 'F', then 925 776 000 = 0x372E_3880 as 8 bytes little-endian, then 35.6 as an f64 (the
+        // worked example of table-format.md has the same 8 bytes), the rest as documented.
+        assert_eq!(r[..17], [b'F', 0x80, 0x38, 0x2E, 0x37, 0, 0, 0, 0, 0xCD, 0xCC, 0xCC, 0xCC, 0xCC, 0xCC, 0x41, 0x40]);
+        assert_eq!(r[25..29], [0x00, 0x90, 0x97, 0x46]); // 19 400.0 as an f32
+        assert_eq!(r[33..37], (-3.0f32).to_le_bytes());
+        let payload: &[u8; FRAME_LEN] = r[1..].try_into().unwrap();
+        assert_eq!(Frame::from_payload(payload), f);
+    }
+
+    #[test]
     fn bad_files_are_errors() {
         assert_eq!(RecordReader::new(&b"AFLT\x01"[..]).unwrap_err(), ReadError::BadHeader);
+        // Version 2, whose frames had no time, is not read as version 3.
+        assert_eq!(RecordReader::new(&b"AFLT\x02"[..]).unwrap_err(), ReadError::BadHeader);
         assert_eq!(RecordReader::new(&b"AFL"[..]).unwrap_err(), ReadError::BadHeader);
         let mut file = HEADER.to_vec();
         file.push(b'X');

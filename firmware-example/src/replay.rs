@@ -14,24 +14,37 @@
 //! reset 1: SYSRESETREQ
 //! boot: slot B active, sequence 1, table crc=0x5e6f7a8b grid 21x21x1, 3969 states; slot A uncommitted (no record)
 //! resume: after reset 1, at event 16
-//! end: 13 frames (10 commands, 3 errors), 3 uplinks (1 accepted, 1 rejected, 1 cut by a reset), 1 resets
+//! uplink 4: 9120 bytes -> slot A: accepted, sequence 2, table crc=0x0c1d2e3f grid 21x21x1, 6 slices of 3600 s from t=925776000; active slot A
+//! frame 13: slot=A t=925779600 slice=1 obs=3 cmd action=17 thr=0.000,1.000,0.000,0.000 ballonet=Hold
+//! frame 14: slot=A t=925775999 error BeforeEpoch
+//! frame 15: slot=A t=925797600 error AfterHorizon
+//! frame 16: slot=A t=925783200 slice=2 error OutsideGrid
+//! end: 17 frames (11 commands, 6 errors), 4 uplinks (2 accepted, 1 rejected, 1 cut by a reset), 1 resets
 //! ```
 //! - `frame N` counts frames from 0; `slot` is the slot whose table decided.
+//! - `t`, only when a time-sliced (format version 3) table decides: the frame's GNSS time (UTC
+//!   seconds since 1970-01-01), then `slice=k`, the table's slice for that time, when it lies in the
+//!   horizon (`BeforeEpoch` before the epoch, `AfterHorizon` at or after its end are the runtime's
+//!   errors, logged like the others). A static table ignores the time, and its frame lines have no
+//!   `t` (they are those of a flight file without times).
 //! - `obs`: the observation the runtime quantised the measured wind to, its sector `0`–`7` or `calm`
 //!   (slower than the table's threshold; the table has a command for it like for any sector).
 //! - `cmd`: the [`Command`]'s MDP action index (255 = station keeping), the four throttles
 //!   `north,east,south,west` with three decimals, and the ballonet command's name.
 //! - `error`: the runtime's [`DecideError`](policy_runtime::DecideError) variant (outside the grid or
-//!   band, not finite); the flight software's fallback is its own business, not the table's.
+//!   band, not finite, and for a time-sliced table outside its horizon); the flight software's
+//!   fallback is its own business, not the table's.
 //! - `uplink K` counts uplinks from 1, with the bytes the link delivered and the target slot; an
-//!   accepted one gets the next sequence number.
+//!   accepted one gets the next sequence number. A time-sliced table's `boot` and `accepted` lines
+//!   add its time axis after the grid (`, S slices of B s from t=EPOCH`, what
+//!   [`write_time_axis`] writes); a static table's lines are unchanged.
 //! - `reset N`: the flight reset the board (between events, or during an uplink after the bytes
 //!   shown); the board boots again (the `boot` lines) and continues at the next event (`resume`),
 //!   the counts carried across the reset.
 
 use core::fmt::{self, Write};
 
-use policy_runtime::{Command, CALM};
+use policy_runtime::{AnyPolicy, Command, CALM};
 
 use crate::boot::BootReport;
 use crate::flash::Flash;
@@ -122,16 +135,27 @@ pub fn write_unit<W: Write>(out: &mut W, t: f32) -> fmt::Result {
     write!(out, "{}.{:03}", milli / 1000, milli % 1000)
 }
 
+/// The time axis of a time-sliced table, `, S slices of B s from t=EPOCH` (its slice count, bin
+/// length in seconds and epoch in UTC seconds since 1970-01-01); nothing for a static table.
+pub fn write_time_axis<W: Write>(out: &mut W, policy: &AnyPolicy<'_>) -> fmt::Result {
+    match policy.sliced() {
+        Some(p) => {
+            write!(out, ", {} slices of {} s from t={}", p.slice_count(), p.table().bin_s, p.table().epoch_unix_s)
+        }
+        None => Ok(()),
+    }
+}
+
 /// The boot lines: the factory install if there was one, then the slot that flies and the other.
 pub fn write_boot<F: Flash, W: Write>(out: &mut W, slots: &Slots<F>, report: &BootReport) -> fmt::Result {
     if report.factory_installed {
         writeln!(out, "boot: factory table installed in slot A, sequence 0")?;
     }
     let p = slots.policy();
-    let g = &p.table().grid;
-    writeln!(
+    let g = p.grid();
+    write!(
         out,
-        "boot: slot {} active, sequence {}, table crc={:#010x} grid {}x{}x{}, {} states; slot {} {}",
+        "boot: slot {} active, sequence {}, table crc={:#010x} grid {}x{}x{}, {} states",
         slots.active_slot(),
         slots.sequence(),
         p.crc32(),
@@ -139,9 +163,9 @@ pub fn write_boot<F: Flash, W: Write>(out: &mut W, slots: &Slots<F>, report: &Bo
         g.ny,
         g.nz,
         p.state_count(),
-        slots.inactive_slot(),
-        report.slots[1 - slots.active()]
-    )
+    )?;
+    write_time_axis(out, p)?;
+    writeln!(out, "; slot {} {}", slots.inactive_slot(), report.slots[1 - slots.active()])
 }
 
 /// Where a replay continues after a reset: the events already replayed and the counts so far. The
@@ -188,11 +212,18 @@ pub fn replay<F: Flash, S: Source, W: Write>(
         match event {
             Event::Frame(frame) => {
                 write!(out, "frame {}: slot={} ", sum.frames, slots.active_slot())?;
+                let policy = slots.policy();
+                if let Some(sliced) = policy.sliced() {
+                    write!(out, "t={} ", frame.time_unix_s)?;
+                    if let Ok(slice) = sliced.slice_at(frame.time_unix_s) {
+                        write!(out, "slice={slice} ")?;
+                    }
+                }
                 let observation = frame.observation();
-                match slots.policy().decide(&observation) {
+                match policy.decide_at(frame.time_unix_s, &observation) {
                     Ok(command) => {
-                        // decide() succeeded, so quantise() does (the same steps).
-                        if let Ok(q) = slots.policy().quantise(&observation) {
+                        // decide_at() succeeded, so quantise() does (the same steps).
+                        if let Ok(q) = policy.quantise(&observation) {
                             write_observation(out, q.observation)?;
                         }
                         write_command(out, &command)?;
@@ -232,17 +263,14 @@ pub fn replay<F: Flash, S: Source, W: Write>(
                 }
                 match rx.finish(sequence) {
                     Ok(accepted) => {
-                        let g = &slots.policy().table().grid;
-                        writeln!(
+                        let g = slots.policy().grid();
+                        write!(
                             out,
-                            "accepted, sequence {}, table crc={:#010x} grid {}x{}x{}; active slot {}",
-                            accepted.seq,
-                            accepted.crc,
-                            g.nx,
-                            g.ny,
-                            g.nz,
-                            slots.active_slot()
+                            "accepted, sequence {}, table crc={:#010x} grid {}x{}x{}",
+                            accepted.seq, accepted.crc, g.nx, g.ny, g.nz
                         )?;
+                        write_time_axis(out, slots.policy())?;
+                        writeln!(out, "; active slot {}", slots.active_slot())?;
                         sum.accepted += 1;
                     }
                     Err(rejection) => {

@@ -15,7 +15,7 @@
 //!   refused: their signature cannot be checked); with keys, only a verified envelope is.
 //!
 //! The inner table is **not** decoded here: after `verify` the caller loads [`Verified::table`]
-//! with `Policy::from_bytes` (the slot validation), exactly like a raw table.
+//! with `AnyPolicy::from_bytes` (the slot validation: either table version), exactly like a raw table.
 //!
 //! Costs on the Cortex-M4F (flash, instructions, stack) are in the README, measured with the
 //! `verify-bench` binary (`src/bin/verify_bench.rs`). This module itself never indexes or panics;
@@ -71,7 +71,7 @@ impl<'k> KeyPolicy<'k> {
 /// A verified envelope: its table is the one the key holder signed, with this sequence number.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Verified<'a> {
-    /// The inner table image (still to be loaded and validated with `Policy::from_bytes`).
+    /// The inner table image (still to be loaded and validated with `AnyPolicy::from_bytes`).
     pub table: &'a [u8],
     /// The signed sequence number, for [`check_sequence`].
     pub sequence: u32,

@@ -3,8 +3,9 @@
 //!
 //! A slot is two 128 KiB flash sectors ([`SLOTS`]): the image from the slot's start, the record
 //! ([`trailer`]) in its last 32 bytes. [`Slots`] owns the [`Flash`] and the
-//! [`Policy`] decoded from the active slot, which it reads in place (no table is ever copied to
-//! RAM). Boot selection is [`Slots::boot`] (module [`boot`](crate::boot)).
+//! [`AnyPolicy`] decoded from the active slot — a static (format version 2) or a time-sliced
+//! (version 3) table — which it reads in place (no table is ever copied to RAM). Boot selection is
+//! [`Slots::boot`] (module [`boot`](crate::boot)).
 //!
 //! # An uplink, step by step
 //! 1. [`Slots::receive`] erases the **inactive** slot's sectors, the trailer's sector first (the
@@ -26,16 +27,19 @@
 //! ([`Validation::Signature`], [`Rejection::Signature`]).
 //!
 //! # Soundness
-//! `Policy<'static>` borrows the active slot's bytes in the flash. This is sound because (1) the
-//! [`Flash`] contract keeps a read slice at its address, unchanged, while the flash lives and
-//! that range is not erased or programmed; (2) only the inactive slot is ever erased or programmed;
-//! (3) the `Policy` is private and lent out only for the length of a `&self` borrow, every write
-//! needs `&mut Slots`, and [`Slots::into_flash`] drops the policy before handing the flash back.
+//! `AnyPolicy<'static>` borrows the active slot's bytes in the flash (either version: a static
+//! table's entries, a time-sliced table's block starts, changes and block data are all slices of
+//! the image, read in place). This is sound because (1) the [`Flash`] contract keeps a read slice
+//! at its address, unchanged, while the flash lives and that range is not erased or programmed;
+//! (2) only the inactive slot is ever erased or programmed; (3) the `AnyPolicy` is private and lent
+//! out only for the length of a `&self` borrow (as `&AnyPolicy<'s>`, the lifetime shortened to the
+//! borrow, so neither it nor a clone of it outlives the borrow), every write needs `&mut Slots`, and
+//! [`Slots::into_flash`] drops the policy before handing the flash back.
 
 use core::fmt;
 
 use policy_runtime::envelope::{is_envelope, Envelope};
-use policy_runtime::{Policy, TableError, FORMAT_VERSION, MAGIC};
+use policy_runtime::{AnyPolicy, TableError, FORMAT_VERSION, MAGIC, SLICED_FORMAT_VERSION};
 
 use crate::flash::{Flash, FlashError, ERASED_WORD, WORD};
 use crate::signature::{self, check_sequence, KeyPolicy, SignatureError};
@@ -89,10 +93,13 @@ pub enum Validation {
     /// signature verifies with one of them, and whose signed sequence is the record's; without, a
     /// raw table. The stages after it read the envelope's inner table.
     Signature,
-    /// The magic is `"AERO"` and the format version is the one this runtime reads.
+    /// The magic is `"AERO"` and the format version is one this runtime reads: 2 (a static
+    /// table) or 3 (a time-sliced table).
     Version,
-    /// The runtime's own load: postcard decode, nothing after the CRC, and `Table::check`
-    /// (geometry, goal, wind threshold, alphabet, commands, bit width, entries, padding).
+    /// The runtime's own load ([`AnyPolicy::from_bytes`]): postcard decode, nothing after the CRC,
+    /// and `Table::check` (geometry, goal, wind threshold, alphabet, commands, bit width, entries,
+    /// padding) or, for a time-sliced table, `SlicedTable::check` (the same header rules, the
+    /// horizon, the blocks, their changes and data, the goal in every slice).
     Check,
     /// The table is for this mission: same grid centre, cell count and size, and goal as the
     /// active table (the layers may differ: a 2D table may replace a 3D one).
@@ -138,7 +145,7 @@ pub enum Rejection {
         /// The CRC computed over the bytes.
         computed: u32,
     },
-    /// The runtime refused the image ([`Policy::from_bytes`]).
+    /// The runtime refused the image ([`AnyPolicy::from_bytes`]).
     Table(TableError),
     /// A valid table for another grid or goal.
     Mission,
@@ -207,10 +214,10 @@ impl fmt::Display for Rejection {
     }
 }
 
-/// Runs the stages up to [`Validation::Check`] on an image; the mission and sequence checks need
-/// the active table and are done by [`Receiver::finish`].
+/// Runs the stages up to [`Validation::Check`] on an image of either format version; the mission
+/// and sequence checks need the active table and are done by [`Receiver::finish`].
 #[inline(always)]
-pub fn validate(image: &[u8], capacity: usize) -> Result<Policy<'_>, Rejection> {
+pub fn validate(image: &[u8], capacity: usize) -> Result<AnyPolicy<'_>, Rejection> {
     let received = image.len();
     if received > capacity {
         return Err(Rejection::TooLarge { received, capacity });
@@ -226,12 +233,14 @@ pub fn validate(image: &[u8], capacity: usize) -> Result<Policy<'_>, Rejection> 
     if image.get(..4) != Some(&MAGIC[..]) {
         return Err(Rejection::Table(TableError::BadMagic));
     }
+    // A one-byte version varint (high bit clear) is read here; a longer one is the runtime's.
     if let Some(&v) = image.get(4) {
-        if v & 0x80 == 0 && u16::from(v) != FORMAT_VERSION {
-            return Err(Rejection::Table(TableError::BadVersion(u16::from(v))));
+        let version = u16::from(v);
+        if v & 0x80 == 0 && version != FORMAT_VERSION && version != SLICED_FORMAT_VERSION {
+            return Err(Rejection::Table(TableError::BadVersion(version)));
         }
     }
-    Policy::from_bytes(image).map_err(Rejection::Table)
+    AnyPolicy::from_bytes(image).map_err(Rejection::Table)
 }
 
 /// The record of slot `slot` and whether its commit word is set.
@@ -278,13 +287,13 @@ fn trusted_table<'i>(image: &'i [u8], record: &Record, trust: Trust<'_>) -> Resu
 
 /// Re-validates a committed slot's image in place: the record's length and CRC, the key policy
 /// ([`Validation::Signature`]), then every stage up to [`Validation::Check`] on the table it
-/// yields (an envelope's inner table, decoded in place). The `Policy` borrows the flash.
+/// yields (an envelope's inner table, decoded in place). The policy borrows the flash.
 pub fn check_committed<'f, F: Flash>(
     flash: &'f F,
     slot: usize,
     record: &Record,
     trust: Trust<'_>,
-) -> Result<Policy<'f>, Rejection> {
+) -> Result<AnyPolicy<'f>, Rejection> {
     let region = SLOTS.get(slot).ok_or(FlashError::NoSector(slot))?;
     let len = record.len as usize;
     if len > region.capacity() {
@@ -404,8 +413,8 @@ pub fn commit<'f, F: Flash>(
     (len, crc): (usize, u32),
     seq: u32,
     trust: Trust<'_>,
-    stages: impl FnOnce(&Policy<'_>) -> Result<(), Rejection>,
-) -> Result<Policy<'f>, Rejection> {
+    stages: impl FnOnce(&AnyPolicy<'_>) -> Result<(), Rejection>,
+) -> Result<AnyPolicy<'f>, Rejection> {
     let len_word =
         u32::try_from(len).map_err(|_| Rejection::TooLarge { received: len, capacity: u32::MAX as usize })?;
     for (at, value) in [(trailer::LEN_AT, len_word), (trailer::CRC_AT, crc), (trailer::SEQ_AT, seq)] {
@@ -429,16 +438,16 @@ pub fn commit<'f, F: Flash>(
 /// # Safety
 /// The policy must only be used while the flash it borrows lives and the slot it reads is neither
 /// erased nor programmed (module doc, "Soundness").
-pub(crate) unsafe fn detach(policy: Policy<'_>) -> Policy<'static> {
+pub(crate) unsafe fn detach(policy: AnyPolicy<'_>) -> AnyPolicy<'static> {
     // SAFETY: same type but for the lifetime; the caller upholds the borrow's rules by hand.
-    unsafe { core::mem::transmute::<Policy<'_>, Policy<'static>>(policy) }
+    unsafe { core::mem::transmute::<AnyPolicy<'_>, AnyPolicy<'static>>(policy) }
 }
 
 /// The two slots and the policy of the active one.
 #[derive(Debug)]
 pub struct Slots<F: Flash> {
     // Declared before `flash`, so it is dropped first.
-    pub(crate) policy: Policy<'static>,
+    pub(crate) policy: AnyPolicy<'static>,
     pub(crate) flash: F,
     pub(crate) active: usize,
     pub(crate) seq: u32,
@@ -446,8 +455,8 @@ pub struct Slots<F: Flash> {
 }
 
 impl<F: Flash> Slots<F> {
-    /// The active table.
-    pub fn policy(&self) -> &Policy<'_> {
+    /// The active table, static or time-sliced ([`AnyPolicy::decide_at`] decides with the time).
+    pub fn policy(&self) -> &AnyPolicy<'_> {
         &self.policy
     }
 
@@ -543,10 +552,9 @@ impl<F: Flash> Receiver<'_, F> {
         let flushed = writer.flush(&mut slots.flash)?;
         let sequence = image_sequence(slots.flash.read(SLOTS[target].offset, flushed.0)?, sequence);
         let (keys, signed) = (slots.keys, matches!(slots.keys, KeyPolicy::Signed(_)));
-        let (active_seq, old) = (slots.seq, slots.policy.table());
-        let (old_grid, old_goal) = (old.grid, old.goal);
-        let stages = |candidate: &Policy<'_>| {
-            let (new_grid, new_goal) = (candidate.table().grid, candidate.table().goal);
+        let (active_seq, old_grid, old_goal) = (slots.seq, *slots.policy.grid(), slots.policy.goal());
+        let stages = |candidate: &AnyPolicy<'_>| {
+            let (new_grid, new_goal) = (candidate.grid(), candidate.goal());
             let same_mission = new_grid.center_lat_deg == old_grid.center_lat_deg
                 && new_grid.center_lon_deg == old_grid.center_lon_deg
                 && (new_grid.nx, new_grid.ny) == (old_grid.nx, old_grid.ny)
@@ -579,7 +587,7 @@ impl<F: Flash> Receiver<'_, F> {
 mod tests {
     use super::*;
     use crate::flash::sim::SimFlash;
-    use policy_runtime::{heapless, Ballonet, Command, Grid, Table, SECTORS};
+    use policy_runtime::{heapless, Ballonet, Command, Grid, Policy, Table, SECTORS};
 
     pub(super) fn table_bytes(nx: u16, goal: (u16, u16), action: u8) -> Vec<u8> {
         let grid = Grid {
@@ -635,8 +643,14 @@ mod tests {
         rx.finish(seq)
     }
 
+    /// The static table that flies.
+    pub(super) fn static_policy<'s>(slots: &'s Slots<SimFlash>) -> &'s Policy<'s> {
+        let AnyPolicy::Static(policy) = slots.policy() else { panic!("a time-sliced table flies") };
+        policy
+    }
+
     pub(super) fn action_now(slots: &Slots<SimFlash>) -> u8 {
-        slots.policy().command_at(0, 0, 0, 4).unwrap().action
+        static_policy(slots).command_at(0, 0, 0, 4).unwrap().action
     }
 
     #[test]
@@ -745,7 +759,7 @@ mod tests {
         let r = uplink(&mut slots, &crc_fixed(bits), 64).unwrap_err();
         assert_eq!(r.stage(), Some(Validation::Check), "{r}");
         assert_eq!(slots.active_slot(), 'A');
-        assert_eq!(Ballonet::Hold, slots.policy().command_at(0, 0, 0, 0).unwrap().ballonet);
+        assert_eq!(Ballonet::Hold, static_policy(&slots).command_at(0, 0, 0, 0).unwrap().ballonet);
     }
 
     #[test]
@@ -761,3 +775,6 @@ mod tests {
 
 #[cfg(test)]
 mod signed_tests;
+
+#[cfg(test)]
+mod sliced_tests;

@@ -9,7 +9,7 @@ use crate::error::{DecideError, TableError};
 use crate::limits::{FORMAT_VERSION, OBSERVATIONS, SLICED_FORMAT_VERSION};
 use crate::policy::{decode_image, read_version, Frame, Image, Observation, Policy, Quantised};
 use crate::sliced::SlicedTable;
-use crate::Command;
+use crate::{Command, Grid};
 
 impl<'a> Image<'a> for SlicedTable<'a> {
     const VERSION: u16 = SLICED_FORMAT_VERSION;
@@ -168,6 +168,48 @@ impl<'a> AnyPolicy<'a> {
         match self {
             AnyPolicy::Static(p) => p.crc32(),
             AnyPolicy::Sliced(p) => p.crc32(),
+        }
+    }
+
+    /// The table's grid (the same fields in both versions).
+    pub fn grid(&self) -> &Grid {
+        match self {
+            AnyPolicy::Static(p) => &p.table().grid,
+            AnyPolicy::Sliced(p) => &p.table().grid,
+        }
+    }
+
+    /// The goal cell `(ix, iy)`.
+    pub fn goal(&self) -> (u16, u16) {
+        match self {
+            AnyPolicy::Static(p) => p.table().goal,
+            AnyPolicy::Sliced(p) => p.table().goal,
+        }
+    }
+
+    /// Number of states (of each slice, for a time-sliced table): `nx·ny·nz·9`.
+    pub fn state_count(&self) -> usize {
+        match self {
+            AnyPolicy::Static(p) => p.state_count(),
+            AnyPolicy::Sliced(p) => p.state_count(),
+        }
+    }
+
+    /// Quantises an observation ([`Policy::quantise`], the same code for both versions).
+    #[inline]
+    pub fn quantise(&self, obs: &Observation) -> Result<Quantised, DecideError> {
+        match self {
+            AnyPolicy::Static(p) => p.quantise(obs),
+            AnyPolicy::Sliced(p) => p.quantise(obs),
+        }
+    }
+
+    /// The time-sliced policy, or `None` for a static table (which has no time axis): for flight
+    /// software that logs the slice a time falls in ([`SlicedPolicy::slice_at`]) or the horizon.
+    pub fn sliced(&self) -> Option<&SlicedPolicy<'a>> {
+        match self {
+            AnyPolicy::Static(_) => None,
+            AnyPolicy::Sliced(p) => Some(p),
         }
     }
 }

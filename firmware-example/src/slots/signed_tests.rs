@@ -40,6 +40,24 @@ fn the_test_key_file_is_the_rfc_8032_test_1_key() {
     );
 }
 
+/// A time-sliced table in an envelope: verified, its inner version 3 table decoded in place, and
+/// verified again at boot.
+#[test]
+fn a_signed_time_sliced_table_flies_and_boots_again() {
+    let mut slots = boot_signed(SimFlash::new());
+    let table = super::sliced_tests::sliced_table_bytes(2, (1, 0), 12);
+    let accepted = uplink(&mut slots, &signed(&table, 41), 64).unwrap();
+    assert_eq!((accepted.seq, accepted.crc), (41, crc32_of(&table[..table.len() - 4])));
+    assert_eq!(slots.flash().read(SLOTS[1].offset + 22, table.len()).unwrap(), &table[..]);
+    let slots = boot_signed(slots.into_flash());
+    assert_eq!((slots.active_slot(), slots.sequence()), ('B', 41));
+    assert_eq!(slots.policy().sliced().map(|p| p.slice_count()), Some(2));
+    // Unsigned, the same table is refused under the key.
+    let mut slots = slots;
+    let r = uplink(&mut slots, &table, 64).unwrap_err();
+    assert_eq!(r, Rejection::Signature(SignatureError::Unsigned));
+}
+
 #[test]
 fn a_signed_uplink_flies_its_inner_table_with_its_own_sequence() {
     let mut slots = boot_signed(SimFlash::new());

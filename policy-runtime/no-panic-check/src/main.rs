@@ -101,6 +101,9 @@ pub extern "C" fn _start() -> ! {
     if let Ok(p) = AnyPolicy::from_bytes(image) {
         let t = black_box(7i64);
         sum = sum.wrapping_add(p.decide_at(t, &obs).map_or(0, |c| u32::from(c.action)) ^ p.crc32());
+        sum = sum.wrapping_add(p.quantise(&local).map_or(0, |q| q.state as u32) ^ p.state_count() as u32);
+        sum = sum.wrapping_add(u32::from(p.grid().nx ^ p.goal().0));
+        sum = sum.wrapping_add(p.sliced().map_or(0, |s| s.slice_at(t).map_or(1, u32::from)));
     }
     if let Ok(p) = Policy::from_bytes(image) {
         sum = sum.wrapping_add(p.decide_at(black_box(3), &local).map_or(0, |c| u32::from(c.action)));
