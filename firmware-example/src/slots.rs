@@ -216,7 +216,7 @@ impl fmt::Display for Rejection {
 
 /// Runs the stages up to [`Validation::Check`] on an image of either format version; the mission
 /// and sequence checks need the active table and are done by [`Receiver::finish`].
-#[inline(always)]
+#[inline(never)]
 pub fn validate(image: &[u8], capacity: usize) -> Result<AnyPolicy<'_>, Rejection> {
     let received = image.len();
     if received > capacity {

@@ -1,7 +1,8 @@
 //! The flight computer's uplink receiver fed any packet stream: `Slots::boot` on the factory table
 //! (over the host flash simulator), `receive`, every packet `write`n, `finish`. Accepted or rejected,
 //! never a panic; a rejected uplink leaves the active table serving (same slot, same CRC), an accepted
-//! one is what `policy()` now holds, with the sequence it was given, and it answers `decide` at every
+//! one is what `policy()` now holds, with the sequence it was given, and it answers `decide_at` (at its
+//! epoch, if it is time-sliced) at every
 //! probed cell centre and layer; and the next boot flies the same table.
 //!
 //! Input: packets, each a length byte `n` and then `n` bytes (fewer if the input ends), like the
@@ -48,14 +49,16 @@ fuzz_target!(|data: &[u8]| {
             assert_eq!(slots.policy().crc32(), accepted.crc);
             assert_eq!(accepted.seq, sequence);
             assert_ne!(slots.active_slot(), factory_slot);
-            let grid = slots.policy().table().grid;
+            let grid = *slots.policy().grid();
+            // A time inside the table's horizon: a time-sliced table's epoch (a static one ignores it).
+            let time_unix_s = slots.policy().sliced().map_or(0, |p| p.table().epoch_unix_s);
             for (ix, iy) in [(0, 0), (grid.nx - 1, grid.ny - 1), (grid.nx / 2, grid.ny / 2)] {
                 let (east_m, north_m) = grid.cell_centre_m(ix, iy);
                 for iz in [0, grid.nz - 1] {
                     for (wind_east_mps, wind_north_mps) in [(0.0, 0.0), (7.0, -3.0), (-20.0, 1.0)] {
                         let position = Position::Local { east_m, north_m };
                         let obs = Observation { position, alt_m: grid.layer_alt_m(iz), wind_east_mps, wind_north_mps };
-                        let command = slots.policy().decide(&obs);
+                        let command = slots.policy().decide_at(time_unix_s, &obs);
                         assert!(command.is_ok(), "cell ({ix}, {iy}) layer {iz}: {command:?}");
                     }
                 }

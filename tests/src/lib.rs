@@ -82,3 +82,38 @@ pub fn stand_in_slices(base: &Scenario, other: &Scenario, mode: Mode, slices: us
     }
     (plan, policies)
 }
+
+/// Start of the first bin of [`default_timed_2d`], UTC seconds: 1999-05-04T00:00:00Z, the default
+/// soundings' time (`date -u -d 1999-05-04T00:00:00Z +%s`).
+pub const TIMED_EPOCH_UNIX_S: i64 = 925_776_000;
+/// Bin length of [`default_timed_2d`], s (one hour).
+pub const TIMED_BIN_S: u32 = 3600;
+/// Bins of [`default_timed_2d`] (a six-hour horizon).
+pub const TIMED_BINS: u16 = 6;
+
+/// A small time-sliced (format version 3) table of the default mission, as `planner-host compile`
+/// writes it for a `[time]` scenario: the default scenario in 2D with `[time]` of
+/// [`TIMED_BINS`] bins of [`TIMED_BIN_S`] from [`TIMED_EPOCH_UNIX_S`], planned by `TimedPlan::run`
+/// and encoded by `compile_timed`. Its CSV wind has one valid time, so the bins differ where the
+/// six-hour deadline binds (states that cannot reach the goal in the time left). Built once per test
+/// binary.
+pub fn default_timed_2d(
+) -> &'static (planner_host::timed_plan::TimedPlan, planner_host::compile::sliced::CompiledSliced) {
+    use planner_host::scenario::TimeSpec;
+    static PLAN: OnceLock<(planner_host::timed_plan::TimedPlan, planner_host::compile::sliced::CompiledSliced)> =
+        OnceLock::new();
+    PLAN.get_or_init(|| {
+        let mut scenario = Scenario::default_scenario();
+        scenario.time = Some(TimeSpec {
+            bin_h: f64::from(TIMED_BIN_S) / 3600.0,
+            horizon_h: f64::from(TIMED_BINS) * f64::from(TIMED_BIN_S) / 3600.0,
+            epoch: Some("1999-05-04T00:00:00Z".into()),
+            valid_times: vec![],
+        });
+        let objective = scenario.solver.objective;
+        let plan = planner_host::timed_plan::TimedPlan::run(&scenario, Mode::TwoD, objective, Progress::Hidden)
+            .expect("the default scenario plans in time");
+        let table = planner_host::compile::sliced::compile_timed(&plan, None).expect("the time-aware plan compiles");
+        (plan, table)
+    })
+}

@@ -1,4 +1,4 @@
-//! Power cuts during table updates, on the host flash simulator
+//! Power cuts during table updates (static and time-sliced tables), on the host flash simulator
 //! (`firmware_example::flash::sim::SimFlash`, the STM32F407 sector layout), with the firmware's own
 //! slot code.
 //!
@@ -26,7 +26,7 @@ use firmware_example::trailer::State;
 use firmware_example::DEFAULT_TABLE;
 use planner_host::compile::sign::{read_public_key, read_signing_key, seal};
 use policy_runtime::envelope::Envelope;
-use policy_runtime::Policy;
+use policy_runtime::{AnyPolicy, Policy};
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -101,9 +101,9 @@ fn reboot(mut flash: SimFlash, what: &str, keys: KeyPolicy<'static>) -> (BootRep
     }
     let (record, _) = read_record(slots.flash(), slots.active()).unwrap();
     let image = slots.flash().read(SLOTS[slots.active()].offset, record.len as usize).unwrap().to_vec();
-    // The table that flies: the image, or the table inside its envelope.
+    // The table that flies (static or time-sliced): the image, or the table inside its envelope.
     let table = Envelope::parse(&image).map_or(&image[..], |e| e.table);
-    assert_eq!(slots.policy().crc32(), Policy::from_bytes(table).unwrap().crc32(), "{what}");
+    assert_eq!(slots.policy().crc32(), AnyPolicy::from_bytes(table).unwrap().crc32(), "{what}");
     let (seq, name) = (slots.sequence(), slots.active_slot());
     (report, image, seq, name, slots.into_flash())
 }
@@ -167,6 +167,25 @@ fn a_cut_at_any_step_of_an_uplink_keeps_a_valid_table_and_the_commit_decides_whi
     assert_eq!(2 + image_programs(TABLE_2D) + RECORD_WORDS, 570);
     let runs = check_cuts(&base, (TABLE_3D, 0, 'A'), (TABLE_2D, 1), 0..570, UNSIGNED);
     assert_eq!(runs, 570 * 4);
+}
+
+/// A time-sliced (format version 3) table — the default mission planned in time, six hourly bins
+/// in 2D (`tests::default_timed_2d`, planner-host's `compile_timed`) — uplinked over the factory 3D
+/// table: a cut at every one of its steps, four ways each; the new table flies only once its commit
+/// word is complete, and then as a time-sliced table.
+#[test]
+fn a_cut_at_any_step_of_a_time_sliced_uplink_keeps_a_valid_table() {
+    let sliced = &tests::default_timed_2d().1.bytes;
+    assert!(matches!(AnyPolicy::from_bytes(sliced), Ok(AnyPolicy::Sliced(_))));
+    let base = factory_flash(UNSIGNED);
+    let total = 2 + image_programs(sliced) + RECORD_WORDS;
+    eprintln!("time-sliced uplink: {} bytes, {total} steps", sliced.len());
+    let runs = check_cuts(&base, (TABLE_3D, 0, 'A'), (sliced, 1), 0..total, UNSIGNED);
+    assert_eq!(runs as u64, total * 4);
+    let (accepted, flash) = uplink(base, sliced, UNSIGNED);
+    assert_eq!(accepted.map(|a| a.seq), Ok(1));
+    let (slots, _) = Slots::boot(flash, DEFAULT_TABLE).unwrap();
+    assert_eq!(slots.policy().sliced().map(|p| p.slice_count()), Some(tests::TIMED_BINS));
 }
 
 /// The second uplink goes to slot A, the factory slot, while B (sequence 1) is active: the cuts

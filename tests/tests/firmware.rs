@@ -30,7 +30,8 @@ use firmware_example::record::{
 };
 use firmware_example::slots::SLOTS;
 use firmware_example::{DEFAULT_TABLE, UPLINK_TABLE};
-use policy_runtime::{Command, Policy};
+use policy_runtime::{AnyPolicy, Command, Grid, Policy, SlicedPolicy};
+use tests::{TIMED_BINS, TIMED_BIN_S, TIMED_EPOCH_UNIX_S};
 
 const TARGET: &str = "thumbv7em-none-eabihf";
 const TABLE_3D: &[u8] = include_bytes!("../../firmware-example/tables/default-3d.bin");
@@ -79,19 +80,35 @@ mod committed_tables {
     }
 }
 
-/// What the host expects the firmware to print for a frame, decided by policy-runtime on the host.
-fn expected_frame_line(index: usize, slot: char, policy: &Policy<'_>, frame: &Frame) -> String {
-    match policy.decide(&frame.observation()) {
+/// What the host expects the firmware to print for a frame, decided by policy-runtime on the host
+/// (`AnyPolicy::decide_at`: a static table ignores the frame's time, a time-sliced one picks its
+/// slice with it). A time-sliced table's line names the time and, inside its horizon, the slice
+/// (`SlicedPolicy::slice_at`); a static table's line is the same as before frames had a time.
+fn expected_frame_line(index: usize, slot: char, policy: &AnyPolicy<'_>, frame: &Frame) -> String {
+    let mut head = format!("frame {index}: slot={slot} ");
+    if let Some(sliced) = policy.sliced() {
+        head += &format!("t={} ", frame.time_unix_s);
+        if let Ok(slice) = sliced.slice_at(frame.time_unix_s) {
+            head += &format!("slice={slice} ");
+        }
+    }
+    match policy.decide_at(frame.time_unix_s, &frame.observation()) {
         Ok(Command { action, throttle: [n, e, s, w], ballonet }) => {
             let q = policy.quantise(&frame.observation()).unwrap();
             let obs =
                 if q.observation == policy_runtime::CALM { "calm".to_string() } else { q.observation.to_string() };
-            format!(
-                "frame {index}: slot={slot} obs={obs} cmd action={action} thr={n:.3},{e:.3},{s:.3},{w:.3} ballonet={ballonet:?}"
-            )
+            format!("{head}obs={obs} cmd action={action} thr={n:.3},{e:.3},{s:.3},{w:.3} ballonet={ballonet:?}")
         }
-        Err(err) => format!("frame {index}: slot={slot} error {err:?}"),
+        Err(err) => format!("{head}error {err:?}"),
     }
+}
+
+/// The time axis the firmware adds to a time-sliced table's `boot` and `accepted` lines, from the
+/// host's decode of the table; empty for a static table.
+fn time_axis(policy: &AnyPolicy<'_>) -> String {
+    policy.sliced().map_or(String::new(), |p| {
+        format!(", {} slices of {} s from t={}", p.slice_count(), p.table().bin_s, p.table().epoch_unix_s)
+    })
 }
 
 /// The host's model of the two slots: which table each holds, which is active and its sequence
@@ -116,8 +133,8 @@ impl HostSlots {
     fn inactive_name(&self) -> char {
         Self::name(1 - self.active)
     }
-    fn policy(&self) -> Policy<'_> {
-        Policy::from_bytes(self.tables[self.active].as_deref().unwrap()).unwrap()
+    fn policy(&self) -> AnyPolicy<'_> {
+        AnyPolicy::from_bytes(self.tables[self.active].as_deref().unwrap()).unwrap()
     }
     /// An uplink: `Some(stage)` if the firmware must reject it at that stage (`"stage: reason"`
     /// for the whole line).
@@ -134,15 +151,16 @@ impl HostSlots {
                 self.active = target;
                 self.seq = seq;
                 let p = self.policy();
-                let g = p.table().grid;
+                let g = p.grid();
                 format!(
-                    "{head} -> slot {}: accepted, sequence {}, table crc={:#010x} grid {}x{}x{}; active slot {}",
+                    "{head} -> slot {}: accepted, sequence {}, table crc={:#010x} grid {}x{}x{}{}; active slot {}",
                     Self::name(target),
                     self.seq,
                     p.crc32(),
                     g.nx,
                     g.ny,
                     g.nz,
+                    time_axis(&p),
                     self.active_name()
                 )
             }
@@ -194,18 +212,19 @@ impl Rng {
     }
 }
 
-/// `count` frames over and around the grid of `policy`: most inside the grid and the band, some
-/// outside either, some calm, a few not finite, and some exactly on cell edges, layer edges and
-/// sector boundaries (where host and target must round alike).
-fn frames(rng: &mut Rng, policy: &Policy<'_>, count: usize) -> Vec<Frame> {
-    let g = policy.table().grid;
+/// `count` frames over and around `grid`: most inside the grid and the band, some outside either,
+/// some calm, a few not finite, and some exactly on cell edges, layer edges and sector boundaries
+/// (where host and target must round alike). The positions and winds come from `rng` alone, as
+/// before frames had a time; frame `i`'s GNSS time is `time(i)`.
+fn frames(rng: &mut Rng, grid: &Grid, count: usize, mut time: impl FnMut(usize) -> i64) -> Vec<Frame> {
+    let g = *grid;
     let (east_per_deg, north_per_deg) = g.metres_per_deg();
     let half_x = f64::from(g.nx) * f64::from(g.cell_m) / 2.0;
     let half_y = f64::from(g.ny) * f64::from(g.cell_m) / 2.0;
     let station = 19_400.0;
     let (band_lo, band_hi) = (18_300.0, 20_500.0);
     (0..count)
-        .map(|_| {
+        .map(|i| {
             let kind = rng.below(20);
             let (east, north) = match kind {
                 // On a cell edge.
@@ -238,7 +257,7 @@ fn frames(rng: &mut Rng, policy: &Policy<'_>, count: usize) -> Vec<Frame> {
                 wind_east_mps = (4.0 * a.sin()) as f32;
                 wind_north_mps = (4.0 * a.cos()) as f32;
             }
-            let mut frame = Frame { lat_deg, lon_deg, alt_m, wind_east_mps, wind_north_mps };
+            let mut frame = Frame { time_unix_s: time(i), lat_deg, lon_deg, alt_m, wind_east_mps, wind_north_mps };
             match rng.below(100) {
                 0 => frame.alt_m = f32::NAN,
                 1 => frame.wind_north_mps = f32::INFINITY,
@@ -420,9 +439,12 @@ mod qemu {
         let mut expected = Vec::new();
         let mut boots = vec!["boot: slot A active, sequence 0, table crc=".to_string()];
         let mut frame_index = 0;
+        // Any GNSS time at all, from a clock of its own (so the frames are those of the flight
+        // before frames had a time): static tables ignore it.
+        let mut clock = Rng(0x7143_0000_0000_0001);
         let mut fly = |host: &HostSlots, file: &mut Vec<u8>, expected: &mut Vec<String>, rng: &mut Rng| {
             let policy = host.policy();
-            for frame in frames(rng, &policy, 250) {
+            for frame in frames(rng, policy.grid(), 250, |_| clock.next_u64() as i64) {
                 file.extend_from_slice(&frame.to_record());
                 expected.push(expected_frame_line(frame_index, host.active_name(), &policy, &frame));
                 frame_index += 1;
@@ -523,9 +545,10 @@ mod qemu {
         let mut host = HostSlots::boot();
         let (mut file, mut expected, mut boots) = (HEADER.to_vec(), Vec::new(), Vec::new());
         let mut frame_index = 0;
+        let mut clock = Rng(0x7143_0000_0000_0002);
         let mut fly = |host: &HostSlots, file: &mut Vec<u8>, expected: &mut Vec<String>, rng: &mut Rng| {
             let policy = host.policy();
-            for frame in frames(rng, &policy, 100) {
+            for frame in frames(rng, policy.grid(), 100, |_| clock.next_u64() as i64) {
                 file.extend_from_slice(&frame.to_record());
                 expected.push(expected_frame_line(frame_index, host.active_name(), &policy, &frame));
                 frame_index += 1;
@@ -630,6 +653,8 @@ mod qemu {
         }
         let table = Policy::from_bytes(TABLE_3D).unwrap();
         assert!(run.stdout.contains(&format!("crc={:#010x}", table.crc32())));
+        // Static tables only: no frame line names a time.
+        assert!(!run.stdout.lines().any(|l| l.starts_with("frame ") && l.contains(" t=")), "{}", run.stdout);
         // RAM is 128 KiB less the 64-byte reset log; no statics, so the stack has it all. The
         // firmware reports its stack's peak at the end of each boot's replay.
         for peak in run.stdout.lines().filter_map(|l| l.strip_prefix("stack: peak ")) {
@@ -638,6 +663,247 @@ mod qemu {
             assert_eq!(size, "131008 bytes");
             assert!(used < 24 * 1024, "stack peak {used} bytes: more than 24 KiB");
         }
+    }
+
+    /// A flight file being written and the lines the host model expects of it.
+    struct TimedFlight {
+        host: HostSlots,
+        file: Vec<u8>,
+        expected: Vec<String>,
+        /// Every frame with the table kind that decided it (`true`: time-sliced).
+        frames: Vec<(Frame, bool)>,
+        boots: Vec<String>,
+        uplinks: usize,
+        rng: Rng,
+        clock: Rng,
+    }
+
+    impl TimedFlight {
+        fn new(seed: u64) -> Self {
+            TimedFlight {
+                host: HostSlots::boot(),
+                file: HEADER.to_vec(),
+                expected: Vec::new(),
+                frames: Vec::new(),
+                boots: vec!["boot: slot A active, sequence 0, table crc=".to_string()],
+                uplinks: 0,
+                rng: Rng(seed),
+                clock: Rng(seed ^ 0x7143),
+            }
+        }
+
+        /// `count` frames on the active table. Every fourth frame's time is the next of
+        /// [`time_probes`]; the others are uniform over the horizon of `tests::default_timed_2d`.
+        fn fly(&mut self, count: usize) {
+            let probes = time_probes();
+            let (epoch, span_s) = (TIMED_EPOCH_UNIX_S, u64::from(TIMED_BINS) * u64::from(TIMED_BIN_S));
+            let (base, clock) = (self.frames.len(), &mut self.clock);
+            let time = |i: usize| {
+                let n = base + i;
+                if n % 4 == 0 {
+                    probes[(n / 4) % probes.len()]
+                } else {
+                    epoch + clock.below(span_s) as i64
+                }
+            };
+            let policy = self.host.policy();
+            for frame in frames(&mut self.rng, policy.grid(), count, time) {
+                self.file.extend_from_slice(&frame.to_record());
+                let index = self.frames.len();
+                self.expected.push(expected_frame_line(index, self.host.active_name(), &policy, &frame));
+                self.frames.push((frame, policy.sliced().is_some()));
+            }
+        }
+
+        /// An uplink of `image`, which flies `table` with `seq` unless `rejected_at`.
+        fn uplink(&mut self, image: &[u8], table: &[u8], seq: u32, rejected_at: Option<&str>) {
+            self.file.extend_from_slice(&uplink_record_header(image.len() as u32));
+            self.file.extend_from_slice(image);
+            self.uplinks += 1;
+            let line = self.host.uplink_flying(image, table, seq, rejected_at);
+            self.expected.push(format!("uplink {}: {line}", self.uplinks));
+        }
+
+        fn reset(&mut self) {
+            self.file.push(TAG_RESET);
+            self.boots.push(self.host.boot_line());
+        }
+
+        /// Runs the file in QEMU and checks every frame, uplink and boot line; returns the output.
+        fn run(&self, elf: &Path, name: &str) -> String {
+            let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+            std::fs::write(&path, &self.file).unwrap();
+            let run = qemu(elf, &[path.to_str().unwrap()]);
+            assert_lines(&run, &self.expected);
+            let got: Vec<&str> = run.stdout.lines().filter(|l| l.starts_with("boot: slot")).collect();
+            assert_eq!(got.len(), self.boots.len(), "{}", run.stdout);
+            for (got, want) in got.iter().zip(&self.boots) {
+                assert!(got.starts_with(want.as_str()), "firmware: {got}\nhost model: {want}…");
+            }
+            let peak = run.stdout.lines().find_map(|l| l.strip_prefix("stack: peak ")).expect("a stack line");
+            let bytes: usize = peak.split(' ').next().unwrap().parse().unwrap();
+            eprintln!("{name}: stack peak {bytes} bytes");
+            assert!(bytes < 24 * 1024, "stack peak {bytes} bytes: more than 24 KiB");
+            run.stdout
+        }
+    }
+
+    /// The times that must be tried on the time-sliced table of `tests::default_timed_2d`, from its
+    /// epoch, bin and bin count alone: every bin boundary `epoch + k·bin` (k = 0 … bins, the last
+    /// the end of the horizon) and the second before each, a day before the epoch and a day after
+    /// the end, and the extremes of `i64`.
+    fn time_probes() -> Vec<i64> {
+        let (epoch, bin) = (TIMED_EPOCH_UNIX_S, i64::from(TIMED_BIN_S));
+        let end = epoch + i64::from(TIMED_BINS) * bin;
+        let mut probes: Vec<i64> =
+            (0..=i64::from(TIMED_BINS)).flat_map(|k| [epoch + k * bin, epoch + k * bin - 1]).collect();
+        probes.extend([epoch - 86_400, end + 86_400, i64::MIN, i64::MAX]);
+        probes
+    }
+
+    /// A time-sliced table of the default 3D plan (planner-host's `compile_sliced`) that does not fit
+    /// a slot: nine seeded random slices on the plan's states (random, so that no block repeats and
+    /// the size is some 34 kB a slice).
+    fn oversize_sliced() -> Vec<u8> {
+        use planner_host::compile::sliced::{compile_sliced, TimeSlices};
+        use rand::{Rng as _, SeedableRng};
+        let (plan, _) = tests::default_compiled(planner_host::scenario::Mode::ThreeD);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x0005_10A7);
+        let policies: Vec<Vec<Option<u8>>> = (0..9)
+            .map(|_| {
+                plan.solution
+                    .policy
+                    .iter()
+                    .map(|a| a.map(|_| rng.random_range(0..policy_runtime::MDP_ACTIONS)))
+                    .collect()
+            })
+            .collect();
+        let slices = TimeSlices { epoch_unix_s: TIMED_EPOCH_UNIX_S, bin_s: TIMED_BIN_S, policies: &policies };
+        let bytes = compile_sliced(plan, &slices, None).unwrap().bytes;
+        assert!(bytes.len() > SLOTS[0].capacity(), "{} bytes fit a slot", bytes.len());
+        bytes
+    }
+
+    /// A time-sliced (format version 3) table in QEMU: the default mission planned in time (six
+    /// hourly bins in 2D, planner-host's `compile_timed`) uplinked over the factory 3D table, 650
+    /// frames at times across its slices, on every bin boundary and the second before it, before the
+    /// epoch and at and after the end of its horizon; a reset (it boots again, its time axis on the
+    /// boot line); a damaged copy (crc) and a time-sliced table too large for a slot (size)
+    /// rejected; then the static 2D table replaces it and the time is ignored again. Every frame line
+    /// is `AnyPolicy::decide_at` of the host's own decode of the table, with `SlicedPolicy::slice_at`
+    /// for the slice it names.
+    #[test]
+    fn a_time_sliced_table_flies_in_time_and_every_line_matches_the_host_runtime() {
+        let Some(elf) = firmware_elf() else { return };
+        let sliced = &tests::default_timed_2d().1.bytes;
+        let host_sliced = SlicedPolicy::from_bytes(sliced).unwrap();
+        assert_eq!(host_sliced.slice_count(), TIMED_BINS);
+        let oversize = oversize_sliced();
+        let mut flipped = sliced.clone();
+        flipped[sliced.len() / 2] ^= 0x08;
+        let mut f = TimedFlight::new(0x7153_11CE_D0F1_0003);
+        f.fly(50);
+        f.uplink(sliced, sliced, 1, None); // → B, sequence 1
+        f.fly(300);
+        f.reset(); // boots B, the time-sliced table
+        f.fly(200);
+        f.uplink(&flipped, &flipped, 0, Some("crc"));
+        let capacity = SLOTS[0].capacity();
+        let size = format!("size: {} bytes for a {capacity}-byte slot", oversize.len());
+        f.uplink(&oversize, &oversize, 0, Some(&size));
+        f.fly(150);
+        f.uplink(TABLE_2D, TABLE_2D, 2, None); // → A, sequence 2: a static table again
+        f.fly(100);
+        f.reset();
+        f.fly(50);
+        let stdout = f.run(elf, "firmware-timed-flight.bin");
+
+        let (epoch, bin) = (TIMED_EPOCH_UNIX_S, i64::from(TIMED_BIN_S));
+        let end = epoch + i64::from(TIMED_BINS) * bin;
+        let lines = |needle: &str| f.expected.iter().filter(|l| l.contains(needle)).count();
+        let frames = f.frames.len();
+        let commands = lines(" cmd ");
+        let end_line = format!(
+            "end: {frames} frames ({commands} commands, {} errors), 4 uplinks (2 accepted, 2 rejected, 0 cut by a reset), 2 resets",
+            frames - commands
+        );
+        assert!(stdout.contains(&end_line), "expected `{end_line}` in:\n{stdout}");
+        // The boot on the time-sliced table names its time axis (values from the fixture's
+        // scenario: six slices of an hour from 1999-05-04T00:00:00Z; 21·21·9 states).
+        let boot = stdout.lines().filter(|l| l.starts_with("boot: slot")).nth(1).unwrap();
+        let want = format!(
+            "boot: slot B active, sequence 1, table crc={:#010x} grid 21x21x1, 3969 states, 6 slices of 3600 s from t=925776000; slot A standby, sequence 0, table crc=0xb22d42f4",
+            host_sliced.crc32()
+        );
+        assert_eq!(boot, want);
+        assert_eq!(stdout.lines().filter(|l| l.starts_with("boot: ")).collect::<Vec<_>>(), bench_boot_lines(&f.file));
+        // Every bin boundary is the later bin; the second before it the earlier one; the horizon's
+        // ends are the runtime's typed errors (the rule of the table format, written out here).
+        for k in 0..i64::from(TIMED_BINS) {
+            assert!(lines(&format!(" t={} slice={k} ", epoch + k * bin)) > 0, "no frame at the start of bin {k}");
+            assert!(
+                lines(&format!(" t={} slice={k} ", epoch + (k + 1) * bin - 1)) > 0,
+                "no frame at the end of bin {k}"
+            );
+        }
+        for t in [epoch - 1, epoch - 86_400, i64::MIN] {
+            assert!(lines(&format!(" t={t} error BeforeEpoch")) > 0, "t = {t}");
+        }
+        for t in [end, end + 86_400, i64::MAX] {
+            assert!(lines(&format!(" t={t} error AfterHorizon")) > 0, "t = {t}");
+        }
+        for k in 0..TIMED_BINS {
+            let n = lines(&format!(" slice={k} obs="));
+            assert!(n >= 10, "only {n} commands from slice {k}");
+        }
+        // The time matters: frames the table answers differently than it would at the epoch.
+        let timed: Vec<&Frame> = f.frames.iter().filter(|(_, s)| *s).map(|(fr, _)| fr).collect();
+        let moved = timed
+            .iter()
+            .filter(|fr| {
+                let at = host_sliced.decide_at(fr.time_unix_s, &fr.observation());
+                at.is_ok() && at != host_sliced.decide_at(epoch, &fr.observation())
+            })
+            .count();
+        eprintln!(
+            "time-sliced table: {} bytes; {} frames flown on it, {moved} of them commanded otherwise than at the epoch",
+            sliced.len(),
+            timed.len()
+        );
+        assert!(moved >= 20, "only {moved} frames depend on the time");
+        // After the static table took over, a time outside the old horizon is no error.
+        let last_static = f.frames.iter().enumerate().skip(frames - 150);
+        let late = last_static.filter(|(i, (fr, s))| !s && fr.time_unix_s >= end && f.expected[*i].contains(" cmd "));
+        assert!(late.count() > 0);
+    }
+
+    /// The firmware built with the test key: a time-sliced table in a signed envelope is verified,
+    /// flies with the frames' times, and is verified again when it boots after a reset.
+    #[test]
+    fn a_signed_time_sliced_table_flies_in_time() {
+        let Some(elf) = signed_firmware_elf() else { return };
+        let signer = planner_host::compile::sign::read_signing_key(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware-example/keys/test.key"),
+        )
+        .unwrap();
+        let sliced = &tests::default_timed_2d().1.bytes;
+        let envelope = planner_host::compile::sign::seal(sliced, &signer, 3).unwrap();
+        let mut f = TimedFlight::new(0x7153_11CE_D0F1_0004);
+        f.fly(20);
+        f.uplink(&envelope, sliced, 3, None); // → B, sequence 3
+        f.fly(100);
+        f.reset();
+        f.fly(60);
+        f.uplink(sliced, sliced, 0, Some("signature: unsigned table, but a signature is required"));
+        f.fly(20);
+        let stdout = f.run(elf, "firmware-signed-timed-flight.bin");
+        assert!(stdout.contains(", 2 uplinks (1 accepted, 1 rejected, 0 cut by a reset), 1 resets"), "{stdout}");
+        let boot = stdout.lines().filter(|l| l.starts_with("boot: slot")).nth(1).unwrap();
+        assert!(
+            boot.starts_with("boot: slot B active, sequence 3, ")
+                && boot.contains(", 6 slices of 3600 s from t=925776000; "),
+            "{boot}"
+        );
     }
 
     #[test]
@@ -655,7 +921,14 @@ mod qemu {
     fn a_damaged_flight_file_fails_the_replay() {
         let Some(elf) = firmware_elf() else { return };
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
-        let frame = Frame { lat_deg: 35.6, lon_deg: -96.3, alt_m: 19_400.0, wind_east_mps: 2.0, wind_north_mps: 1.0 };
+        let frame = Frame {
+            time_unix_s: firmware_example::flight::LAUNCH_UNIX_S,
+            lat_deg: 35.6,
+            lon_deg: -96.3,
+            alt_m: 19_400.0,
+            wind_east_mps: 2.0,
+            wind_north_mps: 1.0,
+        };
         let mut truncated = HEADER.to_vec();
         truncated.extend_from_slice(&frame.to_record());
         truncated.extend_from_slice(&frame.to_record()[..10]);
