@@ -700,7 +700,7 @@ mod qemu {
             let (base, clock) = (self.frames.len(), &mut self.clock);
             let time = |i: usize| {
                 let n = base + i;
-                if n % 4 == 0 {
+                if n.is_multiple_of(4) {
                     probes[(n / 4) % probes.len()]
                 } else {
                     epoch + clock.below(span_s) as i64
