@@ -536,11 +536,7 @@ mod qemu {
     #[test]
     fn a_signed_flight_accepts_signed_uplinks_and_refuses_a_replayed_older_one() {
         let Some(elf) = signed_firmware_elf() else { return };
-        let signer = planner_host::compile::sign::read_signing_key(
-            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware-example/keys/test.key"),
-        )
-        .unwrap();
-        let seal = |table: &[u8], seq| planner_host::compile::sign::seal(table, &signer, seq).unwrap();
+        let seal = seal_with_test_key;
         let mut rng = Rng(0x5167_4ED0_F11E_0001);
         let mut host = HostSlots::boot();
         let (mut file, mut expected, mut boots) = (HEADER.to_vec(), Vec::new(), Vec::new());
@@ -663,6 +659,14 @@ mod qemu {
             assert_eq!(size, "131008 bytes");
             assert!(used < 24 * 1024, "stack peak {used} bytes: more than 24 KiB");
         }
+    }
+
+    /// `table` in an envelope signed with `sequence` by the committed test key
+    /// (`firmware-example/keys/test.key`, the key the signed firmware is built with).
+    fn seal_with_test_key(table: &[u8], sequence: u32) -> Vec<u8> {
+        let key = Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware-example/keys/test.key");
+        let signer = planner_host::compile::sign::read_signing_key(&key).unwrap();
+        planner_host::compile::sign::seal(table, &signer, sequence).unwrap()
     }
 
     /// A flight file being written and the lines the host model expects of it.
@@ -882,12 +886,8 @@ mod qemu {
     #[test]
     fn a_signed_time_sliced_table_flies_in_time() {
         let Some(elf) = signed_firmware_elf() else { return };
-        let signer = planner_host::compile::sign::read_signing_key(
-            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware-example/keys/test.key"),
-        )
-        .unwrap();
         let sliced = &tests::default_timed_2d().1.bytes;
-        let envelope = planner_host::compile::sign::seal(sliced, &signer, 3).unwrap();
+        let envelope = seal_with_test_key(sliced, 3);
         let mut f = TimedFlight::new(0x7153_11CE_D0F1_0004);
         f.fly(20);
         f.uplink(&envelope, sliced, 3, None); // → B, sequence 3
