@@ -108,7 +108,7 @@ pub fn default_timed_2d(
             bin_h: f64::from(TIMED_BIN_S) / 3600.0,
             horizon_h: f64::from(TIMED_BINS) * f64::from(TIMED_BIN_S) / 3600.0,
             epoch: Some("1999-05-04T00:00:00Z".into()),
-            valid_times: vec![],
+            ..TimeSpec::default()
         });
         let objective = scenario.solver.objective;
         let plan = planner_host::timed_plan::TimedPlan::run(&scenario, Mode::TwoD, objective, Progress::Hidden)
