@@ -97,3 +97,44 @@ fn a_grib2_file_lists_its_valid_times_and_one_time_holds_in_every_bin() {
     let bins = json["per_bin"].as_array().unwrap();
     assert_eq!(bins.iter().map(|b| b["mdp"].as_u64().unwrap()).collect::<Vec<_>>(), [0, 0, 0]);
 }
+
+/// The scenario file with `[time]` keys appended (a scratch copy beside the original, so the wind's
+/// relative path still resolves).
+fn with_time_keys(keys: &str) -> std::path::PathBuf {
+    let text =
+        std::fs::read_to_string(SCENARIO).unwrap().replace("valid_times = [", &format!("{keys}\nvalid_times = ["));
+    let text = text.replace("hold_fraction = 0.01", "").replace("beyond_horizon = \"fail\"", "");
+    let path = std::path::Path::new(SCENARIO).with_file_name(format!("tmp-time-plan-{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn plan_reports_the_states_changed_and_held_per_bin_and_both_horizon_rules() {
+    let changed_and_held = |keys: &str| -> (Vec<u64>, Vec<u64>, serde_json::Value) {
+        let path = with_time_keys(keys);
+        let out = Command::new(BIN)
+            .args(["plan", "--scenario", path.to_str().unwrap(), "--mode", "2d", "--json"])
+            .output()
+            .unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert!(out.status.success(), "{keys}: {}", String::from_utf8_lossy(&out.stderr));
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let of = |k: &str| json["per_bin"].as_array().unwrap().iter().map(|b| b[k].as_u64().unwrap()).collect();
+        (of("changed"), of("held"), json)
+    };
+    let (free, none_held, json) = changed_and_held("hold_fraction = 0");
+    assert_eq!((json["hold_fraction"].as_f64(), json["beyond_horizon"].as_str()), (Some(0.0), Some("fail")));
+    assert_eq!(json["terminal_value"], -200.0);
+    assert_eq!(free[0], 0, "bin 0 has no bin before");
+    assert!(free[1..].iter().all(|&c| c > 0), "the wind turns every hour: {free:?}");
+    let (held, holds, _) = changed_and_held("hold_fraction = 0.05");
+    assert!(holds.iter().sum::<u64>() > none_held.iter().sum::<u64>());
+    assert!(held.iter().sum::<u64>() < free.iter().sum::<u64>(), "{held:?} vs {free:?}");
+    let (_, _, json) = changed_and_held("beyond_horizon = \"continue\"");
+    assert_eq!(json["beyond_horizon"], "continue");
+    assert!(json["terminal_value"].is_null());
+    // The last bin's values now include the stationary future: SP1's is far above −200.
+    let last = json["per_bin"].as_array().unwrap().last().unwrap()["start_values"][0].as_f64().unwrap();
+    assert!(last > -100.0, "{last}");
+}

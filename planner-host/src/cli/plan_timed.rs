@@ -2,7 +2,7 @@
 //! time-aware MDP solved by backward induction (docs/architecture.md §12), printed per bin.
 
 use planner_host::pipeline::Progress;
-use planner_host::scenario::{Mode, Objective, Scenario};
+use planner_host::scenario::{BeyondHorizon, Mode, Objective, Scenario};
 use planner_host::timed_plan::TimedPlan;
 use planner_host::wind::grib2::rfc3339;
 use serde::Serialize;
@@ -33,6 +33,7 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
     let plan = TimedPlan::run(scenario, mode, objective, Progress::Terminal)?;
     let (g, tp, bins) = (&plan.geometry, &plan.policy, &plan.mdp.bins);
     let rule = scenario.solver.convergence(objective);
+    let spec = plan.scenario.time.clone().unwrap_or_default();
     let cells: Vec<usize> =
         scenario.starts.iter().map(|s| g.cell(g.column(s.cell[0], s.cell[1]), usize::from(g.station_layer))).collect();
     let reports: Vec<BinReport> = (0..tp.bins())
@@ -79,8 +80,12 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
             "gamma": tp.gamma,
             "epsilon": rule.epsilon,
             "max_sweeps": rule.max_sweeps,
-            "terminal_value": planner_host::solve::backward::TERMINAL_VALUE,
-            "hold_fraction": scenario.time.as_ref().map_or(0.0, |t| t.hold_fraction),
+            "beyond_horizon": spec.beyond_horizon,
+            "terminal_value": match spec.beyond_horizon {
+                BeyondHorizon::Fail => Some(planner_host::solve::backward::TERMINAL_VALUE),
+                BeyondHorizon::Continue => None,
+            },
+            "hold_fraction": spec.hold_fraction,
             "converged": tp.converged(),
             "seconds": plan.seconds,
             "starts": scenario.starts.iter().map(|s| &s.name).collect::<Vec<_>>(),
@@ -108,11 +113,20 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
     )?;
     let verdict =
         if tp.converged() { "every bin converged".to_string() } else { "NOT CONVERGED in some bin".to_string() };
+    let beyond = match spec.beyond_horizon {
+        BeyondHorizon::Fail => format!(
+            "beyond the horizon every state but the goal's is worth {}",
+            planner_host::solve::backward::TERMINAL_VALUE
+        ),
+        BeyondHorizon::Continue => {
+            "beyond the horizon every state is worth its stationary value under the last bin's wind".to_string()
+        }
+    };
     writeln!(
         out,
-        "backward induction: beyond the horizon every state but the goal's is worth {}; {verdict} (ε = {})",
-        planner_host::solve::backward::TERMINAL_VALUE,
-        rule.epsilon
+        "backward induction: {beyond}; {verdict} (ε = {}); a state holds its action of the bin before within {} % of the best",
+        rule.epsilon,
+        spec.hold_fraction * 100.0
     )?;
     writeln!(
         out,
