@@ -124,3 +124,120 @@ fn fly_in_needs_a_truth_in_time_on_the_same_grid() {
     let err = run("igra2-utqiagvik-2010-06-01.toml", "hwm93-plains-1999-05-04-00z.toml");
     assert!(err.contains("--fly-in: ") && err.contains("needs a [time] section") && err.lines().count() == 1, "{err}");
 }
+
+const FORECAST: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/hwm93-plains-1999-05-04-00z.toml");
+const TRUTH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/iem-plains-1999-05-04-00z-time.toml");
+
+/// `planner-host compile ARGS --objective time` into a temporary file; its bytes.
+fn compiled_time_table(name: &str, args: &[&str]) -> Vec<u8> {
+    let dir = std::env::temp_dir().join(format!("planner-host-replan-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("table.bin");
+    let out = Command::new(BIN)
+        .arg("compile")
+        .args(args)
+        .args(["--objective", "time", "-o", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    bytes
+}
+
+/// Whether two JSON values are equal, numbers to within 1e-12 relative.
+fn close(a: &Value, b: &Value) -> bool {
+    match (a, b) {
+        (Value::Number(_), Value::Number(_)) => {
+            let (x, y) = (f(a), f(b));
+            (x - y).abs() <= 1e-12 * x.abs().max(y.abs())
+        }
+        (Value::Array(x), Value::Array(y)) => x.len() == y.len() && x.iter().zip(y).all(|(p, q)| close(p, q)),
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| close(v, w)))
+        }
+        _ => a == b,
+    }
+}
+
+/// The flight team's re-planning when the launch forecast is wrong, on real data: the HWM93 climatology of
+/// the Southern Plains 1999-05-04 00 UTC (the forecast) flown in the real IEM soundings of the same place
+/// and time (the truth: one sounding, held over 30 h), re-planning every 3 h, objective `time` (the cost
+/// the evaluation measures, so a plan on the truth is the best the ground can uplink).
+///
+/// Checks, with the expected tables made by `planner-host compile` (a separate path from the evaluation's):
+/// * the table at launch is the forecast's plan byte for byte (`compile --scenario FORECAST`), accepted
+///   as the factory table, and every later uplink is the truth's plan (`compile` of the default
+///   scenario, which is the truth's scenario without its `[time]` section);
+/// * the command line's report is the library's, and in it re-planning's mean cost is not above the
+///   forecast's beyond two standard errors of the paired difference at any start, and is far below it
+///   where the forecast error costs most.
+#[test]
+fn under_fly_in_the_replan_starts_from_the_forecast_then_uses_the_truth_and_pays_where_the_forecast_costs_most() {
+    use planner_host::analysis::simulate::{SimMode, SimSettings};
+    use planner_host::analysis::timed_eval::{evaluate_timed, PlannedOn, TimedSetup};
+    use planner_host::pipeline::Progress;
+    use planner_host::scenario::{Objective, Scenario};
+
+    let forecast = Scenario::from_file(std::path::Path::new(FORECAST)).unwrap();
+    let truth = Scenario::from_file(std::path::Path::new(TRUTH)).unwrap();
+    let setup = TimedSetup::new(&truth, Objective::Time, Some(3.0), Some(&forecast), Progress::Hidden).unwrap();
+    let forecast_plan = compiled_time_table("forecast", &["--scenario", FORECAST]);
+    let truth_plan = compiled_time_table("truth", &[]);
+    assert_ne!(forecast_plan, truth_plan);
+    let (every_h, uplinks, flown) = setup.replan.as_ref().unwrap();
+    assert_eq!(*every_h, 3.0);
+    // Re-plans at 0, 3, …, 27 h (k·3 < 30).
+    assert_eq!(flown.len(), 10);
+    assert!(flown[0] == forecast_plan, "the factory table is not the forecast's plan");
+    assert_eq!(setup.forecast_table.as_ref(), Some(&forecast_plan));
+    for (k, table) in flown.iter().enumerate().skip(1) {
+        assert!(*table == truth_plan, "uplink {k} is not the truth's plan");
+    }
+    assert_eq!(setup.static_table, truth_plan, "the truth's static plan is the default scenario's");
+    let planned_on: Vec<PlannedOn> = uplinks.iter().map(|u| u.planned_on).collect();
+    assert_eq!(planned_on[0], PlannedOn::Forecast);
+    assert!(planned_on[1..].iter().all(|p| *p == PlannedOn::World), "{planned_on:?}");
+    let seqs: Vec<u32> = uplinks.iter().map(|u| u.accepted_seq).collect();
+    assert_eq!(seqs, (0..10).collect::<Vec<u32>>());
+    assert_eq!(uplinks[1].packets, truth_plan.len().div_ceil(64));
+
+    let trials = 200;
+    let rows = evaluate_timed(&setup, trials, &SimSettings::from_scenario(&truth, SimMode::Grid)).unwrap();
+    // The same through the command line (its seed and trials applied to the truth).
+    let out = Command::new(BIN)
+        .args(["evaluate", "--scenario", FORECAST, "--fly-in", TRUTH, "--objective", "time"])
+        .args(["--replan-every", "3", "--trials", "200", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let cli: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Equal up to the last digit of the JSON text (serde_json's parser does not round-trip every float).
+    assert!(close(&cli["rows"], &serde_json::to_value(&rows).unwrap()), "{}", cli["rows"]);
+    assert_eq!(cli["objective"], "time");
+    assert_eq!(cli["uplinks"][0]["planned_on"], "forecast");
+    assert_eq!(cli["uplinks"][1]["planned_on"], "world");
+    assert_eq!(cli["uplinks"][0]["bytes"], forecast_plan.len());
+
+    let rows = cli["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 20, "5 start points × static, time-aware, replan, forecast");
+    for start in ["SP1", "SP2", "SP3", "SP4", "SP5"] {
+        let of = |policy: &str| rows.iter().find(|r| r["start"] == start && r["policy"] == policy).unwrap();
+        let (re, fc) = (of("replan"), of("forecast"));
+        let (d, d_se) = (f(&re["cost_minus_forecast_h"]), f(&re["cost_minus_forecast_se_h"]));
+        assert!(d <= 2.0 * d_se, "{start}: re-planning worse than the forecast by {d} h ± {d_se}");
+        assert!((d - (f(&re["mean_cost_h"]) - f(&fc["mean_cost_h"]))).abs() < 1e-9, "{start}");
+        assert_eq!(f(&fc["cost_minus_forecast_h"]), 0.0, "{start}");
+        // Strictly better where the forecast error costs most (forecast − truth's static plan, measured
+        // with these 200 flights: SP1 28 h, SP4 and SP5 about 5 h, SP2 and SP3 under 1.1 h). Measured
+        // replan − forecast: SP1 −25.3 ± 4.3 h, SP4 −6.1 ± 1.9 h, SP5 −5.1 ± 1.6 h; the thresholds leave
+        // margin (SP1: −10 h is 3.5 standard errors above the measured value; SP4, SP5: the bound
+        // d + 2·SE < 0 is met by about 1.2 standard errors).
+        if start == "SP1" {
+            assert!(d < -10.0, "{start}: re-planning wins only {d} h ± {d_se}");
+        }
+        if ["SP1", "SP4", "SP5"].contains(&start) {
+            assert!(d + 2.0 * d_se < 0.0, "{start}: re-planning not better beyond 2 SE: {d} h ± {d_se}");
+        }
+    }
+}

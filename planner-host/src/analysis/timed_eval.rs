@@ -17,6 +17,14 @@
 //!   [`PACKET_LEN`]-byte packets written with `slots.receive()` / `rx.write(packet)` and committed by
 //!   `rx.finish(slots.next_sequence())`, so the accepted sequence numbers are 1, 2, …. The pilot flies
 //!   the bytes read back from the active slot after each acceptance, decoded by policy-runtime.
+//!   With `--fly-in` the world is the truth and `--scenario` the forecast, and the schedule is the
+//!   flight team's: at launch (`k = 0`) it has only the forecast, so the factory table is the
+//!   forecast's plan, byte for byte the `forecast` policy's table; every later re-plan (`k ≥ 1`) is on
+//!   the truth's newest valid time `≤ epoch + k·H` (the soundings launched by then). The re-plans are
+//!   stationary, not time-aware: what the ground knows at a re-plan is one wind, the newest sounding,
+//!   with nothing about the wind to come (a time-aware plan on a wind held constant differs from the
+//!   stationary one only through the deadline, §12); and the firmware's slots take static tables only
+//!   (a time-sliced 3D table is also over the 192 KiB budget, README "Time-sliced tables").
 //!
 //! Per start point and policy the report gives AFT, success rate and mean cost (hours + 200 per failure,
 //! the time objective) with their standard errors, and the mean paired difference of the cost from the
@@ -56,12 +64,25 @@ crate::names::named_enum! {
     }
 }
 
+crate::names::named_enum! {
+    /// The wind an uplinked table was planned on.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum PlannedOn {
+        /// The evaluated world's own wind (the scenario's; under `--fly-in`, the truth's).
+        World = "world",
+        /// `--scenario`'s wind under `--fly-in`: the forecast, all the team has at launch.
+        Forecast = "forecast",
+    }
+}
+
 /// One uplink of the re-planning schedule.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Uplink {
     /// Mission time of the re-plan, hours since the epoch.
     pub at_h: f64,
-    /// The valid time of the forecast used (RFC 3339; `undated` for a CSV source).
+    /// Whose wind the table was planned on.
+    pub planned_on: PlannedOn,
+    /// The valid time of the wind used (RFC 3339; `undated` for a CSV source).
     pub forecast: String,
     /// Table bytes.
     pub bytes: usize,
@@ -81,7 +102,8 @@ pub struct TimedSetup {
     pub static_table: Vec<u8>,
     /// The time-aware policy's tables, one per bin.
     pub bin_tables: Vec<Vec<u8>>,
-    /// `--replan-every` hours and the tables the firmware accepted, one per uplink.
+    /// `--replan-every` hours and the tables the firmware accepted, one per uplink (under `--fly-in`
+    /// the first is the forecast's plan, the later ones the truth's).
     pub replan: Option<(f64, Vec<Uplink>, Vec<Vec<u8>>)>,
     /// `--fly-in`: the table planned on the forecast scenario's own wind.
     pub forecast_table: Option<Vec<u8>>,
@@ -98,9 +120,10 @@ fn stationary(scenario: &Scenario) -> Scenario {
 
 impl TimedSetup {
     /// Plans the time-aware policy of `scenario` (which has a `[time]` section), the static one at the
-    /// epoch, the re-plans every `replan_every_h` hours (if given) and, with `forecast`, the stationary
-    /// plan of that scenario (the same grid and goal, refused otherwise naming `--fly-in`, before any
-    /// planning) with `scenario`'s objective.
+    /// epoch, with `forecast` the stationary plan of that scenario (the same grid and goal, refused
+    /// otherwise naming `--fly-in`, before any planning) with `scenario`'s objective, and the re-plans
+    /// every `replan_every_h` hours (if given): all on `scenario`'s wind, or with `forecast` the first
+    /// (at launch) on the forecast's and the later ones on `scenario`'s (the truth's).
     pub fn new(
         scenario: &Scenario,
         objective: Objective,
@@ -133,17 +156,22 @@ impl TimedSetup {
             bin_tables.push(compile_policy(&mut static_plan, policy.clone())?);
         }
         drop(static_plan);
-        let replan = match replan_every_h {
-            Some(every_h) => {
-                let (uplinks, tables) = replan_schedule(&plan, &base, objective, every_h, spec.horizon_h, progress)?;
-                Some((every_h, uplinks, tables))
-            }
-            None => None,
-        };
         let forecast_table = match forecast {
             Some(f) => {
                 let fp = Plan::run(f, Mode::ThreeD, objective, progress)?;
                 Some(compile_table(&fp, Method::Mdp3dTime)?)
+            }
+            None => None,
+        };
+        let launch = forecast.zip(forecast_table.as_deref()).map(|(f, table)| Launch {
+            forecast: f.wind.time.clone().unwrap_or_else(|| UNDATED.to_string()),
+            table,
+        });
+        let replan = match replan_every_h {
+            Some(every_h) => {
+                let (uplinks, tables) =
+                    replan_schedule(&plan, &base, objective, every_h, spec.horizon_h, launch, progress)?;
+                Some((every_h, uplinks, tables))
             }
             None => None,
         };
@@ -168,26 +196,45 @@ fn compile_policy(plan: &mut Plan, mut policy: Vec<Option<u8>>) -> Result<Vec<u8
     table
 }
 
-/// The re-plans at `k·every_h < horizon_h`, each on the newest valid time `≤ epoch + k·every_h`, and
-/// their uplink through the firmware slots ([`uplink_chain`]).
+/// The label of an undated (CSV) wind's valid time.
+const UNDATED: &str = "undated";
+
+/// Under `--fly-in`, the table the team uplinks at launch: the forecast's plan.
+struct Launch<'a> {
+    /// The forecast's valid time (its `wind.time`, or [`UNDATED`]).
+    forecast: String,
+    /// Its compiled table.
+    table: &'a [u8],
+}
+
+/// The re-plans at `k·every_h < horizon_h`, each on the world's newest valid time `≤ epoch + k·every_h`
+/// (with `launch`, the one at `k = 0` is `launch`'s table instead), and their uplink through the
+/// firmware slots ([`uplink_chain`]).
 fn replan_schedule(
     plan: &TimedPlan,
     base: &Scenario,
     objective: Objective,
     every_h: f64,
     horizon_h: f64,
+    launch: Option<Launch<'_>>,
     progress: Progress,
 ) -> Result<(Vec<Uplink>, Vec<Vec<u8>>), AnalysisError> {
     let wind = &plan.wind;
     let epoch = plan.policy.epoch;
-    let mut made: Vec<(f64, usize, Vec<u8>)> = Vec::new();
+    // Per re-plan: its hour, the world's valid-time index planned on (`None`: the launch forecast), table.
+    let mut made: Vec<(f64, Option<usize>, Vec<u8>)> = Vec::new();
     let mut k = 0u32;
     while f64::from(k) * every_h < horizon_h {
         let at_h = f64::from(k) * every_h;
+        if let (0, Some(l)) = (k, &launch) {
+            made.push((at_h, None, l.table.to_vec()));
+            k += 1;
+            continue;
+        }
         let at = epoch + chrono::Duration::milliseconds((at_h * 3_600_000.0).round() as i64);
         let newest = wind.times.partition_point(|t| *t <= at).saturating_sub(1);
         let table = match made.last() {
-            Some((_, i, table)) if *i == newest => table.clone(),
+            Some((_, Some(i), table)) if *i == newest => table.clone(),
             _ => {
                 let model = WindModel::from_means(
                     wind.sources[newest].clone(),
@@ -199,7 +246,7 @@ fn replan_schedule(
                 compile_table(&p, Method::Mdp3dTime)?
             }
         };
-        made.push((at_h, newest, table));
+        made.push((at_h, Some(newest), table));
         k += 1;
     }
     let tables: Vec<Vec<u8>> = made.iter().map(|(_, _, t)| t.clone()).collect();
@@ -207,13 +254,23 @@ fn replan_schedule(
     let uplinks = made
         .iter()
         .zip(&accepted)
-        .map(|((at_h, i, table), &(seq, crc))| Uplink {
-            at_h: *at_h,
-            forecast: wind.times.get(*i).map_or("undated".to_string(), |t| crate::wind::grib2::rfc3339(*t)),
-            bytes: table.len(),
-            packets: if seq == 0 { 0 } else { table.len().div_ceil(PACKET_LEN) },
-            accepted_seq: seq,
-            crc32: format!("{crc:#010x}"),
+        .map(|((at_h, source, table), &(seq, crc))| {
+            let (planned_on, forecast) = match source {
+                None => (PlannedOn::Forecast, launch.as_ref().map_or(UNDATED.to_string(), |l| l.forecast.clone())),
+                Some(i) => (
+                    PlannedOn::World,
+                    wind.times.get(*i).map_or(UNDATED.to_string(), |t| crate::wind::grib2::rfc3339(*t)),
+                ),
+            };
+            Uplink {
+                at_h: *at_h,
+                planned_on,
+                forecast,
+                bytes: table.len(),
+                packets: if seq == 0 { 0 } else { table.len().div_ceil(PACKET_LEN) },
+                accepted_seq: seq,
+                crc32: format!("{crc:#010x}"),
+            }
         })
         .collect();
     Ok((uplinks, flown))
@@ -267,6 +324,11 @@ pub struct TimedRow {
     pub cost_minus_static_h: f64,
     /// Its standard error, h.
     pub cost_minus_static_se_h: f64,
+    /// Under `--fly-in`: mean over trials of (this cost − the forecast policy's cost on the same winds), h
+    /// (`null` without `--fly-in`).
+    pub cost_minus_forecast_h: Option<f64>,
+    /// Its standard error, h.
+    pub cost_minus_forecast_se_h: Option<f64>,
 }
 
 /// The statistics of [`Row`] without its method.
@@ -297,11 +359,23 @@ pub fn mean_se(values: &[f64]) -> (f64, f64) {
     (mean, (var / n).sqrt())
 }
 
-fn timed_row(start: &str, policy: TimeMethod, flights: &[Flight], baseline: &[Flight]) -> TimedRow {
+/// Mean and standard error of the paired difference of the cost, `flights` − `baseline`, trial by trial.
+fn paired(flights: &[Flight], baseline: &[Flight]) -> (f64, f64) {
+    let diffs: Vec<f64> = flights.iter().zip(baseline).map(|(f, b)| f.cost_h() - b.cost_h()).collect();
+    mean_se(&diffs)
+}
+
+fn timed_row(
+    start: &str,
+    policy: TimeMethod,
+    flights: &[Flight],
+    baseline: &[Flight],
+    forecast: Option<&[Flight]>,
+) -> TimedRow {
     let Row { aft_h, std_h, success_rate, trials, successes, mean_cost_h, .. } = row(start, Method::Mdp3dTime, flights);
     let costs: Vec<f64> = flights.iter().map(Flight::cost_h).collect();
-    let diffs: Vec<f64> = flights.iter().zip(baseline).map(|(f, b)| f.cost_h() - b.cost_h()).collect();
-    let (cost_minus_static_h, cost_minus_static_se_h) = mean_se(&diffs);
+    let (cost_minus_static_h, cost_minus_static_se_h) = paired(flights, baseline);
+    let minus_forecast = forecast.map(|f| paired(flights, f));
     let n = f64::from(trials.max(1));
     TimedRow {
         start: start.to_string(),
@@ -312,6 +386,8 @@ fn timed_row(start: &str, policy: TimeMethod, flights: &[Flight], baseline: &[Fl
         mean_cost_se_h: mean_se(&costs).1,
         cost_minus_static_h,
         cost_minus_static_se_h,
+        cost_minus_forecast_h: minus_forecast.map(|d| d.0),
+        cost_minus_forecast_se_h: minus_forecast.map(|d| d.1),
     }
 }
 
@@ -335,24 +411,30 @@ pub fn evaluate_timed(setup: &TimedSetup, trials: u32, settings: &SimSettings) -
     let starts = &setup.plan.scenario.starts;
     let flights = fly_all(&world, starts, &only, trials, settings);
     let mut rows = Vec::new();
+    let forecast_index = pilots.iter().position(|(m, _)| *m == TimeMethod::Forecast);
     for (s, per_pilot) in starts.iter().zip(&flights) {
+        let forecast = forecast_index.map(|i| per_pilot[i].as_slice());
         for ((method, _), f) in pilots.iter().zip(per_pilot) {
-            rows.push(timed_row(&s.name, *method, f, &per_pilot[0]));
+            rows.push(timed_row(&s.name, *method, f, &per_pilot[0], forecast));
         }
     }
     Ok(rows)
 }
 
-/// The report in time as Markdown.
+/// The report in time as Markdown; with `--fly-in` (rows with a paired difference from the forecast) two
+/// more columns give it.
 pub fn markdown_timed(rows: &[TimedRow]) -> String {
+    let fly_in = rows.iter().any(|r| r.cost_minus_forecast_h.is_some());
     let mut out = String::from(
-        "| start | policy | AFT (h) | ± SE | SR (%) | ± SE | mean cost (h) | ± SE | cost − static (h) | ± SE |\n",
+        "| start | policy | AFT (h) | ± SE | SR (%) | ± SE | mean cost (h) | ± SE | cost − static (h) | ± SE |",
     );
-    out.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    out.push_str(if fly_in { " cost − forecast (h) | ± SE |\n" } else { "\n" });
+    out.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    out.push_str(if fly_in { "---:|---:|\n" } else { "\n" });
     let num = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "–".to_string() };
     for r in rows {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {:.0} | {:.0} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {:.0} | {:.0} | {} | {} | {} | {} |",
             r.start,
             r.policy,
             num(r.stats.aft_h),
@@ -364,6 +446,12 @@ pub fn markdown_timed(rows: &[TimedRow]) -> String {
             num(r.cost_minus_static_h),
             num(r.cost_minus_static_se_h),
         ));
+        if fly_in {
+            let d = r.cost_minus_forecast_h.unwrap_or(f64::NAN);
+            let se = r.cost_minus_forecast_se_h.unwrap_or(f64::NAN);
+            out.push_str(&format!(" {} | {} |", num(d), num(se)));
+        }
+        out.push('\n');
     }
     out
 }

@@ -4,7 +4,7 @@ use super::common::ScenarioArg;
 use planner_host::analysis::evaluate::{add_model_predictions, evaluate, markdown};
 use planner_host::analysis::methods::{Method, Setup};
 use planner_host::analysis::simulate::{SimMode, SimSettings, DEFAULT_DT_S};
-use planner_host::scenario::Setting;
+use planner_host::scenario::{Objective, Setting};
 use std::time::Instant;
 
 /// Flags.
@@ -29,9 +29,15 @@ pub struct Args {
     #[arg(long, value_enum, value_delimiter = ',')]
     methods: Option<Vec<Method>>,
     /// [time] scenario: re-plan every H hours of mission time on the newest forecast available then,
-    /// each table uplinked through the firmware's slots.
+    /// each table uplinked through the firmware's slots. With --fly-in: the forecast's plan at launch,
+    /// then at each re-plan the truth's newest valid time (the soundings launched by then).
     #[arg(long, value_name = "H", allow_hyphen_values = true)]
     replan_every: Option<f64>,
+    /// [time] scenario (or --fly-in): the objective every policy is planned for, paper (Eq. 16–22) or
+    /// time (expected hours, the cost the evaluation measures). Default: the world's solver.objective.
+    /// Not for the methods of Table 5, which fix their own.
+    #[arg(long, value_enum)]
+    objective: Option<Objective>,
     /// Fly the --scenario's stationary plan (the forecast) in the wind of this [time] scenario (the
     /// truth: same grid and goal), beside the truth's own static, time-aware and re-planned policies.
     #[arg(long, value_name = "FILE")]
@@ -87,17 +93,24 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     };
     if scenario.time.is_some() || truth.is_some() {
         if args.methods.is_some() {
-            return Err("--methods: a [time] scenario (or --fly-in) compares the static, time-aware and re-planned                         policies, not methods"
-                .into());
+            return Err(
+                "--methods: a [time] scenario (or --fly-in) compares the static, time-aware and re-planned policies, \
+                 not methods"
+                    .into(),
+            );
         }
         let forecast = truth.as_ref().map(|_| &scenario);
         let world = truth.as_ref().unwrap_or(&scenario);
         let mut settings = SimSettings::from_scenario(world, args.sim);
         settings.dt_s = args.dt;
-        return super::evaluate_timed::run(world, forecast, &settings, args.replan_every, args.json, &mut out);
+        let objective = args.objective.unwrap_or(world.solver.objective);
+        return super::evaluate_timed::run(world, forecast, objective, &settings, args.replan_every, args.json, &mut out);
     }
     if args.replan_every.is_some() {
         return Err("--replan-every: applies to a scenario with a [time] section".into());
+    }
+    if args.objective.is_some() {
+        return Err("--objective: applies to a scenario with a [time] section or --fly-in (the methods fix their own)".into());
     }
     let mut methods: Vec<Method> = Vec::new();
     let asked = args.methods.unwrap_or_else(|| vec![Method::Mdp3d, Method::Mdp3dTime, Method::Mdp2d, Method::Greedy]);

@@ -4,19 +4,20 @@
 use planner_host::analysis::simulate::{SimMode, SimSettings};
 use planner_host::analysis::timed_eval::{evaluate_timed, markdown_timed, TimedSetup, PACKET_LEN};
 use planner_host::pipeline::Progress;
-use planner_host::scenario::Scenario;
+use planner_host::scenario::{Objective, Scenario};
 use std::time::Instant;
 
-/// Plans, flies and prints. `world` has a `[time]` section; `forecast` is `--scenario` under `--fly-in`.
+/// Plans every policy for `objective`, flies and prints. `world` has a `[time]` section; `forecast` is
+/// `--scenario` under `--fly-in`.
 pub fn run(
     world: &Scenario,
     forecast: Option<&Scenario>,
+    objective: Objective,
     settings: &SimSettings,
     replan_every_h: Option<f64>,
     json: bool,
     out: &mut super::Out,
 ) -> Result<(), super::CliError> {
-    let objective = world.solver.objective;
     let trials = world.evaluation.trials;
     let t0 = Instant::now();
     let setup = TimedSetup::new(world, objective, replan_every_h, forecast, Progress::Terminal)?;
@@ -74,8 +75,8 @@ pub fn run(
         for u in uplinks {
             writeln!(
                 out,
-                "  at {} h: forecast {}, {} bytes in {} packets, sequence {}, crc {}",
-                u.at_h, u.forecast, u.bytes, u.packets, u.accepted_seq, u.crc32
+                "  at {} h: planned on the {} wind of {}, {} bytes in {} packets, sequence {}, crc {}",
+                u.at_h, u.planned_on, u.forecast, u.bytes, u.packets, u.accepted_seq, u.crc32
             )?;
         }
         writeln!(out)?;
@@ -83,10 +84,11 @@ pub fn run(
     writeln!(
         out,
         "static = stationary plan on the wind at the epoch; time-aware = backward induction, the table of the \
-         clock's bin; replan = stationary plan on the newest valid time <= the re-plan time; forecast = \
-         --scenario's plan flown in --fly-in's wind. Same seeded winds for every policy. A flight not at the goal \
-         by the end of the horizon fails. SE = standard error; cost - static = mean paired difference of the cost \
-         (hours + 200 per failure) on the same trial. Wall time: plans {:.2} s, flights {:.2} s.",
+         clock's bin; replan = stationary plan on the newest valid time <= the re-plan time (with --fly-in: the \
+         forecast's plan at launch, then the truth's newest valid time); forecast = --scenario's plan flown in \
+         --fly-in's wind. Same seeded winds for every policy. A flight not at the goal \
+         by the end of the horizon fails. SE = standard error; cost - static (- forecast) = mean paired difference of \
+         the cost (hours + 200 per failure) from the static (forecast) policy's on the same trial. Wall time: plans {:.2} s, flights {:.2} s.",
         (t1 - t0).as_secs_f64(),
         (t2 - t1).as_secs_f64()
     )?;
