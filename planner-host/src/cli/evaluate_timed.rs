@@ -2,7 +2,7 @@
 //! re-planned policies in a wind that changes in time ([`planner_host::analysis::timed_eval`]).
 
 use planner_host::analysis::simulate::{SimMode, SimSettings};
-use planner_host::analysis::timed_eval::{evaluate_timed, markdown_timed, TimedSetup, PACKET_LEN};
+use planner_host::analysis::timed_eval::{evaluate_timed, markdown_timed, PlannedOn, TimedSetup, PACKET_LEN};
 use planner_host::pipeline::Progress;
 use planner_host::scenario::{Objective, Scenario};
 use std::time::Instant;
@@ -75,8 +75,17 @@ pub fn run(
         for u in uplinks {
             writeln!(
                 out,
-                "  at {} h: planned on the {} wind of {}, {} bytes in {} packets, sequence {}, crc {}",
-                u.at_h, u.planned_on, u.forecast, u.bytes, u.packets, u.accepted_seq, u.crc32
+                "  at {} h: planned on the {} wind ({}), {} bytes in {} packets, sequence {}, crc {}",
+                u.at_h,
+                match u.planned_on {
+                    PlannedOn::World => "world's",
+                    PlannedOn::Forecast => "forecast's",
+                },
+                u.forecast,
+                u.bytes,
+                u.packets,
+                u.accepted_seq,
+                u.crc32
             )?;
         }
         writeln!(out)?;
