@@ -269,7 +269,8 @@ impl Inventory {
                     continue;
                 }
             };
-            let (reference, valid) = times(&sub.temporal_raw_info()).map_err(|why| corrupt(format!("{variable}: {why}")))?;
+            let (reference, valid) =
+                times(&sub.temporal_raw_info()).map_err(|why| corrupt(format!("{variable}: {why}")))?;
             let level_pa = level.value();
             if !(level_pa.is_finite() && level_pa > 0.0) {
                 return Err(corrupt(format!("{variable}: isobaric level of {level_pa} Pa")));
