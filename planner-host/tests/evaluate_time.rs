@@ -105,6 +105,12 @@ fn bad_replan_periods_and_methods_are_refused_in_one_line_naming_the_flag() {
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("--replan-every: applies to a scenario with a [time] section"), "{err}");
+    // The methods of Table 5 fix their own objectives.
+    let out = Command::new(BIN).args(["evaluate", "--objective", "time", "--trials", "1"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("--objective: applies to a scenario with a [time] section or --fly-in"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
 }
 
 #[test]

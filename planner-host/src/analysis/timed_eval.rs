@@ -163,10 +163,9 @@ impl TimedSetup {
             }
             None => None,
         };
-        let launch = forecast.zip(forecast_table.as_deref()).map(|(f, table)| Launch {
-            forecast: f.wind.time.clone().unwrap_or_else(|| UNDATED.to_string()),
-            table,
-        });
+        let launch = forecast
+            .zip(forecast_table.as_deref())
+            .map(|(f, table)| Launch { forecast: f.wind.time.clone().unwrap_or_else(|| UNDATED.to_string()), table });
         let replan = match replan_every_h {
             Some(every_h) => {
                 let (uplinks, tables) =

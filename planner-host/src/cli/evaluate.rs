@@ -104,13 +104,23 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         let mut settings = SimSettings::from_scenario(world, args.sim);
         settings.dt_s = args.dt;
         let objective = args.objective.unwrap_or(world.solver.objective);
-        return super::evaluate_timed::run(world, forecast, objective, &settings, args.replan_every, args.json, &mut out);
+        return super::evaluate_timed::run(
+            world,
+            forecast,
+            objective,
+            &settings,
+            args.replan_every,
+            args.json,
+            &mut out,
+        );
     }
     if args.replan_every.is_some() {
         return Err("--replan-every: applies to a scenario with a [time] section".into());
     }
     if args.objective.is_some() {
-        return Err("--objective: applies to a scenario with a [time] section or --fly-in (the methods fix their own)".into());
+        return Err(
+            "--objective: applies to a scenario with a [time] section or --fly-in (the methods fix their own)".into()
+        );
     }
     let mut methods: Vec<Method> = Vec::new();
     let asked = args.methods.unwrap_or_else(|| vec![Method::Mdp3d, Method::Mdp3dTime, Method::Mdp2d, Method::Greedy]);
