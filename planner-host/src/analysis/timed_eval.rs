@@ -23,8 +23,7 @@
 //!   the truth's newest valid time `≤ epoch + k·H` (the soundings launched by then). The re-plans are
 //!   stationary, not time-aware: what the ground knows at a re-plan is one wind, the newest sounding,
 //!   with nothing about the wind to come (a time-aware plan on a wind held constant differs from the
-//!   stationary one only through the deadline, §12); and the firmware's slots take static tables only
-//!   (a time-sliced 3D table is also over the 192 KiB budget, README "Time-sliced tables").
+//!   stationary one only through the deadline, §12), and a static table is the smaller uplink.
 //!
 //! Per start point and policy the report gives AFT, success rate and mean cost (hours + 200 per failure,
 //! the time objective) with their standard errors, and the mean paired difference of the cost from the
