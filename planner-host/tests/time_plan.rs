@@ -138,3 +138,41 @@ fn plan_reports_the_states_changed_and_held_per_bin_and_both_horizon_rules() {
     let last = json["per_bin"].as_array().unwrap().last().unwrap()["start_values"][0].as_f64().unwrap();
     assert!(last > -100.0, "{last}");
 }
+
+#[test]
+fn the_time_keys_are_flags_too_and_a_csv_scenario_plans_in_time_with_an_epoch() {
+    let run = |args: &[&str]| Command::new(BIN).args(["plan", "--mode", "2d"]).args(args).output().unwrap();
+    let out = run(&[
+        "--epoch",
+        "2026-01-01T00:00:00Z",
+        "--bin-h",
+        "0.5",
+        "--horizon-h",
+        "2",
+        "--hold-fraction",
+        "0.02",
+        "--beyond-horizon",
+        "continue",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["epoch"], "2026-01-01T00:00:00Z");
+    assert_eq!((json["bin_s"].as_f64(), json["bins"].as_u64()), (Some(1800.0), Some(4)));
+    assert_eq!((json["hold_fraction"].as_f64(), json["beyond_horizon"].as_str()), (Some(0.02), Some("continue")));
+    // One undated sounding and the stationary future: every bin flies the stationary policy.
+    assert!(json["per_bin"].as_array().unwrap().iter().all(|b| b["changed"] == 0), "{}", json["per_bin"]);
+    // Without an epoch the undated soundings cannot start a clock; the error says how to give one.
+    let out = run(&["--bin-h", "1"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("time.epoch") && err.contains("--epoch") && err.lines().count() == 1, "{err}");
+    // A fraction out of range names the flag; a time not in UTC is clap's usage error.
+    let out = run(&["--epoch", "2026-01-01T00:00:00Z", "--hold-fraction", "0.7"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.code() == Some(1) && err.contains("--hold-fraction: must be within 0 … 0.5"), "{err}");
+    let out = run(&["--epoch", "2026-01-01T00:00:00+02:00"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("must be in UTC"));
+    assert!(out.stdout.is_empty());
+}

@@ -1,6 +1,6 @@
 //! Flags shared by the subcommands that plan.
 
-use planner_host::scenario::{Mode, Objective, Scenario, Setting};
+use planner_host::scenario::{BeyondHorizon, Mode, Objective, Scenario, Setting};
 use std::path::PathBuf;
 
 /// `--scenario FILE`.
@@ -35,6 +35,49 @@ pub struct PlanArgs {
     /// Override platform.umax_mps (m/s).
     #[arg(long, value_name = "MPS", allow_hyphen_values = true)]
     pub umax: Option<f64>,
+}
+
+/// `--bin-h`, `--horizon-h`, `--epoch`, `--hold-fraction`, `--beyond-horizon`: the `[time]` keys of a
+/// plan in time (docs/architecture.md §12). Any of them adds a `[time]` section with the defaults when
+/// the scenario has none; a scenario with a `[time]` section is always planned in time.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TimeArgs {
+    /// Plan in time with bins of H hours (sets time.bin_h).
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
+    pub bin_h: Option<f64>,
+    /// Plan in time over H hours from the epoch (sets time.horizon_h).
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
+    pub horizon_h: Option<f64>,
+    /// UTC start of bin 0, RFC 3339 ending in Z, e.g. 2026-01-01T00:00:00Z (sets time.epoch; needed to
+    /// plan CSV soundings, which are undated, in time).
+    #[arg(long, value_name = "TIME", value_parser = planner_host::scenario::parse_utc)]
+    pub epoch: Option<chrono::DateTime<chrono::Utc>>,
+    /// Keep a state's action of the bin before while within this fraction of the bin's best value,
+    /// 0 … 0.5 (sets time.hold_fraction; default 0.01).
+    #[arg(long, value_name = "FRACTION", allow_hyphen_values = true)]
+    pub hold_fraction: Option<f64>,
+    /// What a state is worth after the horizon: fail (the mission ends there, the default) or continue
+    /// (its stationary value under the last bin's wind) (sets time.beyond_horizon).
+    #[arg(long, value_enum)]
+    pub beyond_horizon: Option<BeyondHorizon>,
+}
+
+impl TimeArgs {
+    /// Applies the flags given, each checked as in the file.
+    pub fn apply(&self, scenario: &mut Scenario) -> Result<(), super::CliError> {
+        // The epoch first: a CSV scenario's new [time] section is valid only once it has one.
+        let settings = [
+            self.epoch.map(|t| ("--epoch", Setting::TimeEpoch(t))),
+            self.bin_h.map(|h| ("--bin-h", Setting::TimeBinH(h))),
+            self.horizon_h.map(|h| ("--horizon-h", Setting::TimeHorizonH(h))),
+            self.hold_fraction.map(|f| ("--hold-fraction", Setting::HoldFraction(f))),
+            self.beyond_horizon.map(|b| ("--beyond-horizon", Setting::BeyondHorizon(b))),
+        ];
+        for (flag, setting) in settings.into_iter().flatten() {
+            scenario.set_by_flag(flag, setting)?;
+        }
+        Ok(())
+    }
 }
 
 /// A value for the flight computer's 32-bit floats: any number the float can hold, including `-inf`

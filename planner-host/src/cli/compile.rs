@@ -38,13 +38,8 @@ pub struct Args {
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
-    /// Plan in time with bins of H hours and write the time-sliced table (format version 3), as
-    /// `plan --bin-h`. A scenario with a [time] section always gives a time-sliced table.
-    #[arg(long, value_name = "H", allow_hyphen_values = true)]
-    bin_h: Option<f64>,
-    /// Plan in time over H hours from the epoch (sets time.horizon_h, as --bin-h does).
-    #[arg(long, value_name = "H", allow_hyphen_values = true)]
-    horizon_h: Option<f64>,
+    #[command(flatten)]
+    time: super::common::TimeArgs,
 }
 
 /// Plans, compiles, writes (temporary file, then rename) and prints what was written.
@@ -54,12 +49,7 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     if let Some(calm) = args.min_wind_mps {
         scenario.set_by_flag("--min-wind-mps", Setting::CalmWindMps(calm))?; // before the plan is solved
     }
-    if let Some(h) = args.bin_h {
-        scenario.set_by_flag("--bin-h", Setting::TimeBinH(h))?;
-    }
-    if let Some(h) = args.horizon_h {
-        scenario.set_by_flag("--horizon-h", Setting::TimeHorizonH(h))?;
-    }
+    args.time.apply(&mut scenario)?;
     if scenario.time.is_some() {
         drop(out);
         let flags = super::compile_timed::Flags {

@@ -42,6 +42,9 @@ pub struct Args {
     /// truth: same grid and goal), beside the truth's own static, time-aware and re-planned policies.
     #[arg(long, value_name = "FILE")]
     fly_in: Option<std::path::PathBuf>,
+    /// The world's [time] keys (the --fly-in truth's, else --scenario's).
+    #[command(flatten)]
+    time: super::common::TimeArgs,
     /// Seed of the wind draws (default: the scenario's solver.seed).
     #[arg(long)]
     seed: Option<u64>,
@@ -86,10 +89,14 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
             if let Some(h) = args.max_hours {
                 t.set_by_flag("--max-hours", Setting::MissionLimitH(h))?;
             }
+            args.time.apply(&mut t)?;
             t.solver.seed = scenario.solver.seed;
             Some(t)
         }
-        None => None,
+        None => {
+            args.time.apply(&mut scenario)?;
+            None
+        }
     };
     if scenario.time.is_some() || truth.is_some() {
         if args.methods.is_some() {

@@ -3,7 +3,6 @@
 use super::common::PlanArgs;
 use planner_host::analysis::paths::{most_likely_path, LikelyPath, PathEnd};
 use planner_host::pipeline::{Plan, Progress};
-use planner_host::scenario::Setting;
 use serde::Serialize;
 
 /// Flags.
@@ -14,13 +13,8 @@ pub struct Args {
     /// One JSON object instead of text.
     #[arg(long)]
     json: bool,
-    /// Plan in time with bins of H hours (sets time.bin_h; adds a [time] section with the defaults when
-    /// the scenario has none). A scenario with a [time] section is always planned in time.
-    #[arg(long, value_name = "H", allow_hyphen_values = true)]
-    bin_h: Option<f64>,
-    /// Plan in time over H hours from the epoch (sets time.horizon_h, as --bin-h does).
-    #[arg(long, value_name = "H", allow_hyphen_values = true)]
-    horizon_h: Option<f64>,
+    #[command(flatten)]
+    time: super::common::TimeArgs,
 }
 
 #[derive(Serialize)]
@@ -52,12 +46,7 @@ impl StartReport {
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
     let (mut scenario, mode, objective) = args.plan.resolve()?;
-    if let Some(h) = args.bin_h {
-        scenario.set_by_flag("--bin-h", Setting::TimeBinH(h))?;
-    }
-    if let Some(h) = args.horizon_h {
-        scenario.set_by_flag("--horizon-h", Setting::TimeHorizonH(h))?;
-    }
+    args.time.apply(&mut scenario)?;
     if scenario.time.is_some() {
         drop(out);
         return super::plan_timed::run(&scenario, mode, objective, args.json);

@@ -400,7 +400,9 @@ impl Default for TimeSpec {
 }
 
 /// An RFC 3339 time that must be in UTC (`Z` or `+00:00`).
-fn parse_utc(text: &str) -> Result<chrono::DateTime<chrono::Utc>, String> {
+/// An RFC 3339 time in UTC (ending in `Z` or `+00:00`); the one parser of the scenario's times and of
+/// the command line's.
+pub fn parse_utc(text: &str) -> Result<chrono::DateTime<chrono::Utc>, String> {
     let parsed =
         chrono::DateTime::parse_from_rfc3339(text).map_err(|e| format!("not an RFC 3339 time ({e}): {text:?}"))?;
     if parsed.offset().local_minus_utc() != 0 {

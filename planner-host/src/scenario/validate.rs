@@ -318,7 +318,7 @@ impl Scenario {
         check(
             self.wind.format() != WindFormat::Csv || t.epoch.is_some(),
             "time.epoch",
-            "is needed with CSV soundings (the file holds no time to start from)",
+            "is needed with CSV soundings (the file holds no time to start from; on the command line: --epoch)",
         )?;
         check(
             self.wind.uncertainty != Some(crate::scenario::Uncertainty::Ensemble),
@@ -430,6 +430,12 @@ pub enum Setting {
     TimeBinH(f64),
     /// `time.horizon_h` (adds a default `[time]` section when there is none).
     TimeHorizonH(f64),
+    /// `time.epoch` (as `TimeBinH`), UTC.
+    TimeEpoch(chrono::DateTime<chrono::Utc>),
+    /// `time.hold_fraction` (as `TimeBinH`).
+    HoldFraction(f64),
+    /// `time.beyond_horizon` (as `TimeBinH`).
+    BeyondHorizon(super::BeyondHorizon),
 }
 
 impl Setting {
@@ -444,6 +450,9 @@ impl Setting {
             Setting::CalmWindMps(_) => "platform.calm_wind_mps",
             Setting::TimeBinH(_) => "time.bin_h",
             Setting::TimeHorizonH(_) => "time.horizon_h",
+            Setting::TimeEpoch(_) => "time.epoch",
+            Setting::HoldFraction(_) => "time.hold_fraction",
+            Setting::BeyondHorizon(_) => "time.beyond_horizon",
         }
     }
 
@@ -457,6 +466,12 @@ impl Setting {
             Setting::Trials(v) => s.evaluation.trials = v,
             Setting::TimeBinH(v) => s.time.get_or_insert_with(Default::default).bin_h = v,
             Setting::TimeHorizonH(v) => s.time.get_or_insert_with(Default::default).horizon_h = v,
+            Setting::TimeEpoch(t) => {
+                s.time.get_or_insert_with(Default::default).epoch =
+                    Some(t.to_rfc3339_opts(chrono::SecondsFormat::AutoSi, true))
+            }
+            Setting::HoldFraction(v) => s.time.get_or_insert_with(Default::default).hold_fraction = v,
+            Setting::BeyondHorizon(v) => s.time.get_or_insert_with(Default::default).beyond_horizon = v,
         }
     }
 }
