@@ -37,6 +37,7 @@ fn changes(tp: &TimedPlan) -> usize {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)] // (b, s) index four parallel policies and the Q of each state
 fn holding_keeps_the_earlier_action_exactly_when_it_is_within_the_fraction() {
     // Both directions of the rule, state by state in every bin: a state that changes its action had no
     // earlier action within the fraction (up to rounding: the solver's backup and the direct chain sum
