@@ -235,7 +235,7 @@ fn under_fly_in_the_replan_starts_from_the_forecast_then_uses_the_truth_and_pays
         assert!((d - (f(&re["mean_cost_h"]) - f(&fc["mean_cost_h"]))).abs() < 1e-9, "{start}");
         assert_eq!(f(&fc["cost_minus_forecast_h"]), 0.0, "{start}");
         // Strictly better where the forecast error costs most (forecast − truth's static plan, measured
-        // with these 200 flights: SP1 28 h, SP4 and SP5 about 5 h, SP2 and SP3 under 1.1 h). Measured
+        // with these 200 flights: SP1 28.6 h, SP4 7.7 h, SP5 5.4 h, SP2 and SP3 under 1.1 h). Measured
         // replan − forecast: SP1 −25.3 ± 4.3 h, SP4 −6.1 ± 1.9 h, SP5 −5.1 ± 1.6 h; the thresholds leave
         // margin (SP1: −10 h is 3.5 standard errors above the measured value; SP4, SP5: the bound
         // d + 2·SE < 0 is met by about 1.2 standard errors).
