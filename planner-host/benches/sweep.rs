@@ -1,6 +1,9 @@
 //! One Bellman backup (one value-iteration sweep: the cell values `W`, then `max_a Q(s, a)` for every
-//! state) of the default static 3D MDP, its transition rows already built (`sweep/default_3d`; and
-//! `sweep/default_3d_direct`, the same sweep on the MDP's own rows, as it ran before the compact copy), and the
+//! state) of the default static 3D MDP, its transition rows already built: `sweep/default_3d` is
+//! [`Backup::new`], the fastest kernel this CPU has (the AVX-512 one where it can run);
+//! `sweep/default_3d_compact` the portable sweep on the compact copy of the rows, what a CPU without
+//! AVX-512 runs; `sweep/default_3d_direct` the same sweep on the MDP's own rows, as it ran before the
+//! compact copy. The three are timed in turn in one run, so they share the machine's load. Also the
 //! machine's memory bandwidth, a streaming read of a buffer far larger than the caches
 //! (`memory/stream_read_*`), so the sweep's bytes can be set against what the memory delivers. The bytes
 //! a sweep moves are printed at the start ([`Backup::bytes_per_sweep`]).
@@ -28,10 +31,16 @@ fn sweep(c: &mut Criterion) {
         std::mem::swap(&mut value, &mut next);
     }
     let bytes = backup.bytes_per_sweep();
-    eprintln!("sweep/default_3d: {states} states, {bytes} bytes read and written per sweep");
+    let kernel = if backup.is_avx512() { "AVX-512 kernel" } else { "compact copy" };
+    eprintln!("sweep/default_3d: {states} states, {kernel}, {bytes} bytes read and written per sweep");
     let mut group = c.benchmark_group("sweep");
     group.throughput(Throughput::Bytes(bytes as u64));
     group.bench_function("default_3d", |b| b.iter(|| backup.sweep(gamma, &value, &mut next, &mut policy)));
+    let mut compact = Backup::compact(&mdp);
+    let bytes = compact.bytes_per_sweep();
+    eprintln!("sweep/default_3d_compact: {bytes} bytes read and written per sweep");
+    group.throughput(Throughput::Bytes(bytes as u64));
+    group.bench_function("default_3d_compact", |b| b.iter(|| compact.sweep(gamma, &value, &mut next, &mut policy)));
     let mut direct = Backup::direct(&mdp);
     let bytes = direct.bytes_per_sweep();
     eprintln!("sweep/default_3d_direct: {bytes} bytes read and written per sweep");

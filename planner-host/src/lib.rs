@@ -10,7 +10,8 @@
 //! `_deg`, `_h`); wind inputs are meteorological (FROM), inside the code a wind is (east, north) in m/s,
 //! the way the air moves.
 //!
-//! `unsafe` is denied except in [`mdp::simd`], the run-time choice of vector instructions.
+//! `unsafe` is denied except in [`mdp::simd`], the run-time choice of vector instructions, and
+//! [`mdp::sweep_avx512`], the Bellman sweep's AVX-512 kernel.
 
 #![deny(unsafe_code)]
 

@@ -70,12 +70,24 @@ pub fn extra_bytes(states: usize, cells: usize) -> u64 {
     (states * BYTES_PER_STATE + cells * std::mem::size_of::<f64>()) as u64
 }
 
+/// Which code a [`Backup`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kernel {
+    /// [`Mdp::sweep_avx512`] on the MDP's own rows (no copy): on a CPU with AVX-512 F, BW and VL.
+    Avx512,
+    /// [`Backup::best`] on the compact copy, compiled for the widest vector unit.
+    Compact,
+    /// [`Mdp::best`] on the MDP's own rows.
+    Direct,
+}
+
 /// The Bellman sweep of one MDP: `V_{n+1}(s) = max_a Q(s, a)` for every state from `V_n`.
 #[derive(Debug)]
 pub struct Backup<'m> {
     mdp: &'m Mdp,
-    /// Whether the compact copy below was made (else its arrays are empty, [`COMPACT_MAX_STATES`]).
-    compact: bool,
+    /// The code that runs; the compact copy below is made only for [`Kernel::Compact`] (else its arrays
+    /// are empty).
+    kernel: Kernel,
     /// Per (state, h): the movement row.
     rows: Vec<Row>,
     /// Rows with three or more non-zero probabilities, all eight.
@@ -98,23 +110,42 @@ pub struct Backup<'m> {
 }
 
 impl<'m> Backup<'m> {
-    /// The sweep of `mdp`: copies its rows into the compact layout.
+    /// The sweep of `mdp`, the fastest this CPU has: the AVX-512 kernel ([`Mdp::sweep_avx512`], no
+    /// copy) if it can run it, else the compact copy up to [`COMPACT_MAX_STATES`] states, else
+    /// [`Mdp::best`]. All three give the same bits.
     pub fn new(mdp: &'m Mdp) -> Backup<'m> {
-        Backup::with_copy(mdp, mdp.states() <= COMPACT_MAX_STATES)
+        if crate::mdp::sweep_avx512::available() {
+            Backup::with_kernel(mdp, Kernel::Avx512)
+        } else if mdp.states() <= COMPACT_MAX_STATES {
+            Backup::with_kernel(mdp, Kernel::Compact)
+        } else {
+            Backup::with_kernel(mdp, Kernel::Direct)
+        }
+    }
+
+    /// The sweep of `mdp` on the compact copy, whatever the CPU has: what [`Backup::new`] gives without
+    /// AVX-512, for the bench and the tests.
+    pub fn compact(mdp: &'m Mdp) -> Backup<'m> {
+        Backup::with_kernel(mdp, Kernel::Compact)
     }
 
     /// The sweep of `mdp` without the compact copy, on the MDP's own rows ([`Mdp::best`]): what
-    /// [`Backup::new`] gives above [`COMPACT_MAX_STATES`], and the bench's reference.
+    /// [`Backup::new`] gives above [`COMPACT_MAX_STATES`] without AVX-512, and the bench's reference.
     pub fn direct(mdp: &'m Mdp) -> Backup<'m> {
-        Backup::with_copy(mdp, false)
+        Backup::with_kernel(mdp, Kernel::Direct)
     }
 
-    /// The sweep of `mdp`, with or without the compact copy.
-    fn with_copy(mdp: &'m Mdp, compact: bool) -> Backup<'m> {
-        if !compact {
+    /// Whether this sweep runs the AVX-512 kernel.
+    pub fn is_avx512(&self) -> bool {
+        self.kernel == Kernel::Avx512
+    }
+
+    /// The sweep of `mdp` with `kernel`, making the compact copy if it needs it.
+    fn with_kernel(mdp: &'m Mdp, kernel: Kernel) -> Backup<'m> {
+        if kernel != Kernel::Compact {
             let w = mdp.new_cell_values();
             let (rows, dense, start, action, layer, reward, neighbour) = Default::default();
-            return Backup { mdp, compact, rows, dense, start, action, layer, reward, neighbour, w_slots: vec![], w };
+            return Backup { mdp, kernel, rows, dense, start, action, layer, reward, neighbour, w_slots: vec![], w };
         }
         let states = mdp.states();
         let geometry = mdp.geometry();
@@ -181,7 +212,7 @@ impl<'m> Backup<'m> {
         let layer = parts.iter().flat_map(|p| p.layer.iter().copied()).collect();
         let reward = parts.iter().flat_map(|p| p.reward.iter().copied()).collect();
         let w_slots = vec![0.0; geometry.layers() * (columns + 1)];
-        Backup { mdp, compact, rows, dense, start, action, layer, reward, neighbour, w_slots, w: mdp.new_cell_values() }
+        Backup { mdp, kernel, rows, dense, start, action, layer, reward, neighbour, w_slots, w: mdp.new_cell_values() }
     }
 
     /// Bytes one sweep reads and writes: the compact rows, next layers and rewards, the values read
@@ -200,7 +231,7 @@ impl<'m> Backup<'m> {
             + states * (3 * 8 + 2)
             + cells * (OBSERVATIONS * 8 + 8 * 8 + 3 * 8)
             // Without the copy: the MDP's own rows (8 probabilities per h; next layer and reward per a).
-            + if self.compact { 0 } else { states * (HORIZONTAL * 32 + ACTIONS * 5) }
+            + if self.kernel == Kernel::Compact { 0 } else { states * (HORIZONTAL * 32 + ACTIONS * 5) }
     }
 
     /// `(dense rows, all rows)`: how many (state, h) rows have three or more non-zero probabilities.
@@ -215,7 +246,7 @@ impl<'m> Backup<'m> {
         let geometry = self.mdp.geometry();
         let columns = geometry.columns();
         self.mdp.cell_values(value, &mut self.w);
-        for (cell, slot) in (0..if self.compact { geometry.cells() } else { 0 }).map(|cell| {
+        for (cell, slot) in (0..if self.kernel == Kernel::Compact { geometry.cells() } else { 0 }).map(|cell| {
             let (column, layer) = geometry.cell_parts(cell);
             (cell, layer * (columns + 1) + column)
         }) {
@@ -227,12 +258,19 @@ impl<'m> Backup<'m> {
             .zip(policy.par_chunks_mut(CHUNK))
             .enumerate()
             .map(|(chunk, (next, policy))| {
-                // Compiled for the widest vector unit the CPU has: IEEE arithmetic without fused
+                let first = chunk * CHUNK;
+                let avx512 = match this.kernel {
+                    Kernel::Avx512 => this.mdp.sweep_avx512(first, &this.w, gamma, value, next, policy),
+                    _ => None,
+                };
+                // Else compiled for the widest vector unit the CPU has: IEEE arithmetic without fused
                 // multiply-adds, so the same bits on any (`crate::mdp::simd`).
-                with_simd(
-                    #[inline(always)]
-                    || this.sweep_chunk(chunk * CHUNK, gamma, value, next, policy),
-                )
+                avx512.unwrap_or_else(|| {
+                    with_simd(
+                        #[inline(always)]
+                        || this.sweep_chunk(first, gamma, value, next, policy),
+                    )
+                })
             })
             .reduce(|| 0.0, f64::max)
     }
@@ -242,8 +280,11 @@ impl<'m> Backup<'m> {
     fn sweep_chunk(&self, first: usize, gamma: f64, value: &[f64], next: &mut [f64], policy: &mut [Option<u8>]) -> f64 {
         let mut residual = 0.0f64;
         for (s, ((v, p), old)) in next.iter_mut().zip(policy.iter_mut()).zip(&value[first..]).enumerate() {
-            let best =
-                if self.compact { self.best(first + s, gamma) } else { self.mdp.best(first + s, &self.w, gamma) };
+            let best = if self.kernel == Kernel::Compact {
+                self.best(first + s, gamma)
+            } else {
+                self.mdp.best(first + s, &self.w, gamma)
+            };
             (*v, *p) = match best {
                 Some((a, q)) => (q, Some(a as u8)),
                 None => (0.0, None),

@@ -105,33 +105,66 @@ fn modified_policy_iteration_agrees_with_value_iteration() {
     assert!(differ * 100 < mdp.states(), "{differ} ties");
 }
 
-/// The compact sweep against the MDP's own backup ([`crate::mdp::Mdp::best`] on
-/// [`crate::mdp::Mdp::cell_values`], the code the sweep ran before it): every value and every action the
-/// same, over the first sweeps of value iteration, in 3D and 2D (the default scenario at 200 draws).
-#[test]
-fn the_compact_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
+/// Every value and every action of `backup`'s first 12 sweeps of value iteration against the MDP's own
+/// backup ([`crate::mdp::Mdp::best`] on [`crate::mdp::Mdp::cell_values`], the code the sweep ran before
+/// the compact copy and the AVX-512 kernel), bit for bit.
+fn assert_sweeps_equal_the_mdp_s_own(mdp: &crate::mdp::Mdp, gamma: f64, backup: &mut Backup, what: &str) {
+    let n = mdp.states();
+    let (mut value, mut next, mut policy) = (vec![0.0; n], vec![0.0; n], vec![None; n]);
+    let mut w = mdp.new_cell_values();
+    for sweep in 0..12 {
+        let residual = backup.sweep(gamma, &value, &mut next, &mut policy);
+        mdp.cell_values(&value, &mut w);
+        let mut expected_residual = 0.0f64;
+        for st in 0..n {
+            let (a, q) = mdp.best(st, &w, gamma).map_or((None, 0.0), |(a, q)| (Some(a as u8), q));
+            assert_eq!((next[st].to_bits(), policy[st]), (q.to_bits(), a), "{what} sweep {sweep} state {st}");
+            expected_residual = expected_residual.max((q - value[st]).abs());
+        }
+        assert_eq!(residual.to_bits(), expected_residual.to_bits(), "{what} sweep {sweep} residual");
+        std::mem::swap(&mut value, &mut next);
+    }
+}
+
+/// The default scenario at 200 draws, in `mode`, for `objective`.
+fn default_mdp(mode: Mode, objective: Objective) -> (crate::scenario::Scenario, crate::mdp::Mdp) {
     let mut s = crate::scenario::Scenario::default_scenario();
     s.solver.samples = 200;
+    let g = crate::grid::Geometry::new(&s, mode);
+    let wind = crate::wind::WindModel::build(&s, &g).unwrap();
+    let mdp = crate::mdp::Mdp::build(&s, &g, &wind, objective, None);
+    (s, mdp)
+}
+
+/// The compact sweep against the MDP's own backup, in 3D and 2D.
+#[test]
+fn the_compact_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
     for mode in [Mode::ThreeD, Mode::TwoD] {
-        let g = crate::grid::Geometry::new(&s, mode);
-        let wind = crate::wind::WindModel::build(&s, &g).unwrap();
-        let mdp = crate::mdp::Mdp::build(&s, &g, &wind, Objective::Paper, None);
-        let gamma = s.solver.paper.gamma;
-        let mut backup = Backup::new(&mdp);
-        let n = mdp.states();
-        let (mut value, mut next, mut policy) = (vec![0.0; n], vec![0.0; n], vec![None; n]);
-        let mut w = mdp.new_cell_values();
-        for sweep in 0..12 {
-            backup.sweep(gamma, &value, &mut next, &mut policy);
-            mdp.cell_values(&value, &mut w);
-            for st in 0..n {
-                let (a, q) = mdp.best(st, &w, gamma).map_or((None, 0.0), |(a, q)| (Some(a as u8), q));
-                assert_eq!((next[st].to_bits(), policy[st]), (q.to_bits(), a), "{mode:?} sweep {sweep} state {st}");
-            }
-            std::mem::swap(&mut value, &mut next);
-        }
+        let (s, mdp) = default_mdp(mode, Objective::Paper);
+        let mut backup = Backup::compact(&mdp);
+        assert_sweeps_equal_the_mdp_s_own(&mdp, s.solver.paper.gamma, &mut backup, &format!("compact {mode:?}"));
         // Both kinds of row were exercised.
         let (dense, all) = backup.row_counts();
         assert!(dense > 0 && dense < all / 2, "{mode:?}: {dense} dense rows of {all}");
+    }
+}
+
+/// The AVX-512 kernel ([`crate::mdp::sweep_avx512`]) against the MDP's own backup, in 3D and 2D, for
+/// both objectives (γ < 1 and γ = 1); "skipped" on a CPU without AVX-512, where [`Backup::new`] does
+/// not run it.
+#[test]
+fn the_avx512_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
+    if !crate::mdp::sweep_avx512::available() {
+        eprintln!("skipped: the CPU lacks AVX-512 F, BW or VL");
+        return;
+    }
+    for mode in [Mode::ThreeD, Mode::TwoD] {
+        for objective in [Objective::Paper, Objective::Time] {
+            let (s, mdp) = default_mdp(mode, objective);
+            let mut backup = Backup::new(&mdp);
+            assert!(backup.is_avx512());
+            let gamma = s.solver.convergence(objective).gamma;
+            assert_sweeps_equal_the_mdp_s_own(&mdp, gamma, &mut backup, &format!("avx512 {mode:?} {objective:?}"));
+        }
     }
 }
