@@ -7,6 +7,10 @@
 //! machine's memory bandwidth, a streaming read of a buffer far larger than the caches
 //! (`memory/stream_read_*`), so the sweep's bytes can be set against what the memory delivers. The bytes
 //! a sweep moves are printed at the start ([`Backup::bytes_per_sweep`]).
+//!
+//! On a machine shared with other work the wall times above rise with its load, so the bench also
+//! prints each kernel's CPU time per sweep on one thread (`cpu/…`: the thread's user + system time
+//! from `/proc/thread-self/stat` over 200 sweeps), which counts only the time the sweep was on a core.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use planner_host::grid::Geometry;
@@ -30,6 +34,24 @@ fn sweep(c: &mut Criterion) {
         backup.sweep(gamma, &value, &mut next, &mut policy);
         std::mem::swap(&mut value, &mut next);
     }
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("one-thread pool");
+    for (name, mut kernel) in
+        [("default_3d", Backup::new(&mdp)), ("default_3d_compact", Backup::compact(&mdp)), ("default_3d_direct", Backup::direct(&mdp))]
+    {
+        let (mut next, mut policy) = (next.clone(), policy.clone());
+        let ms = one_thread.install(|| -> Option<f64> {
+            const SWEEPS: u32 = 200;
+            let before = thread_cpu_s();
+            for _ in 0..SWEEPS {
+                kernel.sweep(gamma, &value, &mut next, &mut policy);
+            }
+            Some((thread_cpu_s()? - before?) * 1e3 / f64::from(SWEEPS))
+        });
+        match ms {
+            Some(ms) => eprintln!("cpu/{name}: {ms:.2} ms CPU time per sweep on one thread"),
+            None => eprintln!("cpu/{name}: skipped: no /proc/thread-self/stat"),
+        }
+    }
     let bytes = backup.bytes_per_sweep();
     let kernel = if backup.is_avx512() { "AVX-512 kernel" } else { "compact copy" };
     eprintln!("sweep/default_3d: {states} states, {kernel}, {bytes} bytes read and written per sweep");
@@ -47,6 +69,16 @@ fn sweep(c: &mut Criterion) {
     group.throughput(Throughput::Bytes(bytes as u64));
     group.bench_function("default_3d_direct", |b| b.iter(|| direct.sweep(gamma, &value, &mut next, &mut policy)));
     group.finish();
+}
+
+/// User + system CPU time of the calling thread, seconds (fields 14 and 15 of `/proc/thread-self/stat`,
+/// in clock ticks of 1/100 s: Linux's `USER_HZ`), or `None` where that file is not there.
+fn thread_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count fields after it.
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i)?.parse::<u64>().ok();
+    Some((ticks(11)? + ticks(12)?) as f64 / 100.0)
 }
 
 /// Sum of a 1 GiB buffer of `u64`, on one thread and on all (rayon, as the sweep runs): a read stream

@@ -75,6 +75,7 @@ impl Mdp {
         assert!(self.prob.len() == self.states() * HORIZONTAL, "movement rows");
         assert!(self.next_layer.len() == self.states() * ACTIONS && self.reward.len() == self.next_layer.len());
         assert!(w.gathered.len() == self.geometry.cells(), "cell values of another MDP");
+        assert!(self.geometry.cells() * 8 <= i32::MAX as usize, "offsets into the cell values fit 32 bits");
         #[cfg(target_arch = "x86_64")]
         {
             // SAFETY: the CPU has AVX-512 F, BW and VL (`available` above), all the kernel needs.
@@ -102,50 +103,60 @@ unsafe fn sweep_states(
 ) -> f64 {
     let columns = mdp.geometry.columns();
     let top = mdp.geometry.layers() - 1;
-    // `f64`s between the gathered values of one column at two adjacent layers.
-    let layer_stride = columns * 8;
+    // `f64`s between the gathered values of one column at two adjacent layers (fits `i32`: asserted).
+    let layer_stride = _mm512_set1_epi32((columns * 8) as i32);
+    let top_v = _mm512_set1_epi8(top as u8 as i8);
     let gathered = w.gathered.as_ptr().cast::<f64>();
     let gamma_v = _mm512_set1_pd(gamma);
     let minus_inf = _mm512_set1_pd(f64::NEG_INFINITY);
     let all_actions: u64 = (1 << ACTIONS) - 1;
     let mut residual = 0.0f64;
+    // The column of state `s`, kept by counting (a division per state would cost more than a group).
+    let (mut column, mut o) = ((first / OBSERVATIONS) % columns, first % OBSERVATIONS);
+    let mut offsets = [0u32; 64];
+    let mut all = [0.0f64; GROUPS * 8];
     for (i, (v_out, p_out)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
         let s = first + i;
-        let column = (s / OBSERVATIONS) % columns;
         // SAFETY (all loads below): `s < states` (asserted by the caller), so the nine rows at
         // `s·9..s·9 + 9`, the 45 layers and rewards at `s·45..s·45 + 45` are inside their arrays (the
-        // reward loads past them are masked off, and masked lanes are never read); a gathered row
+        // loads past them are masked off, and masked lanes are never read); a gathered row
         // `(l·columns + column)·8..+8` with `l ≤ top` is inside `w.gathered`, of `cells` rows.
         let prob = mdp.prob.as_ptr().add(s * HORIZONTAL).cast::<f32>();
         let mut p = [_mm512_setzero_pd(); HORIZONTAL];
         for (h, row) in p.iter_mut().enumerate() {
             *row = _mm512_cvtps_pd(_mm256_loadu_ps(prob.add(h * 8)));
         }
-        let layers = mdp.next_layer.as_ptr().add(s * ACTIONS);
-        let rewards = mdp.reward.as_ptr().add(s * ACTIONS);
-        let layer_bytes = _mm512_maskz_loadu_epi8(all_actions, layers.cast::<i8>());
-        let allowed = _mm512_mask_cmpneq_epi8_mask(all_actions, layer_bytes, _mm512_set1_epi8(INVALID as i8));
-        let g_column = gathered.add(column * 8);
-        let mut q = [minus_inf; GROUPS];
-        for (g, q_g) in q.iter_mut().enumerate() {
-            let mut m = [_mm512_setzero_pd(); 8];
-            for (j, m_j) in m.iter_mut().enumerate() {
-                let a = g * 8 + j;
-                if a < ACTIONS {
-                    let l = usize::from(*layers.add(a)).min(top);
-                    *m_j = _mm512_mul_pd(p[a / VERTICAL], _mm512_loadu_pd(g_column.add(l * layer_stride)));
-                }
-            }
-            let future = sum8(&m);
-            let lanes = (all_actions >> (8 * g)) as u8;
-            let reward = _mm512_cvtps_pd(_mm256_maskz_loadu_ps(lanes, rewards.add(8 * g)));
-            let q_all = _mm512_add_pd(reward, _mm512_mul_pd(gamma_v, future));
-            *q_g = _mm512_mask_blend_pd((allowed >> (8 * g)) as u8, minus_inf, q_all);
-        }
-        let mut max = q[0];
-        for q_g in &q[1..] {
-            max = _mm512_max_pd(max, *q_g);
-        }
+        let layers = _mm512_maskz_loadu_epi8(all_actions, mdp.next_layer.as_ptr().add(s * ACTIONS).cast::<i8>());
+        let allowed = _mm512_mask_cmpneq_epi8_mask(all_actions, layers, _mm512_set1_epi8(INVALID as i8));
+        // Per action, where its next layer's gathered row starts after the column's (a not-allowed
+        // action reads the top layer's): `min(layer, top)·columns·8`, 16 actions at a time.
+        let clamped = _mm512_min_epu8(layers, top_v);
+        _mm512_storeu_si512(
+            offsets.as_mut_ptr().cast(),
+            _mm512_mullo_epi32(_mm512_cvtepu8_epi32(_mm512_castsi512_si128(clamped)), layer_stride),
+        );
+        _mm512_storeu_si512(
+            offsets.as_mut_ptr().add(16).cast(),
+            _mm512_mullo_epi32(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32::<1>(clamped)), layer_stride),
+        );
+        _mm512_storeu_si512(
+            offsets.as_mut_ptr().add(32).cast(),
+            _mm512_mullo_epi32(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32::<2>(clamped)), layer_stride),
+        );
+        // Read back one at a time as load addresses: without this the compiler extracts them from the
+        // vector registers instead (two vector-port instructions each, where a load costs none).
+        std::hint::black_box(&mut offsets);
+        let at = Actions {
+            p: &p,
+            g_column: gathered.add(column * 8),
+            offsets: &offsets,
+            rewards: mdp.reward.as_ptr().add(s * ACTIONS),
+            allowed,
+            gamma_v,
+            minus_inf,
+        };
+        let q = [at.group::<0>(), at.group::<1>(), at.group::<2>(), at.group::<3>(), at.group::<4>(), at.group::<5>()];
+        let max = _mm512_max_pd(_mm512_max_pd(_mm512_max_pd(q[0], q[1]), _mm512_max_pd(q[2], q[3])), _mm512_max_pd(q[4], q[5]));
         let max = _mm512_reduce_max_pd(max);
         (*v_out, *p_out) = if max == f64::NEG_INFINITY {
             (0.0, None)
@@ -154,17 +165,64 @@ unsafe fn sweep_states(
             let mut equal = 0u64;
             for (g, q_g) in q.iter().enumerate() {
                 equal |= u64::from(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(*q_g, max_v)) << (8 * g);
-            }
-            let a = equal.trailing_zeros() as usize;
-            let mut all = [0.0f64; GROUPS * 8];
-            for (g, q_g) in q.iter().enumerate() {
                 _mm512_storeu_pd(all.as_mut_ptr().add(8 * g), *q_g);
             }
+            // Some lane equals the maximum of the lanes, so `a < 48`; it is allowed (the others are −∞).
+            let a = equal.trailing_zeros() as usize % (GROUPS * 8);
             (all[a], Some(a as u8))
         };
         residual = residual.max((*v_out - value[s]).abs());
+        o += 1;
+        if o == OBSERVATIONS {
+            o = 0;
+            column += 1;
+            if column == columns {
+                column = 0;
+            }
+        }
     }
     residual
+}
+
+/// What the groups of one state's actions read (see [`Actions::group`]).
+#[cfg(target_arch = "x86_64")]
+struct Actions<'a> {
+    /// The nine movement rows, widened.
+    p: &'a [__m512d; HORIZONTAL],
+    /// The gathered values of the state's column at layer 0.
+    g_column: *const f64,
+    /// Per action, the `f64` offset of its next layer's gathered row from `g_column`.
+    offsets: &'a [u32; 64],
+    /// The state's 45 rewards.
+    rewards: *const f32,
+    /// Bit `a`: action `a` is allowed.
+    allowed: u64,
+    gamma_v: __m512d,
+    minus_inf: __m512d,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Actions<'_> {
+    /// `Q` of actions `8G..8G + 8` (−∞ for those not allowed and past the 45th).
+    #[target_feature(enable = "avx512f,avx512bw,avx512vl")]
+    #[inline]
+    unsafe fn group<const G: usize>(&self) -> __m512d {
+        let mut m = [_mm512_setzero_pd(); 8];
+        for (j, m_j) in m.iter_mut().enumerate() {
+            let a = G * 8 + j;
+            if a < ACTIONS {
+                // SAFETY: the offset is `l·columns·8` with `l ≤ top` (see `sweep_states`).
+                let g = _mm512_loadu_pd(self.g_column.add(self.offsets[a] as usize));
+                *m_j = _mm512_mul_pd(self.p[a / VERTICAL], g);
+            }
+        }
+        let future = sum8(&m);
+        let lanes = (((1u64 << ACTIONS) - 1) >> (8 * G)) as u8;
+        // SAFETY: lanes past the 45th are masked off, so not read.
+        let reward = _mm512_cvtps_pd(_mm256_maskz_loadu_ps(lanes, self.rewards.add(8 * G)));
+        let q = _mm512_add_pd(reward, _mm512_mul_pd(self.gamma_v, future));
+        _mm512_mask_blend_pd((self.allowed >> (8 * G)) as u8, self.minus_inf, q)
+    }
 }
 
 /// Lane `k` of the result is `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))` of `m[k]`'s lanes `0..8`: eight
