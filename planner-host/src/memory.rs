@@ -12,8 +12,10 @@
 //!   action, next layer and reward per action, two value vectors and the policy, the policy-evaluation
 //!   rows when modified policy iteration is on, and per cell the uncertain wind, its sector masses and
 //!   the gathered cell values; plus the sweep's compact copy of the rows, at most 670 bytes a state, for
-//!   MDPs of up to 2²⁰ states ([`crate::solve::sweep_extra_bytes`]; the default 3D MDP's takes 399). On
-//!   the large scenario (no copy) it is 1.01 GiB against a measured peak RSS of 1.02 GiB.
+//!   MDPs of up to 2²⁰ states ([`crate::solve::sweep_extra_bytes`]; the default 3D MDP's takes 399). The
+//!   copy is made only on a CPU without AVX-512 (the AVX-512 sweep reads the MDP's own rows); the
+//!   estimate counts it on any CPU, so it is an upper bound everywhere. On the large scenario (no copy)
+//!   it is 1.01 GiB against a measured peak RSS of 1.02 GiB.
 //! * **arrival-time DP** ([`arrival_bytes`], on top of its plan): per state the hop length in bins and the
 //!   state values of the current bin; per cell the ring of `longest hop + 1` rows
 //!   ([`crate::analysis::reach::ring_rows`]) with the longest hop bounded by the longest hop distance over

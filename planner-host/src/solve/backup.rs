@@ -1,24 +1,31 @@
-//! One Bellman backup of every state (one synchronous value-iteration sweep), on a compact copy of the
-//! MDP's rows made for it.
+//! One Bellman backup of every state (one synchronous value-iteration sweep), by the fastest of three
+//! kernels that give the same bits.
 //!
 //! The sweep computes, for every state `s` and allowed action `a = (h, v)`,
 //! `Q(s, a) = R(s, a) + γ·Σ_d P(d | s, h)·W(j_d, layer_a)` (module doc of [`crate::mdp`]) and keeps the
 //! largest, ties to the lowest action index — the arithmetic of [`Mdp::best`], operation for operation,
-//! so the values and the policy are the same bits (`tests.rs`,
-//! `the_compact_sweep_gives_the_mdp_s_own_backup_bit_for_bit`). What differs is the data it streams:
+//! so the values and the policy are the same bits (`tests.rs` compares each kernel with [`Mdp::best`]).
+//! [`Backup::new`] takes, in this order:
 //!
-//! * Most movement rows have one or two non-zero probabilities (the default 3D MDP: 79 % of its 392 040
-//!   rows). Such a row is stored as its sectors and probabilities ([`Row`], 12 bytes instead of 32), and
-//!   its future is `p₀·W₀ (+ p₁·W₁)`: the pairwise sum of [`Mdp::best`]'s eight products in which every
-//!   other product is an exact zero, so the same number (a zero term adds nothing, in any order).
-//!   Rows with three or more go to a dense table and are summed in the full pairwise order.
-//! * `W` is read straight from a per-layer copy with one zero slot per layer for "off the grid", so no
-//!   per-cell gather of the eight neighbours is streamed.
+//! 1. **AVX-512** ([`Mdp::sweep_avx512`], `mdp/sweep_avx512.rs`) on a CPU with AVX-512 F, BW and VL: all
+//!    45 futures of a state, eight at a time, on the MDP's own rows, with no branch per action and no
+//!    copy (so at any size, the large scenario's included). About 2.3 times the compact copy's speed on
+//!    this project's machine (README, Speed).
+//! 2. **The compact copy** (this file) for MDPs of at most [`COMPACT_MAX_STATES`] states, on a CPU
+//!    without AVX-512. What differs from [`Mdp::best`] is the data it streams:
+//!    * Most movement rows have one or two non-zero probabilities (the default 3D MDP: 79 % of its 392 040
+//!      rows). Such a row is stored as its sectors and probabilities ([`Row`], 12 bytes instead of 32), and
+//!      its future is `p₀·W₀ (+ p₁·W₁)`: the pairwise sum of [`Mdp::best`]'s eight products in which every
+//!      other product is an exact zero, so the same number (a zero term adds nothing, in any order).
+//!      Rows with three or more go to a dense table and are summed in the full pairwise order.
+//!    * `W` is read straight from a per-layer copy with one zero slot per layer for "off the grid", so no
+//!      per-cell gather of the eight neighbours is streamed.
 //!
-//! The copy costs up to [`BYTES_PER_STATE`] bytes a state (`crate::memory` counts it, [`extra_bytes`])
-//! and is built once per solve, in parallel, from [`Mdp::step`]. An MDP of more than
-//! [`COMPACT_MAX_STATES`] states gets no copy: there memory counts more than a sweep's milliseconds
-//! (the large scenario must plan in 2 GB), and the sweep runs [`Mdp::best`] itself.
+//!    The copy costs up to [`BYTES_PER_STATE`] bytes a state (`crate::memory` counts it, [`extra_bytes`])
+//!    and is built once per solve, in parallel, from [`Mdp::step`].
+//! 3. **[`Mdp::best`]** itself, for an MDP of more than [`COMPACT_MAX_STATES`] states on a CPU without
+//!    AVX-512: there memory counts more than a sweep's milliseconds (the large scenario must plan in
+//!    2 GB), so no copy is made.
 
 use crate::mdp::actions::{ACTIONS, HORIZONTAL, VERTICAL};
 use crate::mdp::simd::with_simd;
