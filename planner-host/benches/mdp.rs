@@ -1,6 +1,7 @@
 //! Benchmarks of the default 3D scenario (21 × 21 × 11 × 9 = 43,659 states × 45 actions): building the
-//! transitions, value iteration capped at one sweep (since the compact sweep, this includes making its
-//! copy of the rows; `benches/sweep.rs` times the sweep alone), and the whole build + solve; and the sector count of the
+//! transitions, value iteration capped at one sweep (on a CPU without AVX-512 this includes making the
+//! compact sweep's copy of the rows; the AVX-512 sweep makes none; `benches/sweep.rs` times the sweep
+//! alone), and the whole build + solve; and the sector count of the
 //! transition build's hot loop in each vector variant (`movement/baseline`, `movement/avx2`,
 //! `movement/avx512`), so that a variant that stops vectorising shows here although it gives the same
 //! numbers (a variant the CPU lacks is reported as skipped).

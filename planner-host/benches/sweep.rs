@@ -35,9 +35,11 @@ fn sweep(c: &mut Criterion) {
         std::mem::swap(&mut value, &mut next);
     }
     let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("one-thread pool");
-    for (name, mut kernel) in
-        [("default_3d", Backup::new(&mdp)), ("default_3d_compact", Backup::compact(&mdp)), ("default_3d_direct", Backup::direct(&mdp))]
-    {
+    for (name, mut kernel) in [
+        ("default_3d", Backup::new(&mdp)),
+        ("default_3d_compact", Backup::compact(&mdp)),
+        ("default_3d_direct", Backup::direct(&mdp)),
+    ] {
         let (mut next, mut policy) = (next.clone(), policy.clone());
         let ms = one_thread.install(|| -> Option<f64> {
             const SWEEPS: u32 = 200;

@@ -156,7 +156,10 @@ unsafe fn sweep_states(
             minus_inf,
         };
         let q = [at.group::<0>(), at.group::<1>(), at.group::<2>(), at.group::<3>(), at.group::<4>(), at.group::<5>()];
-        let max = _mm512_max_pd(_mm512_max_pd(_mm512_max_pd(q[0], q[1]), _mm512_max_pd(q[2], q[3])), _mm512_max_pd(q[4], q[5]));
+        let max = _mm512_max_pd(
+            _mm512_max_pd(_mm512_max_pd(q[0], q[1]), _mm512_max_pd(q[2], q[3])),
+            _mm512_max_pd(q[4], q[5]),
+        );
         let max = _mm512_reduce_max_pd(max);
         (*v_out, *p_out) = if max == f64::NEG_INFINITY {
             (0.0, None)
@@ -237,9 +240,8 @@ fn sum8(m: &[__m512d; 8]) -> __m512d {
     let ef = pair(m[4], m[5]);
     let gh = pair(m[6], m[7]);
     // 128-bit lanes 0 and 2 of both, plus lanes 1 and 3: [A₀₋₃, B₀₋₃, A₄₋₇, B₄₋₇, C₀₋₃, D₀₋₃, C₄₋₇, D₄₋₇].
-    let quad = |x: __m512d, y: __m512d| {
-        _mm512_add_pd(_mm512_shuffle_f64x2::<0x88>(x, y), _mm512_shuffle_f64x2::<0xDD>(x, y))
-    };
+    let quad =
+        |x: __m512d, y: __m512d| _mm512_add_pd(_mm512_shuffle_f64x2::<0x88>(x, y), _mm512_shuffle_f64x2::<0xDD>(x, y));
     let abcd = quad(ab, cd);
     let efgh = quad(ef, gh);
     // The same once more: [A₀₋₃ + A₄₋₇, B…, …, H₀₋₃ + H₄₋₇].
