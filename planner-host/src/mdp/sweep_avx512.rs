@@ -1,10 +1,14 @@
 //! [`Mdp::best`] for a run of states, written with AVX-512 intrinsics: the Bellman sweep's kernel on a
 //! CPU that has AVX-512 F, BW and VL (`solve/backup.rs` chooses it at run time).
 //!
-//! Why a hand-written kernel: the plain loop spends most of its time on branches it cannot predict
-//! (which actions are allowed, which `Q` beats the best so far) and on one horizontal sum per action.
-//! This one has no data-dependent branch per action: every state computes all 45 futures, eight at a
-//! time, and keeps the allowed ones by a mask.
+//! Why a hand-written kernel: the portable loops ([`Mdp::best`], the compact copy of `solve/backup.rs`)
+//! branch on the data about once per action (the kind of row, whether the action is allowed, whether
+//! its `Q` beats the best so far), branches a predictor cannot learn, and do one horizontal sum per
+//! action; the compiler does not vectorise across actions. This kernel has no data-dependent branch
+//! per action: every state computes all 45 futures, eight at a time, and keeps the allowed ones by a
+//! mask. It takes 0.43–0.52 of the compact copy's CPU time a sweep (README, Speed; the virtual machine
+//! shows no performance counters, so where exactly the old loops lost their time is inferred, not
+//! counted).
 //!
 //! * Per state the nine movement rows `P(· | s, h)` are widened to `f64` once, one vector each (lanes =
 //!   the 8 sectors `d`). The future of action `a = (h, v)` is the product of row `h` with the 8 gathered
@@ -28,11 +32,10 @@
 //! raw pointers, whose bounds are checked once per run of states before the loop (see the SAFETY
 //! comments).
 
-use super::actions::{ACTIONS, HORIZONTAL, VERTICAL};
-use super::{CellValues, Mdp, INVALID};
-use crate::wind::uncertain::OBSERVATIONS;
+use super::actions::{ACTIONS, HORIZONTAL};
+use super::{CellValues, Mdp};
 #[cfg(target_arch = "x86_64")]
-use std::arch::x86_64::*;
+use {super::actions::VERTICAL, super::INVALID, crate::wind::uncertain::OBSERVATIONS, std::arch::x86_64::*};
 
 /// Whether this CPU can run the kernel: AVX-512 F, BW and VL (checked once, then a cached flag).
 pub fn available() -> bool {
@@ -49,6 +52,7 @@ pub fn available() -> bool {
 }
 
 /// Groups of eight actions per state: 45 actions in 6 groups, the last with 5.
+#[cfg(target_arch = "x86_64")]
 const GROUPS: usize = ACTIONS.div_ceil(8);
 
 impl Mdp {

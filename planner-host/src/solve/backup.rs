@@ -9,8 +9,8 @@
 //!
 //! 1. **AVX-512** ([`Mdp::sweep_avx512`], `mdp/sweep_avx512.rs`) on a CPU with AVX-512 F, BW and VL: all
 //!    45 futures of a state, eight at a time, on the MDP's own rows, with no branch per action and no
-//!    copy (so at any size, the large scenario's included). About 2.3 times the compact copy's speed on
-//!    this project's machine (README, Speed).
+//!    copy (so at any size, the large scenario's included). It takes 0.43–0.52 of the compact copy's CPU
+//!    time a sweep on this project's machine (README, Speed).
 //! 2. **The compact copy** (this file) for MDPs of at most [`COMPACT_MAX_STATES`] states, on a CPU
 //!    without AVX-512. What differs from [`Mdp::best`] is the data it streams:
 //!    * Most movement rows have one or two non-zero probabilities (the default 3D MDP: 79 % of its 392 040
