@@ -1,0 +1,253 @@
+//! [`Mdp::best`] for a run of states, written with AVX-512 intrinsics: the Bellman sweep's kernel on a
+//! CPU that has AVX-512 F, BW and VL (`solve/backup.rs` chooses it at run time).
+//!
+//! Why a hand-written kernel: the portable loops ([`Mdp::best`], the compact copy of `solve/backup.rs`)
+//! branch on the data about once per action (the kind of row, whether the action is allowed, whether
+//! its `Q` beats the best so far), branches a predictor cannot learn, and do one horizontal sum per
+//! action; the compiler does not vectorise across actions. This kernel has no data-dependent branch
+//! per action: every state computes all 45 futures, eight at a time, and keeps the allowed ones by a
+//! mask. It takes 0.43–0.52 of the compact copy's CPU time a sweep (README, Speed; the virtual machine
+//! shows no performance counters, so where exactly the old loops lost their time is inferred, not
+//! counted).
+//!
+//! * Per state the nine movement rows `P(· | s, h)` are widened to `f64` once, one vector each (lanes =
+//!   the 8 sectors `d`). The future of action `a = (h, v)` is the product of row `h` with the 8 gathered
+//!   neighbour values of its next layer ([`CellValues`], contiguous), lane by lane — the eight products
+//!   `p_d·g_d` of [`super::dot8`], bit for bit.
+//! * Eight such product vectors (eight actions) are summed by a transpose: adjacent lanes, then pairs
+//!   of 128-bit lanes, then halves, so that lane `k` of the result is action `k`'s
+//!   `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))`, the pairwise order of [`super::dot8`] (IEEE addition is
+//!   commutative, so `m₁+m₀` is the same number). Then `Q = R + γ·future` lane-wise: a multiply and an
+//!   add, never fused (Rust does not contract them).
+//! * The best action is the lowest index whose `Q` equals the maximum over the allowed ones: that is
+//!   what [`Mdp::best`]'s strict `>` in action order keeps (a `Q` of −0 and one of +0 compare equal
+//!   there and here; the value returned is the chosen action's own `Q`).
+//!
+//! A not-allowed action reads its state's top layer (any in-bounds row would do) and is masked to −∞;
+//! a state without allowed actions (the goal column) gives `None`, value 0, as [`Mdp::best`]. The test
+//! `the_avx512_sweep_gives_the_mdp_s_own_backup_bit_for_bit` (`solve/tests.rs`) compares every value
+//! and action with [`Mdp::best`] on real MDPs.
+//!
+//! `unsafe`: calling the `#[target_feature]` function (guarded by [`available`]) and the loads through
+//! raw pointers, whose bounds are checked once per run of states before the loop (see the SAFETY
+//! comments).
+
+use super::actions::{ACTIONS, HORIZONTAL};
+use super::{CellValues, Mdp};
+#[cfg(target_arch = "x86_64")]
+use {super::actions::VERTICAL, super::INVALID, crate::wind::uncertain::OBSERVATIONS, std::arch::x86_64::*};
+
+/// Whether this CPU can run the kernel: AVX-512 F, BW and VL (checked once, then a cached flag).
+pub fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Groups of eight actions per state: 45 actions in 6 groups, the last with 5.
+#[cfg(target_arch = "x86_64")]
+const GROUPS: usize = ACTIONS.div_ceil(8);
+
+impl Mdp {
+    /// For the states `first..first + next.len()`: `next(s) = max_a Q(s, a)` and its argmax in `policy`
+    /// (`None`, value 0, where no action is allowed), from the cell values `w` of
+    /// [`Mdp::cell_values`] — what [`Mdp::best`] gives, bit for bit (module doc). Returns
+    /// `max |next(s) − value(s)|` over those states, or `None` (nothing written) on a CPU without the
+    /// instructions ([`available`]).
+    pub(crate) fn sweep_avx512(
+        &self,
+        first: usize,
+        w: &CellValues,
+        gamma: f64,
+        value: &[f64],
+        next: &mut [f64],
+        policy: &mut [Option<u8>],
+    ) -> Option<f64> {
+        if !available() {
+            return None;
+        }
+        let end = first + next.len();
+        // The bounds every raw-pointer load of the kernel relies on.
+        assert!(end <= self.states() && value.len() >= end && policy.len() == next.len(), "states out of range");
+        assert!(self.prob.len() == self.states() * HORIZONTAL, "movement rows");
+        assert!(self.next_layer.len() == self.states() * ACTIONS && self.reward.len() == self.next_layer.len());
+        assert!(w.gathered.len() == self.geometry.cells(), "cell values of another MDP");
+        assert!(self.geometry.cells() * 8 <= i32::MAX as usize, "offsets into the cell values fit 32 bits");
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: the CPU has AVX-512 F, BW and VL (`available` above), all the kernel needs.
+            Some(unsafe { sweep_states(self, first, w, gamma, value, next, policy) })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (first, w, gamma, value, next, policy);
+            None
+        }
+    }
+}
+
+/// The kernel of [`Mdp::sweep_avx512`] (module doc); the caller has checked the bounds it asserts.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512vl")]
+unsafe fn sweep_states(
+    mdp: &Mdp,
+    first: usize,
+    w: &CellValues,
+    gamma: f64,
+    value: &[f64],
+    next: &mut [f64],
+    policy: &mut [Option<u8>],
+) -> f64 {
+    let columns = mdp.geometry.columns();
+    let top = mdp.geometry.layers() - 1;
+    // `f64`s between the gathered values of one column at two adjacent layers (fits `i32`: asserted).
+    let layer_stride = _mm512_set1_epi32((columns * 8) as i32);
+    let top_v = _mm512_set1_epi8(top as u8 as i8);
+    let gathered = w.gathered.as_ptr().cast::<f64>();
+    let gamma_v = _mm512_set1_pd(gamma);
+    let minus_inf = _mm512_set1_pd(f64::NEG_INFINITY);
+    let all_actions: u64 = (1 << ACTIONS) - 1;
+    let mut residual = 0.0f64;
+    // The column of state `s`, kept by counting (a division per state would cost more than a group).
+    let (mut column, mut o) = ((first / OBSERVATIONS) % columns, first % OBSERVATIONS);
+    let mut offsets = [0u32; 64];
+    let mut all = [0.0f64; GROUPS * 8];
+    for (i, (v_out, p_out)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
+        let s = first + i;
+        // SAFETY (all loads below): `s < states` (asserted by the caller), so the nine rows at
+        // `s·9..s·9 + 9`, the 45 layers and rewards at `s·45..s·45 + 45` are inside their arrays (the
+        // loads past them are masked off, and masked lanes are never read); a gathered row
+        // `(l·columns + column)·8..+8` with `l ≤ top` is inside `w.gathered`, of `cells` rows.
+        let prob = mdp.prob.as_ptr().add(s * HORIZONTAL).cast::<f32>();
+        let mut p = [_mm512_setzero_pd(); HORIZONTAL];
+        for (h, row) in p.iter_mut().enumerate() {
+            *row = _mm512_cvtps_pd(_mm256_loadu_ps(prob.add(h * 8)));
+        }
+        let layers = _mm512_maskz_loadu_epi8(all_actions, mdp.next_layer.as_ptr().add(s * ACTIONS).cast::<i8>());
+        let allowed = _mm512_mask_cmpneq_epi8_mask(all_actions, layers, _mm512_set1_epi8(INVALID as i8));
+        // Per action, where its next layer's gathered row starts after the column's (a not-allowed
+        // action reads the top layer's): `min(layer, top)·columns·8`, 16 actions at a time.
+        let clamped = _mm512_min_epu8(layers, top_v);
+        _mm512_storeu_si512(
+            offsets.as_mut_ptr().cast(),
+            _mm512_mullo_epi32(_mm512_cvtepu8_epi32(_mm512_castsi512_si128(clamped)), layer_stride),
+        );
+        _mm512_storeu_si512(
+            offsets.as_mut_ptr().add(16).cast(),
+            _mm512_mullo_epi32(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32::<1>(clamped)), layer_stride),
+        );
+        _mm512_storeu_si512(
+            offsets.as_mut_ptr().add(32).cast(),
+            _mm512_mullo_epi32(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32::<2>(clamped)), layer_stride),
+        );
+        // Read back one at a time as load addresses: without this the compiler extracts them from the
+        // vector registers instead (two vector-port instructions each, where a load costs none).
+        std::hint::black_box(&mut offsets);
+        let at = Actions {
+            p: &p,
+            g_column: gathered.add(column * 8),
+            offsets: &offsets,
+            rewards: mdp.reward.as_ptr().add(s * ACTIONS),
+            allowed,
+            gamma_v,
+            minus_inf,
+        };
+        let q = [at.group::<0>(), at.group::<1>(), at.group::<2>(), at.group::<3>(), at.group::<4>(), at.group::<5>()];
+        let max = _mm512_max_pd(
+            _mm512_max_pd(_mm512_max_pd(q[0], q[1]), _mm512_max_pd(q[2], q[3])),
+            _mm512_max_pd(q[4], q[5]),
+        );
+        let max = _mm512_reduce_max_pd(max);
+        (*v_out, *p_out) = if max == f64::NEG_INFINITY {
+            (0.0, None)
+        } else {
+            let max_v = _mm512_set1_pd(max);
+            let mut equal = 0u64;
+            for (g, q_g) in q.iter().enumerate() {
+                equal |= u64::from(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(*q_g, max_v)) << (8 * g);
+                _mm512_storeu_pd(all.as_mut_ptr().add(8 * g), *q_g);
+            }
+            // Some lane equals the maximum of the lanes, so `a < 48`; it is allowed (the others are −∞).
+            let a = equal.trailing_zeros() as usize % (GROUPS * 8);
+            (all[a], Some(a as u8))
+        };
+        residual = residual.max((*v_out - value[s]).abs());
+        o += 1;
+        if o == OBSERVATIONS {
+            o = 0;
+            column += 1;
+            if column == columns {
+                column = 0;
+            }
+        }
+    }
+    residual
+}
+
+/// What the groups of one state's actions read (see [`Actions::group`]).
+#[cfg(target_arch = "x86_64")]
+struct Actions<'a> {
+    /// The nine movement rows, widened.
+    p: &'a [__m512d; HORIZONTAL],
+    /// The gathered values of the state's column at layer 0.
+    g_column: *const f64,
+    /// Per action, the `f64` offset of its next layer's gathered row from `g_column`.
+    offsets: &'a [u32; 64],
+    /// The state's 45 rewards.
+    rewards: *const f32,
+    /// Bit `a`: action `a` is allowed.
+    allowed: u64,
+    gamma_v: __m512d,
+    minus_inf: __m512d,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Actions<'_> {
+    /// `Q` of actions `8G..8G + 8` (−∞ for those not allowed and past the 45th).
+    #[target_feature(enable = "avx512f,avx512bw,avx512vl")]
+    #[inline]
+    unsafe fn group<const G: usize>(&self) -> __m512d {
+        let mut m = [_mm512_setzero_pd(); 8];
+        for (j, m_j) in m.iter_mut().enumerate() {
+            let a = G * 8 + j;
+            if a < ACTIONS {
+                // SAFETY: the offset is `l·columns·8` with `l ≤ top` (see `sweep_states`).
+                let g = _mm512_loadu_pd(self.g_column.add(self.offsets[a] as usize));
+                *m_j = _mm512_mul_pd(self.p[a / VERTICAL], g);
+            }
+        }
+        let future = sum8(&m);
+        let lanes = (((1u64 << ACTIONS) - 1) >> (8 * G)) as u8;
+        // SAFETY: lanes past the 45th are masked off, so not read.
+        let reward = _mm512_cvtps_pd(_mm256_maskz_loadu_ps(lanes, self.rewards.add(8 * G)));
+        let q = _mm512_add_pd(reward, _mm512_mul_pd(self.gamma_v, future));
+        _mm512_mask_blend_pd((self.allowed >> (8 * G)) as u8, self.minus_inf, q)
+    }
+}
+
+/// Lane `k` of the result is `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))` of `m[k]`'s lanes `0..8`: eight
+/// horizontal sums in the pairwise order of [`super::dot8`], by a transpose.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn sum8(m: &[__m512d; 8]) -> __m512d {
+    // Adjacent lanes: [A₀₁, B₀₁, A₂₃, B₂₃, A₄₅, B₄₅, A₆₇, B₆₇] for the pair (A, B).
+    let pair = |a: __m512d, b: __m512d| _mm512_add_pd(_mm512_unpacklo_pd(a, b), _mm512_unpackhi_pd(a, b));
+    let ab = pair(m[0], m[1]);
+    let cd = pair(m[2], m[3]);
+    let ef = pair(m[4], m[5]);
+    let gh = pair(m[6], m[7]);
+    // 128-bit lanes 0 and 2 of both, plus lanes 1 and 3: [A₀₋₃, B₀₋₃, A₄₋₇, B₄₋₇, C₀₋₃, D₀₋₃, C₄₋₇, D₄₋₇].
+    let quad =
+        |x: __m512d, y: __m512d| _mm512_add_pd(_mm512_shuffle_f64x2::<0x88>(x, y), _mm512_shuffle_f64x2::<0xDD>(x, y));
+    let abcd = quad(ab, cd);
+    let efgh = quad(ef, gh);
+    // The same once more: [A₀₋₃ + A₄₋₇, B…, …, H₀₋₃ + H₄₋₇].
+    quad(abcd, efgh)
+}
