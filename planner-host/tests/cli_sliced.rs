@@ -80,7 +80,7 @@ fn compile_writes_a_deterministic_time_sliced_table_and_reports_its_size() {
 #[test]
 fn a_sliced_table_is_signed_and_inspected_with_its_time_axis() {
     let dir = temp_dir("inspect");
-    json(&compile(&dir, "t.bin", &[]));
+    let compiled = json(&compile(&dir, "t.bin", &[]));
     assert!(run(&dir, &["keygen", "-o", "k"]).status.success());
     let signed = json(&compile(&dir, "s.bin", &["--sign", "k", "--sequence", "7"]));
     assert_eq!(signed["signed"], true);
@@ -98,13 +98,22 @@ fn a_sliced_table_is_signed_and_inspected_with_its_time_axis() {
     assert_eq!(v["bin_s"], 3600);
     assert_eq!(v["slices"], 12);
     let per_slice: Vec<u64> =
-        v["changed_blocks_per_slice"].as_array().unwrap().iter().map(|c| c.as_u64().unwrap()).collect();
+        v["entries_per_slice"].as_array().unwrap().iter().map(|c| c.as_u64().unwrap()).collect();
     assert_eq!(per_slice.len(), 12);
     let block_states = v["block_states"].as_u64().unwrap();
-    // Slice 0 stores every block: ceil(3969 / block_states).
-    assert_eq!(per_slice[0], 3969u64.div_ceil(block_states));
-    assert_eq!(v["blocks"].as_u64().unwrap(), per_slice[0]);
+    assert_eq!(v["blocks"].as_u64().unwrap(), 3969u64.div_ceil(block_states));
+    // Slice 0 is the bases: no timeline entry; the rest add up to the changes compile counted.
+    assert_eq!(per_slice[0], 0);
     assert_eq!(per_slice.iter().sum::<u64>(), v["changes"].as_u64().unwrap());
+    assert_eq!(v["changes"], compiled["changes"]);
+    // Keys index block_states · 12 (state, slice) pairs; values the alphabet.
+    let key_bits = 64 - (block_states * 12 - 1).leading_zeros() as u64;
+    assert_eq!(v["key_bits"].as_u64().unwrap(), key_bits);
+    let alphabet = v["alphabet_len"].as_u64().unwrap();
+    assert_eq!(v["value_bits"].as_u64().unwrap(), 64 - (alphabet - 1).leading_zeros() as u64);
+    let changes = v["changes"].as_u64().unwrap();
+    let timeline = (changes * key_bits).div_ceil(8) + (changes * v["value_bits"].as_u64().unwrap()).div_ceil(8);
+    assert_eq!(v["timeline_bytes"].as_u64().unwrap(), timeline);
     let text = String::from_utf8(run(&dir, &["inspect", "t.bin"]).stdout).unwrap();
     assert!(text.contains("valid time-sliced policy table, format version 3"), "{text}");
     assert!(text.contains("12 slices of 3600 s from 2010-06-01T00:00:00Z"), "{text}");

@@ -99,30 +99,25 @@ pub enum Rule {
     Horizon,
     /// Time-sliced table: `block_states` is 0.
     BlockSize,
-    /// Time-sliced table: the block starts do not begin at 0, do not increase strictly (every block
-    /// has at least its slice-0 change), or do not end at the number of changes.
-    BlockStarts,
-    /// Time-sliced table: a block's changes do not begin at slice 0, are not in strictly increasing
-    /// slice order, or name a slice `≥ slices`.
-    ChangeSlices,
-    /// Time-sliced table: a change's data offset is not where the previous change's block data ends
-    /// (block data is stored in change order, without gaps).
+    /// Time-sliced table: a block's base does not start where the previous block's base ends (the
+    /// first at 0), or the final block record's offset is not where the last base ends and the data
+    /// ends (bases are stored in block order, without gaps).
     BlockOffset,
+    /// Time-sliced table: the first block's first timeline entry is not 0, or a block's first entry
+    /// is beyond the next block's (entry indices must not decrease).
+    BlockEntries,
     /// Time-sliced table: a block's palette is empty, longer than the alphabet, not strictly
     /// ascending, names a command outside the alphabet, or has an entry no state of the block uses.
     Palette,
-    /// Time-sliced table: a patch's base is not the offset of the block's latest full change (or the
-    /// block has none before it).
-    PatchBase,
-    /// Time-sliced table: a patch lists a position `≥` the block's states or out of ascending order,
-    /// or a state whose value is the base's.
-    Patch,
-    /// Time-sliced table: a change is a patch although the full block would not be longer, or a full
-    /// block although a patch on the latest full change would be shorter.
-    BlockForm,
-    /// Time-sliced table: a change stores the same actions as the block's previous change (it must
-    /// be left out: one table, one image).
-    UnchangedBlock,
+    /// Time-sliced table: a block's timeline keys are not strictly increasing.
+    EntryOrder,
+    /// Time-sliced table: a timeline key's position (`key / slices`) is not a state of its block.
+    EntryPosition,
+    /// Time-sliced table: a timeline key's slice (`key mod slices`) is 0 (slice 0 is the base).
+    EntrySlice,
+    /// Time-sliced table: a timeline entry's value is the state's action just before it (its
+    /// previous entry's, or the base's): only changes are stored, so one table has one image.
+    UnchangedEntry,
 }
 
 impl Display for Rule {
@@ -141,14 +136,13 @@ impl Display for Rule {
             Self::GoalNotStationKeeping => "a goal-cell entry is not station keeping",
             Self::Horizon => "no slices, a zero bin length, or a horizon beyond the time range",
             Self::BlockSize => "zero states per block",
-            Self::BlockStarts => "block starts not strictly increasing from 0 to the change count",
-            Self::ChangeSlices => "a block's changes do not start at slice 0 and increase within the slices",
-            Self::BlockOffset => "a block's data does not start where the previous block's ends",
+            Self::BlockOffset => "a block's base does not start where the previous one ends, or data follows the last",
+            Self::BlockEntries => "block timeline entries do not start at 0 or decrease",
             Self::Palette => "a block palette is empty, unsorted, outside the alphabet or has an unused entry",
-            Self::PatchBase => "a patch's base is not the block's latest full change",
-            Self::Patch => "a patch position is unsorted or out of range, or repeats its base",
-            Self::BlockForm => "a block change does not use the shorter of patch and full block",
-            Self::UnchangedBlock => "a block change repeats the previous slice's actions",
+            Self::EntryOrder => "a block's timeline keys are not strictly increasing",
+            Self::EntryPosition => "a timeline key names a position outside its block",
+            Self::EntrySlice => "a timeline key names slice 0",
+            Self::UnchangedEntry => "a timeline entry repeats the action just before it",
         })
     }
 }

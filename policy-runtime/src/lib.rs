@@ -91,14 +91,14 @@ pub use command::{Ballonet, Command, DIAGONAL_THROTTLE, VERTICAL_RATES};
 pub use error::{DecideError, Rule, TableError};
 pub use grid::Grid;
 pub use limits::{
-    CALM, CHANGE_RECORD_BYTES, EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_ALT_M, MAX_BITS_PER_ENTRY,
+    BLOCK_RECORD_BYTES, CALM, EARTH_RADIUS_M, FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_ALT_M, MAX_BITS_PER_ENTRY,
     MAX_CELL_M, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, MAX_IMAGE_BYTES, MAX_LAYER_SPACING_M, MDP_ACTIONS, MIN_ALT_M,
     MIN_CELL_M, MIN_LAYER_SPACING_M, NO_ACTION, OBSERVATIONS, SECTORS, SLICED_FORMAT_VERSION,
 };
-pub use pack::{bits_for, pack_entries, packed_len, unpack_entry};
+pub use pack::{bits_for, pack_bits, pack_entries, packed_bits_len, packed_len, unpack_bits, unpack_entry, MAX_PACKED_BITS};
 pub use policy::{Observation, Policy, Position, Quantised};
 pub use sector::{sector_key, sector_of, sector_of_key};
-pub use sliced::{block_bits, full_block_len, patch_len, SlicedTable, PATCH_ENTRY_BYTES, PATCH_HEADER_BYTES};
+pub use sliced::{block_bits, full_block_len, SlicedTable};
 pub use sliced_policy::{AnyPolicy, SlicedPolicy};
 pub use table::{check_min_wind, crc32, Table, CRC_LEN};
 

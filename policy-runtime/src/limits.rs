@@ -19,9 +19,9 @@ pub const FORMAT_VERSION: u16 = 2;
 /// [`SlicedPolicy`](crate::SlicedPolicy) only this one, [`AnyPolicy`](crate::AnyPolicy) either.
 pub const SLICED_FORMAT_VERSION: u16 = 3;
 
-/// Bytes of one change record of a time-sliced table: the slice (`u16`) and the block data offset
-/// (`u32`), both little-endian.
-pub const CHANGE_RECORD_BYTES: usize = 6;
+/// Bytes of one block record of a time-sliced table: the offset of the block's base in `data` and
+/// the index of its first timeline entry, both `u32` little-endian.
+pub const BLOCK_RECORD_BYTES: usize = 8;
 
 /// Number of wind / movement direction sectors (45° each, clockwise from north, docs/architecture.md §2).
 pub const SECTORS: u8 = 8;

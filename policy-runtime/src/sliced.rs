@@ -1,13 +1,15 @@
-//! The time-sliced table (format version 3): one policy per time bin, compressed by blocks.
+//! The time-sliced table (format version 3): one policy per time bin, as a base and a timeline.
 //!
 //! The states (in the static table's order, docs/architecture.md §2) are cut into blocks of
-//! `block_states` consecutive states. For every block the table keeps the list of its **changes**:
-//! the slices at which the block's actions differ from the slice before (slice 0 always), each with
-//! the offset of the block's data. A block unchanged from the previous slice is not stored again; a
-//! lookup of (slice, state) binary-searches the block's change list for the last change at or before
-//! the slice — O(log slices), no chain to walk. Block data is a palette (the distinct alphabet
-//! indices of the block, ascending) and one bit-packed palette index per state, 0 bits when the
-//! palette has one entry. `table-format.md` ("Version 3") specifies the bytes.
+//! `block_states` consecutive states. Each block stores its **base**, its actions at slice 0 (a
+//! palette of the block's distinct alphabet indices, ascending, and one bit-packed palette index per
+//! state, 0 bits when the palette has one entry), and its **timeline**: one entry per (state,
+//! slice ≥ 1) whose action differs from the slice before, with the key `position·slices + slice`
+//! and the alphabet index from that slice on. Keys and values are two bit-packed arrays over all
+//! blocks; a block's record gives its base's offset and its first entry, so a lookup of (slice,
+//! state) binary-searches the block's keys for the last one at or before `position·slices + slice`
+//! — O(log entries of the block), no scan. A change costs its key and value bits (20 bits on the
+//! default grid), not a copy of its block. `table-format.md` ("Version 3") specifies the bytes.
 //!
 //! Like [`Table`](crate::Table), a `SlicedTable` that passed [`SlicedTable::check`] is safe to index
 //! with anything [`SlicedPolicy`](crate::SlicedPolicy) forms; one built by hand is just data.
@@ -17,8 +19,8 @@ use serde::{Deserialize, Serialize};
 use crate::command::Command;
 use crate::error::{Rule, TableError};
 use crate::grid::Grid;
-use crate::limits::{CHANGE_RECORD_BYTES, MAGIC, MAX_ALPHABET, MAX_IMAGE_BYTES, OBSERVATIONS, SLICED_FORMAT_VERSION};
-use crate::pack::{bits_for, packed_len, unpack_entry};
+use crate::limits::{BLOCK_RECORD_BYTES, MAGIC, MAX_ALPHABET, MAX_IMAGE_BYTES, OBSERVATIONS, SLICED_FORMAT_VERSION};
+use crate::pack::{bits_for, packed_bits_len, packed_len, padding_is_zero, unpack_bits, unpack_entry};
 use crate::table::{check_goal_wind_alphabet, varint_len, CRC32, CRC_LEN};
 
 /// The wire format of a time-sliced table: postcard-encoded in this field order, followed by the
@@ -50,19 +52,24 @@ pub struct SlicedTable<'a> {
     pub slices: u16,
     /// States per block (≥ 1); the last block may be shorter.
     pub block_states: u16,
-    /// `blocks + 1` little-endian `u32`: the changes of block `b` are records
-    /// `block_starts[b] .. block_starts[b + 1]` of `changes`.
+    /// `blocks + 1` records of [`BLOCK_RECORD_BYTES`]: the offset of block `b`'s base in `data`
+    /// (`u32` LE) and the index of its first timeline entry (`u32` LE); the final record holds the
+    /// data length and the entry count, so block `b`'s entries are `first[b] .. first[b + 1]`.
     #[serde(borrow)]
-    pub block_starts: &'a [u8],
-    /// Change records of [`CHANGE_RECORD_BYTES`] bytes: slice (`u16` LE), offset of the block data
-    /// in `data` (`u32` LE); per block in strictly increasing slice order, the first at slice 0.
-    #[serde(borrow)]
-    pub changes: &'a [u8],
-    /// Block data, one block per change record, in record order and without gaps: palette length
-    /// `k` (1 byte), `k` alphabet indices (ascending), then the block's palette indices packed
-    /// LSB-first with [`block_bits`]`(k)` bits each.
+    pub blocks: &'a [u8],
+    /// The bases, one per block in block order without gaps: palette length `k` (1 byte), `k`
+    /// alphabet indices (ascending), then the block's palette indices at slice 0 packed LSB-first
+    /// with [`block_bits`]`(k)` bits each.
     #[serde(borrow)]
     pub data: &'a [u8],
+    /// The timeline keys `position·slices + slice` of every entry of every block, in block order,
+    /// packed LSB-first with [`SlicedTable::key_bits`] bits each.
+    #[serde(borrow)]
+    pub keys: &'a [u8],
+    /// The timeline values (alphabet indices), one per key, packed LSB-first with
+    /// [`SlicedTable::value_bits`] bits each.
+    #[serde(borrow)]
+    pub values: &'a [u8],
 }
 
 /// Bits per palette index in a block whose palette has `k` entries: 0 for `k = 1` (the block is
@@ -77,44 +84,27 @@ pub const fn block_bits(k: usize) -> u8 {
 
 /// Reads a little-endian `u32` at byte `at` of `bytes`.
 #[inline]
-pub(crate) fn read_u32(bytes: &[u8], at: usize) -> Option<u32> {
+fn read_u32(bytes: &[u8], at: usize) -> Option<u32> {
     bytes.get(at..)?.first_chunk::<4>().map(|c| u32::from_le_bytes(*c))
 }
 
-/// Reads a little-endian `u16` at byte `at` of `bytes`.
+/// Block record `b`: `(base offset in data, first timeline entry)`.
 #[inline]
-fn read_u16(bytes: &[u8], at: usize) -> Option<u16> {
-    bytes.get(at..)?.first_chunk::<2>().map(|c| u16::from_le_bytes(*c))
+fn record(blocks: &[u8], b: usize) -> Option<(usize, usize)> {
+    let at = b.checked_mul(BLOCK_RECORD_BYTES)?;
+    let offset = read_u32(blocks, at)?;
+    let first = read_u32(blocks, at.checked_add(4)?)?;
+    Some((offset as usize, first as usize))
 }
 
-/// Change record `j`: `(slice, data offset)`.
-#[inline]
-pub(crate) fn change(changes: &[u8], j: usize) -> Option<(u16, usize)> {
-    let at = j.checked_mul(CHANGE_RECORD_BYTES)?;
-    let slice = read_u16(changes, at)?;
-    let offset = read_u32(changes, at.checked_add(2)?)?;
-    Some((slice, offset as usize))
-}
-
-/// Bytes of a patch's header: the tag 0, the base offset (`u32`) and the count (`u16`).
-pub const PATCH_HEADER_BYTES: usize = 1 + 4 + 2;
-
-/// Bytes a patch stores per listed state: its position (`u16`) and its alphabet index (`u8`).
-pub const PATCH_ENTRY_BYTES: usize = 3;
-
-/// Length in bytes of a full block of `count` states whose palette has `k` entries:
+/// Length in bytes of a base of `count` states whose palette has `k` entries:
 /// `1 + k + ceil(count·block_bits(k)/8)`.
 pub const fn full_block_len(count: usize, k: usize) -> usize {
     let bits = block_bits(k) as usize;
     1usize.saturating_add(k).saturating_add(count.saturating_mul(bits).div_ceil(8))
 }
 
-/// Length in bytes of a patch listing `c` states: `7 + 3·c`.
-pub const fn patch_len(c: usize) -> usize {
-    PATCH_HEADER_BYTES.saturating_add(PATCH_ENTRY_BYTES.saturating_mul(c))
-}
-
-/// The alphabet index of state `i` of the full block at `offset` (palette length `k ≥ 1` first).
+/// The alphabet index of state `i` of the base at `offset` (palette length `k ≥ 1` first).
 #[inline]
 fn full_value(data: &[u8], offset: usize, i: usize) -> Option<u8> {
     let block = data.get(offset..)?;
@@ -124,80 +114,12 @@ fn full_value(data: &[u8], offset: usize, i: usize) -> Option<u8> {
     rest.get(usize::from(index)).copied()
 }
 
-/// A patch's parts: base offset, positions (`2·c` bytes) and values (`c` bytes).
-#[inline]
-fn patch_parts(data: &[u8], offset: usize) -> Option<(usize, &[u8], &[u8])> {
-    let block = data.get(offset..)?;
-    let base = read_u32(block, 1)? as usize;
-    let c = usize::from(read_u16(block, 5)?);
-    let body = block.get(PATCH_HEADER_BYTES..)?;
-    let (positions, rest) = body.split_at_checked(c.checked_mul(2)?)?;
-    Some((base, positions, rest.get(..c)?))
-}
-
-/// The alphabet index of state `i` of the block (full, or a patch on a full block) at `offset`.
-/// A patch is binary-searched for `i` (O(log c)); a state it does not list is the base's.
-#[inline]
-pub(crate) fn block_value(data: &[u8], offset: usize, i: usize) -> Option<u8> {
-    if *data.get(offset)? != 0 {
-        return full_value(data, offset, i);
-    }
-    let (base, positions, values) = patch_parts(data, offset)?;
-    let (mut lo, mut len) = (0usize, values.len());
-    while len > 0 {
-        let half = len / 2;
-        let mid = lo.checked_add(half)?;
-        let p = usize::from(read_u16(positions, mid.checked_mul(2)?)?);
-        if p == i {
-            return values.get(mid).copied();
-        }
-        if p < i {
-            lo = mid.checked_add(1)?;
-            len = len.checked_sub(half)?.checked_sub(1)?;
-        } else {
-            len = half;
-        }
-    }
-    full_value(data, base, i)
-}
-
-/// Checks the patch at `offset` for `count` states on the full block at `base` (the block's latest
-/// full change) and returns its length in bytes.
-fn check_patch(
-    data: &[u8],
-    offset: usize,
-    count: usize,
-    alphabet_len: usize,
-    base: Option<usize>,
-) -> Result<usize, TableError> {
-    let (stored_base, positions, values) = patch_parts(data, offset).ok_or(TableError::SizeMismatch)?;
-    if base != Some(stored_base) {
-        return Err(TableError::Invalid(Rule::PatchBase));
-    }
-    let mut previous: Option<usize> = None;
-    for (j, &v) in values.iter().enumerate() {
-        let p = usize::from(read_u16(positions, j.saturating_mul(2)).ok_or(TableError::SizeMismatch)?);
-        if p >= count || previous.is_some_and(|q| p <= q) {
-            return Err(TableError::Invalid(Rule::Patch));
-        }
-        if usize::from(v) >= alphabet_len {
-            return Err(TableError::EntryOutOfRange);
-        }
-        if full_value(data, stored_base, p) == Some(v) {
-            return Err(TableError::Invalid(Rule::Patch));
-        }
-        previous = Some(p);
-    }
-    Ok(patch_len(values.len()))
-}
-
-/// Checks the block at `offset` of `data` for `count` states (palette and indices, see
+/// Checks the base at `offset` of `data` for `count` states (palette and indices, see
 /// [`SlicedTable::check`]) and returns its length in bytes.
 fn check_block(data: &[u8], offset: usize, count: usize, alphabet_len: usize) -> Result<usize, TableError> {
     let block = data.get(offset..).ok_or(TableError::SizeMismatch)?;
     let (&k, rest) = block.split_first().ok_or(TableError::SizeMismatch)?;
     let k = usize::from(k);
-    // k = 0 is a patch, checked by `check_patch`.
     if k == 0 || k > alphabet_len {
         return Err(TableError::Invalid(Rule::Palette));
     }
@@ -210,14 +132,13 @@ fn check_block(data: &[u8], offset: usize, count: usize, alphabet_len: usize) ->
         previous = Some(p);
     }
     let bits = block_bits(k);
-    let packed_bytes = if bits == 0 { 0 } else { packed_len(count, bits).ok_or(TableError::SizeMismatch)? };
-    let packed = rest.get(k..).and_then(|r| r.get(..packed_bytes)).ok_or(TableError::SizeMismatch)?;
     if bits == 0 {
         // A uniform block: its one palette entry is used by every state.
         return Ok(k.saturating_add(1));
     }
-    let used_bits = (count % 8).wrapping_mul(usize::from(bits)) % 8;
-    if used_bits != 0 && packed.last().copied().unwrap_or(0) >> used_bits != 0 {
+    let packed_bytes = packed_len(count, bits).ok_or(TableError::SizeMismatch)?;
+    let packed = rest.get(k..).and_then(|r| r.get(..packed_bytes)).ok_or(TableError::SizeMismatch)?;
+    if !padding_is_zero(packed, count, bits) {
         return Err(TableError::NonZeroPadding);
     }
     let mut used: u64 = 0;
@@ -235,6 +156,18 @@ fn check_block(data: &[u8], offset: usize, count: usize, alphabet_len: usize) ->
     Ok(k.saturating_add(1).saturating_add(packed_bytes))
 }
 
+/// Checks a packed array of `count` fields of `bits` bits: its exact length
+/// ([`TableError::SizeMismatch`]) and zero padding ([`TableError::NonZeroPadding`]).
+fn check_packed(packed: &[u8], count: usize, bits: u8) -> Result<(), TableError> {
+    if packed_bits_len(count, bits) != Some(packed.len()) {
+        return Err(TableError::SizeMismatch);
+    }
+    if !padding_is_zero(packed, count, bits) {
+        return Err(TableError::NonZeroPadding);
+    }
+    Ok(())
+}
+
 impl<'a> SlicedTable<'a> {
     /// Number of blocks, `ceil(states / block_states)`; `None` for a zero block size or an
     /// unusable grid.
@@ -246,24 +179,55 @@ impl<'a> SlicedTable<'a> {
         Some(states.div_ceil(usize::from(self.block_states)))
     }
 
+    /// Bits per timeline key, [`bits_for`]`(block_states · slices)`: a key is
+    /// `position·slices + slice < block_states · slices`. Derived from the header, not stored.
+    #[inline]
+    pub fn key_bits(&self) -> u8 {
+        bits_for(usize::from(self.block_states).saturating_mul(usize::from(self.slices)))
+    }
+
+    /// Bits per timeline value, [`bits_for`]`(alphabet length)` (the static table's entry width).
+    #[inline]
+    pub fn value_bits(&self) -> u8 {
+        bits_for(self.alphabet.len())
+    }
+
+    /// Number of timeline entries: the final block record's entry index (`None` if the records are
+    /// too short or the block count is unusable).
+    pub fn entry_count(&self) -> Option<usize> {
+        record(self.blocks, self.blocks()?).map(|(_, n)| n)
+    }
+
+    /// Timeline entry `j`: `(key, value)`.
+    #[inline]
+    pub fn timeline_entry(&self, j: usize) -> Option<(u32, u8)> {
+        let key = unpack_bits(self.keys, self.key_bits(), j)?;
+        let value = unpack_entry(self.values, self.value_bits(), j)?;
+        Some((key, value))
+    }
+
     /// End of the horizon, `epoch + slices·bin_s` (UTC seconds), `None` if it overflows `i64`.
     pub fn horizon_end_unix_s(&self) -> Option<i64> {
         let span = i64::from(self.slices).checked_mul(i64::from(self.bin_s))?;
         self.epoch_unix_s.checked_add(span)
     }
 
-    /// Full validation (`table-format.md`, "Version 3: valid tables"), in this order: magic,
+    /// Full validation (`table-format.md`, "Valid tables (version 3)"), in this order: magic,
     /// version, the grid ([`Grid::check`]), the size bound, the goal, calm threshold and alphabet
     /// (as in version 2), the horizon ([`Rule::Horizon`]), the block size ([`Rule::BlockSize`]),
-    /// the lengths of `block_starts` and `changes` ([`TableError::SizeMismatch`]), the block starts
-    /// ([`Rule::BlockStarts`]), then per block and change: slices ([`Rule::ChangeSlices`]), data
-    /// offset ([`Rule::BlockOffset`]), the block data (palette [`Rule::Palette`], padding
-    /// [`TableError::NonZeroPadding`], indices [`TableError::EntryOutOfRange`]), a real change
-    /// ([`Rule::UnchangedBlock`]); the data ends with the last block ([`TableError::SizeMismatch`]);
-    /// and every goal-cell entry of every slice is 0 ([`Rule::GoalNotStationKeeping`]).
+    /// the length of `blocks` ([`TableError::SizeMismatch`]), the lengths and padding of `keys` and
+    /// `values` for the final record's entry count ([`TableError::SizeMismatch`],
+    /// [`TableError::NonZeroPadding`]); then per block: its base offset where the previous base
+    /// ends, the first at 0 and the final record at the data length ([`Rule::BlockOffset`]), its
+    /// first entry not below the previous block's, the first 0 ([`Rule::BlockEntries`]), the base
+    /// (palette [`Rule::Palette`], padding [`TableError::NonZeroPadding`], indices
+    /// [`TableError::EntryOutOfRange`]), and per entry: keys strictly increasing
+    /// ([`Rule::EntryOrder`]), position inside the block ([`Rule::EntryPosition`]), slice not 0
+    /// ([`Rule::EntrySlice`]), value in the alphabet ([`TableError::EntryOutOfRange`]) and not the
+    /// action just before it ([`Rule::UnchangedEntry`]); finally every goal-cell entry of every
+    /// slice is 0 ([`Rule::GoalNotStationKeeping`]).
     ///
-    /// One pass over the data (each change is compared with the block's previous change state by
-    /// state), O(table size); run once at load.
+    /// One pass over the bases and the timeline, O(table size); run once at load.
     pub fn check(&self) -> Result<(), TableError> {
         if self.magic != MAGIC {
             return Err(TableError::BadMagic);
@@ -273,7 +237,7 @@ impl<'a> SlicedTable<'a> {
         }
         self.grid.check()?;
         let states = self.grid.checked_state_count().ok_or(TableError::BadGeometry)?;
-        let stored = self.block_starts.len().saturating_add(self.changes.len()).saturating_add(self.data.len());
+        let stored = [self.blocks, self.data, self.keys, self.values].iter().map(|a| a.len()).fold(0, usize::saturating_add);
         if stored > MAX_IMAGE_BYTES {
             return Err(TableError::TooLarge);
         }
@@ -281,90 +245,67 @@ impl<'a> SlicedTable<'a> {
         if self.slices == 0 || self.bin_s == 0 || self.horizon_end_unix_s().is_none() {
             return Err(TableError::Invalid(Rule::Horizon));
         }
-        if self.block_states == 0 {
-            return Err(TableError::Invalid(Rule::BlockSize));
-        }
         let blocks = self.blocks().ok_or(TableError::Invalid(Rule::BlockSize))?;
-        let starts_len = blocks.checked_add(1).and_then(|b| b.checked_mul(4)).ok_or(TableError::SizeMismatch)?;
-        if self.block_starts.len() != starts_len || !self.changes.len().is_multiple_of(CHANGE_RECORD_BYTES) {
+        let records_len =
+            blocks.checked_add(1).and_then(|b| b.checked_mul(BLOCK_RECORD_BYTES)).ok_or(TableError::SizeMismatch)?;
+        if self.blocks.len() != records_len {
             return Err(TableError::SizeMismatch);
         }
-        let records = self.changes.len() / CHANGE_RECORD_BYTES;
-        let start = |b: usize| read_u32(self.block_starts, b.saturating_mul(4)).map(|v| v as usize);
-        if start(0) != Some(0) || start(blocks) != Some(records) {
-            return Err(TableError::Invalid(Rule::BlockStarts));
-        }
+        let (data_end, entries) = record(self.blocks, blocks).ok_or(TableError::SizeMismatch)?;
+        let (key_bits, value_bits) = (self.key_bits(), self.value_bits());
+        check_packed(self.keys, entries, key_bits)?;
+        check_packed(self.values, entries, value_bits)?;
         let alphabet_len = self.alphabet.len();
         let block_states = usize::from(self.block_states);
-        let mut end: usize = 0;
+        let slices = u32::from(self.slices);
+        let (mut end, mut next_entry) = (0usize, 0usize);
         for b in 0..blocks {
-            let (lo, hi) = match (start(b), start(b.saturating_add(1))) {
-                (Some(lo), Some(hi)) if lo < hi => (lo, hi),
-                _ => return Err(TableError::Invalid(Rule::BlockStarts)),
-            };
-            let first_state = b.saturating_mul(block_states);
-            let count = states.saturating_sub(first_state).min(block_states);
-            let mut previous: Option<(u16, usize)> = None;
-            let mut latest_full: Option<usize> = None;
-            for j in lo..hi {
-                let (slice, offset) = change(self.changes, j).ok_or(TableError::SizeMismatch)?;
-                let in_order = match previous {
-                    None => slice == 0,
-                    Some((p, _)) => slice > p,
-                };
-                if !in_order || slice >= self.slices {
-                    return Err(TableError::Invalid(Rule::ChangeSlices));
-                }
-                if offset != end {
-                    return Err(TableError::Invalid(Rule::BlockOffset));
-                }
-                let is_patch = self.data.get(offset) == Some(&0);
-                let len = if is_patch {
-                    check_patch(self.data, offset, count, alphabet_len, latest_full)?
-                } else {
-                    check_block(self.data, offset, count, alphabet_len)?
-                };
-                if let Some((_, prev_offset)) = previous {
-                    let same =
-                        (0..count).all(|i| block_value(self.data, prev_offset, i) == block_value(self.data, offset, i));
-                    if same {
-                        return Err(TableError::Invalid(Rule::UnchangedBlock));
-                    }
-                }
-                if let Some(base) = latest_full {
-                    self.check_form(offset, base, count, is_patch)?;
-                }
-                if !is_patch {
-                    latest_full = Some(offset);
-                }
-                end = end.saturating_add(len);
-                previous = Some((slice, offset));
+            let ((offset, first), (_, last)) =
+                record(self.blocks, b).zip(record(self.blocks, b.saturating_add(1))).ok_or(TableError::SizeMismatch)?;
+            if offset != end {
+                return Err(TableError::Invalid(Rule::BlockOffset));
             }
+            if first != next_entry || last < first {
+                return Err(TableError::Invalid(Rule::BlockEntries));
+            }
+            let count = states.saturating_sub(b.saturating_mul(block_states)).min(block_states);
+            end = end.saturating_add(check_block(self.data, offset, count, alphabet_len)?);
+            let mut previous: Option<u32> = None;
+            let mut action_before: u8 = 0;
+            for j in first..last {
+                let (key, value) = self.timeline_entry(j).ok_or(TableError::SizeMismatch)?;
+                if previous.is_some_and(|q| key <= q) {
+                    return Err(TableError::Invalid(Rule::EntryOrder));
+                }
+                let position = (key / slices) as usize;
+                if position >= count {
+                    return Err(TableError::Invalid(Rule::EntryPosition));
+                }
+                if key % slices == 0 {
+                    return Err(TableError::Invalid(Rule::EntrySlice));
+                }
+                if usize::from(value) >= alphabet_len {
+                    return Err(TableError::EntryOutOfRange);
+                }
+                // The action just before: the previous entry's, when it is of the same state, else
+                // the base's.
+                let same_state = previous.is_some_and(|q| q / slices == key / slices);
+                if !same_state {
+                    action_before = full_value(self.data, offset, position).ok_or(TableError::SizeMismatch)?;
+                }
+                if value == action_before {
+                    return Err(TableError::Invalid(Rule::UnchangedEntry));
+                }
+                action_before = value;
+                previous = Some(key);
+            }
+            next_entry = last;
         }
-        if end != self.data.len() {
-            return Err(TableError::SizeMismatch);
+        // The final record: the data length (its entry count is the last block's end, checked above).
+        if end != data_end || data_end != self.data.len() {
+            return Err(TableError::Invalid(Rule::BlockOffset));
         }
         self.check_goal_entries(states)
-    }
-
-    /// The form rule: the change at `offset` is a patch on the block's latest full change `base`
-    /// exactly when the patch would be shorter than the full block of the same actions
-    /// ([`Rule::BlockForm`]). Both lengths follow from the actions: the full block's from the number of
-    /// distinct indices, the patch's from the number of states that differ from `base`.
-    fn check_form(&self, offset: usize, base: usize, count: usize, is_patch: bool) -> Result<(), TableError> {
-        let mut distinct: u64 = 0;
-        let mut differing: usize = 0;
-        for i in 0..count {
-            let v = block_value(self.data, offset, i).ok_or(TableError::SizeMismatch)?;
-            distinct |= 1u64.checked_shl(u32::from(v)).unwrap_or(0);
-            differing = differing.saturating_add(usize::from(full_value(self.data, base, i) != Some(v)));
-        }
-        let full = full_block_len(count, distinct.count_ones() as usize);
-        if is_patch == (patch_len(differing) < full) {
-            Ok(())
-        } else {
-            Err(TableError::Invalid(Rule::BlockForm))
-        }
     }
 
     /// Every goal-cell entry (every layer and observation) of every slice is 0, station keeping.
@@ -385,7 +326,8 @@ impl<'a> SlicedTable<'a> {
 
     /// Alphabet index stored for `state` in `slice`, `None` if an index is out of range or the table
     /// is malformed (never, on a checked table and in-range indices). Binary search of the block's
-    /// changes for the last one at or before `slice`, then one palette lookup.
+    /// timeline for the last key at or before `position·slices + slice`: that entry's value if it is
+    /// of this state, else the base's.
     #[inline]
     pub fn entry(&self, slice: u16, state: usize) -> Option<u8> {
         if slice >= self.slices {
@@ -393,29 +335,32 @@ impl<'a> SlicedTable<'a> {
         }
         let block_states = usize::from(self.block_states);
         let b = state.checked_div(block_states)?;
-        let i = state.checked_rem(block_states)?;
-        let lo = read_u32(self.block_starts, b.checked_mul(4)?)? as usize;
-        let hi = read_u32(self.block_starts, b.checked_add(1)?.checked_mul(4)?)? as usize;
-        // Invariant: change `base` has slice ≤ `slice` (the first change of a block is slice 0);
-        // the answer lies in [base, base + len).
-        let mut base = lo;
-        let mut len = hi.checked_sub(lo)?;
-        if len == 0 {
-            return None;
-        }
-        while len > 1 {
+        let position = state.checked_rem(block_states)?;
+        let (offset, first) = record(self.blocks, b)?;
+        let (_, last) = record(self.blocks, b.checked_add(1)?)?;
+        // Keys of this state lie in (position·slices, position·slices + slices): slice 0 is never a key.
+        let state_start = u64::try_from(position).ok()?.checked_mul(u64::from(self.slices))?;
+        let target = state_start.checked_add(u64::from(slice))?;
+        let key_bits = self.key_bits();
+        // `lo` becomes the first entry whose key is > target.
+        let (mut lo, mut len) = (first, last.checked_sub(first)?);
+        while len > 0 {
             let half = len / 2;
-            let mid = base.checked_add(half)?;
-            if change(self.changes, mid)?.0 <= slice {
-                base = mid;
+            let mid = lo.checked_add(half)?;
+            if u64::from(unpack_bits(self.keys, key_bits, mid)?) <= target {
+                lo = mid.checked_add(1)?;
+                len = len.checked_sub(half)?.checked_sub(1)?;
+            } else {
+                len = half;
             }
-            len = len.checked_sub(half)?;
         }
-        let (first, offset) = change(self.changes, base)?;
-        if first > slice {
-            return None;
+        if lo > first {
+            let j = lo.checked_sub(1)?;
+            if u64::from(unpack_bits(self.keys, key_bits, j)?) > state_start {
+                return unpack_entry(self.values, self.value_bits(), j);
+            }
         }
-        block_value(self.data, offset, i)
+        full_value(self.data, offset, position)
     }
 
     /// Length of this table's canonical image in bytes (data and CRC), counted field by field as
@@ -427,6 +372,7 @@ impl<'a> SlicedTable<'a> {
         /// action, four f32 throttles, ballonet discriminant (one byte).
         const COMMAND: usize = 1 + 4 * 4 + 1;
         let g = &self.grid;
+        let arrays = [self.blocks, self.data, self.keys, self.values];
         let varints = [
             u64::from(self.version),
             u64::from(g.nx),
@@ -438,17 +384,14 @@ impl<'a> SlicedTable<'a> {
             u64::from(self.bin_s),
             u64::from(self.slices),
             u64::from(self.block_states),
-            self.block_starts.len() as u64,
-            self.changes.len() as u64,
-            self.data.len() as u64,
         ];
-        let varint_bytes: usize = varints.iter().map(|v| varint_len(*v)).fold(0, usize::saturating_add);
+        let lengths = arrays.map(|a| a.len() as u64);
+        let varint_bytes: usize =
+            varints.iter().chain(lengths.iter()).map(|v| varint_len(*v)).fold(0, usize::saturating_add);
         (FIXED + CRC_LEN)
             .saturating_add(varint_bytes)
             .saturating_add(self.alphabet.len().saturating_mul(COMMAND))
-            .saturating_add(self.block_starts.len())
-            .saturating_add(self.changes.len())
-            .saturating_add(self.data.len())
+            .saturating_add(arrays.iter().map(|a| a.len()).fold(0, usize::saturating_add))
     }
 
     /// [`SlicedTable::check`], then postcard-encodes the table and its CRC-32 into `buf` (at least

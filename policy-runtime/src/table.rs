@@ -14,7 +14,7 @@ use crate::command::Command;
 use crate::error::{Rule, TableError};
 use crate::grid::Grid;
 use crate::limits::{FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_IMAGE_BYTES, MDP_ACTIONS, NO_ACTION, OBSERVATIONS};
-use crate::pack::{bits_for, packed_len, unpack_entry};
+use crate::pack::{bits_for, packed_len, padding_is_zero, unpack_entry};
 
 /// CRC-32 used for table images: CRC-32/ISO-HDLC (the zlib / Ethernet / PNG CRC-32: reflected
 /// polynomial 0x04C11DB7, init and xorout 0xFFFFFFFF; check value of `"123456789"` is
@@ -155,14 +155,9 @@ impl<'a> Table<'a> {
         if self.entries.len() != len {
             return Err(TableError::SizeMismatch);
         }
-        // Bits used in the last byte: (states·bits) mod 8, computed without overflow (9 observations
-        // a cell, so a state count need not be a multiple of 8).
-        let used_bits = (states % 8).wrapping_mul(usize::from(bits)) % 8;
-        if used_bits != 0 {
-            let last = self.entries.last().copied().unwrap_or(0);
-            if last >> used_bits != 0 {
-                return Err(TableError::NonZeroPadding);
-            }
+        // With 9 observations a cell, a state count need not be a multiple of 8: padding bits.
+        if !padding_is_zero(self.entries, states, bits) {
+            return Err(TableError::NonZeroPadding);
         }
         let alphabet_len = self.alphabet.len();
         for state in 0..states {

@@ -2,57 +2,83 @@
 //! hand from the spec — not by the host's encoder — on the small 3 × 2 × 2 grid (108 states, goal
 //! (1, 1)), blocks of 36 states, 3 slices of one hour:
 //!
-//! | block | states | slice 0 | slice 1 | slice 2 |
-//! |---|---|---|---|---|
-//! | 0 | 0..36 | all command 1 (full, `k = 1`) | unchanged | alternating 1, 2 (full) |
-//! | 1 | 36..72 (goal cell layer 0 = 36..45) | goal 0, else 2 (full) | state 56 → 1 (patch, 1 state) | as slice 0 (patch, 0 states) |
-//! | 2 | 72..108 (goal cell layer 1 = 90..99) | goal 0, else 1 (full) | unchanged | unchanged |
+//! | block | states | base (slice 0) | timeline (state: slice → command) |
+//! |---|---|---|---|
+//! | 0 | 0..36 | all command 1 (`k = 1`) | 1: 2 → 2; 35: 1 → 2, 2 → 1 |
+//! | 1 | 36..72 (goal cell layer 0 = 36..45) | goal 0, else 2 | 56: 1 → 1, 2 → 2 |
+//! | 2 | 72..108 (goal cell layer 1 = 90..99) | goal 0, else 1 | none |
 //!
 //! Each test: the table reads back as that grid of values at every (slice, state); time bins and the
-//! horizon; one test per validation rule (the table tampered, encoded without the check, so only the
-//! rule can refuse it); every truncation and bit flip; the loaders' versions; `decide_at` on a static
-//! table ignores the time.
+//! horizon; one test per validation rule (the table tampered, encoded without the check with its CRC
+//! recomputed, so only the rule can refuse it); every truncation and bit flip; the loaders' versions;
+//! `decide_at` on a static table ignores the time.
 
 mod common;
 
 use common::{small_entries, small_grid, small_table, stretch_varint, SMALL_GOAL};
 use policy_runtime::{
-    AnyPolicy, Command, DecideError, Observation, Policy, Position, Rule, SlicedPolicy, SlicedTable, TableError,
-    CHANGE_RECORD_BYTES, MAGIC, SLICED_FORMAT_VERSION,
+    AnyPolicy, Command, DecideError, Observation, Policy, Position, Rule, SlicedPolicy, SlicedTable, TableError, MAGIC,
+    SLICED_FORMAT_VERSION,
 };
 
 /// 1999-05-04 00:00 UTC (`date -u -d 1999-05-04T00:00:00Z +%s`).
 const EPOCH_S: i64 = 925_776_000;
 const BIN_S: u32 = 3600;
+const SLICES: u32 = 3;
 
-/// The block data of the table above, per block its changes `(slice, bytes)`, written from the spec.
-fn blocks() -> Vec<Vec<(u16, Vec<u8>)>> {
-    vec![
-        vec![
-            // k = 1, palette [1]: no packed bits.
-            (0, vec![0x01, 0x01]),
-            // k = 2, palette [1, 2], 1 bit each: indices 0, 1, 0, 1, … → 0xAA; 36 bits, 4 used in the last byte.
-            (2, vec![0x02, 0x01, 0x02, 0xAA, 0xAA, 0xAA, 0xAA, 0x0A]),
+/// The whole image of the spec's worked example (`table-format.md`, "Worked example (version 3)"),
+/// 16 bytes a row as printed there: header, `blocks`, `data`, `keys`, `values`, CRC.
+const SPEC_IMAGE_HEX: &str = "\
+     41 45 52 4f 03 22 22 22 22 22 22 22 22 22 22 22 \
+     22 22 22 22 22 22 22 22 22 22 22 22 22 22 22 22 \
+     22 22 22 22 22 cd cc cc cc cc cc 41 40 33 33 33 \
+     33 33 13 58 c0 03 02 02 00 40 9c 46 00 c0 8f 46 \
+     00 00 48 43 08 01 01 00 00 00 3f 03 ff 00 00 00 \
+     00 00 00 00 00 00 00 00 00 00 00 00 00 00 07 00 \
+     00 80 3f 00 00 00 00 00 00 00 00 00 00 00 00 00 \
+     12 00 00 00 00 00 00 80 3f 00 00 00 00 00 00 00 \
+     00 03 80 38 2e 37 00 00 00 00 90 1c 03 24 20 00 \
+     00 00 00 00 00 00 00 02 00 00 00 03 00 00 00 0a \
+     00 00 00 05 00 00 00 12 00 00 00 05 00 00 00 12 \
+     01 01 02 00 02 00 fe ff ff 0f 02 00 01 ff ff 03 \
+     f8 0f 05 05 f5 ba e7 03 02 5a 02 16 37 0e a2
+";
+
+/// The example's CRC-32 as the spec records it (`zlib.crc32` of bytes 0..203).
+const SPEC_CRC32: u32 = 0xA20E_3716;
+
+/// The parts of the table above, written from the spec: block records `(base offset, first entry)`
+/// (with the final one), the bases, and the timeline's `(key, value)` in block order.
+#[derive(Clone)]
+struct Parts {
+    records: Vec<(u32, u32)>,
+    data: Vec<u8>,
+    entries: Vec<(u32, u32)>,
+}
+
+fn parts() -> Parts {
+    Parts {
+        // Block 0: base at 0 (2 bytes), entries 0..3; block 1: base at 2 (8 bytes), entries 3..5;
+        // block 2: base at 10 (8 bytes), no entry; final: data length 18, entry count 5.
+        records: vec![(0, 0), (2, 3), (10, 5), (18, 5)],
+        data: vec![
+            // Block 0: k = 1, palette [1]: no packed bits.
+            0x01, 0x01, //
+            // Block 1: k = 2, palette [0, 2]: positions 0..9 (the goal) index 0, 9..36 index 1.
+            0x02, 0x00, 0x02, 0x00, 0xFE, 0xFF, 0xFF, 0x0F, //
+            // Block 2: k = 2, palette [0, 1]: positions 18..27 (the goal) index 0, the rest 1.
+            0x02, 0x00, 0x01, 0xFF, 0xFF, 0x03, 0xF8, 0x0F,
         ],
-        vec![
-            // k = 2, palette [0, 2]: states 0..9 (the goal) index 0, 9..36 index 1.
-            (0, vec![0x02, 0x00, 0x02, 0x00, 0xFE, 0xFF, 0xFF, 0x0F]),
-            // Patch on the full change at data offset 10: one state, position 20, command 1.
-            (1, vec![0x00, 0x0A, 0x00, 0x00, 0x00, 0x01, 0x00, 0x14, 0x00, 0x01]),
-            // Patch with no state: back to the base.
-            (2, vec![0x00, 0x0A, 0x00, 0x00, 0x00, 0x00, 0x00]),
-        ],
-        vec![
-            // k = 2, palette [0, 1]: states 18..27 (the goal) index 0, the rest 1.
-            (0, vec![0x02, 0x00, 0x01, 0xFF, 0xFF, 0x03, 0xF8, 0x0F]),
-        ],
-    ]
+        // key = position · 3 + slice.
+        entries: vec![(1 * 3 + 2, 2), (35 * 3 + 1, 2), (35 * 3 + 2, 1), (20 * 3 + 1, 1), (20 * 3 + 2, 2)],
+    }
 }
 
 /// The value the table above holds for `state` in `slice`, from the description in the module doc.
 fn expected(slice: u16, state: usize) -> u8 {
     match state {
-        0..36 if slice == 2 => 1 + (state % 2) as u8,
+        1 if slice == 2 => 2,
+        35 if slice == 1 => 2,
         0..36 => 1,
         36..45 | 90..99 => 0,
         56 if slice == 1 => 1,
@@ -61,27 +87,41 @@ fn expected(slice: u16, state: usize) -> u8 {
     }
 }
 
-/// The three arrays of a table whose blocks are `blocks` (offsets in record order).
-struct Arrays {
-    block_starts: Vec<u8>,
-    changes: Vec<u8>,
-    data: Vec<u8>,
-}
-
-fn arrays(blocks: &[Vec<(u16, Vec<u8>)>]) -> Arrays {
-    let (mut block_starts, mut changes, mut data) = (Vec::new(), Vec::new(), Vec::new());
-    let mut records = 0u32;
-    for block in blocks {
-        block_starts.extend_from_slice(&records.to_le_bytes());
-        for (slice, bytes) in block {
-            changes.extend_from_slice(&slice.to_le_bytes());
-            changes.extend_from_slice(&(data.len() as u32).to_le_bytes());
-            data.extend_from_slice(bytes);
-            records += 1;
+/// `values` packed LSB-first with `bits` bits each, bit by bit here (not by the runtime).
+fn pack(values: impl IntoIterator<Item = u32>, bits: u32) -> Vec<u8> {
+    let mut out = Vec::new();
+    let mut n = 0usize;
+    for v in values {
+        for j in 0..bits {
+            if n % 8 == 0 {
+                out.push(0);
+            }
+            *out.last_mut().unwrap() |= (((v >> j) & 1) as u8) << (n % 8);
+            n += 1;
         }
     }
-    block_starts.extend_from_slice(&records.to_le_bytes());
-    Arrays { block_starts, changes, data }
+    out
+}
+
+/// The four arrays of a table.
+struct Arrays {
+    blocks: Vec<u8>,
+    data: Vec<u8>,
+    keys: Vec<u8>,
+    values: Vec<u8>,
+}
+
+/// Key width of the example, `bits_for(36 · 3 = 108)` = 7; value width `bits_for(3)` = 2.
+const KEY_BITS: u32 = 7;
+const VALUE_BITS: u32 = 2;
+
+fn arrays(p: &Parts) -> Arrays {
+    Arrays {
+        blocks: p.records.iter().flat_map(|(o, e)| [o.to_le_bytes(), e.to_le_bytes()].concat()).collect(),
+        data: p.data.clone(),
+        keys: pack(p.entries.iter().map(|e| e.0), KEY_BITS),
+        values: pack(p.entries.iter().map(|e| e.1), VALUE_BITS),
+    }
 }
 
 fn table(a: &Arrays) -> SlicedTable<'_> {
@@ -96,11 +136,12 @@ fn table(a: &Arrays) -> SlicedTable<'_> {
         alphabet: t.alphabet,
         epoch_unix_s: EPOCH_S,
         bin_s: BIN_S,
-        slices: 3,
+        slices: SLICES as u16,
         block_states: 36,
-        block_starts: &a.block_starts,
-        changes: &a.changes,
+        blocks: &a.blocks,
         data: &a.data,
+        keys: &a.keys,
+        values: &a.values,
     }
 }
 
@@ -113,39 +154,48 @@ fn encode_unchecked(t: &SlicedTable<'_>) -> Vec<u8> {
     buf
 }
 
+/// The spec's image, parsed from its hex.
 fn image() -> Vec<u8> {
-    let a = arrays(&blocks());
-    let t = table(&a);
-    let mut buf = vec![0u8; t.encoded_len()];
-    let len = t.encode(&mut buf).unwrap().len();
-    assert_eq!(len, t.encoded_len());
-    buf
+    let hex: String = SPEC_IMAGE_HEX.split_whitespace().collect();
+    (0..hex.len()).step_by(2).map(|i| u8::from_str_radix(&hex[i..i + 2], 16).unwrap()).collect()
 }
 
-/// `check()` and the loader of the unchecked image both fail with `expected`.
-fn rejects(
+/// `check()` and the loader of the unchecked image both fail with `expected`: `mutate` edits the parts
+/// (the arrays are rebuilt from them), then `edit_arrays` the arrays, then `edit` the table.
+fn rejects_with(
     expected: TableError,
-    mutate: impl Fn(&mut Vec<Vec<(u16, Vec<u8>)>>, &mut Arrays),
+    mutate: impl Fn(&mut Parts),
+    edit_arrays: impl Fn(&mut Arrays),
     edit: impl Fn(&mut SlicedTable<'_>),
 ) {
-    let mut b = blocks();
-    let mut a = arrays(&b);
-    mutate(&mut b, &mut a);
-    if !b.is_empty() {
-        a = arrays(&b);
-    }
+    let mut p = parts();
+    mutate(&mut p);
+    let mut a = arrays(&p);
+    edit_arrays(&mut a);
     let mut t = table(&a);
     edit(&mut t);
     assert_eq!(t.check(), Err(expected), "check");
     let image = encode_unchecked(&t);
+    assert_eq!(image.len(), t.encoded_len(), "canonical length");
+    assert_eq!(zlib_crc(&image[..image.len() - 4]).to_le_bytes(), image[image.len() - 4..], "CRC recomputed");
     assert_eq!(SlicedPolicy::from_bytes(&image).err(), Some(expected), "from_bytes");
 }
 
-fn no_edit(_: &mut SlicedTable<'_>) {}
+/// [`rejects_with`] editing only the parts.
+fn rejects(expected: TableError, mutate: impl Fn(&mut Parts)) {
+    rejects_with(expected, mutate, |_| {}, |_| {})
+}
 
 #[test]
 fn the_hand_made_table_reads_as_specified() {
     let image = image();
+    // The spec's bytes are the parts above, encoded (the encoder's own check passes on them).
+    let a = arrays(&parts());
+    assert_eq!(a.keys, [0x05, 0xF5, 0xBA, 0xE7, 0x03], "keys as the spec packs them");
+    assert_eq!(a.values, [0x5A, 0x02], "values as the spec packs them");
+    let t = table(&a);
+    let mut buf = vec![0u8; t.encoded_len()];
+    assert_eq!(t.encode(&mut buf).unwrap(), &image[..]);
     let p = SlicedPolicy::from_bytes(&image).unwrap();
     assert_eq!((p.slice_count(), p.state_count()), (3, 108));
     for slice in 0..3 {
@@ -156,14 +206,18 @@ fn the_hand_made_table_reads_as_specified() {
     assert_eq!(p.entry_at(3, 0), Err(DecideError::IndexOutOfRange));
     assert_eq!(p.entry_at(0, 108), Err(DecideError::IndexOutOfRange));
     assert_eq!(p.goal_command(), Command::STATION_KEEPING);
+    assert_eq!((p.table().key_bits(), p.table().value_bits(), p.table().entry_count()), (7, 2, Some(5)));
+    assert_eq!(p.table().timeline_entry(1), Some((106, 2)));
     // Magic 4, version 1, fingerprint 32, grid 32 (2·8 + 3·1 + 3·4 + 1), goal 2, min wind 4, alphabet
-    // 1 + 3·18, epoch 8, bin 2 (3600 = `90 1C`), slices 1, block states 1, block starts 1 + 16,
-    // changes 1 + 36, data 1 + 43, CRC 4: 244 bytes.
-    assert_eq!(image.len(), 244);
+    // 1 + 3·18, epoch 8, bin 2 (3600 = `90 1C`), slices 1, block states 1, blocks 1 + 32, data 1 + 18,
+    // keys 1 + 5, values 1 + 2, CRC 4: 207 bytes.
+    assert_eq!(image.len(), 207);
     // The epoch as the spec's worked example gives it (python3 `(925776000).to_bytes(8, 'little')`).
     assert_eq!(&image[37 + 32 + 2 + 4 + 55..][..8], &[0x80, 0x38, 0x2E, 0x37, 0, 0, 0, 0]);
-    assert_eq!(&image[37 + 32 + 2 + 4 + 55 + 8..][..4], &[0x90, 0x1C, 0x03, 0x24]);
-    assert_eq!(zlib_crc(&image[..240]), u32::from_le_bytes(image[240..].try_into().unwrap()));
+    assert_eq!(&image[37 + 32 + 2 + 4 + 55 + 8..][..5], &[0x90, 0x1C, 0x03, 0x24, 0x20]);
+    // The CRC the spec records (python3 zlib.crc32 over bytes 0..203), and bit by bit here.
+    assert_eq!(u32::from_le_bytes(image[203..].try_into().unwrap()), SPEC_CRC32);
+    assert_eq!(zlib_crc(&image[..203]), SPEC_CRC32);
 }
 
 /// CRC-32/ISO-HDLC computed bit by bit here (reflected polynomial 0xEDB88320), not by the runtime.
@@ -275,128 +329,109 @@ fn every_truncation_and_bit_flip_is_rejected() {
 
 #[test]
 fn rules_of_the_header_and_the_horizon() {
-    let keep = |_: &mut Vec<Vec<(u16, Vec<u8>)>>, _: &mut Arrays| {};
-    rejects(TableError::BadVersion(2), keep, |t| t.version = 2);
-    rejects(TableError::Invalid(Rule::Horizon), keep, |t| t.slices = 0);
-    rejects(TableError::Invalid(Rule::Horizon), keep, |t| t.bin_s = 0);
-    rejects(TableError::Invalid(Rule::Horizon), keep, |t| t.epoch_unix_s = i64::MAX - 3 * 3600 + 1);
-    rejects(TableError::Invalid(Rule::BlockSize), keep, |t| t.block_states = 0);
-    rejects(TableError::BadGoal, keep, |t| t.goal = (3, 0));
+    let keep = |_: &mut Parts| {};
+    let keep_arrays = |_: &mut Arrays| {};
+    rejects_with(TableError::BadVersion(2), keep, keep_arrays, |t| t.version = 2);
+    rejects_with(TableError::Invalid(Rule::Horizon), keep, keep_arrays, |t| t.slices = 0);
+    rejects_with(TableError::Invalid(Rule::Horizon), keep, keep_arrays, |t| t.bin_s = 0);
+    rejects_with(TableError::Invalid(Rule::Horizon), keep, keep_arrays, |t| t.epoch_unix_s = i64::MAX - 3 * 3600 + 1);
+    rejects_with(TableError::Invalid(Rule::BlockSize), keep, keep_arrays, |t| t.block_states = 0);
+    rejects_with(TableError::BadGoal, keep, keep_arrays, |t| t.goal = (3, 0));
     // A horizon ending exactly at i64::MAX is allowed.
-    let a = arrays(&blocks());
+    let a = arrays(&parts());
     let mut t = table(&a);
     t.epoch_unix_s = i64::MAX - 3 * 3600;
     assert_eq!(t.check(), Ok(()));
 }
 
 #[test]
-fn rules_of_the_index() {
-    let keep = |_: &mut Vec<Vec<(u16, Vec<u8>)>>, _: &mut Arrays| {};
-    // Blocks of 54 states: 2 blocks, but block_starts has 4 entries.
-    rejects(TableError::SizeMismatch, keep, |t| t.block_states = 54);
-    rejects(
-        TableError::SizeMismatch,
-        |b, a| {
-            b.clear();
-            a.changes.pop();
-        },
-        no_edit,
-    );
-    // Starts [0, 2, 2, 6]: block 1 has no change.
-    rejects(
-        TableError::Invalid(Rule::BlockStarts),
-        |b, a| {
-            b.clear();
-            a.block_starts[8] = 2;
-        },
-        no_edit,
-    );
-    rejects(
-        TableError::Invalid(Rule::BlockStarts),
-        |b, a| {
-            b.clear();
-            a.block_starts[0] = 1;
-        },
-        no_edit,
-    );
-    // A block's first change at slice 1; changes out of order; a slice beyond the last.
-    rejects(TableError::Invalid(Rule::ChangeSlices), |b, _| b[2][0].0 = 1, no_edit);
-    rejects(TableError::Invalid(Rule::ChangeSlices), |b, _| b[1][2].0 = 1, no_edit);
-    rejects(TableError::Invalid(Rule::ChangeSlices), |b, _| b[0][1].0 = 3, no_edit);
-    // Record 1's offset one byte on.
-    rejects(
-        TableError::Invalid(Rule::BlockOffset),
-        |b, a| {
-            b.clear();
-            a.changes[CHANGE_RECORD_BYTES + 2] = 3;
-        },
-        no_edit,
-    );
-    // A byte after the last block.
-    rejects(
-        TableError::SizeMismatch,
-        |b, a| {
-            b.clear();
-            a.data.push(0);
-        },
-        no_edit,
-    );
+fn rules_of_the_array_lengths_and_padding() {
+    let keep = |_: &mut Parts| {};
+    // Blocks of 54 states: 2 blocks, 3 records needed, 4 stored.
+    rejects_with(TableError::SizeMismatch, keep, |_| {}, |t| t.block_states = 54);
+    // One record byte missing.
+    rejects_with(TableError::SizeMismatch, keep, |a| a.blocks.truncate(31), |_| {});
+    // Keys one byte short or long for 5 entries of 7 bits (35 bits: 5 bytes); values likewise (2 bytes).
+    rejects_with(TableError::SizeMismatch, keep, |a| a.keys.truncate(4), |_| {});
+    rejects_with(TableError::SizeMismatch, keep, |a| a.keys.push(0), |_| {});
+    rejects_with(TableError::SizeMismatch, keep, |a| a.values.push(0), |_| {});
+    // An entry count of 6 in the final record: keys and values are too short for it.
+    rejects(TableError::SizeMismatch, |p| p.records[3].1 = 6);
+    // Padding: bit 35 of the keys (bit 3 of their last byte), bit 10 of the values.
+    rejects_with(TableError::NonZeroPadding, keep, |a| a.keys[4] |= 0x08, |_| {});
+    rejects_with(TableError::NonZeroPadding, keep, |a| a.values[1] |= 0x04, |_| {});
+    // Padding of block 1's base: 36 one-bit indices, bits 4..8 of its last byte unused.
+    rejects(TableError::NonZeroPadding, |p| p.data[9] = 0x1F);
 }
 
 #[test]
-fn rules_of_the_block_data() {
-    // Palette [2, 1] (not ascending), a palette entry outside the alphabet, an unused entry.
-    rejects(TableError::Invalid(Rule::Palette), |b, _| b[0][1].1[1..3].copy_from_slice(&[2, 1]), no_edit);
-    rejects(TableError::Invalid(Rule::Palette), |b, _| b[0][0].1[1] = 3, no_edit);
-    rejects(TableError::Invalid(Rule::Palette), |b, _| b[0][1].1[3..].fill(0), no_edit);
-    // Padding bits of the last byte set.
-    rejects(TableError::NonZeroPadding, |b, _| b[0][1].1[7] = 0xFA, no_edit);
-    // A patch on the wrong base, at position 48 ≥ 36, repeating its base's value (2 at position 20),
-    // with a value outside the alphabet.
-    rejects(TableError::Invalid(Rule::PatchBase), |b, _| b[1][1].1[1] = 2, no_edit);
-    rejects(TableError::Invalid(Rule::Patch), |b, _| b[1][1].1[7] = 48, no_edit);
-    rejects(TableError::Invalid(Rule::Patch), |b, _| b[1][1].1[9] = 2, no_edit);
-    rejects(TableError::EntryOutOfRange, |b, _| b[1][1].1[9] = 3, no_edit);
-    // Slice 1 of block 0 stored although it repeats slice 0.
-    rejects(TableError::Invalid(Rule::UnchangedBlock), |b, _| b[0].insert(1, (1, vec![0x01, 0x01])), no_edit);
-    // Block 1's slice 1 in full (13 bytes) although the patch (10 bytes) is shorter: k = 3, palette
-    // [0, 1, 2], 2 bits: states 0..9 → 0, 9..36 → 2 except 20 → 1.
-    let full_slice_1 = {
-        let mut v = vec![0x03, 0x00, 0x01, 0x02];
-        let idx: Vec<u8> = (0..36)
-            .map(|i| {
-                if i < 9 {
-                    0
-                } else if i == 20 {
-                    1
-                } else {
-                    2
-                }
-            })
-            .collect();
-        let mut packed = [0u8; 9];
-        for (i, x) in idx.iter().enumerate() {
-            packed[i * 2 / 8] |= x << (i * 2 % 8);
-        }
-        v.extend_from_slice(&packed);
-        v
-    };
-    rejects(
-        TableError::Invalid(Rule::BlockForm),
-        |b, _| {
-            b[1][1].1 = full_slice_1.clone();
-            // The later patch's base is still the full change at 10.
-        },
-        no_edit,
-    );
-    // Block 0's slice 2 as a patch on slice 0 (18 states, 61 bytes) although in full it is 8 bytes.
-    let patch: Vec<u8> = {
-        let mut v = vec![0x00, 0x00, 0x00, 0x00, 0x00, 18, 0x00];
-        v.extend((1..36).step_by(2).flat_map(|i: u16| i.to_le_bytes()));
-        v.extend([2u8; 18]);
-        v
-    };
-    rejects(TableError::Invalid(Rule::BlockForm), |b, _| b[0][1].1 = patch.clone(), no_edit);
-    // The goal cell's state 36 (block 1, position 0) is command 2 in slice 0 (and so in 1 and 2).
-    rejects(TableError::Invalid(Rule::GoalNotStationKeeping), |b, _| b[1][0].1[3] = 0x01, no_edit);
+fn rules_of_the_block_records() {
+    // Block 1's base one byte on; block 2's one byte early; the final offset short of the data, or the
+    // data one byte longer than the last base.
+    rejects(TableError::Invalid(Rule::BlockOffset), |p| p.records[1].0 = 3);
+    rejects(TableError::Invalid(Rule::BlockOffset), |p| p.records[2].0 = 9);
+    rejects(TableError::Invalid(Rule::BlockOffset), |p| p.records[3].0 = 17);
+    rejects(TableError::Invalid(Rule::BlockOffset), |p| {
+        p.data.push(0);
+        p.records[3].0 = 19;
+    });
+    // The first block's entries from 1; block 2's first entry (2) before block 1's (3).
+    rejects(TableError::Invalid(Rule::BlockEntries), |p| p.records[0].1 = 1);
+    rejects(TableError::Invalid(Rule::BlockEntries), |p| p.records[2].1 = 2);
+}
+
+#[test]
+fn rules_of_the_bases() {
+    // Block 1's palette [2, 0] (not ascending), block 0's palette entry 3 (outside the alphabet),
+    // block 2 with an unused palette entry (every index 0), k = 0.
+    rejects(TableError::Invalid(Rule::Palette), |p| p.data[3..5].copy_from_slice(&[2, 0]));
+    rejects(TableError::Invalid(Rule::Palette), |p| p.data[1] = 3);
+    rejects(TableError::Invalid(Rule::Palette), |p| p.data[13..18].fill(0));
+    rejects(TableError::Invalid(Rule::Palette), |p| p.data[0] = 0);
+    // A palette of 4 entries (longer than the alphabet of 3).
+    rejects(TableError::Invalid(Rule::Palette), |p| p.data[10] = 4);
+    // Block 2 with k = 3: palette [0, 1, 2] and 2-bit indices, of which the 36 states need 9 bytes
+    // but only 4 follow: the base runs past the data.
+    rejects(TableError::SizeMismatch, |p| p.data[10..14].copy_from_slice(&[3, 0, 1, 2]));
+}
+
+#[test]
+fn rules_of_the_timeline() {
+    // Keys out of order within block 0 (106 before 5); two entries with the same key.
+    rejects(TableError::Invalid(Rule::EntryOrder), |p| p.entries.swap(0, 1));
+    rejects(TableError::Invalid(Rule::EntryOrder), |p| p.entries[2].0 = 106);
+    // A key past block 0's 36 positions: 36·3 + 1 = 109 (fits 7 bits); last entries of the table,
+    // so the order still holds: key 36·3 + 1 as block 1's last.
+    rejects(TableError::Invalid(Rule::EntryPosition), |p| p.entries[2].0 = 109);
+    rejects(TableError::Invalid(Rule::EntryPosition), |p| p.entries[4].0 = 109);
+    // Slice 0 of position 35 (key 105) and of position 20 (key 60).
+    rejects(TableError::Invalid(Rule::EntrySlice), |p| p.entries[1].0 = 105);
+    rejects(TableError::Invalid(Rule::EntrySlice), |p| p.entries[3].0 = 60);
+    // A value outside the alphabet of 3.
+    rejects(TableError::EntryOutOfRange, |p| p.entries[3].1 = 3);
+    // Unchanged: state 1 at slice 2 "changing" to its base's 1; state 35 at slice 2 "changing" to the
+    // 2 of its entry at slice 1; state 56 at slice 1 to its base's 2.
+    rejects(TableError::Invalid(Rule::UnchangedEntry), |p| p.entries[0].1 = 1);
+    rejects(TableError::Invalid(Rule::UnchangedEntry), |p| p.entries[2].1 = 2);
+    rejects(TableError::Invalid(Rule::UnchangedEntry), |p| p.entries[3].1 = 2);
+    // An entry alone may return to the base only after a change: state 56's entry at slice 2 (to 2)
+    // without the one at slice 1 repeats the base.
+    rejects(TableError::Invalid(Rule::UnchangedEntry), |p| {
+        p.entries.remove(3);
+        p.records[2].1 = 4;
+        p.records[3].1 = 4;
+    });
+}
+
+#[test]
+fn the_goal_is_station_keeping_in_every_slice() {
+    // Block 1's base: state 36 (the goal cell, position 0) index 1, command 2, in every slice.
+    rejects(TableError::Invalid(Rule::GoalNotStationKeeping), |p| p.data[5] = 0x01);
+    // A timeline entry moving goal state 40 (block 1, position 4) to command 1 at slice 2: key 14,
+    // block 1's first entry.
+    rejects(TableError::Invalid(Rule::GoalNotStationKeeping), |p| {
+        p.entries.insert(3, (4 * 3 + 2, 1));
+        p.records[2].1 = 6;
+        p.records[3].1 = 6;
+    });
 }

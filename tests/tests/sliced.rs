@@ -71,13 +71,14 @@ fn change_rates(policies: &[Vec<Option<u8>>]) -> (Vec<f64>, f64) {
 
 fn report(what: &str, c: &CompiledSliced) {
     eprintln!(
-        "{what}: {} slices, {} bytes ({} raw entry bytes, ratio {:.2}), blocks of {} states, {} stored blocks, CRC-32 0x{:08x}",
+        "{what}: {} slices, {} bytes ({} raw entry bytes, ratio {:.2}), blocks of {} states, {} changes ({:.2} bytes a change), CRC-32 0x{:08x}",
         c.slices,
         c.bytes.len(),
         c.raw_entry_bytes,
         c.raw_entry_bytes as f64 / c.bytes.len() as f64,
         c.block_states,
         c.changes,
+        c.bytes.len() as f64 / c.changes.max(1) as f64,
         c.crc32
     );
 }

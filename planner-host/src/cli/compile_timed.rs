@@ -107,7 +107,7 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, flags: &Flags<
     )?;
     writeln!(
         out,
-        "  blocks of {} states, {} stored changes; {} bytes as static entries ({} × {} slices): compression {ratio:.2}×",
+        "  blocks of {} states, {} changes of (state, slice) stored; {} bytes as static entries ({} × {} slices): compression {ratio:.2}×",
         table.block_states,
         table.changes,
         table.raw_entry_bytes,

@@ -1,13 +1,13 @@
 //! `planner-host inspect` of a time-sliced table (format version 3): the header, the time axis (epoch
-//! as RFC 3339 UTC, bin length, horizon end), the block layout and how many blocks change at each
-//! slice, and the alphabet.
+//! as RFC 3339 UTC, bin length, horizon end), the layout (blocks and their bases, the timeline's
+//! entries and their widths), how many (state, slice) changes each slice stores, and the alphabet.
 
 use super::inspect::hemisphere;
 use planner_host::compile::fingerprint::hex;
 use planner_host::report::CommandSummary;
 use planner_host::wind::grib2::rfc3339;
 use policy_runtime::envelope::Envelope;
-use policy_runtime::{SlicedPolicy, CHANGE_RECORD_BYTES};
+use policy_runtime::SlicedPolicy;
 use std::path::Path;
 
 /// UTC seconds as RFC 3339 (`…Z`), or the number itself when chrono cannot hold it.
@@ -15,13 +15,15 @@ pub fn utc(time_unix_s: i64) -> String {
     chrono::DateTime::from_timestamp(time_unix_s, 0).map_or_else(|| format!("{time_unix_s} s"), rfc3339)
 }
 
-/// Per slice, how many blocks store a change there (slice 0: every block), read from the change
-/// records (`table-format.md`, version 3: a record's first two bytes are its slice, u16 LE).
-pub fn changed_blocks_per_slice(policy: &SlicedPolicy<'_>) -> Vec<usize> {
+/// Per slice, how many timeline entries (states whose command changes there) it stores; slice 0 has
+/// none (it is the blocks' bases). Read from the keys (`table-format.md`, version 3: a key is
+/// `position·slices + slice`).
+pub fn entries_per_slice(policy: &SlicedPolicy<'_>) -> Vec<usize> {
     let t = policy.table();
+    let slices = u32::from(t.slices);
     let mut counts = vec![0usize; usize::from(t.slices)];
-    for record in t.changes.chunks_exact(CHANGE_RECORD_BYTES) {
-        if let Some(c) = counts.get_mut(usize::from(u16::from_le_bytes([record[0], record[1]]))) {
+    for j in 0..t.entry_count().unwrap_or(0) {
+        if let Some(c) = t.timeline_entry(j).and_then(|(key, _)| counts.get_mut((key % slices) as usize)) {
             *c += 1;
         }
     }
@@ -41,7 +43,8 @@ pub fn print(
     let t = policy.table();
     let g = &t.grid;
     let blocks = t.blocks().unwrap_or(0);
-    let per_slice = changed_blocks_per_slice(policy);
+    let per_slice = entries_per_slice(policy);
+    let entries = t.entry_count().unwrap_or(0);
     let horizon_end = t.horizon_end_unix_s().map(utc);
     let alphabet: Vec<CommandSummary> = t.alphabet.iter().map(CommandSummary::new).collect();
     if json {
@@ -69,9 +72,12 @@ pub fn print(
             "horizon_end": horizon_end,
             "block_states": t.block_states,
             "blocks": blocks,
-            "changes": t.changes.len() / CHANGE_RECORD_BYTES,
-            "data_bytes": t.data.len(),
-            "changed_blocks_per_slice": per_slice,
+            "changes": entries,
+            "base_bytes": t.data.len(),
+            "timeline_bytes": t.keys.len() + t.values.len(),
+            "key_bits": t.key_bits(),
+            "value_bits": t.value_bits(),
+            "entries_per_slice": per_slice,
             "alphabet_len": t.alphabet.len(),
             "alphabet": alphabet,
             "signed": signed.is_some(),
@@ -128,14 +134,20 @@ pub fn print(
     )?;
     writeln!(
         out,
-        "blocks       {blocks} of {} states ({} states per slice), {} stored changes, {} data bytes",
+        "blocks       {blocks} of {} states ({} states per slice), bases of slice 0: {} bytes",
         t.block_states,
         policy.state_count(),
-        t.changes.len() / CHANGE_RECORD_BYTES,
         t.data.len()
     )?;
+    writeln!(
+        out,
+        "timeline     {entries} changes of (state, slice), {}-bit keys and {}-bit values: {} bytes",
+        t.key_bits(),
+        t.value_bits(),
+        t.keys.len() + t.values.len()
+    )?;
     let listed: Vec<String> = per_slice.iter().map(usize::to_string).collect();
-    writeln!(out, "changed blocks per slice: {}", listed.join(" "))?;
+    writeln!(out, "changes per slice: {}", listed.join(" "))?;
     writeln!(out, "alphabet     {} commands:", t.alphabet.len())?;
     for (index, command) in alphabet.iter().enumerate() {
         writeln!(out, "  {index:>2}: {command}")?;

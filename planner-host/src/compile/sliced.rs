@@ -8,11 +8,10 @@
 //! 1. checks every slice as the static compile checks its one policy ([`used_actions`]: length, goal,
 //!    actions) and builds one alphabet for all of them ([`Alphabet`]: station keeping, then every action
 //!    any slice uses, ascending);
-//! 2. for each candidate block size ([`BLOCK_CANDIDATES`]) lays out the blocks (a block's change at
-//!    slice 0 and at every slice where its alphabet indices differ from the slice before; its data a
-//!    full block — the ascending palette of its distinct indices and the packed palette indices — or,
-//!    when shorter, as the format requires, a patch listing the states that differ from the block's
-//!    latest full change) and keeps the smallest image (ties: the smaller block);
+//! 2. for each candidate block size ([`BLOCK_CANDIDATES`]) lays out the blocks (a block's base, its
+//!    slice 0 as the ascending palette of its distinct indices and the packed palette indices; its
+//!    timeline, one entry per (state, slice ≥ 1) whose index differs from the slice before, keyed
+//!    `position·slices + slice`) and keeps the smallest image (ties: the smaller block);
 //! 3. encodes with [`SlicedTable::encode`] (which runs the runtime's full check), refuses an image
 //!    over `max_bytes` ([`CompileError::TooLarge`]);
 //! 4. loads the bytes with [`SlicedPolicy::from_bytes`] and compares every (slice, state) with the
@@ -25,12 +24,13 @@ use crate::grid::Geometry;
 use crate::pipeline::Plan;
 use crate::timed_plan::TimedPlan;
 use policy_runtime::{
-    bits_for, block_bits, full_block_len, pack_entries, packed_len, patch_len, Command, SlicedPolicy, SlicedTable,
-    TableError, CHANGE_RECORD_BYTES, MAGIC, MDP_ACTIONS, SLICED_FORMAT_VERSION,
+    bits_for, block_bits, pack_bits, pack_entries, packed_bits_len, packed_len, Command, SlicedPolicy, SlicedTable,
+    TableError, MAGIC, MDP_ACTIONS, SLICED_FORMAT_VERSION,
 };
 
 /// Block sizes (states) the encoder tries: multiples of the 9 observations of a cell and layer, from
-/// one cell to 256 cells.
+/// one cell to 256 cells. A smaller block has shorter keys (`bits_for(block_states · slices)`) and
+/// a smaller palette, a larger one fewer block records and palettes.
 pub const BLOCK_CANDIDATES: [u16; 9] = [9, 18, 36, 72, 144, 288, 576, 1152, 2304];
 
 /// The time axis and the policy of every bin.
@@ -58,7 +58,7 @@ pub struct CompiledSliced {
     pub alphabet_len: usize,
     /// The block size chosen, states.
     pub block_states: u16,
-    /// Number of change records (stored blocks).
+    /// Number of timeline entries: the (state, slice ≥ 1) whose command differs from the slice before.
     pub changes: usize,
     /// What the slices take as static (version 2) entries, `slices · ceil(states · bits_for(alphabet) / 8)`
     /// bytes: the numerator of the compression ratio.
@@ -120,21 +120,23 @@ pub fn timed_header(plan: &TimedPlan) -> Result<Header, CompileError> {
     Ok(Header { min_wind_mps: min_wind, fingerprint })
 }
 
-/// The layout of one block size: the three arrays of [`SlicedTable`].
+/// The layout of one block size: the four arrays of [`SlicedTable`].
 struct Layout {
     block_states: u16,
-    block_starts: Vec<u8>,
-    changes: Vec<u8>,
+    blocks: Vec<u8>,
     data: Vec<u8>,
+    keys: Vec<u8>,
+    values: Vec<u8>,
+    entries: usize,
 }
 
 impl Layout {
     fn stored_bytes(&self) -> usize {
-        self.block_starts.len() + self.changes.len() + self.data.len()
+        self.blocks.len() + self.data.len() + self.keys.len() + self.values.len()
     }
 }
 
-/// Appends one block's data (palette length, ascending palette, packed palette indices).
+/// Appends one block's base (palette length, ascending palette, packed palette indices).
 fn push_block(data: &mut Vec<u8>, values: &[u8]) -> Result<(), CompileError> {
     let mut present = [false; 256];
     for &v in values {
@@ -158,64 +160,53 @@ fn push_block(data: &mut Vec<u8>, values: &[u8]) -> Result<(), CompileError> {
     Ok(())
 }
 
-/// Appends a patch on the full block at `base` whose values are `keyframe`: the positions where
-/// `values` differ, and their values.
-fn push_patch(data: &mut Vec<u8>, base: u32, keyframe: &[u8], values: &[u8]) {
-    let differing: Vec<usize> = (0..values.len()).filter(|&i| values[i] != keyframe[i]).collect();
-    data.push(0);
-    data.extend_from_slice(&base.to_le_bytes());
-    data.extend_from_slice(&(differing.len() as u16).to_le_bytes());
-    for &i in &differing {
-        data.extend_from_slice(&(i as u16).to_le_bytes());
-    }
-    data.extend(differing.iter().map(|&i| values[i]));
+/// `bits`-bit fields packed into a new array ([`pack_bits`]).
+fn packed(values: &[u32], bits: u8) -> Result<Vec<u8>, CompileError> {
+    let len = packed_bits_len(values.len(), bits).ok_or(CompileError::Table(TableError::TooLarge))?;
+    let mut out = vec![0u8; len];
+    pack_bits(values.iter().copied(), bits, &mut out).map_err(CompileError::Table)?;
+    Ok(out)
 }
 
-/// Number of distinct values of a block.
-fn distinct(values: &[u8]) -> usize {
-    let mut present = [false; 256];
-    values.iter().for_each(|&v| present[usize::from(v)] = true);
-    present.iter().filter(|&&p| p).count()
-}
-
-/// Lays out the blocks of `indices` (alphabet indices per slice) for one block size: per block a
-/// change wherever the values differ from the slice before, stored as a patch on the block's latest
-/// full change when that is shorter than a full block (the format's form rule), else in full.
-fn layout(indices: &[Vec<u8>], states: usize, block_states: u16) -> Result<Layout, CompileError> {
+/// Lays out the blocks of `indices` (alphabet indices per slice) for one block size: per block its
+/// slice 0 as the base and, state by state and slice by slice, an entry wherever a state's index
+/// differs from the slice before (so the keys of a block come out strictly increasing).
+fn layout(indices: &[Vec<u8>], states: usize, block_states: u16, alphabet_len: usize) -> Result<Layout, CompileError> {
     let size = usize::from(block_states);
-    let (mut block_starts, mut changes, mut data) = (Vec::new(), Vec::new(), Vec::new());
-    let mut records: u32 = 0;
+    let slices = indices.len();
     let too_big = || CompileError::Table(TableError::TooLarge);
+    let (mut blocks, mut data) = (Vec::new(), Vec::new());
+    let (mut keys, mut values): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
+    let record = |blocks: &mut Vec<u8>, offset: usize, first: usize| -> Result<(), CompileError> {
+        blocks.extend_from_slice(&u32::try_from(offset).map_err(|_| too_big())?.to_le_bytes());
+        blocks.extend_from_slice(&u32::try_from(first).map_err(|_| too_big())?.to_le_bytes());
+        Ok(())
+    };
     for first in (0..states).step_by(size) {
-        block_starts.extend_from_slice(&records.to_le_bytes());
+        record(&mut blocks, data.len(), keys.len())?;
         let range = first..(first + size).min(states);
-        let mut previous: Option<&[u8]> = None;
-        let mut keyframe: Option<(u32, &[u8])> = None;
-        for (slice, values) in indices.iter().enumerate() {
-            let values = &values[range.clone()];
-            if previous == Some(values) {
-                continue;
-            }
-            let offset = u32::try_from(data.len()).map_err(|_| too_big())?;
-            changes.extend_from_slice(&(slice as u16).to_le_bytes());
-            changes.extend_from_slice(&offset.to_le_bytes());
-            let full_len = full_block_len(values.len(), distinct(values));
-            match keyframe {
-                Some((base, key)) if patch_len(values.iter().zip(key).filter(|(v, k)| v != k).count()) < full_len => {
-                    push_patch(&mut data, base, key, values)
-                }
-                _ => {
-                    push_block(&mut data, values)?;
-                    keyframe = Some((offset, values));
+        push_block(&mut data, &indices[0][range.clone()])?;
+        for (position, state) in range.enumerate() {
+            for slice in 1..slices {
+                let value = indices[slice][state];
+                if value != indices[slice - 1][state] {
+                    keys.push(u32::try_from(position * slices + slice).map_err(|_| too_big())?);
+                    values.push(u32::from(value));
                 }
             }
-            records = records.checked_add(1).ok_or_else(too_big)?;
-            previous = Some(values);
         }
     }
-    block_starts.extend_from_slice(&records.to_le_bytes());
-    debug_assert_eq!(changes.len(), records as usize * CHANGE_RECORD_BYTES);
-    Ok(Layout { block_states, block_starts, changes, data })
+    record(&mut blocks, data.len(), keys.len())?;
+    let key_bits = bits_for(size * slices);
+    let entries = keys.len();
+    Ok(Layout {
+        block_states,
+        blocks,
+        data,
+        keys: packed(&keys, key_bits)?,
+        values: packed(&values, bits_for(alphabet_len))?,
+        entries,
+    })
 }
 
 /// Encodes per-bin policies on `geometry` with `header` (see the module doc for the steps).
@@ -245,7 +236,7 @@ pub fn encode_sliced(
     let states = geometry.states();
     let mut best: Option<Layout> = None;
     for block_states in BLOCK_CANDIDATES {
-        let candidate = layout(&indices, states, block_states)?;
+        let candidate = layout(&indices, states, block_states, alphabet.commands.len())?;
         if best.as_ref().is_none_or(|b| candidate.stored_bytes() < b.stored_bytes()) {
             best = Some(candidate);
         }
@@ -263,9 +254,10 @@ pub fn encode_sliced(
         bin_s: slices.bin_s,
         slices: slice_count,
         block_states: best.block_states,
-        block_starts: &best.block_starts,
-        changes: &best.changes,
+        blocks: &best.blocks,
         data: &best.data,
+        keys: &best.keys,
+        values: &best.values,
     };
     let mut bytes = vec![0u8; table.encoded_len()];
     let used_len = table.encode(&mut bytes).map_err(CompileError::Table)?.len();
@@ -279,7 +271,7 @@ pub fn encode_sliced(
         slices: policies.len(),
         alphabet_len: alphabet.commands.len(),
         block_states: best.block_states,
-        changes: best.changes.len() / CHANGE_RECORD_BYTES,
+        changes: best.entries,
         raw_entry_bytes,
         crc32,
         fingerprint: header.fingerprint,

@@ -5,7 +5,8 @@
 use core::hint::black_box;
 use policy_runtime::envelope::{header, is_envelope, key_id, Envelope};
 use policy_runtime::{
-    bits_for, block_bits, full_block_len, pack_entries, packed_len, patch_len, sector_of, unpack_entry, AnyPolicy,
+    bits_for, block_bits, full_block_len, pack_bits, pack_entries, packed_bits_len, packed_len, sector_of, unpack_bits,
+    unpack_entry, AnyPolicy,
     Command, Observation, Policy, Position, SlicedPolicy,
 };
 
@@ -96,6 +97,8 @@ pub extern "C" fn _start() -> ! {
         sum = sum.wrapping_add(u32::from(t.check().is_ok()));
         sum = sum.wrapping_add(t.encoded_len() as u32 ^ t.blocks().unwrap_or(0) as u32);
         sum = sum.wrapping_add(t.entry(black_box(1), black_box(9)).map_or(0, u32::from));
+        sum = sum.wrapping_add(t.entry_count().unwrap_or(0) as u32 ^ u32::from(t.key_bits() ^ t.value_bits()));
+        sum = sum.wrapping_add(t.timeline_entry(black_box(3)).map_or(0, |(k, v)| k ^ u32::from(v)));
         sum = sum.wrapping_add(t.horizon_end_unix_s().unwrap_or(0) as u32);
     }
     if let Ok(p) = AnyPolicy::from_bytes(image) {
@@ -106,7 +109,7 @@ pub extern "C" fn _start() -> ! {
         sum = sum.wrapping_add(p.decide_at(black_box(3), &local).map_or(0, |c| u32::from(c.action)));
     }
     sum = sum.wrapping_add(u32::from(block_bits(black_box(5))));
-    sum = sum.wrapping_add(full_block_len(black_box(36), black_box(3)) as u32 ^ patch_len(black_box(4)) as u32);
+    sum = sum.wrapping_add(full_block_len(black_box(36), black_box(3)) as u32);
     let c = black_box(Command::from_action(black_box(7)));
     sum = sum.wrapping_add(u32::from(c.is_some_and(|c| c.check().is_ok())));
     let mut out = [0u8; 16];
@@ -114,6 +117,9 @@ pub extern "C" fn _start() -> ! {
     let r = pack_entries((0..n).map(|i| i as u8), black_box(3), &mut out);
     sum = sum.wrapping_add(u32::from(r.is_ok()));
     sum = sum.wrapping_add(unpack_entry(&out, black_box(3), black_box(5)).map_or(0, u32::from));
+    let r = pack_bits((0..n).map(|i| i as u32 * 1000), black_box(20), &mut out);
+    sum = sum.wrapping_add(u32::from(r.is_ok()) ^ unpack_bits(&out, black_box(20), black_box(2)).unwrap_or(0));
+    sum = sum.wrapping_add(packed_bits_len(black_box(100), black_box(27)).unwrap_or(0) as u32);
     sum = sum.wrapping_add(sector_of(black_box(1.0), black_box(-1.0)).map_or(9, u32::from));
     sum = sum.wrapping_add(packed_len(black_box(100), black_box(3)).unwrap_or(0) as u32);
     sum = sum.wrapping_add(u32::from(bits_for(black_box(46))));

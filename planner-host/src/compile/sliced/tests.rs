@@ -1,6 +1,6 @@
 //! Unit tests of the time-sliced encoder on the small scenario of `compile/tests.rs` (7 × 7 cells, 3
-//! layers): every (slice, state) reads back, unchanged blocks are shared, random slices still encode,
-//! and impossible inputs are refused with their own error.
+//! layers): every (slice, state) reads back, only changed (state, slice) pairs are stored, random
+//! slices still encode, and impossible inputs are refused with their own error.
 
 use super::*;
 use crate::pipeline::Progress;
@@ -36,19 +36,28 @@ fn read_back(compiled: &CompiledSliced, policies: &[Vec<Option<u8>>]) {
 }
 
 #[test]
-fn slices_read_back_and_unchanged_blocks_are_shared() {
+fn slices_read_back_and_only_changes_are_stored() {
     let plan = small_plan();
     let base = plan.solution.policy.clone();
     // Slice 1 changes one state (state 9: cell (1, 0), layer 0, sector 0); slice 2 repeats slice 1.
     let mut changed = base.clone();
     changed[9] = Some((base[9].unwrap() + 1) % MDP_ACTIONS);
-    let policies = vec![base.clone(), changed.clone(), changed];
+    let policies = vec![base.clone(), changed.clone(), changed.clone()];
     let slices = TimeSlices { epoch_unix_s: 925_776_000, bin_s: 3600, policies: &policies };
     let compiled = compile_sliced(&plan, &slices, None).unwrap();
     read_back(&compiled, &policies);
-    // Blocks: ceil(states / block); each stored once, plus one change for the block holding state 9.
-    let blocks = compiled.states.div_ceil(usize::from(compiled.block_states));
-    assert_eq!(compiled.changes, blocks + 1);
+    // One change: state 9 at slice 1 (slice 2 repeats slice 1, so stores nothing).
+    assert_eq!(compiled.changes, 1);
+    let t = SlicedPolicy::from_bytes(&compiled.bytes).unwrap();
+    let t = t.table();
+    let (position, block) = (9 % usize::from(t.block_states), 9 / usize::from(t.block_states));
+    assert_eq!(t.entry_count(), Some(1));
+    let expected_index = t.alphabet.iter().position(|c| Some(c.action) == changed[9]).unwrap() as u8;
+    assert_eq!(t.timeline_entry(0), Some(((position * 3 + 1) as u32, expected_index)));
+    // Every block's base is its slice 0; the block of state 9 holds the one entry.
+    let blocks = compiled.states.div_ceil(usize::from(t.block_states));
+    let first_entry = |b: usize| u32::from_le_bytes(t.blocks[b * 8 + 4..b * 8 + 8].try_into().unwrap());
+    assert!((0..=blocks).all(|b| first_entry(b) == u32::from(b > block)));
     assert_eq!(compiled, compile_sliced(&plan, &slices, None).unwrap(), "deterministic");
     let p = SlicedPolicy::from_bytes(&compiled.bytes).unwrap();
     assert_eq!(p.table().fingerprint, Header::of(&plan).unwrap().fingerprint);
@@ -64,9 +73,11 @@ fn random_slices_that_share_nothing_still_encode() {
     let compiled = compile_sliced(&plan, &slices, None).unwrap();
     read_back(&compiled, &policies);
     assert_eq!(compiled.alphabet_len, 46);
-    // Random blocks almost never repeat: (nearly) every block of every slice is stored.
-    let blocks = compiled.states.div_ceil(usize::from(compiled.block_states));
-    assert!(compiled.changes > 23 * blocks, "{} changes of {} blocks", compiled.changes, blocks);
+    // Random actions of 45 repeat with probability 1/45: about 44/45 of the non-goal (state, slice ≥ 1)
+    // pairs are stored.
+    let moving = plan.solution.policy.iter().filter(|a| a.is_some()).count();
+    let expected = moving as f64 * 23.0 * 44.0 / 45.0;
+    assert!((compiled.changes as f64 - expected).abs() < 0.02 * expected, "{} changes, ~{expected:.0}", compiled.changes);
     // A limit below the size is refused with the size; at the size it passes.
     let size = compiled.bytes.len();
     let e = compile_sliced(&plan, &slices, Some(size - 1)).unwrap_err();
