@@ -6,7 +6,7 @@
 # calls it makes: Policy::from_bytes, decide, decide_at, quantise, command_at, entry, Table::check,
 # the time-sliced SlicedPolicy::from_bytes, decide_at, slice_at, entry_at, command_at,
 # SlicedTable::check and entry, AnyPolicy::from_bytes and decide_at, the Grid methods, sector_of,
-# pack_entries, unpack_entry, the signed envelope's parse, header and key_id, ... (Table::encode and SlicedTable::encode are host-side and left out:
+# SlicedTable::timeline_entry, pack_entries, pack_bits, unpack_entry, unpack_bits, the signed envelope's parse, header and key_id, ... (Table::encode and SlicedTable::encode are host-side and left out:
 # postcard's varint writer keeps an unreachable bounds check.)
 #
 # Usage: policy-runtime/scripts/no-panic-check.sh

@@ -116,15 +116,20 @@ pub fn unpack_bits(packed: &[u8], bits: u8, index: usize) -> Option<u32> {
     }
     let bit_pos = index.checked_mul(usize::from(bits))?;
     let last_bit = bit_pos.checked_add(usize::from(bits.saturating_sub(1)))?;
-    // Only the bytes the field touches are read (1 to 5), so a field ending in the last byte is
-    // read without looking past it.
-    let bytes = packed.get(bit_pos / 8..=last_bit / 8)?;
+    let (first, shift) = (bit_pos / 8, bit_pos % 8);
+    let mask = 1u64.checked_shl(u32::from(bits)).unwrap_or(0).wrapping_sub(1);
+    // Fast path, one 8-byte load: a field of ≤ 32 bits shifted by ≤ 7 lies in the first 5 of them.
+    if let Some(word) = packed.get(first..).and_then(|r| r.first_chunk::<8>()) {
+        return Some(((u64::from_le_bytes(*word) >> shift) & mask) as u32);
+    }
+    // Near the end of the stream: only the bytes the field touches (1 to 5) are read, so a field
+    // ending in the last byte is read without looking past it.
+    let bytes = packed.get(first..=last_bit / 8)?;
     let mut word: u64 = 0;
     for (i, &b) in bytes.iter().enumerate() {
         word |= u64::from(b).checked_shl(8u32.saturating_mul(i as u32)).unwrap_or(0);
     }
-    let mask = 1u64.checked_shl(u32::from(bits)).unwrap_or(0).wrapping_sub(1);
-    Some(((word >> (bit_pos % 8)) & mask) as u32)
+    Some(((word >> shift) & mask) as u32)
 }
 
 /// Entry `index` of a packed stream of `bits`-bit entries, or `None` if `bits` is not in 1..=8 or

@@ -257,7 +257,8 @@ impl<'a> SlicedTable<'a> {
         check_packed(self.values, entries, value_bits)?;
         let alphabet_len = self.alphabet.len();
         let block_states = usize::from(self.block_states);
-        let slices = u32::from(self.slices);
+        // Non-zero (the horizon rule above), so dividing by it cannot fail.
+        let slices = core::num::NonZeroU32::new(u32::from(self.slices)).ok_or(TableError::Invalid(Rule::Horizon))?;
         let (mut end, mut next_entry) = (0usize, 0usize);
         for b in 0..blocks {
             let ((offset, first), (_, last)) =
