@@ -43,7 +43,8 @@
 //! ```
 //!
 //! A **time-sliced** table (format version 3, [`SlicedTable`]) holds one policy per time bin,
-//! compressed by blocks of states (a change list per block, palettes, patches); load it with
+//! compressed by blocks of states (per block a palette-coded slice 0 and a bit-packed timeline of its
+//! states' changes); load it with
 //! [`SlicedPolicy::from_bytes`] and decide with [`SlicedPolicy::decide_at`]`(time_unix_s, obs)`,
 //! which is [`DecideError::BeforeEpoch`] / [`DecideError::AfterHorizon`] outside its bins. Flight
 //! software that must fly either kind uses [`AnyPolicy`]; a static table's
