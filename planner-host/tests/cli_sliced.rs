@@ -97,8 +97,7 @@ fn a_sliced_table_is_signed_and_inspected_with_its_time_axis() {
     assert_eq!(v["horizon_end"], "2010-06-01T12:00:00Z");
     assert_eq!(v["bin_s"], 3600);
     assert_eq!(v["slices"], 12);
-    let per_slice: Vec<u64> =
-        v["entries_per_slice"].as_array().unwrap().iter().map(|c| c.as_u64().unwrap()).collect();
+    let per_slice: Vec<u64> = v["entries_per_slice"].as_array().unwrap().iter().map(|c| c.as_u64().unwrap()).collect();
     assert_eq!(per_slice.len(), 12);
     let block_states = v["block_states"].as_u64().unwrap();
     assert_eq!(v["blocks"].as_u64().unwrap(), 3969u64.div_ceil(block_states));

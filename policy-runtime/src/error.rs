@@ -104,7 +104,8 @@ pub enum Rule {
     /// ends (bases are stored in block order, without gaps).
     BlockOffset,
     /// Time-sliced table: the first block's first timeline entry is not 0, or a block's first entry
-    /// is beyond the next block's (entry indices must not decrease).
+    /// is beyond the next block's or beyond the entry count (entry indices must not decrease and
+    /// end at the final record's count).
     BlockEntries,
     /// Time-sliced table: a block's palette is empty, longer than the alphabet, not strictly
     /// ascending, names a command outside the alphabet, or has an entry no state of the block uses.

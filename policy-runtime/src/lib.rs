@@ -96,7 +96,9 @@ pub use limits::{
     MAX_CELL_M, MAX_CENTER_LAT_DEG, MAX_CENTER_LON_DEG, MAX_IMAGE_BYTES, MAX_LAYER_SPACING_M, MDP_ACTIONS, MIN_ALT_M,
     MIN_CELL_M, MIN_LAYER_SPACING_M, NO_ACTION, OBSERVATIONS, SECTORS, SLICED_FORMAT_VERSION,
 };
-pub use pack::{bits_for, pack_bits, pack_entries, packed_bits_len, packed_len, unpack_bits, unpack_entry, MAX_PACKED_BITS};
+pub use pack::{
+    bits_for, pack_bits, pack_entries, packed_bits_len, packed_len, unpack_bits, unpack_entry, MAX_PACKED_BITS,
+};
 pub use policy::{Observation, Policy, Position, Quantised};
 pub use sector::{sector_key, sector_of, sector_of_key};
 pub use sliced::{block_bits, full_block_len, SlicedTable};

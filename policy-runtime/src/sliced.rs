@@ -219,7 +219,8 @@ impl<'a> SlicedTable<'a> {
     /// `values` for the final record's entry count ([`TableError::SizeMismatch`],
     /// [`TableError::NonZeroPadding`]); then per block: its base offset where the previous base
     /// ends, the first at 0 and the final record at the data length ([`Rule::BlockOffset`]), its
-    /// first entry not below the previous block's, the first 0 ([`Rule::BlockEntries`]), the base
+    /// first entry not below the previous block's and not beyond the entry count, the first 0
+    /// ([`Rule::BlockEntries`]), the base
     /// (palette [`Rule::Palette`], padding [`TableError::NonZeroPadding`], indices
     /// [`TableError::EntryOutOfRange`]), and per entry: keys strictly increasing
     /// ([`Rule::EntryOrder`]), position inside the block ([`Rule::EntryPosition`]), slice not 0
@@ -237,7 +238,8 @@ impl<'a> SlicedTable<'a> {
         }
         self.grid.check()?;
         let states = self.grid.checked_state_count().ok_or(TableError::BadGeometry)?;
-        let stored = [self.blocks, self.data, self.keys, self.values].iter().map(|a| a.len()).fold(0, usize::saturating_add);
+        let stored =
+            [self.blocks, self.data, self.keys, self.values].iter().map(|a| a.len()).fold(0, usize::saturating_add);
         if stored > MAX_IMAGE_BYTES {
             return Err(TableError::TooLarge);
         }
@@ -266,7 +268,7 @@ impl<'a> SlicedTable<'a> {
             if offset != end {
                 return Err(TableError::Invalid(Rule::BlockOffset));
             }
-            if first != next_entry || last < first {
+            if first != next_entry || last < first || last > entries {
                 return Err(TableError::Invalid(Rule::BlockEntries));
             }
             let count = states.saturating_sub(b.saturating_mul(block_states)).min(block_states);

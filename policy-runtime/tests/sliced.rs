@@ -378,6 +378,8 @@ fn rules_of_the_block_records() {
     // The first block's entries from 1; block 2's first entry (2) before block 1's (3).
     rejects(TableError::Invalid(Rule::BlockEntries), |p| p.records[0].1 = 1);
     rejects(TableError::Invalid(Rule::BlockEntries), |p| p.records[2].1 = 2);
+    // Block 1's first entry beyond the 5 entries the final record counts.
+    rejects(TableError::Invalid(Rule::BlockEntries), |p| p.records[1].1 = 6);
 }
 
 #[test]

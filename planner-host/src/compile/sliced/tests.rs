@@ -77,7 +77,11 @@ fn random_slices_that_share_nothing_still_encode() {
     // pairs are stored.
     let moving = plan.solution.policy.iter().filter(|a| a.is_some()).count();
     let expected = moving as f64 * 23.0 * 44.0 / 45.0;
-    assert!((compiled.changes as f64 - expected).abs() < 0.02 * expected, "{} changes, ~{expected:.0}", compiled.changes);
+    assert!(
+        (compiled.changes as f64 - expected).abs() < 0.02 * expected,
+        "{} changes, ~{expected:.0}",
+        compiled.changes
+    );
     // A limit below the size is refused with the size; at the size it passes.
     let size = compiled.bytes.len();
     let e = compile_sliced(&plan, &slices, Some(size - 1)).unwrap_err();
