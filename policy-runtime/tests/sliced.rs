@@ -70,6 +70,7 @@ fn parts() -> Parts {
             0x02, 0x00, 0x01, 0xFF, 0xFF, 0x03, 0xF8, 0x0F,
         ],
         // key = position · 3 + slice.
+        #[allow(clippy::identity_op)]
         entries: vec![(1 * 3 + 2, 2), (35 * 3 + 1, 2), (35 * 3 + 2, 1), (20 * 3 + 1, 1), (20 * 3 + 2, 2)],
     }
 }
@@ -93,7 +94,7 @@ fn pack(values: impl IntoIterator<Item = u32>, bits: u32) -> Vec<u8> {
     let mut n = 0usize;
     for v in values {
         for j in 0..bits {
-            if n % 8 == 0 {
+            if n.is_multiple_of(8) {
                 out.push(0);
             }
             *out.last_mut().unwrap() |= (((v >> j) & 1) as u8) << (n % 8);
