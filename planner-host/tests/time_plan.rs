@@ -103,7 +103,7 @@ fn a_grib2_file_lists_its_valid_times_and_one_time_holds_in_every_bin() {
 fn with_time_keys(keys: &str) -> std::path::PathBuf {
     let text =
         std::fs::read_to_string(SCENARIO).unwrap().replace("valid_times = [", &format!("{keys}\nvalid_times = ["));
-    let text = text.replace("hold_fraction = 0.01", "").replace("beyond_horizon = \"fail\"", "");
+    let text = text.replace("hold_fraction = 0.02", "").replace("beyond_horizon = \"fail\"", "");
     let path = std::path::Path::new(SCENARIO).with_file_name(format!("tmp-time-plan-{}.toml", std::process::id()));
     std::fs::write(&path, text).unwrap();
     path

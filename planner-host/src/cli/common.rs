@@ -53,7 +53,7 @@ pub struct TimeArgs {
     #[arg(long, value_name = "TIME", value_parser = planner_host::scenario::parse_utc)]
     pub epoch: Option<chrono::DateTime<chrono::Utc>>,
     /// Keep a state's action of the bin before while within this fraction of the bin's best value,
-    /// 0 … 0.5 (sets time.hold_fraction; default 0.01).
+    /// 0 … 0.5 (sets time.hold_fraction; default 0.02).
     #[arg(long, value_name = "FRACTION", allow_hyphen_values = true)]
     pub hold_fraction: Option<f64>,
     /// What a state is worth after the horizon: fail (the mission ends there, the default) or continue

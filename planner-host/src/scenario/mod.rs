@@ -338,7 +338,7 @@ pub struct TimeSpec {
     pub valid_times: Vec<String>,
     /// Holding actions across bins (`solve::hold`, docs/architecture.md §12): a state keeps its action
     /// of the bin before while that action's value is within this fraction of the bin's best value's
-    /// magnitude (dimensionless; 0.01 = 1 %). 0 only resolves exact ties.
+    /// magnitude (dimensionless; 0.02 = 2 %, the default). 0 only resolves exact ties.
     #[serde(default = "TimeSpec::default_hold_fraction")]
     pub hold_fraction: f64,
     /// What a state is worth when a hop ends after the horizon.
@@ -361,7 +361,7 @@ crate::names::named_enum! {
 
 impl TimeSpec {
     fn default_hold_fraction() -> f64 {
-        0.01
+        0.02
     }
     fn default_bin_h() -> f64 {
         1.0

@@ -189,8 +189,8 @@ fn a_time_section_is_read_and_its_faults_are_named_by_key() {
     let d = Scenario::from_toml(&with_time("epoch = \"1999-05-04T00:00:00Z\""), "t").unwrap();
     let d = d.time.unwrap();
     assert_eq!(d.bins(), 24);
-    // Holding at 1 %, and the mission ending at the horizon.
-    assert_eq!((d.hold_fraction, d.beyond_horizon), (0.01, crate::scenario::BeyondHorizon::Fail));
+    // Holding at 2 %, and the mission ending at the horizon.
+    assert_eq!((d.hold_fraction, d.beyond_horizon), (0.02, crate::scenario::BeyondHorizon::Fail));
     let c = Scenario::from_toml(
         &with_time("epoch = \"1999-05-04T00:00:00Z\"\nbeyond_horizon = \"continue\"\nhold_fraction = 0"),
         "t",

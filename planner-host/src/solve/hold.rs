@@ -14,8 +14,8 @@
 //! keep `a⁻` if `Q_b(s, a⁻) ≥ Q* − fraction·|Q*|`, else take the induction's action.
 //!
 //! Relative, because the values' scale differs by orders of magnitude between states: a state 5 h
-//! from the goal (value −5 under objective `time`) may give up 3 minutes at `fraction = 0.01`, a state
-//! that fails at the horizon (about −200) 2 hours, which for it are noise on a lost flight. Unit-free,
+//! from the goal (value −5 under objective `time`) may give up 6 minutes at `fraction = 0.02`, a state
+//! that fails at the horizon (about −200) 4 hours, which for it are noise on a lost flight. Unit-free,
 //! so one setting serves both objectives.
 //!
 //! What it costs: every decision gives up at most `fraction·|Q*|` against the optimal continuation, so
