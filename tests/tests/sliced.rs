@@ -142,8 +142,11 @@ fn default_stand_in_compresses_and_every_slice_agrees() {
 /// a `[time]` scenario): the default scenario over 24 hourly bins from 2026-01-01 00Z (its CSV wind
 /// has one, undated, valid time: every bin shares one MDP, so the slices differ only where the horizon
 /// binds) and the IGRA2 Utqiagvik series (12 bins between two soundings, a different MDP in every
-/// bin). Printed: size, ratio, change rates; asserted: every (slice, state) reads back, the same
-/// bytes twice, and the default's first and last slices really differ (the horizon binds).
+/// bin), and the GFS scenario in time (24 bins over the sample's one valid time). Printed: size, ratio,
+/// change rates; asserted: every (slice, state) reads back, the same bytes twice, the first and last
+/// slices really differ (the horizon binds), and with the planner's defaults (`beyond_horizon =
+/// "fail"`, `hold_fraction = 0.02`) the 24-slice tables of the default and GFS scenarios fit the flight
+/// computer's 192 KiB.
 #[test]
 fn real_time_aware_plans_compile_deterministically_and_every_slice_agrees() {
     let mut default = Scenario::default_scenario();
@@ -160,12 +163,16 @@ fn real_time_aware_plans_compile_deterministically_and_every_slice_agrees() {
     let igra = scenario("igra2-utqiagvik-2010-06-01.toml");
     // 2010-06-01T00:00:00Z (`date -u -d 2010-06-01T00:00:00Z +%s`).
     let epoch_2010_s = 1_275_350_400;
-    for (what, scenario, epoch_s) in [
-        ("default planned in time, 24 × 1 h", default, epoch_2026_s),
-        ("IGRA2 Utqiagvik, 12 × 1 h", igra, epoch_2010_s),
+    let gfs = scenario("gfs-plains-2011-10-11-00z-time.toml");
+    // 2011-10-11T00:00:00Z (`date -u -d 2011-10-11T00:00:00Z +%s`).
+    let epoch_2011_s = 1_318_291_200;
+    for (what, scenario, epoch_s, budget) in [
+        ("default planned in time, 24 × 1 h", default, epoch_2026_s, Some(BUDGET_BYTES)),
+        ("IGRA2 Utqiagvik, 12 × 1 h", igra, epoch_2010_s, None),
+        ("GFS scenario planned in time, 24 × 1 h", gfs, epoch_2011_s, Some(BUDGET_BYTES)),
     ] {
         let plan = TimedPlan::run(&scenario, Mode::ThreeD, scenario.solver.objective, Progress::Hidden).unwrap();
-        let compiled = compile_timed(&plan, None).expect("the time-aware plan compiles");
+        let compiled = compile_timed(&plan, budget).expect("the time-aware plan compiles within its budget");
         report(what, &compiled);
         let (rates, mean) = change_rates(&plan.policy.policy);
         eprintln!("  states changed from the slice before, %: {rates:.1?}, mean {mean:.1}");
