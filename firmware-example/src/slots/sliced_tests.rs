@@ -17,22 +17,27 @@ pub(super) const BIN_S: u32 = 3600;
 /// goal, calm threshold and alphabet, read back with the runtime's decoder), written from
 /// `policy-runtime/table-format.md` "Version 3" and encoded by the runtime's encoder: two slices of
 /// [`BIN_S`] from [`EPOCH_UNIX_S`], one block of all `nx·9` states. Slice 0 is the static table's
-/// policy (sector 4 of every cell but the goal flies `action`): a full block with the palette
-/// `[0, 1]` and the static table's 1-bit entries as its palette indices. Slice 1 is station keeping
-/// everywhere: a full block with the palette `[0]` alone, `01 00` (shorter than a patch on slice 0).
+/// policy (sector 4 of every cell but the goal flies `action`): the block's base, palette `[0, 1]`
+/// and the static table's 1-bit entries as its palette indices. Slice 1 is station keeping
+/// everywhere: one timeline entry (key `position·2 + 1`, value 0) for every state whose slice-0 index
+/// is 1.
 pub(super) fn sliced_table_bytes(nx: u16, goal: (u16, u16), action: u8) -> Vec<u8> {
     let static_image = table_bytes(nx, goal, action);
     let policy = Policy::from_bytes(&static_image).unwrap();
     let t = policy.table();
     let states = policy.state_count();
-    let block_starts: Vec<u8> = [0u32, 2].iter().flat_map(|v| v.to_le_bytes()).collect();
-    let changes: Vec<u8> = [(0u16, 0u32), (1, 3 + t.entries.len() as u32)]
-        .iter()
-        .flat_map(|(slice, offset)| slice.to_le_bytes().into_iter().chain(offset.to_le_bytes()))
-        .collect();
     let mut data = vec![2, 0, 1];
     data.extend_from_slice(t.entries);
-    data.extend_from_slice(&[1, 0]);
+    let flying: Vec<u32> = (0..states).filter(|&s| policy.entry(s).unwrap() == 1).map(|s| s as u32).collect();
+    let blocks: Vec<u8> = [(0u32, 0u32), (data.len() as u32, flying.len() as u32)]
+        .iter()
+        .flat_map(|(offset, first)| offset.to_le_bytes().into_iter().chain(first.to_le_bytes()))
+        .collect();
+    let (key_bits, value_bits) = (policy_runtime::bits_for(states * 2), policy_runtime::bits_for(t.alphabet.len()));
+    let mut keys = vec![0u8; policy_runtime::packed_bits_len(flying.len(), key_bits).unwrap()];
+    policy_runtime::pack_bits(flying.iter().map(|p| p * 2 + 1), key_bits, &mut keys).unwrap();
+    let mut values = vec![0u8; policy_runtime::packed_bits_len(flying.len(), value_bits).unwrap()];
+    policy_runtime::pack_bits(flying.iter().map(|_| 0), value_bits, &mut values).unwrap();
     let table = SlicedTable {
         magic: MAGIC,
         version: SLICED_FORMAT_VERSION,
@@ -45,10 +50,12 @@ pub(super) fn sliced_table_bytes(nx: u16, goal: (u16, u16), action: u8) -> Vec<u
         bin_s: BIN_S,
         slices: 2,
         block_states: states as u16,
-        block_starts: &block_starts,
-        changes: &changes,
+        blocks: &blocks,
         data: &data,
+        keys: &keys,
+        values: &values,
     };
+    assert_eq!((table.key_bits(), table.value_bits()), (key_bits, value_bits), "the widths the spec derives");
     let mut buf = vec![0u8; table.encoded_len()];
     let n = table.encode(&mut buf).unwrap().len();
     buf.truncate(n);
