@@ -4,35 +4,9 @@
 //! raw table under `--key` is exit 1 with one line, and flag misuse is clap's exit 2. The envelope
 //! layout is checked against `policy-runtime/signed-envelope.md` by offset, not through the code.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-const BIN: &str = env!("CARGO_BIN_EXE_planner-host");
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("planner-host-sign-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn run(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN).args(args).current_dir(dir).output().expect("run planner-host")
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    assert!(out.status.success(), "exit {:?}: {}", out.status.code(), String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
-
-/// Asserts exit 1, nothing on stdout and one line on stderr; returns it.
-fn fails_with_one_line(out: &Output) -> String {
-    assert_eq!(out.status.code(), Some(1), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.stdout.is_empty(), "stdout: {}", String::from_utf8_lossy(&out.stdout));
-    let text = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(text.trim_end().lines().count(), 1, "one line expected: {text}");
-    text
-}
+use common::{json, one_line_failure as fails_with_one_line, run_in as run, temp_dir};
 
 #[test]
 fn keygen_compile_sign_and_inspect_verify_end_to_end() {

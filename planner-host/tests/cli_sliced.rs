@@ -4,39 +4,16 @@
 //! `--max-bytes`), `inspect` shows the time axis, `decide` needs the time and refuses one outside the
 //! horizon. Expected times and slices are computed by hand in the comments.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-const BIN: &str = env!("CARGO_BIN_EXE_planner-host");
+use common::{json, one_line_failure as fails_with_one_line, run_in as run, temp_dir};
+use std::path::Path;
+use std::process::Output;
+
 const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/igra2-utqiagvik-2010-06-01.toml");
 /// 2010-06-01T00:00:00Z: 14 761 days after 1970-01-01 (40 years with 10 leap days, then 151 days of
 /// January to May 2010) × 86 400 s.
 const EPOCH_UNIX_S: i64 = 1_275_350_400;
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("planner-host-sliced-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn run(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN).args(args).current_dir(dir).output().expect("run planner-host")
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    assert!(out.status.success(), "exit {:?}: {}", out.status.code(), String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
-
-/// Asserts exit 1, nothing on stdout and one line on stderr; returns it.
-fn fails_with_one_line(out: &Output) -> String {
-    assert_eq!(out.status.code(), Some(1), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.stdout.is_empty(), "stdout: {}", String::from_utf8_lossy(&out.stdout));
-    let text = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(text.trim_end().lines().count(), 1, "one line expected: {text}");
-    text
-}
 
 fn compile(dir: &Path, output: &str, extra: &[&str]) -> Output {
     let args = ["compile", "--scenario", SCENARIO, "--mode", "2d", "-o", output, "--json"];

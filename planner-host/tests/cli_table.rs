@@ -4,44 +4,11 @@
 //! errors; clap usage errors exit 2; a failed compile leaves nothing behind (and never touches an
 //! existing output); two compiles give identical bytes.
 
+mod common;
+
+use common::{json, ok, one_line_failure as fails_with_one_line, run, run_in, temp_dir};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::OnceLock;
-
-const BIN: &str = env!("CARGO_BIN_EXE_planner-host");
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("planner-host-table-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run planner-host")
-}
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN).args(args).current_dir(dir).output().expect("run planner-host")
-}
-
-fn ok(out: &Output) -> &Output {
-    assert!(out.status.success(), "exit {:?}: {}", out.status.code(), String::from_utf8_lossy(&out.stderr));
-    out
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    serde_json::from_slice(&ok(out).stdout).expect("JSON on stdout")
-}
-
-/// Asserts exit 1, nothing on stdout and exactly one line on stderr; returns it.
-fn fails_with_one_line(out: &Output) -> String {
-    assert_eq!(out.status.code(), Some(1), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.stdout.is_empty(), "stdout: {}", String::from_utf8_lossy(&out.stdout));
-    let text = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(text.trim_end().lines().count(), 1, "one line expected: {text}");
-    text
-}
 
 fn files_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> =

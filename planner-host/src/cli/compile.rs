@@ -68,21 +68,13 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     let plan = Plan::run(&scenario, mode, objective, Progress::Terminal)?;
     let table = compile(&plan)?;
     check_size(table.bytes.len(), args.max_bytes)?;
-    let signed = match (&signer, args.sequence) {
-        (Some(key), Some(sequence)) => Some((seal(&table.bytes, key, sequence)?, key, sequence)),
-        _ => None,
-    };
-    let written = signed.as_ref().map_or(&table.bytes, |(envelope, _, _)| envelope);
-    write_atomically(&args.output, |out| out.write_all(written))
-        .map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
-    let signature = signed.as_ref().map(|(envelope, key, sequence)| {
-        (envelope.len(), hex(&policy_runtime::envelope::key_id(key.verifying_key().as_bytes())), *sequence)
-    });
+    let written = write_image(&args.output, &table.bytes, signer.as_ref(), args.sequence)?;
+    let signature = &written.signature;
     let sol = &plan.solution;
     if args.json {
         let json = serde_json::json!({
             "output": args.output.display().to_string(),
-            "size_bytes": written.len(),
+            "size_bytes": written.size_bytes,
             "table_size_bytes": table.bytes.len(),
             "signed": signature.is_some(),
             "key_id": signature.as_ref().map(|s| s.1.clone()),
@@ -102,17 +94,10 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
         out.json(&json)?;
         return Ok(());
     }
-    if let Some((size, id, sequence)) = &signature {
-        writeln!(
-            out,
-            "{}: signed envelope of {size} bytes, key id {id}, sequence {sequence}, around the table:",
-            args.output.display()
-        )?;
-    }
+    let label = written.text_header(&mut out, &args.output)?;
     writeln!(
         out,
-        "{}: {} bytes, {} states, {} bits per entry, alphabet of {} commands, CRC-32 0x{:08x}",
-        if signature.is_some() { "  table".to_string() } else { args.output.display().to_string() },
+        "{label}: {} bytes, {} states, {} bits per entry, alphabet of {} commands, CRC-32 0x{:08x}",
         table.bytes.len(),
         table.states,
         table.bits_per_entry,
@@ -127,4 +112,56 @@ pub fn run(args: Args) -> Result<(), super::CliError> {
     writeln!(out, "  mode {}, objective {}, value iteration {verdict}", mode, objective)?;
     writeln!(out, "  fingerprint {}", hex(&table.fingerprint))?;
     Ok(())
+}
+
+/// What was written: the image's size and, when signed, the envelope's size, key id and sequence.
+pub(super) struct Written {
+    /// Bytes in the file (the envelope's when signed).
+    pub size_bytes: usize,
+    /// `(envelope bytes, key id in hex, sequence)` of a signed image.
+    pub signature: Option<(usize, String, u32)>,
+}
+
+/// Seals `table` in the signed envelope when `signer` and `sequence` are both given, writes the image
+/// atomically to `output` (a temporary file, then a rename) and says what it wrote: the one write path
+/// of both table versions.
+pub(super) fn write_image(
+    output: &std::path::Path,
+    table: &[u8],
+    signer: Option<&ed25519_dalek::SigningKey>,
+    sequence: Option<u32>,
+) -> Result<Written, super::CliError> {
+    let signed = match (signer, sequence) {
+        (Some(key), Some(sequence)) => Some((seal(table, key, sequence)?, key, sequence)),
+        _ => None,
+    };
+    let written = signed.as_ref().map_or(table, |(envelope, _, _)| envelope.as_slice());
+    write_atomically(output, |out| out.write_all(written))
+        .map_err(|e| format!("{}: cannot write: {e}", output.display()))?;
+    let signature = signed.as_ref().map(|(envelope, key, sequence)| {
+        (envelope.len(), hex(&policy_runtime::envelope::key_id(key.verifying_key().as_bytes())), *sequence)
+    });
+    Ok(Written { size_bytes: written.len(), signature })
+}
+
+impl Written {
+    /// Prints the envelope's line of a signed image and returns the label of the table's own line:
+    /// the output path, or an indented "table" under the envelope's line.
+    pub(super) fn text_header(
+        &self,
+        out: &mut super::Out,
+        output: &std::path::Path,
+    ) -> Result<String, super::CliError> {
+        Ok(match &self.signature {
+            Some((size, id, sequence)) => {
+                writeln!(
+                    out,
+                    "{}: signed envelope of {size} bytes, key id {id}, sequence {sequence}, around the table:",
+                    output.display()
+                )?;
+                "  table".to_string()
+            }
+            None => output.display().to_string(),
+        })
+    }
 }

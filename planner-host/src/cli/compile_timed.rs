@@ -3,15 +3,14 @@
 //! `compile::sliced::compile_timed`), optionally sealed in the signed envelope, which carries any table
 //! image unchanged.
 
-use planner_host::atomic::{check_target, write_atomically};
+use planner_host::atomic::check_target;
 use planner_host::compile::fingerprint::hex;
-use planner_host::compile::sign::{read_signing_key, seal};
+use planner_host::compile::sign::read_signing_key;
 use planner_host::compile::sliced::{compile_timed, time_axis};
 use planner_host::pipeline::Progress;
 use planner_host::scenario::{Mode, Objective, Scenario};
 use planner_host::timed_plan::TimedPlan;
 use planner_host::wind::grib2::rfc3339;
-use std::io::Write;
 use std::path::Path;
 
 /// The flags of `compile` that the time-sliced table uses.
@@ -41,16 +40,8 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, flags: &Flags<
     time_axis(epoch, spec.bin_h * 3600.0)?;
     let plan = TimedPlan::run(scenario, mode, objective, Progress::Terminal)?;
     let table = compile_timed(&plan, flags.max_bytes)?;
-    let signed = match (&signer, flags.sequence) {
-        (Some(key), Some(sequence)) => Some((seal(&table.bytes, key, sequence)?, key, sequence)),
-        _ => None,
-    };
-    let written = signed.as_ref().map_or(&table.bytes, |(envelope, _, _)| envelope);
-    write_atomically(output, |out| out.write_all(written))
-        .map_err(|e| format!("{}: cannot write: {e}", output.display()))?;
-    let signature = signed.as_ref().map(|(envelope, key, sequence)| {
-        (envelope.len(), hex(&policy_runtime::envelope::key_id(key.verifying_key().as_bytes())), *sequence)
-    });
+    let written = super::compile::write_image(output, &table.bytes, signer.as_ref(), flags.sequence)?;
+    let signature = &written.signature;
     let tp = &plan.policy;
     let epoch = rfc3339(tp.epoch);
     let ratio = table.raw_entry_bytes as f64 / table.bytes.len() as f64;
@@ -58,7 +49,7 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, flags: &Flags<
     if flags.json {
         let json = serde_json::json!({
             "output": output.display().to_string(),
-            "size_bytes": written.len(),
+            "size_bytes": written.size_bytes,
             "table_size_bytes": table.bytes.len(),
             "format_version": policy_runtime::SLICED_FORMAT_VERSION,
             "signed": signature.is_some(),
@@ -86,17 +77,10 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, flags: &Flags<
         out.json(&json)?;
         return Ok(());
     }
-    if let Some((size, id, sequence)) = &signature {
-        writeln!(
-            out,
-            "{}: signed envelope of {size} bytes, key id {id}, sequence {sequence}, around the table:",
-            output.display()
-        )?;
-    }
+    let label = written.text_header(&mut out, output)?;
     writeln!(
         out,
-        "{}: time-sliced table (format version {}), {} bytes, {} slices of {} s from {epoch}, {} states per slice, alphabet of {} commands, CRC-32 0x{:08x}",
-        if signature.is_some() { "  table".to_string() } else { output.display().to_string() },
+        "{label}: time-sliced table (format version {}), {} bytes, {} slices of {} s from {epoch}, {} states per slice, alphabet of {} commands, CRC-32 0x{:08x}",
         policy_runtime::SLICED_FORMAT_VERSION,
         table.bytes.len(),
         table.slices,
