@@ -121,6 +121,9 @@ impl Step<'_> {
 pub struct CellValues {
     w: Vec<f64>,
     gathered: Vec<[f64; 8]>,
+    /// Whether every `W` is +0 (the values of `V = 0`, the first sweep's): then every future is +0
+    /// and [`Mdp::sweep_avx512`] reads only the rewards.
+    zero: bool,
 }
 
 impl CellValues {
@@ -224,7 +227,7 @@ impl Mdp {
 
     /// An all-zero [`CellValues`] for this MDP (the values of `V = 0`).
     pub fn new_cell_values(&self) -> CellValues {
-        CellValues { w: vec![0.0; self.geometry.cells()], gathered: vec![[0.0; 8]; self.geometry.cells()] }
+        CellValues { w: vec![0.0; self.geometry.cells()], gathered: vec![[0.0; 8]; self.geometry.cells()], zero: true }
     }
 
     /// `W(j) = Σ_o P(o | j)·V(j, o)` for every cell, then gathered per cell as the 8 neighbours' `W` at
@@ -237,6 +240,8 @@ impl Mdp {
             let v = &value[cell * OBSERVATIONS..(cell + 1) * OBSERVATIONS];
             *w = (0..OBSERVATIONS).map(|o| mass[o] * v[o]).sum();
         });
+        // Bits, not `== 0.0`: a −0 in `W` can make a product −0, and `R + (−0)` keeps a reward's −0.
+        out.zero = out.w.iter().all(|w| w.to_bits() == 0);
         let columns = self.geometry.columns();
         let w = &out.w;
         out.gathered.par_iter_mut().enumerate().with_min_len(512).for_each(|(cell, g)| {

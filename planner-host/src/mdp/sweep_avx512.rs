@@ -21,7 +21,14 @@
 //!   add, never fused (Rust does not contract them).
 //! * The best action is the lowest index whose `Q` equals the maximum over the allowed ones: that is
 //!   what [`Mdp::best`]'s strict `>` in action order keeps (a `Q` of −0 and one of +0 compare equal
-//!   there and here; the value returned is the chosen action's own `Q`).
+//!   there and here; the value returned is the chosen action's own `Q`: the maximum itself, read back
+//!   from memory only where it is a zero, whose sign the lowest action may not share).
+//! * Where every cell value is +0 (the first sweep, from `V₀ = 0`) every future is +0, so the kernel
+//!   reads only the rewards ([`sweep_states`]'s `FUTURES`).
+//! * Nothing the loads depend on goes through a store just made: the gathered row of an action is
+//!   found from its layer byte through a small table, and the maximum is spread to every lane by
+//!   shuffles. A load that must wait for a wider store to reach it stalls the loads after it; with
+//!   the addresses and the value stored and read back so, a sweep took 1.47 times as long.
 //!
 //! A not-allowed action reads its state's top layer (any in-bounds row would do) and is masked to −∞;
 //! a state without allowed actions (the goal column) gives `None`, value 0, as [`Mdp::best`]. The test
@@ -83,7 +90,13 @@ impl Mdp {
         #[cfg(target_arch = "x86_64")]
         {
             // SAFETY: the CPU has AVX-512 F, BW and VL (`available` above), all the kernel needs.
-            Some(unsafe { sweep_states(self, first, w, gamma, value, next, policy) })
+            Some(unsafe {
+                if w.zero {
+                    sweep_states::<false>(self, first, w, gamma, value, next, policy)
+                } else {
+                    sweep_states::<true>(self, first, w, gamma, value, next, policy)
+                }
+            })
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
@@ -94,9 +107,11 @@ impl Mdp {
 }
 
 /// The kernel of [`Mdp::sweep_avx512`] (module doc); the caller has checked the bounds it asserts.
+/// `FUTURES = false` where every cell value is +0 ([`CellValues`]`::zero`): every product
+/// `P(d)·W` is then +0 (`P ≥ 0`), so is every pairwise sum, and the kernel skips reading the rows.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vl")]
-unsafe fn sweep_states(
+unsafe fn sweep_states<const FUTURES: bool>(
     mdp: &Mdp,
     first: usize,
     w: &CellValues,
@@ -107,9 +122,6 @@ unsafe fn sweep_states(
 ) -> f64 {
     let columns = mdp.geometry.columns();
     let top = mdp.geometry.layers() - 1;
-    // `f64`s between the gathered values of one column at two adjacent layers (fits `i32`: asserted).
-    let layer_stride = _mm512_set1_epi32((columns * 8) as i32);
-    let top_v = _mm512_set1_epi8(top as u8 as i8);
     let gathered = w.gathered.as_ptr().cast::<f64>();
     let gamma_v = _mm512_set1_pd(gamma);
     let minus_inf = _mm512_set1_pd(f64::NEG_INFINITY);
@@ -117,7 +129,11 @@ unsafe fn sweep_states(
     let mut residual = 0.0f64;
     // The column of state `s`, kept by counting (a division per state would cost more than a group).
     let (mut column, mut o) = ((first / OBSERVATIONS) % columns, first % OBSERVATIONS);
-    let mut offsets = [0u32; 64];
+    // Per next layer, where its gathered row starts after the column's (a not-allowed action,
+    // `INVALID`, reads the top layer's). Looked up per action from the layer byte, both loads from
+    // memory: offsets computed in vector registers and stored for the loads to read back made every
+    // row load wait for a wide store to reach a narrow load (module doc).
+    let layer_offset: [u32; 256] = std::array::from_fn(|l| (l.min(top) * columns * 8) as u32);
     let mut all = [0.0f64; GROUPS * 8];
     for (i, (v_out, p_out)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
         let s = first + i;
@@ -127,35 +143,21 @@ unsafe fn sweep_states(
         // `(l·columns + column)·8..+8` with `l ≤ top` is inside `w.gathered`, of `cells` rows.
         let prob = mdp.prob.as_ptr().add(s * HORIZONTAL).cast::<f32>();
         let mut p = [_mm512_setzero_pd(); HORIZONTAL];
-        for (h, row) in p.iter_mut().enumerate() {
-            *row = _mm512_cvtps_pd(_mm256_loadu_ps(prob.add(h * 8)));
+        if FUTURES {
+            for (h, row) in p.iter_mut().enumerate() {
+                *row = _mm512_cvtps_pd(_mm256_loadu_ps(prob.add(h * 8)));
+            }
         }
         let layers = _mm512_maskz_loadu_epi8(all_actions, mdp.next_layer.as_ptr().add(s * ACTIONS).cast::<i8>());
         let allowed = _mm512_mask_cmpneq_epi8_mask(all_actions, layers, _mm512_set1_epi8(INVALID as i8));
-        // Per action, where its next layer's gathered row starts after the column's (a not-allowed
-        // action reads the top layer's): `min(layer, top)·columns·8`, 16 actions at a time.
-        let clamped = _mm512_min_epu8(layers, top_v);
-        _mm512_storeu_si512(
-            offsets.as_mut_ptr().cast(),
-            _mm512_mullo_epi32(_mm512_cvtepu8_epi32(_mm512_castsi512_si128(clamped)), layer_stride),
-        );
-        _mm512_storeu_si512(
-            offsets.as_mut_ptr().add(16).cast(),
-            _mm512_mullo_epi32(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32::<1>(clamped)), layer_stride),
-        );
-        _mm512_storeu_si512(
-            offsets.as_mut_ptr().add(32).cast(),
-            _mm512_mullo_epi32(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32::<2>(clamped)), layer_stride),
-        );
-        // Read back one at a time as load addresses: without this the compiler extracts them from the
-        // vector registers instead (two vector-port instructions each, where a load costs none).
-        std::hint::black_box(&mut offsets);
         let at = Actions {
             p: &p,
             g_column: gathered.add(column * 8),
-            offsets: &offsets,
+            layers: mdp.next_layer.as_ptr().add(s * ACTIONS),
+            layer_offset: &layer_offset,
             rewards: mdp.reward.as_ptr().add(s * ACTIONS),
             allowed,
+            futures: FUTURES,
             gamma_v,
             minus_inf,
         };
@@ -164,19 +166,30 @@ unsafe fn sweep_states(
             _mm512_max_pd(_mm512_max_pd(q[0], q[1]), _mm512_max_pd(q[2], q[3])),
             _mm512_max_pd(q[4], q[5]),
         );
-        let max = _mm512_reduce_max_pd(max);
+        // The maximum in every lane: halves, then pairs of 128-bit lanes, then neighbours swapped.
+        let max_v = _mm512_max_pd(max, _mm512_shuffle_f64x2::<0x4E>(max, max));
+        let max_v = _mm512_max_pd(max_v, _mm512_shuffle_f64x2::<0xB1>(max_v, max_v));
+        let max_v = _mm512_max_pd(max_v, _mm512_permute_pd::<0x55>(max_v));
+        let max = _mm512_cvtsd_f64(max_v);
         (*v_out, *p_out) = if max == f64::NEG_INFINITY {
             (0.0, None)
         } else {
-            let max_v = _mm512_set1_pd(max);
             let mut equal = 0u64;
             for (g, q_g) in q.iter().enumerate() {
                 equal |= u64::from(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(*q_g, max_v)) << (8 * g);
-                _mm512_storeu_pd(all.as_mut_ptr().add(8 * g), *q_g);
             }
             // Some lane equals the maximum of the lanes, so `a < 48`; it is allowed (the others are −∞).
             let a = equal.trailing_zeros() as usize % (GROUPS * 8);
-            (all[a], Some(a as u8))
+            // The chosen action's own `Q`: the maximum itself, unless that is a zero (−0 and +0 compare
+            // equal, so the lowest such action may hold the other sign) or not a number.
+            if max != 0.0 && !max.is_nan() {
+                (max, Some(a as u8))
+            } else {
+                for (g, q_g) in q.iter().enumerate() {
+                    _mm512_storeu_pd(all.as_mut_ptr().add(8 * g), *q_g);
+                }
+                (all[a], Some(a as u8))
+            }
         };
         residual = residual.max((*v_out - value[s]).abs());
         o += 1;
@@ -198,12 +211,17 @@ struct Actions<'a> {
     p: &'a [__m512d; HORIZONTAL],
     /// The gathered values of the state's column at layer 0.
     g_column: *const f64,
-    /// Per action, the `f64` offset of its next layer's gathered row from `g_column`.
-    offsets: &'a [u32; 64],
+    /// The state's 45 next layers.
+    layers: *const u8,
+    /// Per layer, the `f64` offset of its gathered row from `g_column` (a not-allowed action's,
+    /// [`INVALID`], that of the top layer).
+    layer_offset: &'a [u32; 256],
     /// The state's 45 rewards.
     rewards: *const f32,
     /// Bit `a`: action `a` is allowed.
     allowed: u64,
+    /// Whether to compute the futures (else every one is +0: [`sweep_states`]).
+    futures: bool,
     gamma_v: __m512d,
     minus_inf: __m512d,
 }
@@ -215,12 +233,15 @@ impl Actions<'_> {
     #[inline]
     unsafe fn group<const G: usize>(&self) -> __m512d {
         let mut m = [_mm512_setzero_pd(); 8];
-        for (j, m_j) in m.iter_mut().enumerate() {
-            let a = G * 8 + j;
-            if a < ACTIONS {
-                // SAFETY: the offset is `l·columns·8` with `l ≤ top` (see `sweep_states`).
-                let g = _mm512_loadu_pd(self.g_column.add(self.offsets[a] as usize));
-                *m_j = _mm512_mul_pd(self.p[a / VERTICAL], g);
+        if self.futures {
+            for (j, m_j) in m.iter_mut().enumerate() {
+                let a = G * 8 + j;
+                if a < ACTIONS {
+                    // SAFETY: the offset is `l·columns·8` with `l ≤ top` (see `sweep_states`).
+                    let layer = usize::from(*self.layers.add(a));
+                    let g = _mm512_loadu_pd(self.g_column.add(self.layer_offset[layer] as usize));
+                    *m_j = _mm512_mul_pd(self.p[a / VERTICAL], g);
+                }
             }
         }
         let future = sum8(&m);

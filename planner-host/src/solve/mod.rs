@@ -62,8 +62,12 @@ pub fn modified_policy_iteration(
     progress: Option<&indicatif::ProgressBar>,
 ) -> Solution {
     let states = mdp.states();
-    let mut value = vec![0.0f64; states];
-    let mut next = vec![0.0f64; states];
+    // Written, not `vec![0.0; n]` (fresh zero pages): the first sweep reads `value` and the second
+    // writes it, and a zero page read first is faulted in twice, once to read and once to write.
+    let mut value = Vec::with_capacity(states);
+    value.resize(states, 0.0f64);
+    let mut next = Vec::with_capacity(states);
+    next.resize(states, 0.0f64);
     let mut policy: Vec<Option<u8>> = vec![None; states];
     let mut backup = Backup::new(mdp);
     let mut w = mdp.new_cell_values();
