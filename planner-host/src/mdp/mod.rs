@@ -53,7 +53,7 @@ pub struct Mdp {
     /// The reward used.
     objective: Objective,
     /// Per (state, h): probability of moving into each of the 8 neighbour sectors.
-    prob: Vec<[f32; 8]>,
+    prob: Vec<MovementRow>,
     /// Per (state, h): expected hop time δt̂, hours (Eq. 17).
     hop_h: Vec<f32>,
     /// Per (state, a): layer after the action, or [`INVALID`].
@@ -120,11 +120,24 @@ impl Step<'_> {
 #[derive(Clone, Debug)]
 pub struct CellValues {
     w: Vec<f64>,
-    gathered: Vec<[f64; 8]>,
+    gathered: Vec<Neighbours>,
     /// Whether every `W` is +0 (the values of `V = 0`, the first sweep's): then every future is +0
     /// and [`Mdp::sweep_avx512`] reads only the rewards.
     zero: bool,
 }
+
+/// One cell's 8 neighbour values `W(j_d)`, aligned to a cache line: the sweep loads a row as one
+/// vector, and a row across two lines is two loads (with the rows at 16 bytes past a page, as a fresh
+/// allocation puts them, every row was: a sweep took 1.2 times as long, README, Speed).
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+pub(crate) struct Neighbours(pub(crate) [f64; 8]);
+
+/// The 8 movement probabilities `P(d | s, h)` of one (state, h), aligned to 32 bytes so that a row never
+/// lies across two cache lines (see [`Neighbours`]).
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+pub(crate) struct MovementRow(pub(crate) [f32; 8]);
 
 impl CellValues {
     /// `W(cell)`.
@@ -204,7 +217,7 @@ impl Mdp {
         let columns = self.geometry.columns();
         let layer = usize::from(layer);
         Some(Step {
-            prob: &self.prob[s * HORIZONTAL + h],
+            prob: &self.prob[s * HORIZONTAL + h].0,
             hop_h: self.hop_h[s * HORIZONTAL + h],
             reward: self.reward[s * ACTIONS + a],
             layer,
@@ -227,7 +240,11 @@ impl Mdp {
 
     /// An all-zero [`CellValues`] for this MDP (the values of `V = 0`).
     pub fn new_cell_values(&self) -> CellValues {
-        CellValues { w: vec![0.0; self.geometry.cells()], gathered: vec![[0.0; 8]; self.geometry.cells()], zero: true }
+        CellValues {
+            w: vec![0.0; self.geometry.cells()],
+            gathered: vec![Neighbours::default(); self.geometry.cells()],
+            zero: true,
+        }
     }
 
     /// `W(j) = Σ_o P(o | j)·V(j, o)` for every cell, then gathered per cell as the 8 neighbours' `W` at
@@ -247,7 +264,7 @@ impl Mdp {
         out.gathered.par_iter_mut().enumerate().with_min_len(512).for_each(|(cell, g)| {
             let (column, layer) = (cell % columns, cell / columns);
             let base = layer * columns;
-            *g = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[base + n as usize] });
+            g.0 = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[base + n as usize] });
         });
     }
 
@@ -259,7 +276,7 @@ impl Mdp {
             return None;
         }
         let column = (s / OBSERVATIONS) % self.geometry.columns();
-        let future = self.future(&self.prob[s * HORIZONTAL + a / actions::VERTICAL], column, layer, w);
+        let future = self.future(&self.prob[s * HORIZONTAL + a / actions::VERTICAL].0, column, layer, w);
         Some(f64::from(self.reward[s * ACTIONS + a]) + gamma * future)
     }
 
@@ -277,7 +294,7 @@ impl Mdp {
             .for_each(|(s, (prob, layer, reward, a))| {
                 (*prob, *layer, *reward) = match a.map(usize::from) {
                     Some(a) if self.is_valid(s, a) => (
-                        self.prob[s * HORIZONTAL + a / actions::VERTICAL],
+                        self.prob[s * HORIZONTAL + a / actions::VERTICAL].0,
                         self.next_layer[s * ACTIONS + a],
                         self.reward[s * ACTIONS + a],
                     ),
@@ -301,7 +318,7 @@ impl Mdp {
     /// `Σ_d P(d)·W(neighbour_d, layer)`.
     #[inline(always)]
     fn future(&self, prob: &[f32; 8], column: usize, layer: u8, w: &CellValues) -> f64 {
-        let g = &w.gathered[usize::from(layer) * self.geometry.columns() + column];
+        let g = &w.gathered[usize::from(layer) * self.geometry.columns() + column].0;
         dot8(&prob.map(f64::from), g)
     }
 
@@ -315,7 +332,7 @@ impl Mdp {
         let columns = self.geometry.columns();
         let mut best: Option<(usize, f64)> = None;
         for h in 0..HORIZONTAL {
-            let prob = self.prob[s * HORIZONTAL + h].map(f64::from);
+            let prob = self.prob[s * HORIZONTAL + h].0.map(f64::from);
             // Vertical actions often reach the same layer: compute each layer's future once.
             let mut last_layer = INVALID;
             let mut future = 0.0;
@@ -326,7 +343,7 @@ impl Mdp {
                     continue;
                 }
                 if layer != last_layer {
-                    let g = &w.gathered[usize::from(layer) * columns + column];
+                    let g = &w.gathered[usize::from(layer) * columns + column].0;
                     future = dot8(&prob, g);
                     last_layer = layer;
                 }
@@ -358,7 +375,7 @@ impl Mdp {
         let layers = &self.next_layer[s * ACTIONS..(s + 1) * ACTIONS];
         let mut best: Option<(usize, f64)> = None;
         for (h, &weight) in coef.iter().enumerate() {
-            let prob = &self.prob[s * HORIZONTAL + h];
+            let prob = &self.prob[s * HORIZONTAL + h].0;
             let mut last_layer = INVALID;
             let mut future = 0.0;
             for v in 0..actions::VERTICAL {

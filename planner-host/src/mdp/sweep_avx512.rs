@@ -28,7 +28,8 @@
 //! * Nothing the loads depend on goes through a store just made: the gathered row of an action is
 //!   found from its layer byte through a small table, and the maximum is spread to every lane by
 //!   shuffles. A load that must wait for a wider store to reach it stalls the loads after it; with
-//!   the addresses and the value stored and read back so, a sweep took 1.47 times as long.
+//!   the addresses and the value stored and read back so, a sweep took 1.4 times as long on one core
+//!   (README, Speed).
 //!
 //! A not-allowed action reads its state's top layer (any in-bounds row would do) and is masked to −∞;
 //! a state without allowed actions (the goal column) gives `None`, value 0, as [`Mdp::best`]. The test

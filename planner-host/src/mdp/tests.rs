@@ -26,7 +26,7 @@ fn every_valid_transition_row_sums_to_one() {
     for st in 0..mdp.states() {
         for h in 0..HORIZONTAL {
             if (0..VERTICAL).any(|v| mdp.is_valid(st, action(h, v))) {
-                let total: f64 = mdp.prob[st * HORIZONTAL + h].iter().map(|&p| f64::from(p)).sum();
+                let total: f64 = mdp.prob[st * HORIZONTAL + h].0.iter().map(|&p| f64::from(p)).sum();
                 assert!((total - 1.0).abs() < 1e-5, "state {st} h {h}: {total}");
                 rows += 1;
             }
@@ -112,8 +112,8 @@ fn same_seed_same_mdp_whatever_the_thread_count() {
     let (m2, s2) = run(2);
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(
-        m1.prob.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>(),
-        m2.prob.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>()
+        m1.prob.iter().flat_map(|r| r.0).map(|x| x.to_bits()).collect::<Vec<_>>(),
+        m2.prob.iter().flat_map(|r| r.0).map(|x| x.to_bits()).collect::<Vec<_>>()
     );
     assert_eq!(bits(&m1.reward), bits(&m2.reward));
     assert_eq!(bits(&m1.hop_h), bits(&m2.hop_h));
@@ -136,7 +136,7 @@ fn uniform_east_wind_moves_east_with_the_exact_hop_time() {
     let s = test_support::tiny(3, 1, [2, 1], 1.0e6, 0.0, 0.0);
     let (g, _, mdp) = test_support::build(&s, Mode::TwoD, Objective::Time, 5.0, 270.0);
     let st = g.state(g.cell(g.column(0, 1), 0), 2); // observed sector E
-    let p = &mdp.prob[st * HORIZONTAL];
+    let p = &mdp.prob[st * HORIZONTAL].0;
     assert_eq!(p[2], 1.0);
     let hop_h = 20_000.0 / 5.0 / 3600.0;
     // The sampler resolves directions to one bin (0.35°): cos(0.35°) = 1 − 2e-5.
@@ -176,8 +176,8 @@ fn quadrature_transitions_agree_with_monte_carlo() {
         for h in 0..HORIZONTAL {
             if mc.is_valid(st, action(h, LEVEL)) {
                 for d in 0..8 {
-                    let diff = (f64::from(mc.prob[st * HORIZONTAL + h][d])
-                        - f64::from(quad.prob[st * HORIZONTAL + h][d]))
+                    let diff = (f64::from(mc.prob[st * HORIZONTAL + h].0[d])
+                        - f64::from(quad.prob[st * HORIZONTAL + h].0[d]))
                     .abs();
                     worst = worst.max(diff);
                     sum += diff;

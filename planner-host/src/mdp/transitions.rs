@@ -18,7 +18,7 @@ use super::actions::{self, ACTIONS, HORIZONTAL, LEVEL, VERTICAL};
 use super::quadrature::Lattice;
 use super::reward::{self, Outcome};
 use super::sampling::{stream, Draws};
-use super::{Mdp, INVALID, OFF_GRID};
+use super::{Mdp, MovementRow, INVALID, OFF_GRID};
 use crate::grid::Geometry;
 use crate::scenario::{HopTime, Mode, Objective, Scenario, TransitionMethod};
 use crate::wind::uncertain::OBSERVATIONS;
@@ -27,7 +27,7 @@ use rayon::prelude::*;
 
 /// Where the results of one state go (slices of the MDP's arrays, pre-filled as "not allowed").
 struct Row<'a> {
-    prob: &'a mut [[f32; 8]],
+    prob: &'a mut [MovementRow],
     hop_h: &'a mut [f32],
     next_layer: &'a mut [u8],
     reward: &'a mut [f32],
@@ -73,7 +73,7 @@ pub fn build(
         lattice: &lattice,
     };
     let states = geometry.states();
-    let mut prob = vec![[0.0f32; 8]; states * HORIZONTAL];
+    let mut prob = vec![MovementRow::default(); states * HORIZONTAL];
     let mut hop_h = vec![0.0f32; states * HORIZONTAL];
     let mut next_layer = vec![INVALID; states * ACTIONS];
     let mut reward = vec![0.0f32; states * ACTIONS];
@@ -171,7 +171,7 @@ impl RowContext<'_> {
                 }
             };
             let hop_h = hop_s / 3600.0;
-            row.prob[h] = prob.map(|p| p as f32);
+            row.prob[h] = MovementRow(prob.map(|p| p as f32));
             row.hop_h[h] = hop_h as f32;
             let horizontal: f64 = (0..8).map(|d| prob[d] * reward::horizontal(objective, outcomes[d], hop_h)).sum();
 
