@@ -1,7 +1,8 @@
 //! Benchmarks of the default 3D scenario (21 × 21 × 11 × 9 = 43,659 states × 45 actions): building the
-//! transitions, value iteration capped at one sweep (on a CPU without AVX-512 this includes making the
-//! compact sweep's copy of the rows; the AVX-512 sweep makes none; `benches/sweep.rs` times the sweep
-//! alone), and the whole build + solve; and the sector count of the
+//! transitions, value iteration capped at one sweep (`first_sweep`: the sweep from `V₀ = 0`, which the
+//! AVX-512 kernel does on the rewards alone; on a CPU without AVX-512 it includes making the compact
+//! sweep's copy of the rows; `benches/sweep.rs` times a sweep on real values), and the whole build +
+//! solve; and the sector count of the
 //! transition build's hot loop in each vector variant (`movement/baseline`, `movement/avx2`,
 //! `movement/avx512`), so that a variant that stops vectorising shows here although it gives the same
 //! numbers (a variant the CPU lacks is reported as skipped).
@@ -28,7 +29,7 @@ fn default_3d(c: &mut Criterion) {
     });
     let mdp = Mdp::build(&scenario, &geometry, &wind, Objective::Paper, None);
     let one = Convergence { max_sweeps: 1, ..scenario.solver.paper.clone() };
-    group.bench_function("one_sweep", |b| b.iter(|| value_iteration(&mdp, &one, None)));
+    group.bench_function("first_sweep", |b| b.iter(|| value_iteration(&mdp, &one, None)));
     group.bench_function("build_and_solve", |b| {
         b.iter(|| Plan::run(&scenario, Mode::ThreeD, Objective::Paper, Progress::Hidden).expect("plan"));
     });

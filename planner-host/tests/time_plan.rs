@@ -98,15 +98,28 @@ fn a_grib2_file_lists_its_valid_times_and_one_time_holds_in_every_bin() {
     assert_eq!(bins.iter().map(|b| b["mdp"].as_u64().unwrap()).collect::<Vec<_>>(), [0, 0, 0]);
 }
 
-/// The scenario file with `[time]` keys appended (a scratch copy beside the original, so the wind's
-/// relative path still resolves).
+/// The scenario file with `[time]` keys appended, as a scratch copy in its own temporary directory
+/// (the caller removes it), its soundings' relative path made absolute so that it still resolves.
 fn with_time_keys(keys: &str) -> std::path::PathBuf {
+    let soundings = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/USM00070026-data.txt");
     let text =
         std::fs::read_to_string(SCENARIO).unwrap().replace("valid_times = [", &format!("{keys}\nvalid_times = ["));
-    let text = text.replace("hold_fraction = 0.02", "").replace("beyond_horizon = \"fail\"", "");
-    let path = std::path::Path::new(SCENARIO).with_file_name(format!("tmp-time-plan-{}.toml", std::process::id()));
+    assert!(text.contains("\"../planner-host/tests/data/USM00070026-data.txt\""), "the soundings' path moved");
+    let text = text
+        .replace("hold_fraction = 0.02", "")
+        .replace("beyond_horizon = \"fail\"", "")
+        .replace("../planner-host/tests/data/USM00070026-data.txt", soundings);
+    let dir = std::env::temp_dir().join(format!("aerostat-time-keys-{}-{}", std::process::id(), unique()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("igra2-time.toml");
     std::fs::write(&path, text).unwrap();
     path
+}
+
+/// A number no other call in this process has had (tests run in parallel threads).
+fn unique() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 #[test]
@@ -117,7 +130,7 @@ fn plan_reports_the_states_changed_and_held_per_bin_and_both_horizon_rules() {
             .args(["plan", "--scenario", path.to_str().unwrap(), "--mode", "2d", "--json"])
             .output()
             .unwrap();
-        std::fs::remove_file(&path).unwrap();
+        std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
         assert!(out.status.success(), "{keys}: {}", String::from_utf8_lossy(&out.stderr));
         let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let of = |k: &str| json["per_bin"].as_array().unwrap().iter().map(|b| b[k].as_u64().unwrap()).collect();
