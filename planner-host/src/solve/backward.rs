@@ -11,8 +11,9 @@
 //! bin's own term `γ·(1 − f)·Σ_d P_b(d)·W_b(j_d)` with [`Mdp::best_affine`].
 //!
 //! * **Beyond the horizon** (`c ≥ bins`): `V = ` [`TERMINAL_VALUE`] (−200, the failure reward of leaving
-//!   the grid) for every state but the goal's, which stays 0: a hop that reaches the goal counts even if
-//!   it ends after the horizon.
+//!   the grid) for every state, the goal's too: a hop that reaches the goal after the horizon has failed,
+//!   as it has in continuous flight and on the flight computer, whose table ends there (the share of a
+//!   hop's probability that the clock split puts past the horizon fails).
 //! * **Within a bin.** Hops shorter than a bin (`k = 0`) make `V_b` depend on itself with weight
 //!   `(1 − f)·γ·P(stay on grid) < 1`, so bin `b`'s values are the fixed point of that contraction: value
 //!   iteration within the bin, warm-started from `V_{b+1}`, stopped by the static rule (`max |ΔV| < ε`
@@ -28,7 +29,7 @@ use crate::scenario::{BeyondHorizon, Convergence};
 use chrono::{DateTime, Utc};
 use rayon::prelude::*;
 
-/// Value of every non-goal state beyond the horizon: the failure reward of leaving the grid.
+/// Value of every state beyond the horizon under `"fail"`: the failure reward of leaving the grid.
 pub const TERMINAL_VALUE: f64 = crate::mdp::reward::OFF_GRID;
 
 /// How the fixed point of one bin was reached.
@@ -151,9 +152,10 @@ pub(super) fn cell_values_of(timed: &TimedMdp, policy: &TimePolicy) -> Vec<CellV
     w
 }
 
-/// The values beyond the horizon: 0 at the goal, [`TERMINAL_VALUE`] elsewhere.
+/// The values beyond the horizon under `"fail"`: [`TERMINAL_VALUE`] for every state, the goal's too
+/// (an arrival after the horizon is no arrival).
 fn terminal_values(mdp: &Mdp) -> Vec<f64> {
-    (0..mdp.states()).map(|s| if mdp.is_terminal(s) { 0.0 } else { TERMINAL_VALUE }).collect()
+    vec![TERMINAL_VALUE; mdp.states()]
 }
 
 /// Backward induction over all bins (module doc); `progress` advances once per bin.

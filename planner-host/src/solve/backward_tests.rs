@@ -127,9 +127,9 @@ fn a_short_horizon_changes_only_the_states_it_cannot_hold() {
 
 /// `Q_b(s, a)` of the time-aware Bellman equation of docs/architecture.md §12, evaluated directly from
 /// the public chain of each bin's MDP (`Step::expect`, `observation_mass`), not through the solver's
-/// fixed parts: `(1 − f)·[R + γ·E W_{b+k}] + f·[R + γ·E W_{b+k+1}]`, with the stored terminal values
-/// past the horizon (0 at the goal and −200 elsewhere under `beyond_horizon = "fail"`). `None` where
-/// `a` is not allowed.
+/// fixed parts: `(1 − f)·[R + γ·E W_{b+k}] + f·[R + γ·E W_{b+k+1}]`, past the horizon −200 for every
+/// state under `beyond_horizon = "fail"`, the goal's too (an arrival after the horizon has failed), and
+/// the stored terminal values under `"continue"`. `None` where `a` is not allowed.
 pub(crate) fn q_direct(tp: &TimedPlan, b: usize, s: usize, a: usize, gamma: f64) -> Option<f64> {
     let bins = tp.policy.bins();
     let value_of = |c: usize, cell: usize| -> f64 {
@@ -138,7 +138,12 @@ pub(crate) fn q_direct(tp: &TimedPlan, b: usize, s: usize, a: usize, gamma: f64)
         (0..9)
             .map(|o| {
                 let s = cell * 9 + o;
-                let v = if c >= bins { tp.policy.terminal[s] } else { tp.policy.value[c][s] };
+                let fail = tp.scenario.time.as_ref().unwrap().beyond_horizon == crate::scenario::BeyondHorizon::Fail;
+                let v = match (c >= bins, fail) {
+                    (true, true) => -200.0,
+                    (true, false) => tp.policy.terminal[s],
+                    (false, _) => tp.policy.value[c][s],
+                };
                 mass[o] * v
             })
             .sum()

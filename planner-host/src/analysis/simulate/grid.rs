@@ -4,7 +4,8 @@
 //! pilot decide from the cell centre, the altitude and that wind; the ground velocity `v = w + u` picks
 //! the neighbour in its sector; the hop lasts `distance / |v|` (a zero ground speed never arrives: the
 //! flight runs out of time); the altitude moves by `rate × hop time`, clamped to the band. In a world
-//! with a clock the wind is drawn at the hop's start time.
+//! with a clock the wind is drawn at the hop's start time, and a hop that would end after the horizon
+//! ends at the horizon, [`End::OutOfHorizon`], as the continuous flight does.
 
 use super::{movement_sector, End, Flight, SimSettings, TrackPoint, WindDraws, World};
 use crate::analysis::flight::{Pilot, Situation};
@@ -20,6 +21,7 @@ pub fn fly(
 ) -> Flight {
     let g = world.geometry;
     let limit_s = settings.mission_limit_h * 3600.0;
+    let horizon_s = world.clock.map_or(f64::INFINITY, |c| c.horizon_s);
     let (low_m, high_m) = world.band_m();
     let mut column = start;
     let mut alt_m = world.station_alt_m();
@@ -50,9 +52,12 @@ pub fn fly(
         let d = movement_sector(v, bearing);
         let speed = v.norm();
         let hop_s = if speed > 0.0 { g.hop_m(d) / speed } else { f64::INFINITY };
-        if t_s + hop_s > limit_s {
-            t_s = limit_s;
-            break End::TimeLimit;
+        // A hop that would end after the mission limit or the horizon ends there, a failure: the
+        // continuous simulator and the flight computer stop at the same times.
+        if t_s + hop_s > limit_s.min(horizon_s) {
+            let limit_first = limit_s <= horizon_s;
+            t_s = limit_s.min(horizon_s);
+            break if limit_first { End::TimeLimit } else { End::OutOfHorizon };
         }
         t_s += hop_s;
         alt_m = (alt_m + control.climb_mps * hop_s).clamp(low_m, high_m);

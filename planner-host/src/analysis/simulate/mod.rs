@@ -26,8 +26,9 @@
 //! between valid times ([`TimedWind::mean_at`], the planner's own interpolation); the draw itself comes
 //! from the same seeded stream as in a static world. A flight whose clock reaches the end of the
 //! horizon before the goal ends [`End::OutOfHorizon`], a failure: the world (and a time-aware policy)
-//! is only defined up to there. A goal reached by a hop that started before it counts, as in the
-//! time-aware MDP.
+//! is only defined up to there; in the grid simulator a hop that would end after the horizon ends at it,
+//! as continuous flight does and as the time-aware MDP counts it (an arrival after the horizon is no
+//! arrival).
 //!
 //! Both end a flight at the goal column (any layer; success), off the grid (failure) or past the
 //! mission limit (failure). Arrival differs by construction: the grid simulator counts the last hop to
@@ -347,5 +348,51 @@ mod tests {
         // Without a clock the static model's cell, whatever the time.
         world.clock = None;
         assert_eq!(world.cell_wind(5, 1e9).unwrap().mean_mps, Vector2::new(5.0, 0.0));
+    }
+
+    use crate::analysis::flight::{Control, NoDecision, Situation};
+
+    /// A pilot that never thrusts or changes altitude.
+    struct Drift;
+
+    impl Pilot for Drift {
+        fn decide(&self, _: &Situation) -> Result<Control, NoDecision> {
+            Ok(Control::DRIFT)
+        }
+    }
+
+    #[test]
+    fn no_simulator_arrives_after_the_horizon() {
+        // Drifting from the cell west of the goal on about 3 m/s eastward (cell 3 of `timed`): one hop of
+        // 20 km, about 1.9 h. A horizon shorter than the flight ends every flight at the horizon in both
+        // simulators, where the grid simulator used to count the hop that crossed it as an arrival;
+        // a longer one lets flights arrive, each before the horizon.
+        let scenario = crate::test_support::small(3, 1, [1, 1], [0, 1]);
+        let geometry = Geometry::new(&scenario, Mode::TwoD);
+        let tw = timed(&scenario);
+        let at_epoch = tw.model_at(tw.times[0]).unwrap();
+        let mut world = World::new(&scenario, &geometry, &at_epoch);
+        let start = geometry.column(0, 1);
+        // (Continuous flight enters the goal cell after half the hop, about 0.9 h.)
+        for (mode, short_h) in [(SimMode::Grid, 1.0), (SimMode::Continuous, 0.5)] {
+            let settings = SimSettings { mode, mission_limit_h: 30.0, decision_period_s: 600.0, dt_s: 10.0 };
+            for (horizon_h, arrivals) in [(short_h, false), (8.0, true)] {
+                world.clock = Some(Clock { wind: &tw, epoch: tw.times[0], horizon_s: horizon_h * 3600.0 });
+                let mut arrived = 0;
+                for trial in 0..50 {
+                    let mut draws = WindDraws::new(1, start, trial);
+                    let f = fly(&world, &Drift, start, &mut draws, &settings, false);
+                    match f.end {
+                        End::Goal => {
+                            assert!(f.hours <= horizon_h, "{mode:?}, trial {trial}: arrived at {} h", f.hours);
+                            arrived += 1;
+                        }
+                        End::OutOfHorizon => assert_eq!(f.hours, horizon_h, "{mode:?}, trial {trial}"),
+                        _ => {}
+                    }
+                }
+                assert_eq!(arrived > 0, arrivals, "{mode:?} over {horizon_h} h: {arrived} of 50 arrived");
+            }
+        }
     }
 }
