@@ -115,7 +115,7 @@ pub fn run(scenario: &Scenario, mode: Mode, objective: Objective, json: bool) ->
         if tp.converged() { "every bin converged".to_string() } else { "NOT CONVERGED in some bin".to_string() };
     let beyond = match spec.beyond_horizon {
         BeyondHorizon::Fail => format!(
-            "beyond the horizon every state but the goal's is worth {}",
+            "beyond the horizon every state is worth {} (an arrival after the horizon fails)",
             planner_host::solve::backward::TERMINAL_VALUE
         ),
         BeyondHorizon::Continue => {

@@ -350,7 +350,8 @@ crate::names::named_enum! {
     /// `[time] beyond_horizon`: the value of a state after the horizon (docs/architecture.md §12).
     #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
     pub enum BeyondHorizon {
-        /// The mission ends at the horizon: every state but the goal's is worth the failure reward.
+        /// The mission ends at the horizon: every state is worth the failure reward, the goal's too (an
+        /// arrival after the horizon fails).
         #[default]
         Fail = "fail",
         /// The flight goes on after the table: every state is worth its stationary value under the
