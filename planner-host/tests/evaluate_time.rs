@@ -73,6 +73,31 @@ fn time_aware_is_never_worse_than_static_and_replans_go_through_the_firmware_slo
     assert_eq!(a["uplinks"], b["uplinks"]);
 }
 
+/// The same property on 48 start points (`scenarios/igra2-utqiagvik-2010-06-01-lattice.toml`: every third
+/// cell of the same scenario), in the grid simulator, where the time-aware plan is optimal for the
+/// model: never worse than the static one beyond two standard errors of the paired difference at any
+/// start, and better beyond two at most of them (35 of 48 measured at 200 flights). In continuous flight
+/// the property fails at five of them (README, "Evaluation in time"), so it is not asserted there.
+#[test]
+fn on_48_start_points_the_time_aware_policy_is_never_worse_in_the_grid_simulator() {
+    let lattice = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/igra2-utqiagvik-2010-06-01-lattice.toml");
+    let out = Command::new(BIN)
+        .args(["evaluate", "--scenario", lattice, "--trials", "200", "--sim", "grid", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let a: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows: Vec<&Value> = a["rows"].as_array().unwrap().iter().filter(|r| r["policy"] == "time-aware").collect();
+    assert_eq!(rows.len(), 48);
+    let mut better = 0;
+    for r in &rows {
+        let (d, d_se) = (f(&r["cost_minus_static_h"]), f(&r["cost_minus_static_se_h"]));
+        assert!(d <= 2.0 * d_se, "{}: time-aware worse than static by {d} h ± {d_se}", r["start"]);
+        better += usize::from(d < -2.0 * d_se);
+    }
+    assert!(better >= 30, "the time-aware policy pays at only {better} of 48 starts");
+}
+
 #[test]
 fn the_text_report_has_one_row_per_start_and_policy() {
     let out = evaluate(&["--trials", "10", "--sim", "continuous", "--dt", "60"]);
