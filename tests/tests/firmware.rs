@@ -221,8 +221,13 @@ fn frames(rng: &mut Rng, grid: &Grid, count: usize, mut time: impl FnMut(usize) 
     let (east_per_deg, north_per_deg) = g.metres_per_deg();
     let half_x = f64::from(g.nx) * f64::from(g.cell_m) / 2.0;
     let half_y = f64::from(g.ny) * f64::from(g.cell_m) / 2.0;
-    let station = 19_400.0;
-    let (band_lo, band_hi) = (18_300.0, 20_500.0);
+    // The table's own band (`Grid::layer_of`: the layers ± Δz/2), so that a 2D table's frames are mostly
+    // inside its one layer's 200 m as a 3D table's are inside its 2.2 km (with a uniform draw over the
+    // 3D band, most 2D frames were OutsideBand and checked no command).
+    let (lowest, dz) = (f64::from(g.lowest_layer_alt_m), f64::from(g.layer_spacing_m));
+    let (band_lo, band_hi) = (lowest - dz / 2.0, lowest + (f64::from(g.nz) - 0.5) * dz);
+    let station = (band_lo + band_hi) / 2.0;
+    let margin = 0.1 * (band_hi - band_lo);
     (0..count)
         .map(|i| {
             let kind = rng.below(20);
@@ -240,9 +245,9 @@ fn frames(rng: &mut Rng, grid: &Grid, count: usize, mut time: impl FnMut(usize) 
             let lat_deg = g.center_lat_deg + north / f64::from(north_per_deg);
             let lon_deg = g.center_lon_deg + east / f64::from(east_per_deg);
             let alt_m = match rng.below(10) {
-                0..=3 => station + rng.range(-99.0, 99.0),
-                4 => band_lo + 100.0 * rng.below(23) as f64, // layer and band edges
-                _ => rng.range(band_lo - 200.0, band_hi + 200.0),
+                0..=3 => station + rng.range(-0.45 * dz, 0.45 * dz),
+                4 => band_lo + dz / 2.0 * rng.below(2 * u64::from(g.nz) + 1) as f64, // layers, band edges, half-way
+                _ => rng.range(band_lo - margin, band_hi + margin),
             } as f32;
             let from = rng.range(0.0, std::f64::consts::TAU);
             let speed = match rng.below(10) {
@@ -874,9 +879,9 @@ mod qemu {
             sliced.len(),
             timed.len()
         );
-        // (Measured 15 of them since an arrival after the horizon fails in the plan; a control that
-        // the frames reach slices that differ, not a property of the table.)
-        assert!(moved >= 10, "only {moved} frames depend on the time");
+        // (Measured 26 of them; a control that the frames reach slices that differ, not a property of
+        // the table.)
+        assert!(moved >= 20, "only {moved} frames depend on the time");
         // After the static table took over, a time outside the old horizon is no error.
         let last_static = f.frames.iter().enumerate().skip(frames - 150);
         let late = last_static.filter(|(i, (fr, s))| !s && fr.time_unix_s >= end && f.expected[*i].contains(" cmd "));
