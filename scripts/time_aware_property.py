@@ -19,9 +19,13 @@ def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     for path in sys.argv[1:]:
-        with open(path) as f:
-            d = json.load(f)
-        rows = [r for r in d["rows"] if r["policy"] == "time-aware"]
+        try:
+            with open(path) as f:
+                d = json.load(f)
+            rows = [r for r in d["rows"] if r["policy"] == "time-aware"]
+            sim, trials = d["sim"], d["trials"]
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            sys.exit(f"{path}: not the JSON of `planner-host evaluate --json` ({type(e).__name__}: {e})")
         if not rows:
             sys.exit(f"{path}: no time-aware rows (not an evaluation of a [time] scenario?)")
         diff = lambda r: r["cost_minus_static_h"]
@@ -30,7 +34,7 @@ def main():
         worse2 = [r for r in rows if diff(r) > 2 * se(r)]
         better2 = [r for r in rows if diff(r) < -2 * se(r)]
         mean = sum(diff(r) for r in rows) / len(rows)
-        print(f"{path}: {len(rows)} starts, {d['sim']} simulator, {d['trials']} flights each")
+        print(f"{path}: {len(rows)} starts, {sim} simulator, {trials} flights each")
         print(f"  time-aware worse than static by > 1 SE: {len(worse1)}, by > 2 SE: {len(worse2)}; "
               f"better by > 2 SE: {len(better2)}; mean difference {mean:+.2f} h")
         for r in worse1:

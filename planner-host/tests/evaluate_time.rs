@@ -81,6 +81,13 @@ fn time_aware_is_never_worse_than_static_and_replans_go_through_the_firmware_slo
 #[test]
 fn on_48_start_points_the_time_aware_policy_is_never_worse_in_the_grid_simulator() {
     let lattice = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/igra2-utqiagvik-2010-06-01-lattice.toml");
+    // The lattice is a copy of the scenario but for its starts: it must not drift from it.
+    let read = |p: &str| planner_host::scenario::Scenario::from_file(std::path::Path::new(p)).unwrap();
+    let (mut base, mut copy) = (read(SCENARIO), read(lattice));
+    assert_eq!(copy.starts.len(), 48);
+    base.starts.clear();
+    copy.starts.clear();
+    assert_eq!(base, copy, "the lattice scenario differs from {SCENARIO} in more than its starts");
     let out = Command::new(BIN)
         .args(["evaluate", "--scenario", lattice, "--trials", "200", "--sim", "grid", "--json"])
         .output()

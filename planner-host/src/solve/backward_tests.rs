@@ -132,13 +132,13 @@ fn a_short_horizon_changes_only_the_states_it_cannot_hold() {
 /// the stored terminal values under `"continue"`. `None` where `a` is not allowed.
 pub(crate) fn q_direct(tp: &TimedPlan, b: usize, s: usize, a: usize, gamma: f64) -> Option<f64> {
     let bins = tp.policy.bins();
+    let fail = tp.scenario.time.as_ref().unwrap().beyond_horizon == crate::scenario::BeyondHorizon::Fail;
     let value_of = |c: usize, cell: usize| -> f64 {
         let mdp = tp.mdp.mdp(c.min(bins - 1));
         let mass = mdp.observation_mass(cell);
         (0..9)
             .map(|o| {
                 let s = cell * 9 + o;
-                let fail = tp.scenario.time.as_ref().unwrap().beyond_horizon == crate::scenario::BeyondHorizon::Fail;
                 let v = match (c >= bins, fail) {
                     (true, true) => -200.0,
                     (true, false) => tp.policy.terminal[s],

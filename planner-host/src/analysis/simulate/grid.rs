@@ -22,6 +22,7 @@ pub fn fly(
     let g = world.geometry;
     let limit_s = settings.mission_limit_h * 3600.0;
     let horizon_s = world.clock.map_or(f64::INFINITY, |c| c.horizon_s);
+    let deadline_s = limit_s.min(horizon_s);
     let (low_m, high_m) = world.band_m();
     let mut column = start;
     let mut alt_m = world.station_alt_m();
@@ -54,10 +55,9 @@ pub fn fly(
         let hop_s = if speed > 0.0 { g.hop_m(d) / speed } else { f64::INFINITY };
         // A hop that would end after the mission limit or the horizon ends there, a failure: the
         // continuous simulator and the flight computer stop at the same times.
-        if t_s + hop_s > limit_s.min(horizon_s) {
-            let limit_first = limit_s <= horizon_s;
-            t_s = limit_s.min(horizon_s);
-            break if limit_first { End::TimeLimit } else { End::OutOfHorizon };
+        if t_s + hop_s > deadline_s {
+            t_s = deadline_s;
+            break if limit_s <= horizon_s { End::TimeLimit } else { End::OutOfHorizon };
         }
         t_s += hop_s;
         alt_m = (alt_m + control.climb_mps * hop_s).clamp(low_m, high_m);

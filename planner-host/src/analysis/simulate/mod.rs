@@ -323,12 +323,19 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_wind_at_the_clock_is_the_hand_interpolation_and_ends_at_the_horizon() {
+    /// The 3 × 3 2D grid of these tests (goal in the middle, start west of it), its geometry, the wind
+    /// of [`timed`] and that wind's model at the epoch: what a clocked [`World`] borrows.
+    fn clocked() -> (Scenario, Geometry, TimedWind, WindModel) {
         let scenario = crate::test_support::small(3, 1, [1, 1], [0, 1]);
         let geometry = Geometry::new(&scenario, Mode::TwoD);
         let tw = timed(&scenario);
         let at_epoch = tw.model_at(tw.times[0]).unwrap();
+        (scenario, geometry, tw, at_epoch)
+    }
+
+    #[test]
+    fn the_wind_at_the_clock_is_the_hand_interpolation_and_ends_at_the_horizon() {
+        let (scenario, geometry, tw, at_epoch) = clocked();
         let mut world = World::new(&scenario, &geometry, &at_epoch);
         world.clock = Some(Clock { wind: &tw, epoch: tw.times[0], horizon_s: 12.0 * 3600.0 });
         // By hand: w = t / 12 h; mean = (1 − w)·(c, 0) + w·(c + 2, −4) = (c + 2w, −4w).
@@ -367,10 +374,7 @@ mod tests {
         // 20 km, about 1.9 h. A horizon shorter than the flight ends every flight at the horizon in both
         // simulators, where the grid simulator used to count the hop that crossed it as an arrival;
         // a longer one lets flights arrive, each before the horizon.
-        let scenario = crate::test_support::small(3, 1, [1, 1], [0, 1]);
-        let geometry = Geometry::new(&scenario, Mode::TwoD);
-        let tw = timed(&scenario);
-        let at_epoch = tw.model_at(tw.times[0]).unwrap();
+        let (scenario, geometry, tw, at_epoch) = clocked();
         let mut world = World::new(&scenario, &geometry, &at_epoch);
         let start = geometry.column(0, 1);
         // (Continuous flight enters the goal cell after half the hop, about 0.9 h.)
