@@ -35,11 +35,13 @@ fn sweep(c: &mut Criterion) {
         std::mem::swap(&mut value, &mut next);
     }
     let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("one-thread pool");
-    for (name, mut kernel) in [
-        ("default_3d", Backup::new(&mdp)),
-        ("default_3d_compact", Backup::compact(&mdp)),
-        ("default_3d_direct", Backup::direct(&mdp)),
-    ] {
+    let kernels = [
+        Some(("default_3d", Backup::new(&mdp))),
+        Backup::avx2(&mdp).map(|b| ("default_3d_avx2", b)),
+        Some(("default_3d_compact", Backup::compact(&mdp))),
+        Some(("default_3d_direct", Backup::direct(&mdp))),
+    ];
+    for (name, mut kernel) in kernels.into_iter().flatten() {
         let (mut next, mut policy) = (next.clone(), policy.clone());
         let ms = one_thread.install(|| -> Option<f64> {
             const SWEEPS: u32 = 200;
@@ -55,11 +57,14 @@ fn sweep(c: &mut Criterion) {
         }
     }
     let bytes = backup.bytes_per_sweep();
-    let kernel = if backup.is_avx512() { "AVX-512 kernel" } else { "compact copy" };
+    let kernel = backup.kernel_name();
     eprintln!("sweep/default_3d: {states} states, {kernel}, {bytes} bytes read and written per sweep");
     let mut group = c.benchmark_group("sweep");
     group.throughput(Throughput::Bytes(bytes as u64));
     group.bench_function("default_3d", |b| b.iter(|| backup.sweep(gamma, &value, &mut next, &mut policy)));
+    if let Some(mut avx2) = Backup::avx2(&mdp) {
+        group.bench_function("default_3d_avx2", |b| b.iter(|| avx2.sweep(gamma, &value, &mut next, &mut policy)));
+    }
     let mut compact = Backup::compact(&mdp);
     let bytes = compact.bytes_per_sweep();
     eprintln!("sweep/default_3d_compact: {bytes} bytes read and written per sweep");

@@ -14,8 +14,8 @@
 //! Neighbour columns are implicit in the geometry. The layout is private to this module: outside it the
 //! MDP is read through [`Mdp::step`] (one allowed action of one state as the chain sees it, [`Step`]),
 //! [`Mdp::policy_step`] (a policy's chain), and the hot loops of the solver ([`Mdp::best`], [`Mdp::q`],
-//! [`Mdp::cell_values`], [`Mdp::policy_rows`], and [`sweep_avx512`], the same backup as [`Mdp::best`] in
-//! AVX-512 intrinsics), which index the arrays directly.
+//! [`Mdp::cell_values`], [`Mdp::policy_rows`], and [`sweep_avx512`] and [`sweep_avx2`], the same backup
+//! as [`Mdp::best`] in AVX-512 and AVX2 intrinsics), which index the arrays directly.
 
 pub mod actions;
 mod movement;
@@ -24,6 +24,8 @@ pub mod reward;
 pub mod sampling;
 #[allow(unsafe_code)]
 pub mod simd;
+#[allow(unsafe_code)]
+pub mod sweep_avx2;
 #[allow(unsafe_code)]
 pub mod sweep_avx512;
 pub mod transitions;

@@ -10,9 +10,11 @@
 //! 1. **AVX-512** ([`Mdp::sweep_avx512`], `mdp/sweep_avx512.rs`) on a CPU with AVX-512 F, BW and VL: all
 //!    45 futures of a state, eight at a time, on the MDP's own rows, with no branch per action and no
 //!    copy (so at any size, the large scenario's included). It takes 0.43–0.52 of the compact copy's CPU
-//!    time a sweep on this project's machine (README, Speed).
-//! 2. **The compact copy** (this file) for MDPs of at most [`COMPACT_MAX_STATES`] states, on a CPU
-//!    without AVX-512. What differs from [`Mdp::best`] is the data it streams:
+//!    time a sweep on the machine it was written on (README, Speed).
+//! 2. **AVX2** ([`Mdp::sweep_avx2`], `mdp/sweep_avx2.rs`): the same kernel four actions at a time, on a
+//!    CPU with AVX2 but not AVX-512 (most laptops), also without a copy.
+//! 3. **The compact copy** (this file) for MDPs of at most [`COMPACT_MAX_STATES`] states, on a CPU
+//!    without AVX2. What differs from [`Mdp::best`] is the data it streams:
 //!    * Most movement rows have one or two non-zero probabilities (the default 3D MDP: 79 % of its 392 040
 //!      rows). Such a row is stored as its sectors and probabilities ([`Row`], 12 bytes instead of 32), and
 //!      its future is `p₀·W₀ (+ p₁·W₁)`: the pairwise sum of [`Mdp::best`]'s eight products in which every
@@ -23,8 +25,8 @@
 //!
 //!    The copy costs up to [`BYTES_PER_STATE`] bytes a state (`crate::memory` counts it, [`extra_bytes`])
 //!    and is built once per solve, in parallel, from [`Mdp::step`].
-//! 3. **[`Mdp::best`]** itself, for an MDP of more than [`COMPACT_MAX_STATES`] states on a CPU without
-//!    AVX-512: there memory counts more than a sweep's milliseconds (the large scenario must plan in
+//! 4. **[`Mdp::best`]** itself, for an MDP of more than [`COMPACT_MAX_STATES`] states on a CPU without
+//!    AVX2: there memory counts more than a sweep's milliseconds (the large scenario must plan in
 //!    2 GB), so no copy is made.
 
 use crate::mdp::actions::{ACTIONS, HORIZONTAL, VERTICAL};
@@ -68,8 +70,10 @@ pub const BYTES_PER_STATE: usize = HORIZONTAL * (std::mem::size_of::<Row>() + st
 /// scaling table has 196 677 states, the large scenario 1 927 881).
 pub const COMPACT_MAX_STATES: usize = 1 << 20;
 
-/// Bytes the sweep adds to an MDP of `states` states and `cells` cells: at most [`BYTES_PER_STATE`] a
-/// state and `W` once more per cell for the compact copy, nothing above [`COMPACT_MAX_STATES`].
+/// Bytes the sweep may add to an MDP of `states` states and `cells` cells: at most [`BYTES_PER_STATE`]
+/// a state and `W` once more per cell for the compact copy, nothing above [`COMPACT_MAX_STATES`]. An
+/// upper bound whatever the CPU (the vector kernels make no copy), so that a memory limit accepts or
+/// refuses a scenario alike on every machine.
 pub fn extra_bytes(states: usize, cells: usize) -> u64 {
     if states > COMPACT_MAX_STATES {
         return 0;
@@ -82,10 +86,27 @@ pub fn extra_bytes(states: usize, cells: usize) -> u64 {
 enum Kernel {
     /// [`Mdp::sweep_avx512`] on the MDP's own rows (no copy): on a CPU with AVX-512 F, BW and VL.
     Avx512,
+    /// [`Mdp::sweep_avx2`] on the MDP's own rows (no copy): on a CPU with AVX2.
+    Avx2,
     /// [`Backup::best`] on the compact copy, compiled for the widest vector unit.
     Compact,
     /// [`Mdp::best`] on the MDP's own rows.
     Direct,
+}
+
+impl Kernel {
+    /// The fastest kernel this CPU has for an MDP of `states` states (module doc).
+    fn choose(states: usize) -> Kernel {
+        if crate::mdp::sweep_avx512::available() {
+            Kernel::Avx512
+        } else if crate::mdp::sweep_avx2::available() {
+            Kernel::Avx2
+        } else if states <= COMPACT_MAX_STATES {
+            Kernel::Compact
+        } else {
+            Kernel::Direct
+        }
+    }
 }
 
 /// The Bellman sweep of one MDP: `V_{n+1}(s) = max_a Q(s, a)` for every state from `V_n`.
@@ -118,16 +139,16 @@ pub struct Backup<'m> {
 
 impl<'m> Backup<'m> {
     /// The sweep of `mdp`, the fastest this CPU has: the AVX-512 kernel ([`Mdp::sweep_avx512`], no
-    /// copy) if it can run it, else the compact copy up to [`COMPACT_MAX_STATES`] states, else
-    /// [`Mdp::best`]. All three give the same bits.
+    /// copy) if it can run it, else the AVX2 one ([`Mdp::sweep_avx2`], no copy), else the compact copy
+    /// up to [`COMPACT_MAX_STATES`] states, else [`Mdp::best`]. All four give the same bits.
     pub fn new(mdp: &'m Mdp) -> Backup<'m> {
-        if crate::mdp::sweep_avx512::available() {
-            Backup::with_kernel(mdp, Kernel::Avx512)
-        } else if mdp.states() <= COMPACT_MAX_STATES {
-            Backup::with_kernel(mdp, Kernel::Compact)
-        } else {
-            Backup::with_kernel(mdp, Kernel::Direct)
-        }
+        Backup::with_kernel(mdp, Kernel::choose(mdp.states()))
+    }
+
+    /// The sweep of `mdp` on the AVX2 kernel even where AVX-512 would run, for the bench and the
+    /// tests; `None` on a CPU without AVX2.
+    pub fn avx2(mdp: &'m Mdp) -> Option<Backup<'m>> {
+        crate::mdp::sweep_avx2::available().then(|| Backup::with_kernel(mdp, Kernel::Avx2))
     }
 
     /// The sweep of `mdp` on the compact copy, whatever the CPU has: what [`Backup::new`] gives without
@@ -142,9 +163,14 @@ impl<'m> Backup<'m> {
         Backup::with_kernel(mdp, Kernel::Direct)
     }
 
-    /// Whether this sweep runs the AVX-512 kernel.
-    pub fn is_avx512(&self) -> bool {
-        self.kernel == Kernel::Avx512
+    /// Which code this sweep runs: `"AVX-512 kernel"`, `"AVX2 kernel"`, `"compact copy"` or `"direct"`.
+    pub fn kernel_name(&self) -> &'static str {
+        match self.kernel {
+            Kernel::Avx512 => "AVX-512 kernel",
+            Kernel::Avx2 => "AVX2 kernel",
+            Kernel::Compact => "compact copy",
+            Kernel::Direct => "direct",
+        }
     }
 
     /// The sweep of `mdp` with `kernel`, making the compact copy if it needs it.
@@ -266,13 +292,14 @@ impl<'m> Backup<'m> {
             .enumerate()
             .map(|(chunk, (next, policy))| {
                 let first = chunk * CHUNK;
-                let avx512 = match this.kernel {
+                let vector = match this.kernel {
                     Kernel::Avx512 => this.mdp.sweep_avx512(first, &this.w, gamma, value, next, policy),
+                    Kernel::Avx2 => this.mdp.sweep_avx2(first, &this.w, gamma, value, next, policy),
                     _ => None,
                 };
                 // Else compiled for the widest vector unit the CPU has: IEEE arithmetic without fused
                 // multiply-adds, so the same bits on any (`crate::mdp::simd`).
-                avx512.unwrap_or_else(|| {
+                vector.unwrap_or_else(|| {
                     with_simd(
                         #[inline(always)]
                         || this.sweep_chunk(first, gamma, value, next, policy),

@@ -149,6 +149,24 @@ fn the_compact_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
     }
 }
 
+/// The AVX2 kernel ([`crate::mdp::sweep_avx2`]) against the MDP's own backup, in 3D and 2D, for both
+/// objectives (γ < 1 and γ = 1), also where AVX-512 would run; "skipped" on a CPU without AVX2.
+#[test]
+fn the_avx2_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
+    for mode in [Mode::ThreeD, Mode::TwoD] {
+        for objective in [Objective::Paper, Objective::Time] {
+            let (s, mdp) = default_mdp(mode, objective);
+            let Some(mut backup) = Backup::avx2(&mdp) else {
+                eprintln!("skipped: the CPU lacks AVX2");
+                return;
+            };
+            assert_eq!(backup.kernel_name(), "AVX2 kernel");
+            let gamma = s.solver.convergence(objective).gamma;
+            assert_sweeps_equal_the_mdp_s_own(&mdp, gamma, &mut backup, &format!("avx2 {mode:?} {objective:?}"));
+        }
+    }
+}
+
 /// The AVX-512 kernel ([`crate::mdp::sweep_avx512`]) against the MDP's own backup, in 3D and 2D, for
 /// both objectives (γ < 1 and γ = 1); "skipped" on a CPU without AVX-512, where [`Backup::new`] does
 /// not run it.
@@ -162,7 +180,7 @@ fn the_avx512_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
         for objective in [Objective::Paper, Objective::Time] {
             let (s, mdp) = default_mdp(mode, objective);
             let mut backup = Backup::new(&mdp);
-            assert!(backup.is_avx512());
+            assert_eq!(backup.kernel_name(), "AVX-512 kernel");
             let gamma = s.solver.convergence(objective).gamma;
             assert_sweeps_equal_the_mdp_s_own(&mdp, gamma, &mut backup, &format!("avx512 {mode:?} {objective:?}"));
         }

@@ -1,0 +1,275 @@
+//! [`Mdp::best`] for a run of states, written with AVX2 intrinsics: the Bellman sweep's kernel on a CPU
+//! that has AVX2 but not AVX-512 (most laptops: AMD before Zen 4, Intel client parts since Alder Lake;
+//! `solve/backup.rs` chooses it at run time).
+//!
+//! The same computation as the AVX-512 kernel ([`super::sweep_avx512`], whose module doc says why a
+//! hand-written kernel pays) at half the width:
+//!
+//! * Per state the nine movement rows `P(· | s, h)` are widened to `f64` once, two vectors each (lanes
+//!   = sectors 0–3 and 4–7). The future of action `a = (h, v)` is the product of row `h` with the 8
+//!   gathered neighbour values of its next layer ([`CellValues`], one aligned cache line), lane by lane:
+//!   the eight products `p_d·g_d` of [`super::dot8`], bit for bit.
+//! * Four actions' products are summed by a transpose: `hadd` of two actions' low halves gives
+//!   `[A₀+A₁, B₀+B₁, A₂+A₃, B₂+B₃]`; two such, exchanged by 128-bit halves and added, give lane `k` =
+//!   action `k`'s `(m₀+m₁)+(m₂+m₃)`; the same for the high halves, and the two added, so each lane holds
+//!   `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))`, the pairwise order of [`super::dot8`]. Then
+//!   `Q = R + γ·future`: a multiply and an add, never fused.
+//! * The 45 actions are 12 groups of four (the last holds one); a not-allowed action and the three
+//!   lanes past the 45th are blended to −∞ from a mask built from the layer bytes. The best action is
+//!   the lowest index whose `Q` equals the maximum (a zero read back from memory, whose sign the lowest
+//!   action may not share), as in the AVX-512 kernel and [`Mdp::best`].
+//! * The last group reads only the 45th layer byte and reward (its other lanes are −∞), so no load
+//!   reaches past the state's own bytes.
+//!
+//! The test `the_avx2_sweep_gives_the_mdp_s_own_backup_bit_for_bit` (`solve/tests.rs`) compares every
+//! value and action with [`Mdp::best`] on real MDPs (on a CPU with AVX2, as CI's).
+//!
+//! `unsafe`: calling the `#[target_feature]` function (guarded by [`available`]) and the loads through
+//! raw pointers, whose bounds are checked once per run of states before the loop (SAFETY comments).
+
+use super::actions::ACTIONS;
+#[cfg(target_arch = "x86_64")]
+use super::actions::{HORIZONTAL, VERTICAL};
+use super::{CellValues, Mdp};
+#[cfg(target_arch = "x86_64")]
+use {super::INVALID, crate::wind::uncertain::OBSERVATIONS, std::arch::x86_64::*};
+
+/// Whether this CPU can run the kernel: AVX2 (checked once, then a cached flag).
+pub fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Actions padded to whole groups of four: 45 in 12 groups, the last with one.
+const PADDED: usize = ACTIONS.div_ceil(4) * 4;
+
+impl Mdp {
+    /// For the states `first..first + next.len()`: `next(s) = max_a Q(s, a)` and its argmax in `policy`
+    /// (`None`, value 0, where no action is allowed), from the cell values `w` of
+    /// [`Mdp::cell_values`] — what [`Mdp::best`] gives, bit for bit (module doc). Returns
+    /// `max |next(s) − value(s)|` over those states, or `None` (nothing written) on a CPU without AVX2.
+    pub(crate) fn sweep_avx2(
+        &self,
+        first: usize,
+        w: &CellValues,
+        gamma: f64,
+        value: &[f64],
+        next: &mut [f64],
+        policy: &mut [Option<u8>],
+    ) -> Option<f64> {
+        if !available() {
+            return None;
+        }
+        let end = first + next.len();
+        // The bounds every raw-pointer load of the kernel relies on.
+        assert!(end <= self.states() && value.len() >= end && policy.len() == next.len(), "states out of range");
+        assert!(self.prob.len() == self.states() * super::actions::HORIZONTAL, "movement rows");
+        assert!(self.next_layer.len() == self.states() * ACTIONS && self.reward.len() == self.next_layer.len());
+        assert!(w.gathered.len() == self.geometry.cells(), "cell values of another MDP");
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: the CPU has AVX2 (`available` above), all the kernel needs.
+            Some(unsafe {
+                if w.zero {
+                    sweep_states::<false>(self, first, w, gamma, value, next, policy)
+                } else {
+                    sweep_states::<true>(self, first, w, gamma, value, next, policy)
+                }
+            })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (first, w, gamma, value, next, policy);
+            None
+        }
+    }
+}
+
+/// The kernel of [`Mdp::sweep_avx2`] (module doc); the caller has checked the bounds it asserts.
+/// `FUTURES = false` where every cell value is +0: every future is then +0 and the rows are not read.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sweep_states<const FUTURES: bool>(
+    mdp: &Mdp,
+    first: usize,
+    w: &CellValues,
+    gamma: f64,
+    value: &[f64],
+    next: &mut [f64],
+    policy: &mut [Option<u8>],
+) -> f64 {
+    let columns = mdp.geometry.columns();
+    let top = mdp.geometry.layers() - 1;
+    let gathered = w.gathered.as_ptr().cast::<f64>();
+    let gamma_v = _mm256_set1_pd(gamma);
+    let minus_inf = _mm256_set1_pd(f64::NEG_INFINITY);
+    let invalid = _mm256_set1_epi64x(i64::from(INVALID));
+    let mut residual = 0.0f64;
+    // The column of state `s`, kept by counting (a division per state would cost more than a group).
+    let (mut column, mut o) = ((first / OBSERVATIONS) % columns, first % OBSERVATIONS);
+    // Per next layer, the `f64` offset of its gathered row after the column's (`INVALID` reads the top
+    // layer's): a table in memory, as in the AVX-512 kernel, so no load waits for a store.
+    let layer_offset: [u32; 256] = std::array::from_fn(|l| (l.min(top) * columns * 8) as u32);
+    let mut all = [0.0f64; PADDED];
+    for (i, (v_out, p_out)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
+        let s = first + i;
+        // SAFETY (all loads below): `s < states` (asserted by the caller), so the nine rows at
+        // `s·9..s·9 + 9` and the 45 layers and rewards at `s·45..s·45 + 45` are inside their arrays (the
+        // last group reads only the 45th); a gathered row `(l·columns + column)·8..+8` with `l ≤ top`
+        // is inside `w.gathered`.
+        let layers = mdp.next_layer.as_ptr().add(s * ACTIONS);
+        let rewards = mdp.reward.as_ptr().add(s * ACTIONS);
+        let prob = mdp.prob.as_ptr().add(s * HORIZONTAL).cast::<f32>();
+        let mut p = [[_mm256_setzero_pd(); 2]; HORIZONTAL];
+        if FUTURES {
+            for (h, row) in p.iter_mut().enumerate() {
+                *row =
+                    [_mm256_cvtps_pd(_mm_load_ps(prob.add(h * 8))), _mm256_cvtps_pd(_mm_load_ps(prob.add(h * 8 + 4)))];
+            }
+        }
+        let at = Actions {
+            p: &p,
+            g_column: gathered.add(column * 8),
+            layers,
+            rewards,
+            layer_offset: &layer_offset,
+            futures: FUTURES,
+            gamma_v,
+            minus_inf,
+            invalid,
+        };
+        let q = [
+            at.group::<0>(),
+            at.group::<1>(),
+            at.group::<2>(),
+            at.group::<3>(),
+            at.group::<4>(),
+            at.group::<5>(),
+            at.group::<6>(),
+            at.group::<7>(),
+            at.group::<8>(),
+            at.group::<9>(),
+            at.group::<10>(),
+            at.group::<11>(),
+        ];
+        // The maximum of the twelve, a tree, then in every lane: halves exchanged, then neighbours.
+        let m01 = _mm256_max_pd(_mm256_max_pd(q[0], q[1]), _mm256_max_pd(q[2], q[3]));
+        let m23 = _mm256_max_pd(_mm256_max_pd(q[4], q[5]), _mm256_max_pd(q[6], q[7]));
+        let m45 = _mm256_max_pd(_mm256_max_pd(q[8], q[9]), _mm256_max_pd(q[10], q[11]));
+        let max = _mm256_max_pd(_mm256_max_pd(m01, m23), m45);
+        let max_v = _mm256_max_pd(max, _mm256_permute2f128_pd::<0x01>(max, max));
+        let max_v = _mm256_max_pd(max_v, _mm256_permute_pd::<0b0101>(max_v));
+        let max = _mm256_cvtsd_f64(max_v);
+        (*v_out, *p_out) = if max == f64::NEG_INFINITY {
+            (0.0, None)
+        } else {
+            let mut equal = 0u64;
+            for (g, q_g) in q.iter().enumerate() {
+                equal |= (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_EQ_OQ>(*q_g, max_v)) as u64) << (4 * g);
+            }
+            // Some lane equals the maximum of the lanes, so `a < 48`; it is allowed (the others are −∞).
+            let a = equal.trailing_zeros() as usize % PADDED;
+            // The chosen action's own `Q`: the maximum itself, unless that is a zero (−0 and +0 compare
+            // equal, so the lowest such action may hold the other sign) or not a number.
+            if max != 0.0 && !max.is_nan() {
+                (max, Some(a as u8))
+            } else {
+                for (g, q_g) in q.iter().enumerate() {
+                    _mm256_storeu_pd(all.as_mut_ptr().add(4 * g), *q_g);
+                }
+                (all[a], Some(a as u8))
+            }
+        };
+        residual = residual.max((*v_out - value[s]).abs());
+        o += 1;
+        if o == OBSERVATIONS {
+            o = 0;
+            column += 1;
+            if column == columns {
+                column = 0;
+            }
+        }
+    }
+    residual
+}
+
+/// What the groups of one state's actions read (see [`Actions::group`]).
+#[cfg(target_arch = "x86_64")]
+struct Actions<'a> {
+    /// The nine movement rows, widened: sectors 0–3 and 4–7.
+    p: &'a [[__m256d; 2]; HORIZONTAL],
+    /// The gathered values of the state's column at layer 0.
+    g_column: *const f64,
+    /// The state's 45 next layers.
+    layers: *const u8,
+    /// The state's 45 rewards.
+    rewards: *const f32,
+    /// Per layer, the `f64` offset of its gathered row from `g_column` (`INVALID`: the top layer's).
+    layer_offset: &'a [u32; 256],
+    /// Whether to compute the futures (else every one is +0: [`sweep_states`]).
+    futures: bool,
+    gamma_v: __m256d,
+    minus_inf: __m256d,
+    invalid: __m256i,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Actions<'_> {
+    /// `Q` of actions `4G..4G + 4` (−∞ for those not allowed and past the 45th), `G < 12`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn group<const G: usize>(&self) -> __m256d {
+        // Actions `4G..4G + N`: the last group has one.
+        let n = if 4 * G + 4 <= ACTIONS { 4 } else { ACTIONS - 4 * G };
+        let mut m = [[_mm256_setzero_pd(); 2]; 4];
+        if self.futures {
+            for (j, m_j) in m.iter_mut().enumerate() {
+                if j < n {
+                    let a = 4 * G + j;
+                    // SAFETY: the offset is `l·columns·8` with `l ≤ top` (see `sweep_states`).
+                    let row = self.g_column.add(self.layer_offset[usize::from(*self.layers.add(a))] as usize);
+                    let [lo, hi] = self.p[a / VERTICAL];
+                    *m_j = [_mm256_mul_pd(lo, _mm256_load_pd(row)), _mm256_mul_pd(hi, _mm256_load_pd(row.add(4)))];
+                }
+            }
+        }
+        let future = sum4(&m);
+        // The rewards and layer bytes straight from the MDP's arrays (a copy into a padded buffer made
+        // the loads wait for the copy's wider stores: module doc of `sweep_avx512`); the last group
+        // reads only the 45th of each.
+        let (reward, lane_layers) = if n == 4 {
+            (
+                _mm_loadu_ps(self.rewards.add(4 * G)),
+                _mm_cvtsi32_si128(self.layers.add(4 * G).cast::<i32>().read_unaligned()),
+            )
+        } else {
+            let last = i32::from_le_bytes([*self.layers.add(4 * G), INVALID, INVALID, INVALID]);
+            (_mm_load_ss(self.rewards.add(4 * G)), _mm_cvtsi32_si128(last))
+        };
+        let q = _mm256_add_pd(_mm256_cvtps_pd(reward), _mm256_mul_pd(self.gamma_v, future));
+        // Lane k not allowed: its layer byte is INVALID (so are the lanes past the 45th).
+        let not_allowed = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_cvtepu8_epi64(lane_layers), self.invalid));
+        _mm256_blendv_pd(q, self.minus_inf, not_allowed)
+    }
+}
+
+/// Lane `k` of the result is `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))` of action `k`'s eight products
+/// `m[k] = [m₀..m₃, m₄..m₇]`: four horizontal sums in the pairwise order of [`super::dot8`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sum4(m: &[[__m256d; 2]; 4]) -> __m256d {
+    // [A₀₁, B₀₁, A₂₃, B₂₃] and [C₀₁, D₀₁, C₂₃, D₂₃]; then the low halves of both against the high halves:
+    // [A₀₋₃, B₀₋₃, C₀₋₃, D₀₋₃].
+    let half = |k: usize| {
+        let ab = _mm256_hadd_pd(m[0][k], m[1][k]);
+        let cd = _mm256_hadd_pd(m[2][k], m[3][k]);
+        _mm256_add_pd(_mm256_permute2f128_pd::<0x20>(ab, cd), _mm256_permute2f128_pd::<0x31>(ab, cd))
+    };
+    _mm256_add_pd(half(0), half(1))
+}
