@@ -77,12 +77,32 @@ impl Draws {
             // them (an OR of one-hot words), then count each with a vectorised compare.
             let mut present = keys.iter().fold(0u64, |m, &k| m | 1 << (k & 63));
             while present != 0 {
-                let key = present.trailing_zeros() as u8;
-                present &= present - 1;
-                counts[usize::from(key)] += u32::from(keys.iter().map(|&k| u16::from(k == key)).sum::<u16>());
+                // Up to eight keys at a time, one lane each (`u32::MAX`: no key).
+                let mut lane = [u32::MAX; 8];
+                for l in &mut lane {
+                    if present != 0 {
+                        *l = present.trailing_zeros();
+                        present &= present - 1;
+                    }
+                }
+                for &key in lane.iter().filter(|&&k| k != u32::MAX) {
+                    counts[key as usize] +=
+                        u32::from(keys.iter().map(|&k| u16::from(u32::from(k) == key)).sum::<u16>());
+                }
                 if HOPS {
-                    let sum: f32 = keys.iter().zip(inv.iter()).map(|(&k, &x)| if k == key { x } else { 0.0 }).sum();
-                    inverse[usize::from(key)] += f64::from(sum);
+                    // Each key's inverse speeds summed in `f32`, in draw order: lane `l` adds the draws of
+                    // `lane[l]` and exact zeros for the others (the partial sums are positive, so a zero
+                    // changes no bit). One pass for eight keys: a sequential `f32` sum cannot be split,
+                    // but eight of them can run side by side in one vector.
+                    let mut sum = [0f32; 8];
+                    for (&k, &x) in keys.iter().zip(inv.iter()) {
+                        for (s, &l) in sum.iter_mut().zip(&lane) {
+                            *s += if u32::from(k) == l { x } else { 0.0 };
+                        }
+                    }
+                    for (&key, &s) in lane.iter().zip(&sum).filter(|(&k, _)| k != u32::MAX) {
+                        inverse[key as usize] += f64::from(s);
+                    }
                 }
             }
         }

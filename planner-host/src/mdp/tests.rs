@@ -219,6 +219,31 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
         }
         let expected = expected.map(|c| f64::from(c) / n as f64);
         assert_eq!(draws.movement(thrust), expected, "trial {trial}");
+        // The inverse speeds, the plain way: per block of 256 draws, per sector key, an `f32` sum in
+        // draw order (one key at a time, as the code did before it summed eight keys side by side).
+        let floor = [0.1f32, 1.0, 3.0][trial % 3];
+        let mut inverse = [0f64; 64];
+        for (east, north) in draws.east.chunks(256).zip(draws.north.chunks(256)) {
+            for (key, total) in (0..64u8).zip(&mut inverse) {
+                let mut sum = 0f32;
+                for (&e, &nn) in east.iter().zip(north) {
+                    let (ve, vn) = (e + thrust.x as f32, nn + thrust.y as f32);
+                    if policy_runtime::sector_key(ve, vn) == key {
+                        sum += 1.0 / (ve * ve + vn * vn).sqrt().max(floor);
+                    }
+                }
+                *total += f64::from(sum);
+            }
+        }
+        // Then per movement sector, the keys in order (a key no draw had adds an exact zero).
+        let mut hops = [0f64; 8];
+        for (key, &x) in (0..64u8).zip(&inverse) {
+            hops[usize::from(policy_runtime::sector_of_key(key).unwrap_or(draws.sector)) & 7] += x;
+        }
+        let hops = hops.map(|x| x / n as f64);
+        let (prob, counted_hops) = draws.movement_and_hops(thrust, f64::from(floor));
+        assert_eq!(prob, expected, "trial {trial}");
+        assert_eq!(counted_hops.map(f64::to_bits), hops.map(f64::to_bits), "trial {trial}: {counted_hops:?} {hops:?}");
         for level in Simd::ALL {
             // `None` exactly when the CPU lacks the variant (reported once below): never the baseline again.
             assert_eq!(draws.movement_at(level, thrust).is_some(), level.available(), "{level:?}");
