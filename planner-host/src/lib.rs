@@ -11,7 +11,7 @@
 //! the way the air moves.
 //!
 //! `unsafe` is denied except in [`mdp::simd`], the run-time choice of vector instructions, and
-//! [`mdp::sweep_avx512`] and [`mdp::sweep_avx2`], the Bellman sweep's AVX-512 and AVX2 kernels.
+//! `mdp::sweep`, the Bellman sweep's AVX-512 and AVX2 kernels.
 
 #![deny(unsafe_code)]
 

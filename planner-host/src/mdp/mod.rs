@@ -14,8 +14,8 @@
 //! Neighbour columns are implicit in the geometry. The layout is private to this module: outside it the
 //! MDP is read through [`Mdp::step`] (one allowed action of one state as the chain sees it, [`Step`]),
 //! [`Mdp::policy_step`] (a policy's chain), and the hot loops of the solver ([`Mdp::best`], [`Mdp::q`],
-//! [`Mdp::cell_values`], [`Mdp::policy_rows`], and [`sweep_avx512`] and [`sweep_avx2`], the same backup
-//! as [`Mdp::best`] in AVX-512 and AVX2 intrinsics), which index the arrays directly.
+//! [`Mdp::cell_values`], [`Mdp::policy_rows`], and [`sweep`], the same backup as [`Mdp::best`] in
+//! AVX-512 and AVX2 intrinsics), which index the arrays directly.
 
 pub mod actions;
 mod movement;
@@ -25,9 +25,7 @@ pub mod sampling;
 #[allow(unsafe_code)]
 pub mod simd;
 #[allow(unsafe_code)]
-pub mod sweep_avx2;
-#[allow(unsafe_code)]
-pub mod sweep_avx512;
+pub(crate) mod sweep;
 pub mod transitions;
 
 #[cfg(test)]
@@ -124,7 +122,7 @@ pub struct CellValues {
     w: Vec<f64>,
     gathered: Vec<Neighbours>,
     /// Whether every `W` is +0 (the values of `V = 0`, the first sweep's): then every future is +0
-    /// and [`Mdp::sweep_avx512`] reads only the rewards.
+    /// and the vector sweeps ([`Mdp::sweep_vector`]) read only the rewards.
     zero: bool,
 }
 

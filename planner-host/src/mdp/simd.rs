@@ -3,7 +3,7 @@
 //!
 //! The crate is built for the x86-64 baseline (SSE2); the same pure-arithmetic closure is also compiled
 //! inside a `#[target_feature]` function for AVX2 and for AVX-512, and the widest the CPU has runs.
-//! This module and the sweep's kernel [`super::sweep_avx512`] hold **the only `unsafe` code of
+//! This module and the sweep's kernels [`super::sweep`] hold **the only `unsafe` code of
 //! planner-host** (the crate denies `unsafe_code` elsewhere): calling a `#[target_feature]` function is `unsafe` because it would be undefined on a
 //! CPU without the feature, so each call is guarded by a run-time check that the CPU has it.
 //!

@@ -7,11 +7,11 @@
 //! so the values and the policy are the same bits (`tests.rs` compares each kernel with [`Mdp::best`]).
 //! [`Backup::new`] takes, in this order:
 //!
-//! 1. **AVX-512** ([`Mdp::sweep_avx512`], `mdp/sweep_avx512.rs`) on a CPU with AVX-512 F, BW and VL: all
+//! 1. **AVX-512** ([`Mdp::sweep_vector`], `mdp/sweep/avx512.rs`) on a CPU with AVX-512 F, BW and VL: all
 //!    45 futures of a state, eight at a time, on the MDP's own rows, with no branch per action and no
 //!    copy (so at any size, the large scenario's included). It takes 0.43–0.52 of the compact copy's CPU
 //!    time a sweep on the machine it was written on (README, Speed).
-//! 2. **AVX2** ([`Mdp::sweep_avx2`], `mdp/sweep_avx2.rs`): the same kernel four actions at a time, on a
+//! 2. **AVX2** (`mdp/sweep/avx2.rs`): the same kernel four actions at a time, on a
 //!    CPU with AVX2 but not AVX-512 (most laptops), also without a copy.
 //! 3. **The compact copy** (this file) for MDPs of at most [`COMPACT_MAX_STATES`] states, on a CPU
 //!    without AVX2. What differs from [`Mdp::best`] is the data it streams:
@@ -31,6 +31,7 @@
 
 use crate::mdp::actions::{ACTIONS, HORIZONTAL, VERTICAL};
 use crate::mdp::simd::with_simd;
+use crate::mdp::sweep::{Isa, Run};
 use crate::mdp::{CellValues, Mdp, INVALID};
 use crate::wind::uncertain::OBSERVATIONS;
 use rayon::prelude::*;
@@ -84,9 +85,9 @@ pub fn extra_bytes(states: usize, cells: usize) -> u64 {
 /// Which code a [`Backup`] runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kernel {
-    /// [`Mdp::sweep_avx512`] on the MDP's own rows (no copy): on a CPU with AVX-512 F, BW and VL.
+    /// The AVX-512 [`Mdp::sweep_vector`] on the MDP's own rows (no copy): on a CPU with AVX-512 F, BW and VL.
     Avx512,
-    /// [`Mdp::sweep_avx2`] on the MDP's own rows (no copy): on a CPU with AVX2.
+    /// The AVX2 [`Mdp::sweep_vector`] on the MDP's own rows (no copy): on a CPU with AVX2.
     Avx2,
     /// [`Backup::best`] on the compact copy, compiled for the widest vector unit.
     Compact,
@@ -97,9 +98,9 @@ enum Kernel {
 impl Kernel {
     /// The fastest kernel this CPU has for an MDP of `states` states (module doc).
     fn choose(states: usize) -> Kernel {
-        if crate::mdp::sweep_avx512::available() {
+        if Isa::Avx512.available() {
             Kernel::Avx512
-        } else if crate::mdp::sweep_avx2::available() {
+        } else if Isa::Avx2.available() {
             Kernel::Avx2
         } else if states <= COMPACT_MAX_STATES {
             Kernel::Compact
@@ -138,8 +139,8 @@ pub struct Backup<'m> {
 }
 
 impl<'m> Backup<'m> {
-    /// The sweep of `mdp`, the fastest this CPU has: the AVX-512 kernel ([`Mdp::sweep_avx512`], no
-    /// copy) if it can run it, else the AVX2 one ([`Mdp::sweep_avx2`], no copy), else the compact copy
+    /// The sweep of `mdp`, the fastest this CPU has: the AVX-512 kernel ([`Mdp::sweep_vector`], no
+    /// copy) if it can run it, else the AVX2 one (no copy), else the compact copy
     /// up to [`COMPACT_MAX_STATES`] states, else [`Mdp::best`]. All four give the same bits.
     pub fn new(mdp: &'m Mdp) -> Backup<'m> {
         Backup::with_kernel(mdp, Kernel::choose(mdp.states()))
@@ -148,7 +149,7 @@ impl<'m> Backup<'m> {
     /// The sweep of `mdp` on the AVX2 kernel even where AVX-512 would run, for the bench and the
     /// tests; `None` on a CPU without AVX2.
     pub fn avx2(mdp: &'m Mdp) -> Option<Backup<'m>> {
-        crate::mdp::sweep_avx2::available().then(|| Backup::with_kernel(mdp, Kernel::Avx2))
+        Isa::Avx2.available().then(|| Backup::with_kernel(mdp, Kernel::Avx2))
     }
 
     /// The sweep of `mdp` on the compact copy, whatever the CPU has: what [`Backup::new`] gives without
@@ -293,8 +294,11 @@ impl<'m> Backup<'m> {
             .map(|(chunk, (next, policy))| {
                 let first = chunk * CHUNK;
                 let vector = match this.kernel {
-                    Kernel::Avx512 => this.mdp.sweep_avx512(first, &this.w, gamma, value, next, policy),
-                    Kernel::Avx2 => this.mdp.sweep_avx2(first, &this.w, gamma, value, next, policy),
+                    Kernel::Avx512 | Kernel::Avx2 => {
+                        let isa = if this.kernel == Kernel::Avx512 { Isa::Avx512 } else { Isa::Avx2 };
+                        let run = Run { first, w: &this.w, gamma, value, next: &mut *next, policy: &mut *policy };
+                        this.mdp.sweep_vector(isa, run)
+                    }
                     _ => None,
                 };
                 // Else compiled for the widest vector unit the CPU has: IEEE arithmetic without fused

@@ -149,7 +149,7 @@ fn the_compact_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
     }
 }
 
-/// The AVX2 kernel ([`crate::mdp::sweep_avx2`]) against the MDP's own backup, in 3D and 2D, for both
+/// The AVX2 kernel ([`crate::mdp::sweep::avx2`]) against the MDP's own backup, in 3D and 2D, for both
 /// objectives (γ < 1 and γ = 1), also where AVX-512 would run; "skipped" on a CPU without AVX2.
 #[test]
 fn the_avx2_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
@@ -167,12 +167,12 @@ fn the_avx2_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
     }
 }
 
-/// The AVX-512 kernel ([`crate::mdp::sweep_avx512`]) against the MDP's own backup, in 3D and 2D, for
+/// The AVX-512 kernel ([`crate::mdp::sweep::avx512`]) against the MDP's own backup, in 3D and 2D, for
 /// both objectives (γ < 1 and γ = 1); "skipped" on a CPU without AVX-512, where [`Backup::new`] does
 /// not run it.
 #[test]
 fn the_avx512_sweep_gives_the_mdp_s_own_backup_bit_for_bit() {
-    if !crate::mdp::sweep_avx512::available() {
+    if !crate::mdp::sweep::Isa::Avx512.available() {
         eprintln!("skipped: the CPU lacks AVX-512 F, BW or VL");
         return;
     }

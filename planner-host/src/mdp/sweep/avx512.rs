@@ -1,5 +1,5 @@
 //! [`Mdp::best`] for a run of states, written with AVX-512 intrinsics: the Bellman sweep's kernel on a
-//! CPU that has AVX-512 F, BW and VL (`solve/backup.rs` chooses it at run time).
+//! CPU that has AVX-512 F, BW and VL ([`super::Isa::Avx512`]; `solve/backup.rs` chooses it at run time).
 //!
 //! Why a hand-written kernel: the portable loops ([`Mdp::best`], the compact copy of `solve/backup.rs`)
 //! branch on the data about once per action (the kind of row, whether the action is allowed, whether
@@ -12,11 +12,11 @@
 //!
 //! * Per state the nine movement rows `P(· | s, h)` are widened to `f64` once, one vector each (lanes =
 //!   the 8 sectors `d`). The future of action `a = (h, v)` is the product of row `h` with the 8 gathered
-//!   neighbour values of its next layer ([`CellValues`], contiguous), lane by lane — the eight products
-//!   `p_d·g_d` of [`super::dot8`], bit for bit.
+//!   neighbour values of its next layer ([`CellValues`](super::super::CellValues), contiguous), lane by lane — the eight products
+//!   `p_d·g_d` of [`super::super::dot8`], bit for bit.
 //! * Eight such product vectors (eight actions) are summed by a transpose: adjacent lanes, then pairs
 //!   of 128-bit lanes, then halves, so that lane `k` of the result is action `k`'s
-//!   `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))`, the pairwise order of [`super::dot8`] (IEEE addition is
+//!   `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))`, the pairwise order of [`super::super::dot8`] (IEEE addition is
 //!   commutative, so `m₁+m₀` is the same number). Then `Q = R + γ·future` lane-wise: a multiply and an
 //!   add, never fused (Rust does not contract them).
 //! * The best action is the lowest index whose `Q` equals the maximum over the allowed ones: that is
@@ -36,105 +36,36 @@
 //! `the_avx512_sweep_gives_the_mdp_s_own_backup_bit_for_bit` (`solve/tests.rs`) compares every value
 //! and action with [`Mdp::best`] on real MDPs.
 //!
-//! `unsafe`: calling the `#[target_feature]` function (guarded by [`available`]) and the loads through
-//! raw pointers, whose bounds are checked once per run of states before the loop (see the SAFETY
-//! comments).
+//! `unsafe`: the loads through raw pointers, whose bounds [`Mdp::sweep_vector`] checks once per run of
+//! states before the loop (see the SAFETY comments); it also guards the call by the CPU check.
 
-use super::actions::{ACTIONS, HORIZONTAL};
-use super::{CellValues, Mdp};
 #[cfg(target_arch = "x86_64")]
-use {super::actions::VERTICAL, super::INVALID, crate::wind::uncertain::OBSERVATIONS, std::arch::x86_64::*};
-
-/// Whether this CPU can run the kernel: AVX-512 F, BW and VL (checked once, then a cached flag).
-pub fn available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512bw")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
+use {
+    super::super::actions::{ACTIONS, HORIZONTAL, VERTICAL},
+    super::super::{Mdp, INVALID},
+    super::{pick, Columns, Run},
+    std::arch::x86_64::*,
+};
 
 /// Groups of eight actions per state: 45 actions in 6 groups, the last with 5.
 #[cfg(target_arch = "x86_64")]
 const GROUPS: usize = ACTIONS.div_ceil(8);
 
-impl Mdp {
-    /// For the states `first..first + next.len()`: `next(s) = max_a Q(s, a)` and its argmax in `policy`
-    /// (`None`, value 0, where no action is allowed), from the cell values `w` of
-    /// [`Mdp::cell_values`] — what [`Mdp::best`] gives, bit for bit (module doc). Returns
-    /// `max |next(s) − value(s)|` over those states, or `None` (nothing written) on a CPU without the
-    /// instructions ([`available`]).
-    pub(crate) fn sweep_avx512(
-        &self,
-        first: usize,
-        w: &CellValues,
-        gamma: f64,
-        value: &[f64],
-        next: &mut [f64],
-        policy: &mut [Option<u8>],
-    ) -> Option<f64> {
-        if !available() {
-            return None;
-        }
-        let end = first + next.len();
-        // The bounds every raw-pointer load of the kernel relies on.
-        assert!(end <= self.states() && value.len() >= end && policy.len() == next.len(), "states out of range");
-        assert!(self.prob.len() == self.states() * HORIZONTAL, "movement rows");
-        assert!(self.next_layer.len() == self.states() * ACTIONS && self.reward.len() == self.next_layer.len());
-        assert!(w.gathered.len() == self.geometry.cells(), "cell values of another MDP");
-        assert!(self.geometry.cells() * 8 <= i32::MAX as usize, "offsets into the cell values fit 32 bits");
-        #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: the CPU has AVX-512 F, BW and VL (`available` above), all the kernel needs.
-            Some(unsafe {
-                if w.zero {
-                    sweep_states::<false>(self, first, w, gamma, value, next, policy)
-                } else {
-                    sweep_states::<true>(self, first, w, gamma, value, next, policy)
-                }
-            })
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            let _ = (first, w, gamma, value, next, policy);
-            None
-        }
-    }
-}
-
-/// The kernel of [`Mdp::sweep_avx512`] (module doc); the caller has checked the bounds it asserts.
-/// `FUTURES = false` where every cell value is +0 ([`CellValues`]`::zero`): every product
+/// The AVX-512 kernel of [`Mdp::sweep_vector`] (module doc); the caller has checked the bounds it
+/// asserts and that the CPU has AVX-512 F, BW and VL.
+/// `FUTURES = false` where every cell value is +0 (`CellValues::zero`): every product
 /// `P(d)·W` is then +0 (`P ≥ 0`), so is every pairwise sum, and the kernel skips reading the rows.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vl")]
-unsafe fn sweep_states<const FUTURES: bool>(
-    mdp: &Mdp,
-    first: usize,
-    w: &CellValues,
-    gamma: f64,
-    value: &[f64],
-    next: &mut [f64],
-    policy: &mut [Option<u8>],
-) -> f64 {
-    let columns = mdp.geometry.columns();
-    let top = mdp.geometry.layers() - 1;
+pub(super) unsafe fn sweep_states<const FUTURES: bool>(mdp: &Mdp, run: Run<'_>) -> f64 {
+    let Run { first, w, gamma, value, next, policy } = run;
     let gathered = w.gathered.as_ptr().cast::<f64>();
+    let layer_offset = mdp.layer_offsets();
     let gamma_v = _mm512_set1_pd(gamma);
     let minus_inf = _mm512_set1_pd(f64::NEG_INFINITY);
     let all_actions: u64 = (1 << ACTIONS) - 1;
     let mut residual = 0.0f64;
-    // The column of state `s`, kept by counting (a division per state would cost more than a group).
-    let (mut column, mut o) = ((first / OBSERVATIONS) % columns, first % OBSERVATIONS);
-    // Per next layer, where its gathered row starts after the column's (a not-allowed action,
-    // `INVALID`, reads the top layer's). Looked up per action from the layer byte, both loads from
-    // memory: offsets computed in vector registers and stored for the loads to read back made every
-    // row load wait for a wide store to reach a narrow load (module doc).
-    let layer_offset: [u32; 256] = std::array::from_fn(|l| (l.min(top) * columns * 8) as u32);
+    let mut at_column = Columns::at(first, mdp.geometry.columns());
     let mut all = [0.0f64; GROUPS * 8];
     for (i, (v_out, p_out)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
         let s = first + i;
@@ -153,7 +84,7 @@ unsafe fn sweep_states<const FUTURES: bool>(
         let allowed = _mm512_mask_cmpneq_epi8_mask(all_actions, layers, _mm512_set1_epi8(INVALID as i8));
         let at = Actions {
             p: &p,
-            g_column: gathered.add(column * 8),
+            g_column: gathered.add(at_column.column() * 8),
             layers: mdp.next_layer.as_ptr().add(s * ACTIONS),
             layer_offset: &layer_offset,
             rewards: mdp.reward.as_ptr().add(s * ACTIONS),
@@ -172,35 +103,18 @@ unsafe fn sweep_states<const FUTURES: bool>(
         let max_v = _mm512_max_pd(max_v, _mm512_shuffle_f64x2::<0xB1>(max_v, max_v));
         let max_v = _mm512_max_pd(max_v, _mm512_permute_pd::<0x55>(max_v));
         let max = _mm512_cvtsd_f64(max_v);
-        (*v_out, *p_out) = if max == f64::NEG_INFINITY {
-            (0.0, None)
-        } else {
-            let mut equal = 0u64;
-            for (g, q_g) in q.iter().enumerate() {
-                equal |= u64::from(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(*q_g, max_v)) << (8 * g);
-            }
-            // Some lane equals the maximum of the lanes, so `a < 48`; it is allowed (the others are −∞).
-            let a = equal.trailing_zeros() as usize % (GROUPS * 8);
-            // The chosen action's own `Q`: the maximum itself, unless that is a zero (−0 and +0 compare
-            // equal, so the lowest such action may hold the other sign) or not a number.
-            if max != 0.0 && !max.is_nan() {
-                (max, Some(a as u8))
-            } else {
-                for (g, q_g) in q.iter().enumerate() {
-                    _mm512_storeu_pd(all.as_mut_ptr().add(8 * g), *q_g);
-                }
-                (all[a], Some(a as u8))
-            }
-        };
-        residual = residual.max((*v_out - value[s]).abs());
-        o += 1;
-        if o == OBSERVATIONS {
-            o = 0;
-            column += 1;
-            if column == columns {
-                column = 0;
-            }
+        let mut equal = 0u64;
+        for (g, q_g) in q.iter().enumerate() {
+            equal |= u64::from(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(*q_g, max_v)) << (8 * g);
         }
+        (*v_out, *p_out) = pick(max, equal, GROUPS * 8, |a| {
+            for (g, q_g) in q.iter().enumerate() {
+                _mm512_storeu_pd(all.as_mut_ptr().add(8 * g), *q_g);
+            }
+            all[a]
+        });
+        residual = residual.max((*v_out - value[s]).abs());
+        at_column.step();
     }
     residual
 }
@@ -255,7 +169,7 @@ impl Actions<'_> {
 }
 
 /// Lane `k` of the result is `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))` of `m[k]`'s lanes `0..8`: eight
-/// horizontal sums in the pairwise order of [`super::dot8`], by a transpose.
+/// horizontal sums in the pairwise order of [`super::super::dot8`], by a transpose.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn sum8(m: &[__m512d; 8]) -> __m512d {

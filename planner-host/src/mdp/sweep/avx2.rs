@@ -1,18 +1,18 @@
 //! [`Mdp::best`] for a run of states, written with AVX2 intrinsics: the Bellman sweep's kernel on a CPU
-//! that has AVX2 but not AVX-512 (most laptops: AMD before Zen 4, Intel client parts since Alder Lake;
-//! `solve/backup.rs` chooses it at run time).
+//! that has AVX2 but not AVX-512 ([`super::Isa::Avx2`]: most laptops, AMD before Zen 4, Intel client
+//! parts since Alder Lake; `solve/backup.rs` chooses it at run time).
 //!
-//! The same computation as the AVX-512 kernel ([`super::sweep_avx512`], whose module doc says why a
+//! The same computation as the AVX-512 kernel ([`super::avx512`], whose module doc says why a
 //! hand-written kernel pays) at half the width:
 //!
 //! * Per state the nine movement rows `P(· | s, h)` are widened to `f64` once, two vectors each (lanes
 //!   = sectors 0–3 and 4–7). The future of action `a = (h, v)` is the product of row `h` with the 8
-//!   gathered neighbour values of its next layer ([`CellValues`], one aligned cache line), lane by lane:
-//!   the eight products `p_d·g_d` of [`super::dot8`], bit for bit.
+//!   gathered neighbour values of its next layer ([`CellValues`](super::super::CellValues), one aligned cache line), lane by lane:
+//!   the eight products `p_d·g_d` of [`super::super::dot8`], bit for bit.
 //! * Four actions' products are summed by a transpose: `hadd` of two actions' low halves gives
 //!   `[A₀+A₁, B₀+B₁, A₂+A₃, B₂+B₃]`; two such, exchanged by 128-bit halves and added, give lane `k` =
 //!   action `k`'s `(m₀+m₁)+(m₂+m₃)`; the same for the high halves, and the two added, so each lane holds
-//!   `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))`, the pairwise order of [`super::dot8`]. Then
+//!   `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))`, the pairwise order of [`super::super::dot8`]. Then
 //!   `Q = R + γ·future`: a multiply and an add, never fused.
 //! * The 45 actions are 12 groups of four (the last holds one); a not-allowed action and the three
 //!   lanes past the 45th are blended to −∞ from a mask built from the layer bytes. The best action is
@@ -24,98 +24,35 @@
 //! The test `the_avx2_sweep_gives_the_mdp_s_own_backup_bit_for_bit` (`solve/tests.rs`) compares every
 //! value and action with [`Mdp::best`] on real MDPs (on a CPU with AVX2, as CI's).
 //!
-//! `unsafe`: calling the `#[target_feature]` function (guarded by [`available`]) and the loads through
-//! raw pointers, whose bounds are checked once per run of states before the loop (SAFETY comments).
+//! `unsafe`: the loads through raw pointers, whose bounds [`Mdp::sweep_vector`] checks once per run of
+//! states before the loop (SAFETY comments); it also guards the call by the CPU check.
 
-use super::actions::ACTIONS;
 #[cfg(target_arch = "x86_64")]
-use super::actions::{HORIZONTAL, VERTICAL};
-use super::{CellValues, Mdp};
-#[cfg(target_arch = "x86_64")]
-use {super::INVALID, crate::wind::uncertain::OBSERVATIONS, std::arch::x86_64::*};
-
-/// Whether this CPU can run the kernel: AVX2 (checked once, then a cached flag).
-pub fn available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
+use {
+    super::super::actions::{ACTIONS, HORIZONTAL, VERTICAL},
+    super::super::{Mdp, INVALID},
+    super::{pick, Columns, Run},
+    std::arch::x86_64::*,
+};
 
 /// Actions padded to whole groups of four: 45 in 12 groups, the last with one.
+#[cfg(target_arch = "x86_64")]
 const PADDED: usize = ACTIONS.div_ceil(4) * 4;
 
-impl Mdp {
-    /// For the states `first..first + next.len()`: `next(s) = max_a Q(s, a)` and its argmax in `policy`
-    /// (`None`, value 0, where no action is allowed), from the cell values `w` of
-    /// [`Mdp::cell_values`] — what [`Mdp::best`] gives, bit for bit (module doc). Returns
-    /// `max |next(s) − value(s)|` over those states, or `None` (nothing written) on a CPU without AVX2.
-    pub(crate) fn sweep_avx2(
-        &self,
-        first: usize,
-        w: &CellValues,
-        gamma: f64,
-        value: &[f64],
-        next: &mut [f64],
-        policy: &mut [Option<u8>],
-    ) -> Option<f64> {
-        if !available() {
-            return None;
-        }
-        let end = first + next.len();
-        // The bounds every raw-pointer load of the kernel relies on.
-        assert!(end <= self.states() && value.len() >= end && policy.len() == next.len(), "states out of range");
-        assert!(self.prob.len() == self.states() * super::actions::HORIZONTAL, "movement rows");
-        assert!(self.next_layer.len() == self.states() * ACTIONS && self.reward.len() == self.next_layer.len());
-        assert!(w.gathered.len() == self.geometry.cells(), "cell values of another MDP");
-        #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: the CPU has AVX2 (`available` above), all the kernel needs.
-            Some(unsafe {
-                if w.zero {
-                    sweep_states::<false>(self, first, w, gamma, value, next, policy)
-                } else {
-                    sweep_states::<true>(self, first, w, gamma, value, next, policy)
-                }
-            })
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            let _ = (first, w, gamma, value, next, policy);
-            None
-        }
-    }
-}
-
-/// The kernel of [`Mdp::sweep_avx2`] (module doc); the caller has checked the bounds it asserts.
+/// The AVX2 kernel of [`Mdp::sweep_vector`] (module doc); the caller has checked the bounds it asserts
+/// and that the CPU has AVX2.
 /// `FUTURES = false` where every cell value is +0: every future is then +0 and the rows are not read.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn sweep_states<const FUTURES: bool>(
-    mdp: &Mdp,
-    first: usize,
-    w: &CellValues,
-    gamma: f64,
-    value: &[f64],
-    next: &mut [f64],
-    policy: &mut [Option<u8>],
-) -> f64 {
-    let columns = mdp.geometry.columns();
-    let top = mdp.geometry.layers() - 1;
+pub(super) unsafe fn sweep_states<const FUTURES: bool>(mdp: &Mdp, run: Run<'_>) -> f64 {
+    let Run { first, w, gamma, value, next, policy } = run;
     let gathered = w.gathered.as_ptr().cast::<f64>();
+    let layer_offset = mdp.layer_offsets();
     let gamma_v = _mm256_set1_pd(gamma);
     let minus_inf = _mm256_set1_pd(f64::NEG_INFINITY);
     let invalid = _mm256_set1_epi64x(i64::from(INVALID));
     let mut residual = 0.0f64;
-    // The column of state `s`, kept by counting (a division per state would cost more than a group).
-    let (mut column, mut o) = ((first / OBSERVATIONS) % columns, first % OBSERVATIONS);
-    // Per next layer, the `f64` offset of its gathered row after the column's (`INVALID` reads the top
-    // layer's): a table in memory, as in the AVX-512 kernel, so no load waits for a store.
-    let layer_offset: [u32; 256] = std::array::from_fn(|l| (l.min(top) * columns * 8) as u32);
+    let mut at_column = Columns::at(first, mdp.geometry.columns());
     let mut all = [0.0f64; PADDED];
     for (i, (v_out, p_out)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
         let s = first + i;
@@ -135,7 +72,7 @@ unsafe fn sweep_states<const FUTURES: bool>(
         }
         let at = Actions {
             p: &p,
-            g_column: gathered.add(column * 8),
+            g_column: gathered.add(at_column.column() * 8),
             layers,
             rewards,
             layer_offset: &layer_offset,
@@ -166,35 +103,18 @@ unsafe fn sweep_states<const FUTURES: bool>(
         let max_v = _mm256_max_pd(max, _mm256_permute2f128_pd::<0x01>(max, max));
         let max_v = _mm256_max_pd(max_v, _mm256_permute_pd::<0b0101>(max_v));
         let max = _mm256_cvtsd_f64(max_v);
-        (*v_out, *p_out) = if max == f64::NEG_INFINITY {
-            (0.0, None)
-        } else {
-            let mut equal = 0u64;
-            for (g, q_g) in q.iter().enumerate() {
-                equal |= (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_EQ_OQ>(*q_g, max_v)) as u64) << (4 * g);
-            }
-            // Some lane equals the maximum of the lanes, so `a < 48`; it is allowed (the others are −∞).
-            let a = equal.trailing_zeros() as usize % PADDED;
-            // The chosen action's own `Q`: the maximum itself, unless that is a zero (−0 and +0 compare
-            // equal, so the lowest such action may hold the other sign) or not a number.
-            if max != 0.0 && !max.is_nan() {
-                (max, Some(a as u8))
-            } else {
-                for (g, q_g) in q.iter().enumerate() {
-                    _mm256_storeu_pd(all.as_mut_ptr().add(4 * g), *q_g);
-                }
-                (all[a], Some(a as u8))
-            }
-        };
-        residual = residual.max((*v_out - value[s]).abs());
-        o += 1;
-        if o == OBSERVATIONS {
-            o = 0;
-            column += 1;
-            if column == columns {
-                column = 0;
-            }
+        let mut equal = 0u64;
+        for (g, q_g) in q.iter().enumerate() {
+            equal |= (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_EQ_OQ>(*q_g, max_v)) as u64) << (4 * g);
         }
+        (*v_out, *p_out) = pick(max, equal, PADDED, |a| {
+            for (g, q_g) in q.iter().enumerate() {
+                _mm256_storeu_pd(all.as_mut_ptr().add(4 * g), *q_g);
+            }
+            all[a]
+        });
+        residual = residual.max((*v_out - value[s]).abs());
+        at_column.step();
     }
     residual
 }
@@ -241,7 +161,7 @@ impl Actions<'_> {
         }
         let future = sum4(&m);
         // The rewards and layer bytes straight from the MDP's arrays (a copy into a padded buffer made
-        // the loads wait for the copy's wider stores: module doc of `sweep_avx512`); the last group
+        // the loads wait for the copy's wider stores: module doc of `super::avx512`); the last group
         // reads only the 45th of each.
         let (reward, lane_layers) = if n == 4 {
             (
@@ -260,7 +180,7 @@ impl Actions<'_> {
 }
 
 /// Lane `k` of the result is `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))` of action `k`'s eight products
-/// `m[k] = [m₀..m₃, m₄..m₇]`: four horizontal sums in the pairwise order of [`super::dot8`].
+/// `m[k] = [m₀..m₃, m₄..m₇]`: four horizontal sums in the pairwise order of [`super::super::dot8`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn sum4(m: &[[__m256d; 2]; 4]) -> __m256d {
