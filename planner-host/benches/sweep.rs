@@ -1,9 +1,10 @@
 //! One Bellman backup (one value-iteration sweep: the cell values `W`, then `max_a Q(s, a)` for every
 //! state) of the default static 3D MDP, its transition rows already built: `sweep/default_3d` is
-//! [`Backup::new`], the fastest kernel this CPU has (the AVX-512 one where it can run);
+//! [`Backup::new`], the fastest kernel this CPU has (the AVX-512 one where it can run, else the AVX2
+//! one); `sweep/default_3d_avx2` the AVX2 kernel (on a CPU with AVX2, also where AVX-512 would run);
 //! `sweep/default_3d_compact` the portable sweep on the compact copy of the rows, what a CPU without
-//! AVX-512 runs; `sweep/default_3d_direct` the same sweep on the MDP's own rows, as it ran before the
-//! compact copy. The three are timed in turn in one run, so they share the machine's load. Also the
+//! AVX2 runs; `sweep/default_3d_direct` the same sweep on the MDP's own rows, as it ran before the
+//! compact copy. They are timed in turn in one run, so they share the machine's load. Also the
 //! machine's memory bandwidth, a streaming read of a buffer far larger than the caches
 //! (`memory/stream_read_*`), so the sweep's bytes can be set against what the memory delivers. The bytes
 //! a sweep moves are printed at the start ([`Backup::bytes_per_sweep`]).
