@@ -85,10 +85,8 @@ pub fn extra_bytes(states: usize, cells: usize) -> u64 {
 /// Which code a [`Backup`] runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kernel {
-    /// The AVX-512 [`Mdp::sweep_vector`] on the MDP's own rows (no copy): on a CPU with AVX-512 F, BW and VL.
-    Avx512,
-    /// The AVX2 [`Mdp::sweep_vector`] on the MDP's own rows (no copy): on a CPU with AVX2.
-    Avx2,
+    /// [`Mdp::sweep_vector`] for an instruction set the CPU has, on the MDP's own rows (no copy).
+    Vector(Isa),
     /// [`Backup::best`] on the compact copy, compiled for the widest vector unit.
     Compact,
     /// [`Mdp::best`] on the MDP's own rows.
@@ -98,10 +96,8 @@ enum Kernel {
 impl Kernel {
     /// The fastest kernel this CPU has for an MDP of `states` states (module doc).
     fn choose(states: usize) -> Kernel {
-        if Isa::Avx512.available() {
-            Kernel::Avx512
-        } else if Isa::Avx2.available() {
-            Kernel::Avx2
+        if let Some(isa) = [Isa::Avx512, Isa::Avx2].into_iter().find(|isa| isa.available()) {
+            Kernel::Vector(isa)
         } else if states <= COMPACT_MAX_STATES {
             Kernel::Compact
         } else {
@@ -149,7 +145,7 @@ impl<'m> Backup<'m> {
     /// The sweep of `mdp` on the AVX2 kernel even where AVX-512 would run, for the bench and the
     /// tests; `None` on a CPU without AVX2.
     pub fn avx2(mdp: &'m Mdp) -> Option<Backup<'m>> {
-        Isa::Avx2.available().then(|| Backup::with_kernel(mdp, Kernel::Avx2))
+        Isa::Avx2.available().then(|| Backup::with_kernel(mdp, Kernel::Vector(Isa::Avx2)))
     }
 
     /// The sweep of `mdp` on the compact copy, whatever the CPU has: what [`Backup::new`] gives without
@@ -167,8 +163,8 @@ impl<'m> Backup<'m> {
     /// Which code this sweep runs: `"AVX-512 kernel"`, `"AVX2 kernel"`, `"compact copy"` or `"direct"`.
     pub fn kernel_name(&self) -> &'static str {
         match self.kernel {
-            Kernel::Avx512 => "AVX-512 kernel",
-            Kernel::Avx2 => "AVX2 kernel",
+            Kernel::Vector(Isa::Avx512) => "AVX-512 kernel",
+            Kernel::Vector(Isa::Avx2) => "AVX2 kernel",
             Kernel::Compact => "compact copy",
             Kernel::Direct => "direct",
         }
@@ -294,8 +290,7 @@ impl<'m> Backup<'m> {
             .map(|(chunk, (next, policy))| {
                 let first = chunk * CHUNK;
                 let vector = match this.kernel {
-                    Kernel::Avx512 | Kernel::Avx2 => {
-                        let isa = if this.kernel == Kernel::Avx512 { Isa::Avx512 } else { Isa::Avx2 };
+                    Kernel::Vector(isa) => {
                         let run = Run { first, w: &this.w, gamma, value, next: &mut *next, policy: &mut *policy };
                         this.mdp.sweep_vector(isa, run)
                     }
