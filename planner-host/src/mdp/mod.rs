@@ -280,6 +280,29 @@ impl Mdp {
         Some(f64::from(self.reward[s * ACTIONS + a]) + gamma * future)
     }
 
+    /// [`Mdp::q`] of the five actions `(h, v)` of `s`, `None` where not allowed: the same numbers, with
+    /// the state's column and the row of `h` found once and each reached layer's sum computed once.
+    #[inline]
+    pub fn q_vertical(&self, s: usize, h: usize, w: &CellValues, gamma: f64) -> [Option<f64>; actions::VERTICAL] {
+        let column = (s / OBSERVATIONS) % self.geometry.columns();
+        let prob = self.prob[s * HORIZONTAL + h].0.map(f64::from);
+        let mut out = [None; actions::VERTICAL];
+        let (mut last_layer, mut future) = (INVALID, 0.0);
+        for (v, q) in out.iter_mut().enumerate() {
+            let a = actions::action(h, v);
+            let layer = self.next_layer[s * ACTIONS + a];
+            if layer == INVALID {
+                continue;
+            }
+            if layer != last_layer {
+                future = dot8(&prob, &w.gathered[usize::from(layer) * self.geometry.columns() + column].0);
+                last_layer = layer;
+            }
+            *q = Some(f64::from(self.reward[s * ACTIONS + a]) + gamma * future);
+        }
+        out
+    }
+
     /// Copies the rows of `policy` (one action per state, `None` for terminal states) into `out`.
     pub fn policy_rows(&self, policy: &[Option<u8>], out: &mut PolicyRows) {
         use rayon::prelude::*;

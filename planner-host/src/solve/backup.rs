@@ -291,7 +291,15 @@ impl<'m> Backup<'m> {
                 let first = chunk * CHUNK;
                 let vector = match this.kernel {
                     Kernel::Vector(isa) => {
-                        let run = Run { first, w: &this.w, gamma, value, next: &mut *next, policy: &mut *policy };
+                        let run = Run {
+                            first,
+                            w: &this.w,
+                            gamma,
+                            value,
+                            next: &mut *next,
+                            policy: &mut *policy,
+                            affine: None,
+                        };
                         this.mdp.sweep_vector(isa, run)
                     }
                     _ => None,

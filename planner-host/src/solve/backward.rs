@@ -8,7 +8,8 @@
 //! Both brackets are [`Mdp::q`] of the static MDP against the cell values of bin `c`, so no transition
 //! arithmetic is repeated here: the part that is fixed while bin `b` is iterated (the reward and the
 //! later bins) is computed once per bin from [`Mdp::q`] (`Backup::fixed_part`), and each sweep adds the
-//! bin's own term `γ·(1 − f)·Σ_d P_b(d)·W_b(j_d)` with [`Mdp::best_affine`].
+//! bin's own term `γ·(1 − f)·Σ_d P_b(d)·W_b(j_d)` with [`Mdp::best_affine`] (`affine_sweep`: on a CPU
+//! with AVX2 by the static sweep's AVX2 kernel, `mdp/sweep/avx2.rs`, which gives its bits).
 //!
 //! * **Beyond the horizon** (`c ≥ bins`): `V = ` [`TERMINAL_VALUE`] (−200, the failure reward of leaving
 //!   the grid) for every state, the goal's too: a hop that reaches the goal after the horizon has failed,
@@ -23,6 +24,7 @@
 //!   result does not depend on the thread count.
 
 use crate::mdp::actions::{ACTIONS, HORIZONTAL, VERTICAL};
+use crate::mdp::sweep::{Affine, Isa, Run};
 use crate::mdp::timed::{advance, TimedMdp};
 use crate::mdp::{CellValues, Mdp};
 use crate::scenario::{BeyondHorizon, Convergence};
@@ -94,21 +96,21 @@ pub(super) struct Backup<'a> {
 }
 
 impl Backup<'_> {
-    /// The two cell values a hop of `hop_h` hours lands in and the weight of the second ([`advance`];
-    /// indices past the horizon read the terminal values).
+    /// The bins `k` a hop of `hop_h` hours advances the clock by for sure, the two cell values it lands
+    /// in and the weight of the second ([`advance`]; indices past the horizon read the terminal values).
     #[inline(always)]
-    fn landing(&self, hop_h: f32) -> (&CellValues, &CellValues, f64) {
+    fn landing(&self, hop_h: f32) -> (usize, &CellValues, &CellValues, f64) {
         let adv = advance(f64::from(hop_h), self.bin_h);
         let last = self.w.len() - 1;
         let first = (self.b + adv.bins).min(last);
-        (&self.w[first], &self.w[(first + 1).min(last)], adv.p_next)
+        (adv.bins, &self.w[first], &self.w[(first + 1).min(last)], adv.p_next)
     }
 
     /// `Q_b(s, a)` of the module doc from [`Mdp::q`], `None` when `a` is not allowed in `s`.
     #[inline]
     pub(super) fn q(&self, s: usize, a: usize) -> Option<f64> {
         let step = self.mdp.step(s, a)?;
-        let (w0, w1, f) = self.landing(step.hop_h);
+        let (_, w0, w1, f) = self.landing(step.hop_h);
         let q0 = self.mdp.q(s, a, w0, self.gamma)?;
         if f == 0.0 {
             return Some(q0);
@@ -122,17 +124,24 @@ impl Backup<'_> {
     /// `k = 0`: `(1 − f)·R + f·q(W_{b+1})`; `k ≥ 1`: `(1 − f)·q(W_{b+k}) + f·q(W_{b+k+1})`.
     fn fixed_part(&self, s: usize, constant: &mut [f64; ACTIONS], coef: &mut [f64; HORIZONTAL]) {
         *coef = [0.0; HORIZONTAL];
-        for a in 0..ACTIONS {
-            let Some(step) = self.mdp.step(s, a) else { continue };
-            let adv = advance(f64::from(step.hop_h), self.bin_h);
-            let (w0, w1, f) = self.landing(step.hop_h);
-            let q1 = if f == 0.0 { 0.0 } else { self.mdp.q(s, a, w1, self.gamma).unwrap_or(0.0) };
-            constant[a] = if adv.bins == 0 {
-                coef[a / VERTICAL] = self.gamma * (1.0 - f);
-                (1.0 - f) * f64::from(step.reward) + f * q1
-            } else {
-                (1.0 - f) * self.mdp.q(s, a, w0, self.gamma).unwrap_or(0.0) + f * q1
-            };
+        for (h, coef) in coef.iter_mut().enumerate() {
+            // The hop time is one per (s, h), so are its landing bins and the `Q`s against them: found
+            // once for the five `v` (`Mdp::q_vertical`: `Mdp::q`'s numbers).
+            let Some(step) = (h * VERTICAL..(h + 1) * VERTICAL).find_map(|a| self.mdp.step(s, a)) else { continue };
+            let (k, w0, w1, f) = self.landing(step.hop_h);
+            let q0 = if k == 0 { [None; VERTICAL] } else { self.mdp.q_vertical(s, h, w0, self.gamma) };
+            let q1 = if f == 0.0 { [None; VERTICAL] } else { self.mdp.q_vertical(s, h, w1, self.gamma) };
+            for v in 0..VERTICAL {
+                let a = h * VERTICAL + v;
+                let Some(step) = self.mdp.step(s, a) else { continue };
+                let q1 = q1[v].unwrap_or(0.0);
+                constant[a] = if k == 0 {
+                    *coef = self.gamma * (1.0 - f);
+                    (1.0 - f) * f64::from(step.reward) + f * q1
+                } else {
+                    (1.0 - f) * q0[v].unwrap_or(0.0) + f * q1
+                };
+            }
         }
     }
 }
@@ -229,23 +238,8 @@ fn solve_bin(
     while stat.sweeps < rule.max_sweeps {
         mdp.cell_values(&value, &mut w[b]);
         let own = &w[b];
-        stat.residual = next
-            .par_chunks_mut(CHUNK)
-            .zip(policy.par_chunks_mut(CHUNK))
-            .enumerate()
-            .map(|(chunk, (next, policy))| {
-                let mut residual = 0.0f64;
-                for (i, (v, p)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
-                    let s = chunk * CHUNK + i;
-                    (*p, *v) = match mdp.best_affine(s, own, &constant[s], &coef[s]) {
-                        Some((a, q)) => (Some(a as u8), q),
-                        None => (None, 0.0),
-                    };
-                    residual = residual.max((*v - value[s]).abs());
-                }
-                residual
-            })
-            .reduce(|| 0.0, f64::max);
+        let terms = FixedParts { constant: &constant, coef: &coef };
+        stat.residual = affine_sweep(mdp, own, terms, &value, &mut next, &mut policy, Isa::Avx2.available());
         std::mem::swap(&mut value, &mut next);
         stat.sweeps += 1;
         if stat.residual < rule.epsilon {
@@ -264,6 +258,55 @@ fn solve_bin(
     }
     mdp.cell_values(&value, &mut w[b]);
     (value, policy, stat)
+}
+
+/// What [`Backup::fixed_part`] made for every state of a bin: per state its constant terms and the weights
+/// of the bin's own cell values.
+#[derive(Clone, Copy)]
+pub(super) struct FixedParts<'a> {
+    constant: &'a [[f64; ACTIONS]],
+    coef: &'a [[f64; HORIZONTAL]],
+}
+
+/// One Bellman sweep of a bin's fixed point: `next(s) = max_a constant[s][a] + coef[s][h]·Σ_d P·W_own`
+/// and its argmax in `policy` (`None`, 0, where no action is allowed); returns `max |next − value|`.
+/// [`Mdp::best_affine`] per state, or the AVX2 kernel where `vector` (on a CPU with AVX2: the same
+/// bits, the test `the_avx2_kernel_sweeps_a_bin_as_best_affine_does`).
+pub(super) fn affine_sweep(
+    mdp: &Mdp,
+    own: &CellValues,
+    terms: FixedParts<'_>,
+    value: &[f64],
+    next: &mut [f64],
+    policy: &mut [Option<u8>],
+    vector: bool,
+) -> f64 {
+    let FixedParts { constant, coef } = terms;
+    next.par_chunks_mut(CHUNK)
+        .zip(policy.par_chunks_mut(CHUNK))
+        .enumerate()
+        .map(|(chunk, (next, policy))| {
+            let first = chunk * CHUNK;
+            if vector {
+                let affine = Some(Affine { constant, coef });
+                // γ is not read: the weights hold it.
+                let run = Run { first, w: own, gamma: 1.0, value, next: &mut *next, policy: &mut *policy, affine };
+                if let Some(residual) = mdp.sweep_vector(Isa::Avx2, run) {
+                    return residual;
+                }
+            }
+            let mut residual = 0.0f64;
+            for (i, (v, p)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
+                let s = first + i;
+                (*p, *v) = match mdp.best_affine(s, own, &constant[s], &coef[s]) {
+                    Some((a, q)) => (Some(a as u8), q),
+                    None => (None, 0.0),
+                };
+                residual = residual.max((*v - value[s]).abs());
+            }
+            residual
+        })
+        .reduce(|| 0.0, f64::max)
 }
 
 #[cfg(test)]

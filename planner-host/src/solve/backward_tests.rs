@@ -237,3 +237,111 @@ fn beyond_the_horizon_continue_on_a_static_wind_gives_the_stationary_policy_in_e
     let fail = TimedPlan::run(&timed(6.0), Mode::ThreeD, Objective::Time, Progress::Hidden).unwrap();
     assert!(compare(&plan, &fail.policy.policy[0], -6.0, 0.01).beyond_horizon > 100);
 }
+
+/// The AVX2 kernel ([`crate::mdp::sweep`]) against [`Mdp::best_affine`] on the sweeps of real bins: the
+/// IGRA2 series (a wind that changes in every bin) in 3D and 2D, with bins of 0.25 h (most hops cross a
+/// bin: weights 0) and 3 h (within the bin: weights γ·(1 − f)), both objectives; every bin, three sweeps
+/// from the value the induction started it from and one with constants of −0 and weights of 0, every
+/// value, action and residual bit for bit.
+/// "skipped" on a CPU without AVX2.
+#[test]
+fn the_avx2_kernel_sweeps_a_bin_as_best_affine_does() {
+    use super::{affine_sweep, cell_values_of, Backup, FixedParts};
+    use crate::mdp::actions::{ACTIONS, HORIZONTAL};
+    if !crate::mdp::sweep::Isa::Avx2.available() {
+        eprintln!("skipped: the CPU lacks AVX2");
+        return;
+    }
+    let cases = [
+        (Mode::ThreeD, 0.25, Objective::Time),
+        (Mode::ThreeD, 3.0, Objective::Time),
+        (Mode::ThreeD, 3.0, Objective::Paper),
+        (Mode::TwoD, 1.0, Objective::Paper),
+    ];
+    let (mut weightless, mut weighted, mut ties) = (0usize, 0usize, 0usize);
+    for (mode, bin_h, objective) in cases {
+        let mut s = crate::test_support::small(7, 3, [2, 2], [0, 3]);
+        s.grid.center_lat_deg = 71.2889;
+        s.grid.center_lon_deg = -156.7833;
+        s.wind.soundings = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/USM00070026-data.txt").into();
+        s.wind.format = Some(crate::scenario::WindFormat::Igra2);
+        s.wind.stations.clear();
+        s.solver.transitions = TransitionMethod::Quadrature;
+        s.time = Some(TimeSpec {
+            bin_h,
+            horizon_h: 12.0,
+            epoch: None,
+            valid_times: vec!["2010-06-01T00:00:00Z".into(), "2010-06-01T12:00:00Z".into()],
+            ..Default::default()
+        });
+        s.validate().unwrap();
+        let tp = TimedPlan::run(&s, mode, objective, Progress::Hidden).unwrap();
+        let gamma = s.solver.convergence(objective).gamma;
+        let w = cell_values_of(&tp.mdp, &tp.policy);
+        let bins = tp.policy.bins();
+        for b in 0..bins {
+            let mdp = tp.mdp.mdp(b);
+            let states = mdp.states();
+            let backup = Backup { mdp, b, w: &w, bin_h, gamma };
+            let mut constant = vec![[0.0; ACTIONS]; states];
+            let mut coef = vec![[0.0; HORIZONTAL]; states];
+            for st in 0..states {
+                backup.fixed_part(st, &mut constant[st], &mut coef[st]);
+            }
+            weightless += coef.iter().flatten().filter(|c| **c == 0.0).count();
+            weighted += coef.iter().flatten().filter(|c| **c != 0.0).count();
+            // Beside the real terms, constants of −0 with weights of 0: `best_affine` takes the future as
+            // +0 there, so every Q is −0 + (+0) = +0, where a product 0·future of −0 would keep the −0.
+            let (minus_zero, zero) = (vec![[-0.0; ACTIONS]; states], vec![[0.0; HORIZONTAL]; states]);
+            let signed = FixedParts { constant: &minus_zero, coef: &zero };
+            let terms = FixedParts { constant: &constant, coef: &coef };
+            let start = if b + 1 < bins { tp.policy.value[b + 1].clone() } else { tp.policy.terminal.clone() };
+            let (mut value, mut own) = (start, mdp.new_cell_values());
+            for (sweep, terms) in [terms, terms, terms, signed].into_iter().enumerate() {
+                mdp.cell_values(&value, &mut own);
+                let (mut v_plain, mut p_plain) = (vec![0.0; states], vec![None; states]);
+                let (mut v_kernel, mut p_kernel) = (vec![0.0; states], vec![None; states]);
+                let r_plain = affine_sweep(mdp, &own, terms, &value, &mut v_plain, &mut p_plain, false);
+                let r_kernel = affine_sweep(mdp, &own, terms, &value, &mut v_kernel, &mut p_kernel, true);
+                let at = format!("{mode:?} {bin_h} h {objective:?}, bin {b}, sweep {sweep}");
+                assert_eq!(r_kernel.to_bits(), r_plain.to_bits(), "residual, {at}");
+                for st in 0..states {
+                    assert_eq!(v_kernel[st].to_bits(), v_plain[st].to_bits(), "value of state {st}, {at}");
+                    assert_eq!(p_kernel[st], p_plain[st], "action of state {st}, {at}");
+                }
+                // Exact ties between actions, which the lowest-index rule decides.
+                ties += (0..states)
+                    .filter(|&st| {
+                        let Some(a) = p_plain[st] else { return false };
+                        (0..ACTIONS).any(|o| {
+                            o > usize::from(a)
+                                && mdp.is_valid(st, o)
+                                && backup_q(mdp, &own, &constant[st], &coef[st], st, o) == Some(v_plain[st])
+                        })
+                    })
+                    .count();
+                if sweep < 3 {
+                    value = v_plain;
+                }
+            }
+        }
+    }
+    // Both kinds of weight and some ties were met, so every path of the kernel was compared.
+    assert!(weightless > 0 && weighted > 0, "weights: {weightless} zero, {weighted} non-zero");
+    assert!(ties > 0, "no exact tie met");
+}
+
+/// `constant[a] + coef[h]·future` of one action, as [`Mdp::best_affine`] computes it.
+fn backup_q(
+    mdp: &crate::mdp::Mdp,
+    own: &crate::mdp::CellValues,
+    constant: &[f64; crate::mdp::actions::ACTIONS],
+    coef: &[f64; crate::mdp::actions::HORIZONTAL],
+    s: usize,
+    a: usize,
+) -> Option<f64> {
+    // `best_affine` of the state with every other action's constant −∞: the one action's own Q.
+    let mut only = [f64::NEG_INFINITY; crate::mdp::actions::ACTIONS];
+    only[a] = constant[a];
+    mdp.best_affine(s, own, &only, coef).map(|(_, q)| q)
+}

@@ -21,8 +21,15 @@
 //! * The last group reads only the 45th layer byte and reward (its other lanes are −∞), so no load
 //!   reaches past the state's own bytes.
 //!
+//! * **Time-aware bins** (`AFFINE`, [`super::Affine`]): `Q = constant + coef_h·future` in place of
+//!   `R + γ·future`, [`Mdp::best_affine`]'s arithmetic: the constants read as the rewards are, the weights
+//!   of the group's lanes from the state's nine, and the future taken as +0 where the weight is 0 (as
+//!   `best_affine` does not compute it there).
+//!
 //! The test `the_avx2_sweep_gives_the_mdp_s_own_backup_bit_for_bit` (`solve/tests.rs`) compares every
-//! value and action with [`Mdp::best`] on real MDPs (on a CPU with AVX2, as CI's).
+//! value and action with [`Mdp::best`] on real MDPs (on a CPU with AVX2, as CI's), and
+//! `the_avx2_kernel_sweeps_a_bin_as_best_affine_does` (`solve/backward_tests.rs`) with
+//! [`Mdp::best_affine`] on the bins of a real time-aware plan.
 //!
 //! `unsafe`: the loads through raw pointers, whose bounds [`Mdp::sweep_vector`] checks once per run of
 //! states before the loop (SAFETY comments); it also guards the call by the CPU check.
@@ -42,10 +49,11 @@ const PADDED: usize = ACTIONS.div_ceil(4) * 4;
 /// The AVX2 kernel of [`Mdp::sweep_vector`] (module doc); the caller has checked the bounds it asserts
 /// and that the CPU has AVX2.
 /// `FUTURES = false` where every cell value is +0: every future is then +0 and the rows are not read.
+/// `AFFINE`: the backup of a time-aware bin, from `run.affine` ([`super::Affine`]), else `R + γ·future`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn sweep_states<const FUTURES: bool>(mdp: &Mdp, run: Run<'_>) -> f64 {
-    let Run { first, w, gamma, value, next, policy } = run;
+pub(super) unsafe fn sweep_states<const FUTURES: bool, const AFFINE: bool>(mdp: &Mdp, run: Run<'_>) -> f64 {
+    let Run { first, w, gamma, value, next, policy, affine } = run;
     let gathered = w.gathered.as_ptr().cast::<f64>();
     let layer_offset = mdp.layer_offsets();
     let gamma_v = _mm256_set1_pd(gamma);
@@ -58,8 +66,8 @@ pub(super) unsafe fn sweep_states<const FUTURES: bool>(mdp: &Mdp, run: Run<'_>) 
         let s = first + i;
         // SAFETY (all loads below): `s < states` (asserted by the caller), so the nine rows at
         // `s·9..s·9 + 9` and the 45 layers and rewards at `s·45..s·45 + 45` are inside their arrays (the
-        // last group reads only the 45th); a gathered row `(l·columns + column)·8..+8` with `l ≤ top`
-        // is inside `w.gathered`.
+        // last group reads only the 45th), as are the 45 affine constants of `s` (a `[f64; 45]`, read the
+        // same way); a gathered row `(l·columns + column)·8..+8` with `l ≤ top` is inside `w.gathered`.
         let layers = mdp.next_layer.as_ptr().add(s * ACTIONS);
         let rewards = mdp.reward.as_ptr().add(s * ACTIONS);
         let prob = mdp.prob.as_ptr().add(s * HORIZONTAL).cast::<f32>();
@@ -70,11 +78,18 @@ pub(super) unsafe fn sweep_states<const FUTURES: bool>(mdp: &Mdp, run: Run<'_>) 
                     [_mm256_cvtps_pd(_mm_load_ps(prob.add(h * 8))), _mm256_cvtps_pd(_mm_load_ps(prob.add(h * 8 + 4)))];
             }
         }
-        let at = Actions {
+        // The affine terms of `s` (`AFFINE` only; else never read).
+        let (constant, coef) = match &affine {
+            Some(affine) if AFFINE => (affine.constant[s].as_ptr(), &affine.coef[s]),
+            _ => (std::ptr::null(), &NO_COEF),
+        };
+        let at = Actions::<AFFINE> {
             p: &p,
             g_column: gathered.add(at_column.column() * 8),
             layers,
             rewards,
+            constant,
+            coef,
             layer_offset: &layer_offset,
             futures: FUTURES,
             gamma_v,
@@ -119,17 +134,26 @@ pub(super) unsafe fn sweep_states<const FUTURES: bool>(mdp: &Mdp, run: Run<'_>) 
     residual
 }
 
-/// What the groups of one state's actions read (see [`Actions::group`]).
+/// The `coef` of a state where the backup is not affine (never read).
 #[cfg(target_arch = "x86_64")]
-struct Actions<'a> {
+const NO_COEF: [f64; HORIZONTAL] = [0.0; HORIZONTAL];
+
+/// What the groups of one state's actions read (see [`Actions::group`]); `AFFINE` as in
+/// [`sweep_states`].
+#[cfg(target_arch = "x86_64")]
+struct Actions<'a, const AFFINE: bool> {
     /// The nine movement rows, widened: sectors 0–3 and 4–7.
     p: &'a [[__m256d; 2]; HORIZONTAL],
     /// The gathered values of the state's column at layer 0.
     g_column: *const f64,
     /// The state's 45 next layers.
     layers: *const u8,
-    /// The state's 45 rewards.
+    /// The state's 45 rewards (read unless `AFFINE`).
     rewards: *const f32,
+    /// `AFFINE`: the state's 45 constant terms (else null).
+    constant: *const f64,
+    /// `AFFINE`: the state's 9 weights of the future, one per horizontal action.
+    coef: &'a [f64; HORIZONTAL],
     /// Per layer, the `f64` offset of its gathered row from `g_column` (`INVALID`: the top layer's).
     layer_offset: &'a [u32; 256],
     /// Whether to compute the futures (else every one is +0: [`sweep_states`]).
@@ -140,7 +164,7 @@ struct Actions<'a> {
 }
 
 #[cfg(target_arch = "x86_64")]
-impl Actions<'_> {
+impl<const AFFINE: bool> Actions<'_, AFFINE> {
     /// `Q` of actions `4G..4G + 4` (−∞ for those not allowed and past the 45th), `G < 12`.
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -163,16 +187,29 @@ impl Actions<'_> {
         // The rewards and layer bytes straight from the MDP's arrays (a copy into a padded buffer made
         // the loads wait for the copy's wider stores: module doc of `super::avx512`); the last group
         // reads only the 45th of each.
-        let (reward, lane_layers) = if n == 4 {
-            (
-                _mm_loadu_ps(self.rewards.add(4 * G)),
-                _mm_cvtsi32_si128(self.layers.add(4 * G).cast::<i32>().read_unaligned()),
-            )
+        let lane_layers = if n == 4 {
+            _mm_cvtsi32_si128(self.layers.add(4 * G).cast::<i32>().read_unaligned())
         } else {
-            let last = i32::from_le_bytes([*self.layers.add(4 * G), INVALID, INVALID, INVALID]);
-            (_mm_load_ss(self.rewards.add(4 * G)), _mm_cvtsi32_si128(last))
+            _mm_cvtsi32_si128(i32::from_le_bytes([*self.layers.add(4 * G), INVALID, INVALID, INVALID]))
         };
-        let q = _mm256_add_pd(_mm256_cvtps_pd(reward), _mm256_mul_pd(self.gamma_v, future));
+        let q = if AFFINE {
+            // `constant + coef·future` (`Mdp::best_affine`), the future +0 where its weight is 0 (a
+            // product 0·future may be −0, and `c + (−0)` keeps a constant's −0). Lanes past the 45th
+            // read the 45th action's weight and +0 as their constant; they are −∞ below.
+            let h = |j: usize| (4 * G + j).min(ACTIONS - 1) / VERTICAL;
+            let coef = _mm256_setr_pd(self.coef[h(0)], self.coef[h(1)], self.coef[h(2)], self.coef[h(3)]);
+            let constant = if n == 4 {
+                _mm256_loadu_pd(self.constant.add(4 * G))
+            } else {
+                _mm256_setr_pd(*self.constant.add(4 * G), 0.0, 0.0, 0.0)
+            };
+            let weightless = _mm256_cmp_pd::<_CMP_EQ_OQ>(coef, _mm256_setzero_pd());
+            _mm256_add_pd(constant, _mm256_andnot_pd(weightless, _mm256_mul_pd(coef, future)))
+        } else {
+            let reward =
+                if n == 4 { _mm_loadu_ps(self.rewards.add(4 * G)) } else { _mm_load_ss(self.rewards.add(4 * G)) };
+            _mm256_add_pd(_mm256_cvtps_pd(reward), _mm256_mul_pd(self.gamma_v, future))
+        };
         // Lane k not allowed: its layer byte is INVALID (so are the lanes past the 45th).
         let not_allowed = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_cvtepu8_epi64(lane_layers), self.invalid));
         _mm256_blendv_pd(q, self.minus_inf, not_allowed)

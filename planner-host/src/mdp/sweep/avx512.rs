@@ -58,7 +58,7 @@ const GROUPS: usize = ACTIONS.div_ceil(8);
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vl")]
 pub(super) unsafe fn sweep_states<const FUTURES: bool>(mdp: &Mdp, run: Run<'_>) -> f64 {
-    let Run { first, w, gamma, value, next, policy } = run;
+    let Run { first, w, gamma, value, next, policy, affine: _ } = run;
     let gathered = w.gathered.as_ptr().cast::<f64>();
     let layer_offset = mdp.layer_offsets();
     let gamma_v = _mm512_set1_pd(gamma);

@@ -6,7 +6,9 @@
 //!   client parts since Alder Lake).
 //!
 //! Both give [`Mdp::best`]'s values and actions bit for bit (the tests `the_avx512_sweep_…` and
-//! `the_avx2_sweep_…` in `solve/tests.rs`). This module holds what they share: the checks of the
+//! `the_avx2_sweep_…` in `solve/tests.rs`). The AVX2 kernel also sweeps the time-aware bins
+//! ([`Affine`]: [`Mdp::best_affine`]'s bits, the test `the_avx2_kernel_sweeps_a_bin_…` in
+//! `solve/backward_tests.rs`); on a CPU with AVX-512 it is the one that does (AVX-512 CPUs have AVX2). This module holds what they share: the checks of the
 //! bounds their raw-pointer loads rely on, the run-time guard of the instruction set
 //! ([`Mdp::sweep_vector`]), the choice of the best action from the lanes equal to the maximum
 //! ([`pick`]) and the column count ([`Columns`]).
@@ -55,7 +57,8 @@ impl Isa {
 
 /// One run of consecutive states for a kernel: the states `first..first + next.len()`, the values
 /// `value` of the sweep before (indexed by state), the cell values `w` made from them ([`Mdp::cell_values`])
-/// and γ; the new values go to `next`, the actions to `policy`.
+/// and γ; the new values go to `next`, the actions to `policy`. With `affine`, the backup is
+/// [`Mdp::best_affine`]'s instead of [`Mdp::best`]'s (γ is then not read).
 pub(crate) struct Run<'a> {
     pub(crate) first: usize,
     pub(crate) w: &'a CellValues,
@@ -63,6 +66,17 @@ pub(crate) struct Run<'a> {
     pub(crate) value: &'a [f64],
     pub(crate) next: &'a mut [f64],
     pub(crate) policy: &'a mut [Option<u8>],
+    pub(crate) affine: Option<Affine<'a>>,
+}
+
+/// The backup of a time-aware bin ([`Mdp::best_affine`], `solve/backward.rs`): per state `s`,
+/// `Q(s, a) = constant[s][a] + coef[s][h]·Σ_d P(d | s, h)·W(j_d, layer_a)`, the future taken as +0 where
+/// `coef[s][h] = 0`, in place of `R(s, a) + γ·Σ_d …`. Indexed by state, like `value`. The AVX2 kernel
+/// only: [`Mdp::sweep_vector`] gives `None` for it on [`Isa::Avx512`].
+#[derive(Clone, Copy)]
+pub(crate) struct Affine<'a> {
+    pub(crate) constant: &'a [[f64; ACTIONS]],
+    pub(crate) coef: &'a [[f64; HORIZONTAL]],
 }
 
 impl Mdp {
@@ -71,7 +85,7 @@ impl Mdp {
     /// Returns `max |next(s) − value(s)|` over those states, or `None` (nothing written) on a CPU
     /// without `isa`.
     pub(crate) fn sweep_vector(&self, isa: Isa, run: Run<'_>) -> Option<f64> {
-        if !isa.available() {
+        if !isa.available() || (isa == Isa::Avx512 && run.affine.is_some()) {
             return None;
         }
         let end = run.first + run.next.len();
@@ -82,16 +96,21 @@ impl Mdp {
         assert!(self.next_layer.len() == self.states() * ACTIONS && self.reward.len() == self.next_layer.len());
         assert!(run.w.gathered.len() == self.geometry.cells(), "cell values of another MDP");
         assert!(self.geometry.cells() * 8 <= i32::MAX as usize, "offsets into the cell values fit 32 bits");
+        if let Some(affine) = &run.affine {
+            assert!(affine.constant.len() >= end && affine.coef.len() >= end, "affine terms per state");
+        }
         #[cfg(target_arch = "x86_64")]
         {
             let futures = !run.w.zero;
             // SAFETY: the CPU has the instructions of `isa` (`available` above), all its kernel needs.
             Some(unsafe {
-                match (isa, futures) {
-                    (Isa::Avx512, false) => avx512::sweep_states::<false>(self, run),
-                    (Isa::Avx512, true) => avx512::sweep_states::<true>(self, run),
-                    (Isa::Avx2, false) => avx2::sweep_states::<false>(self, run),
-                    (Isa::Avx2, true) => avx2::sweep_states::<true>(self, run),
+                match (isa, futures, run.affine.is_some()) {
+                    (Isa::Avx512, false, _) => avx512::sweep_states::<false>(self, run),
+                    (Isa::Avx512, true, _) => avx512::sweep_states::<true>(self, run),
+                    (Isa::Avx2, false, false) => avx2::sweep_states::<false, false>(self, run),
+                    (Isa::Avx2, true, false) => avx2::sweep_states::<true, false>(self, run),
+                    (Isa::Avx2, false, true) => avx2::sweep_states::<false, true>(self, run),
+                    (Isa::Avx2, true, true) => avx2::sweep_states::<true, true>(self, run),
                 }
             })
         }
