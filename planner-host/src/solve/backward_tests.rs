@@ -169,26 +169,32 @@ pub(crate) fn bellman(tp: &TimedPlan, b: usize, s: usize, gamma: f64) -> Option<
     best
 }
 
+/// `small` (a grid and its starts) moved to Utqiagvik over the IGRA2 soundings of 2010-06-01 00 and 12
+/// UTC, planned in time over 12 h in bins of `bin_h` hours, quadrature transitions.
+fn igra2_series(mut s: Scenario, bin_h: f64) -> Scenario {
+    s.grid.center_lat_deg = 71.2889;
+    s.grid.center_lon_deg = -156.7833;
+    s.wind.soundings = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/USM00070026-data.txt").into();
+    s.wind.format = Some(crate::scenario::WindFormat::Igra2);
+    s.wind.stations.clear();
+    s.solver.transitions = TransitionMethod::Quadrature;
+    s.time = Some(TimeSpec {
+        bin_h,
+        horizon_h: 12.0,
+        epoch: None,
+        valid_times: vec!["2010-06-01T00:00:00Z".into(), "2010-06-01T12:00:00Z".into()],
+        ..Default::default()
+    });
+    s.validate().unwrap();
+    s
+}
+
 #[test]
 fn on_the_igra2_series_every_bin_satisfies_the_time_aware_bellman_equation() {
     // A 5 × 5 × 3 grid at Utqiagvik over the 00 and 12 UTC soundings. Bins of 0.25 h make most hops
     // cross one or more bins (k ≥ 1), bins of 3 h keep them inside (k = 0, the within-bin fixed point).
     for (bin_h, objective) in [(0.25, Objective::Time), (3.0, Objective::Time), (3.0, Objective::Paper)] {
-        let mut s = crate::test_support::small(5, 3, [2, 2], [0, 2]);
-        s.grid.center_lat_deg = 71.2889;
-        s.grid.center_lon_deg = -156.7833;
-        s.wind.soundings = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/USM00070026-data.txt").into();
-        s.wind.format = Some(crate::scenario::WindFormat::Igra2);
-        s.wind.stations.clear();
-        s.solver.transitions = TransitionMethod::Quadrature;
-        s.time = Some(TimeSpec {
-            bin_h,
-            horizon_h: 12.0,
-            epoch: None,
-            valid_times: vec!["2010-06-01T00:00:00Z".into(), "2010-06-01T12:00:00Z".into()],
-            ..Default::default()
-        });
-        s.validate().unwrap();
+        let s = igra2_series(crate::test_support::small(5, 3, [2, 2], [0, 2]), bin_h);
         let tp = TimedPlan::run(&s, Mode::ThreeD, objective, Progress::Hidden).unwrap();
         assert_eq!(tp.mdp.distinct(), tp.policy.bins(), "the wind changes in every bin");
         assert!(tp.policy.converged());
@@ -260,21 +266,7 @@ fn the_avx2_kernel_sweeps_a_bin_as_best_affine_does() {
     ];
     let (mut weightless, mut weighted, mut ties) = (0usize, 0usize, 0usize);
     for (mode, bin_h, objective) in cases {
-        let mut s = crate::test_support::small(7, 3, [2, 2], [0, 3]);
-        s.grid.center_lat_deg = 71.2889;
-        s.grid.center_lon_deg = -156.7833;
-        s.wind.soundings = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/USM00070026-data.txt").into();
-        s.wind.format = Some(crate::scenario::WindFormat::Igra2);
-        s.wind.stations.clear();
-        s.solver.transitions = TransitionMethod::Quadrature;
-        s.time = Some(TimeSpec {
-            bin_h,
-            horizon_h: 12.0,
-            epoch: None,
-            valid_times: vec!["2010-06-01T00:00:00Z".into(), "2010-06-01T12:00:00Z".into()],
-            ..Default::default()
-        });
-        s.validate().unwrap();
+        let s = igra2_series(crate::test_support::small(7, 3, [2, 2], [0, 3]), bin_h);
         let tp = TimedPlan::run(&s, mode, objective, Progress::Hidden).unwrap();
         let gamma = s.solver.convergence(objective).gamma;
         let w = cell_values_of(&tp.mdp, &tp.policy);
