@@ -118,6 +118,26 @@ impl Backup<'_> {
         Some((1.0 - f) * q0 + f * self.mdp.q(s, a, w1, self.gamma)?)
     }
 
+    /// [`Backup::q`] of all 45 actions of `s`, in action order: the same numbers, with each horizontal
+    /// action's landing bins found once and its `Q`s against them by [`Mdp::q_vertical`].
+    pub(super) fn q_all(&self, s: usize) -> [Option<f64>; ACTIONS] {
+        let mut out = [None; ACTIONS];
+        for (h, out) in out.chunks_exact_mut(VERTICAL).enumerate() {
+            let Some(step) = (h * VERTICAL..(h + 1) * VERTICAL).find_map(|a| self.mdp.step(s, a)) else { continue };
+            let (_, w0, w1, f) = self.landing(step.hop_h);
+            let q0 = self.mdp.q_vertical(s, h, w0, self.gamma);
+            if f == 0.0 {
+                out.copy_from_slice(&q0);
+                continue;
+            }
+            let q1 = self.mdp.q_vertical(s, h, w1, self.gamma);
+            for ((q, q0), q1) in out.iter_mut().zip(q0).zip(q1) {
+                *q = q0.zip(q1).map(|(q0, q1)| (1.0 - f) * q0 + f * q1);
+            }
+        }
+        out
+    }
+
     /// The parts of `Q_b(s, ·)` that do not change while bin `b`'s fixed point is iterated: per action
     /// the reward and the later bins' term, per horizontal action the weight `γ·(1 − f)` of bin `b`'s own
     /// cell values (0 when the hop leaves the bin for sure, `k ≥ 1`). Built from [`Mdp::q`]:

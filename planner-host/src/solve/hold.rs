@@ -25,7 +25,6 @@
 //! cost. The values the [`TimePolicy`] stores stay the optimal ones.
 
 use super::backward::{cell_values_of, Backup, TimePolicy};
-use crate::mdp::actions::ACTIONS;
 use crate::mdp::timed::TimedMdp;
 use rayon::prelude::*;
 
@@ -53,8 +52,9 @@ pub fn hold_actions(timed: &TimedMdp, policy: &mut TimePolicy, fraction: f64) ->
                 if previous == chosen {
                     return 0;
                 }
-                let Some(q_previous) = backup.q(s, usize::from(previous)) else { return 0 };
-                let best = (0..ACTIONS).filter_map(|a| backup.q(s, a)).fold(f64::NEG_INFINITY, f64::max);
+                let q = backup.q_all(s);
+                let Some(q_previous) = q[usize::from(previous)] else { return 0 };
+                let best = q.into_iter().flatten().fold(f64::NEG_INFINITY, f64::max);
                 if q_previous >= best - fraction * best.abs() {
                     *action = Some(previous);
                     1
