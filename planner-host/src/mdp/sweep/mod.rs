@@ -81,9 +81,10 @@ pub(crate) struct Affine<'a> {
 
 impl Mdp {
     /// For the states of `run`: `next(s) = max_a Q(s, a)` and its argmax in `policy` (`None`, value 0,
-    /// where no action is allowed), by the kernel of `isa` — what [`Mdp::best`] gives, bit for bit.
-    /// Returns `max |next(s) − value(s)|` over those states, or `None` (nothing written) on a CPU
-    /// without `isa`.
+    /// where no action is allowed), by the kernel of `isa` — what [`Mdp::best`] gives, bit for bit, or
+    /// with `run.affine` what [`Mdp::best_affine`] gives. Returns `max |next(s) − value(s)|` over those
+    /// states, or `None` (nothing written) on a CPU without `isa` and for `run.affine` on
+    /// [`Isa::Avx512`].
     pub(crate) fn sweep_vector(&self, isa: Isa, run: Run<'_>) -> Option<f64> {
         if !isa.available() || (isa == Isa::Avx512 && run.affine.is_some()) {
             return None;
