@@ -349,30 +349,13 @@ impl Mdp {
     /// values `w` of [`Mdp::cell_values`]; `None` for terminal states.
     #[inline]
     pub fn best(&self, s: usize, w: &CellValues, gamma: f64) -> Option<(usize, f64)> {
-        let column = (s / OBSERVATIONS) % self.geometry.columns();
-        let layers = &self.next_layer[s * ACTIONS..(s + 1) * ACTIONS];
-        let rewards = &self.reward[s * ACTIONS..(s + 1) * ACTIONS];
-        let columns = self.geometry.columns();
         let mut best: Option<(usize, f64)> = None;
         for h in 0..HORIZONTAL {
-            let prob = self.prob[s * HORIZONTAL + h].0.map(f64::from);
-            // Vertical actions often reach the same layer: compute each layer's future once.
-            let mut last_layer = INVALID;
-            let mut future = 0.0;
-            for v in 0..actions::VERTICAL {
-                let a = h * actions::VERTICAL + v;
-                let layer = layers[a];
-                if layer == INVALID {
-                    continue;
-                }
-                if layer != last_layer {
-                    let g = &w.gathered[usize::from(layer) * columns + column].0;
-                    future = dot8(&prob, g);
-                    last_layer = layer;
-                }
-                let q = f64::from(rewards[a]) + gamma * future;
+            // Vertical actions often reach the same layer: `q_vertical` computes each layer's future once.
+            for (v, q) in self.q_vertical(s, h, w, gamma).into_iter().enumerate() {
+                let Some(q) = q else { continue };
                 if best.is_none_or(|(_, b)| q > b) {
-                    best = Some((a, q));
+                    best = Some((actions::action(h, v), q));
                 }
             }
         }

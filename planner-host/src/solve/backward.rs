@@ -106,6 +106,14 @@ impl Backup<'_> {
         (adv.bins, &self.w[first], &self.w[(first + 1).min(last)], adv.p_next)
     }
 
+    /// [`Backup::landing`] of the hops of horizontal action `h` in `s` (one hop time per (s, h), so one
+    /// landing for its five `v`), `None` if no action `(h, ·)` is allowed.
+    #[inline(always)]
+    fn landing_of(&self, s: usize, h: usize) -> Option<(usize, &CellValues, &CellValues, f64)> {
+        let step = (h * VERTICAL..(h + 1) * VERTICAL).find_map(|a| self.mdp.step(s, a))?;
+        Some(self.landing(step.hop_h))
+    }
+
     /// `Q_b(s, a)` of the module doc from [`Mdp::q`], `None` when `a` is not allowed in `s`.
     #[inline]
     pub(super) fn q(&self, s: usize, a: usize) -> Option<f64> {
@@ -123,8 +131,7 @@ impl Backup<'_> {
     pub(super) fn q_all(&self, s: usize) -> [Option<f64>; ACTIONS] {
         let mut out = [None; ACTIONS];
         for (h, out) in out.chunks_exact_mut(VERTICAL).enumerate() {
-            let Some(step) = (h * VERTICAL..(h + 1) * VERTICAL).find_map(|a| self.mdp.step(s, a)) else { continue };
-            let (_, w0, w1, f) = self.landing(step.hop_h);
+            let Some((_, w0, w1, f)) = self.landing_of(s, h) else { continue };
             let q0 = self.mdp.q_vertical(s, h, w0, self.gamma);
             if f == 0.0 {
                 out.copy_from_slice(&q0);
@@ -145,10 +152,9 @@ impl Backup<'_> {
     fn fixed_part(&self, s: usize, constant: &mut [f64; ACTIONS], coef: &mut [f64; HORIZONTAL]) {
         *coef = [0.0; HORIZONTAL];
         for (h, coef) in coef.iter_mut().enumerate() {
-            // The hop time is one per (s, h), so are its landing bins and the `Q`s against them: found
-            // once for the five `v` (`Mdp::q_vertical`: `Mdp::q`'s numbers).
-            let Some(step) = (h * VERTICAL..(h + 1) * VERTICAL).find_map(|a| self.mdp.step(s, a)) else { continue };
-            let (k, w0, w1, f) = self.landing(step.hop_h);
+            // The landing bins and the `Q`s against them once for the five `v` (`Mdp::q_vertical`:
+            // `Mdp::q`'s numbers).
+            let Some((k, w0, w1, f)) = self.landing_of(s, h) else { continue };
             let q0 = if k == 0 { [None; VERTICAL] } else { self.mdp.q_vertical(s, h, w0, self.gamma) };
             let q1 = if f == 0.0 { [None; VERTICAL] } else { self.mdp.q_vertical(s, h, w1, self.gamma) };
             for v in 0..VERTICAL {
