@@ -44,11 +44,11 @@ const PER_STATE: usize = HORIZONTAL * (size_of::<[f32; 8]>() + size_of::<f32>())
 /// Bytes per state of the policy-evaluation rows (modified policy iteration only).
 const PER_STATE_EVALUATION: usize = size_of::<[f32; 8]>() + size_of::<u8>() + size_of::<f32>();
 /// Bytes per cell: the uncertain wind, the MDP's observation masses, the cell values and their
-/// gathered neighbours.
+/// gathered neighbours, twice (the AVX2 kernel's copy in its own sector order).
 const PER_CELL: usize = size_of::<crate::wind::CellWind>()
     + size_of::<[f64; crate::wind::uncertain::OBSERVATIONS]>()
     + size_of::<f64>()
-    + size_of::<[f64; 8]>();
+    + 2 * size_of::<[f64; 8]>();
 
 /// Bytes per state of the arrival-time DP: hop length in bins, the state values of the current bin.
 const ARRIVAL_PER_STATE: usize = size_of::<usize>() + size_of::<f64>();
@@ -105,8 +105,8 @@ pub fn arrival_bytes(scenario: &Scenario, geometry: &Geometry) -> u64 {
 /// Bytes per state and bin of the backward induction: its value and action.
 const TIMED_PER_STATE_BIN: usize = size_of::<f64>() + size_of::<Option<u8>>();
 /// Bytes per cell and bin (and one beyond the horizon) of the backward induction: the cell values and
-/// their gathered neighbours.
-const TIMED_PER_CELL_BIN: usize = size_of::<f64>() + size_of::<[f64; 8]>();
+/// their gathered neighbours, twice (as [`PER_CELL`]).
+const TIMED_PER_CELL_BIN: usize = size_of::<f64>() + 2 * size_of::<[f64; 8]>();
 
 /// Bytes per state of the bin being solved: the fixed part of every Q (per action) and the weight of the
 /// bin's own values (per horizontal action), f64 each (`solve/backward.rs`).
@@ -322,9 +322,9 @@ mod tests {
     fn the_estimate_counts_the_layout_and_refuses_what_does_not_fit() {
         let scenario = Scenario::default_scenario();
         let g = Geometry::new(&scenario, Mode::ThreeD);
-        // 9·36 + 45·5 + 16 + 2 = 567 bytes a state; 112 + 72 + 8 + 64 = 256 a cell; and the sweep's copy
+        // 9·36 + 45·5 + 16 + 2 = 567 bytes a state; 112 + 72 + 8 + 2·64 = 320 a cell; and the sweep's copy
         // at most 9·(12 + 32) + 4 + 45·6 = 670 a state and 8 a cell.
-        assert_eq!((PER_STATE, PER_CELL), (567, 256));
+        assert_eq!((PER_STATE, PER_CELL), (567, 320));
         assert_eq!(estimate_bytes(&scenario, &g), 43_659 * (567 + 670) + 4_851 * (PER_CELL as u64 + 8));
         let mut mpi = scenario.clone();
         mpi.solver.evaluation_sweeps = 5;
@@ -353,12 +353,12 @@ mod tests {
     fn a_time_aware_plan_counts_every_bin_as_its_own_mdp_and_is_refused_before_anything_is_built() {
         let scenario = Scenario::default_scenario();
         let g = Geometry::new(&scenario, Mode::ThreeD);
-        // Per bin: the whole static plan (567 B a state, 256 a cell) and 8 + 2 bytes a state; per bin and
-        // one more, 8 + 64 bytes a cell; once, (45 + 9)·8 bytes a state for the bin being solved.
-        assert_eq!((TIMED_PER_STATE_BIN, TIMED_PER_CELL_BIN, TIMED_PER_STATE_SOLVING), (10, 72, 432));
-        let per_bin = 43_659 * 567 + 4_851 * 256 + 43_659 * 10;
-        assert_eq!(timed_bytes(&scenario, &g, 24), 24 * per_bin + 25 * 4_851 * 72 + 43_659 * 432);
-        // 0.62 GiB for the 24-bin default: under the 1 GB the README asks of it.
+        // Per bin: the whole static plan (567 B a state, 320 a cell) and 8 + 2 bytes a state; per bin and
+        // one more, 8 + 2·64 bytes a cell; once, (45 + 9)·8 bytes a state for the bin being solved.
+        assert_eq!((TIMED_PER_STATE_BIN, TIMED_PER_CELL_BIN, TIMED_PER_STATE_SOLVING), (10, 136, 432));
+        let per_bin = 43_659 * 567 + 4_851 * 320 + 43_659 * 10;
+        assert_eq!(timed_bytes(&scenario, &g, 24), 24 * per_bin + 25 * 4_851 * 136 + 43_659 * 432);
+        // 0.63 GiB for the 24-bin default: under the 1 GB the README asks of it.
         assert!(timed_bytes(&scenario, &g, 24) < 1 << 30);
         let need = timed_bytes(&scenario, &g, 24);
         assert_eq!(check_timed(&scenario, &g, 24, Some(need)), Ok(()));

@@ -145,7 +145,7 @@ fn a_grid_too_large_for_the_machine_exits_1_before_building_anything() {
     assert_eq!(out.status.code(), Some(1));
     let line = stderr_line(&out);
     assert!(
-        line.contains("grid: the MDP of 891594099 states needs about 494.4 GiB, more than") && line.contains("GiB"),
+        line.contains("grid: the MDP of 891594099 states needs about 500.3 GiB, more than") && line.contains("GiB"),
         "{line}"
     );
 }

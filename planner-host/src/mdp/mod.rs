@@ -121,10 +121,16 @@ impl Step<'_> {
 pub struct CellValues {
     w: Vec<f64>,
     gathered: Vec<Neighbours>,
+    /// `gathered` again, each row's sectors in the order 0, 2, 4, 6, 1, 3, 5, 7: the AVX2 kernel's
+    /// (`mdp/sweep/avx2.rs`), whose products of a row then pair up by vertical additions.
+    interleaved: Vec<Neighbours>,
     /// Whether every `W` is +0 (the values of `V = 0`, the first sweep's): then every future is +0
     /// and the vector sweeps ([`Mdp::sweep_vector`]) read only the rewards.
     zero: bool,
 }
+
+/// The sectors of a row of [`CellValues`]'s second copy, in its order.
+const INTERLEAVED: [usize; 8] = [0, 2, 4, 6, 1, 3, 5, 7];
 
 /// One cell's 8 neighbour values `W(j_d)`, aligned to a cache line: the sweep loads a row as one
 /// vector, and a row across two lines is two loads (with the rows at 16 bytes past a page, as a fresh
@@ -243,6 +249,7 @@ impl Mdp {
         CellValues {
             w: vec![0.0; self.geometry.cells()],
             gathered: vec![Neighbours::default(); self.geometry.cells()],
+            interleaved: vec![Neighbours::default(); self.geometry.cells()],
             zero: true,
         }
     }
@@ -261,11 +268,14 @@ impl Mdp {
         out.zero = out.w.iter().all(|w| w.to_bits() == 0);
         let columns = self.geometry.columns();
         let w = &out.w;
-        out.gathered.par_iter_mut().enumerate().with_min_len(512).for_each(|(cell, g)| {
-            let (column, layer) = (cell % columns, cell / columns);
-            let base = layer * columns;
-            g.0 = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[base + n as usize] });
-        });
+        out.gathered.par_iter_mut().zip(out.interleaved.par_iter_mut()).enumerate().with_min_len(512).for_each(
+            |(cell, (g, interleaved))| {
+                let (column, layer) = (cell % columns, cell / columns);
+                let base = layer * columns;
+                g.0 = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[base + n as usize] });
+                interleaved.0 = INTERLEAVED.map(|d| g.0[d]);
+            },
+        );
     }
 
     /// `Q(s, a)` from the cell values of [`Mdp::cell_values`], or `None` if `a` is not allowed.

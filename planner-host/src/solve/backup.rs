@@ -247,7 +247,8 @@ impl<'m> Backup<'m> {
 
     /// Bytes one sweep reads and writes: the compact rows, next layers and rewards, the values read
     /// (twice: for `W` and for the residual), written and the policy, and per cell its observation
-    /// masses and `W` (written by [`Mdp::cell_values`], copied, read).
+    /// masses and `W` (written by [`Mdp::cell_values`], copied, read), the gathered neighbour values
+    /// and their second copy in the AVX2 kernel's order (both written, one read).
     pub fn bytes_per_sweep(&self) -> usize {
         use std::mem::size_of_val;
         let states = self.mdp.states();
@@ -259,7 +260,7 @@ impl<'m> Backup<'m> {
             + size_of_val(&self.layer[..])
             + size_of_val(&self.reward[..])
             + states * (3 * 8 + 2)
-            + cells * (OBSERVATIONS * 8 + 8 * 8 + 3 * 8)
+            + cells * (OBSERVATIONS * 8 + 3 * 8 * 8 + 3 * 8)
             // Without the copy: the MDP's own rows (8 probabilities per h; next layer and reward per a).
             + if self.kernel == Kernel::Compact { 0 } else { states * (HORIZONTAL * 32 + ACTIONS * 5) }
     }

@@ -96,6 +96,7 @@ impl Mdp {
         assert!(self.prob.len() == self.states() * HORIZONTAL, "movement rows");
         assert!(self.next_layer.len() == self.states() * ACTIONS && self.reward.len() == self.next_layer.len());
         assert!(run.w.gathered.len() == self.geometry.cells(), "cell values of another MDP");
+        assert!(run.w.interleaved.len() == run.w.gathered.len(), "both copies of the cell values");
         assert!(self.geometry.cells() * 8 <= i32::MAX as usize, "offsets into the cell values fit 32 bits");
         if let Some(affine) = &run.affine {
             assert!(affine.constant.len() >= end && affine.coef.len() >= end, "affine terms per state");
