@@ -54,54 +54,53 @@ impl Draws {
     /// With `HOPS`, it also sums the inverse ground speeds per key (see [`Self::movement_and_hops`]).
     #[inline(always)]
     fn count_movement<const HOPS: bool>(&self, thrust: Vector2<f64>, floor_mps: f64) -> ([f64; 8], [f64; 8]) {
-        const BLOCK: usize = 256;
         let (ue, un) = (thrust.x as f32, thrust.y as f32);
         let floor = floor_mps as f32;
         let mut counts = [0u32; 64];
         let mut inverse = [0f64; 64];
-        let mut keys = [0u8; BLOCK];
-        let mut inv = [0f32; BLOCK];
-        for (east, north) in self.east.chunks(BLOCK).zip(self.north.chunks(BLOCK)) {
-            let keys = &mut keys[..east.len()];
-            for ((key, &e), &n) in keys.iter_mut().zip(east).zip(north) {
-                *key = policy_runtime::sector_key(e + ue, n + un);
-            }
-            let inv = &mut inv[..east.len()];
-            if HOPS {
-                for ((x, &e), &n) in inv.iter_mut().zip(east).zip(north) {
-                    let (ve, vn) = (e + ue, n + un);
-                    *x = 1.0 / (ve * ve + vn * vn).sqrt().max(floor);
+        // `SIDE` blocks of draws at a time: their keys, inverse speeds and (`HOPS`) the keys again as
+        // `u32`, for the sums' lanes (a byte widened per draw there took four instructions), `NO_KEY`
+        // past a block's last draw.
+        let mut keys = [[0u8; BLOCK]; SIDE];
+        let mut inv = [[0f32; BLOCK]; SIDE];
+        let mut wide = [[u32::from(NO_KEY); BLOCK]; SIDE];
+        for (east, north) in self.east.chunks(SIDE * BLOCK).zip(self.north.chunks(SIDE * BLOCK)) {
+            let mut present = [0u64; SIDE];
+            for (b, (east, north)) in east.chunks(BLOCK).zip(north.chunks(BLOCK)).enumerate() {
+                let keys = &mut keys[b][..east.len()];
+                for ((key, &e), &n) in keys.iter_mut().zip(east).zip(north) {
+                    *key = policy_runtime::sector_key(e + ue, n + un);
                 }
-            }
-            // The draws of one state point into a few sectors, so a block holds few distinct keys: find
-            // them (an OR of one-hot words), then count each with a vectorised compare.
-            let mut present = keys.iter().fold(0u64, |m, &k| m | 1 << (k & 63));
-            while present != 0 {
-                // Up to eight keys at a time, one lane each (`u32::MAX`: no key).
-                let mut lane = [u32::MAX; 8];
-                for l in &mut lane {
-                    if present != 0 {
-                        *l = present.trailing_zeros();
-                        present &= present - 1;
+                if HOPS {
+                    for ((x, &e), &n) in inv[b].iter_mut().zip(east).zip(north) {
+                        let (ve, vn) = (e + ue, n + un);
+                        *x = 1.0 / (ve * ve + vn * vn).sqrt().max(floor);
                     }
+                    for (w, &k) in wide[b].iter_mut().zip(keys.iter()) {
+                        *w = u32::from(k);
+                    }
+                    wide[b][keys.len()..].fill(u32::from(NO_KEY));
                 }
-                for &key in lane.iter().filter(|&&k| k != u32::MAX) {
+                // The draws of one state point into a few sectors, so a block holds few distinct keys:
+                // find them (an OR of one-hot words), then count each with a vectorised compare.
+                present[b] = keys.iter().fold(0u64, |m, &k| m | 1 << (k & 63));
+                let mut left = present[b];
+                while left != 0 {
+                    let key = left.trailing_zeros();
+                    left &= left - 1;
                     counts[key as usize] +=
                         u32::from(keys.iter().map(|&k| u16::from(u32::from(k) == key)).sum::<u16>());
                 }
-                if HOPS {
-                    // Each key's inverse speeds summed in `f32`, in draw order: lane `l` adds the draws of
-                    // `lane[l]` and exact zeros for the others (the partial sums are positive, so a zero
-                    // changes no bit). One pass for eight keys: a sequential `f32` sum cannot be split,
-                    // but eight of them can run side by side in one vector.
-                    let mut sum = [0f32; 8];
-                    for (&k, &x) in keys.iter().zip(inv.iter()) {
-                        for (s, &l) in sum.iter_mut().zip(&lane) {
-                            *s += if u32::from(k) == l { x } else { 0.0 };
-                        }
-                    }
-                    for (&key, &s) in lane.iter().zip(&sum).filter(|(&k, _)| k != u32::MAX) {
-                        inverse[key as usize] += f64::from(s);
+            }
+            if HOPS {
+                let sums = block_sums(&wide, &inv, present);
+                // Into the `f64` totals block after block, as one block at a time would add them.
+                for (sum, &present) in sums.iter().zip(&present) {
+                    let mut left = present;
+                    while left != 0 {
+                        let key = left.trailing_zeros() as usize;
+                        left &= left - 1;
+                        inverse[key] += f64::from(sum[key]);
                     }
                 }
             }
@@ -118,4 +117,53 @@ impl Draws {
         let total = self.east.len() as f64;
         (sectors.map(|c| f64::from(c) / total), hops.map(|x| x / total))
     }
+}
+
+/// Draws per block: each block's inverse speeds are summed per key in `f32`, in draw order.
+const BLOCK: usize = 256;
+/// Blocks whose sums run side by side ([`block_sums`]).
+const SIDE: usize = 4;
+/// A key no draw has (keys are below 64): the blocks' padding.
+const NO_KEY: u8 = u8::MAX;
+
+/// Per block and sector key, the `f32` sum of the block's inverse speeds `inv` of the draws with that
+/// key, in draw order; `present[b]`: the keys block `b` has (the others' sums are not written).
+///
+/// Each sum is a chain of dependent additions, one a draw, which the compiler may not reorder (that
+/// would change the bits). Up to eight keys of a block run side by side in the lanes of one vector (a
+/// lane adds its key's draws and exact zeros for the others: the partial sums are positive, so a zero
+/// changes no bit, nor does the padding past a block's last draw, whose key is [`NO_KEY`]); and the
+/// `SIDE` blocks' vectors are independent chains in one loop, so the CPU overlaps their additions'
+/// latencies instead of waiting for each (README, Speed).
+#[inline(always)]
+fn block_sums(keys: &[[u32; BLOCK]; SIDE], inv: &[[f32; BLOCK]; SIDE], present: [u64; SIDE]) -> [[f32; 64]; SIDE] {
+    let mut sums = [[0f32; 64]; SIDE];
+    let mut left = present;
+    while left.iter().any(|&p| p != 0) {
+        // Up to eight keys of each block, one lane each (`u32::MAX`: no key).
+        let mut lane = [[u32::MAX; 8]; SIDE];
+        for (lane, left) in lane.iter_mut().zip(&mut left) {
+            for l in lane.iter_mut() {
+                if *left != 0 {
+                    *l = left.trailing_zeros();
+                    *left &= *left - 1;
+                }
+            }
+        }
+        let mut sum = [[0f32; 8]; SIDE];
+        for n in 0..BLOCK {
+            for b in 0..SIDE {
+                let (k, x) = (keys[b][n], inv[b][n]);
+                for (s, &l) in sum[b].iter_mut().zip(&lane[b]) {
+                    *s += if k == l { x } else { 0.0 };
+                }
+            }
+        }
+        for b in 0..SIDE {
+            for (&key, &s) in lane[b].iter().zip(&sum[b]).filter(|(&k, _)| k != u32::MAX) {
+                sums[b][key as usize] = s;
+            }
+        }
+    }
+    sums
 }

@@ -198,7 +198,8 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     for trial in 0..200 {
-        let n = [1, 3, 255, 256, 257, 1000][trial % 6];
+        // Blocks of 256 draws, four at a time: short blocks, and more than one group of four.
+        let n = [1, 3, 255, 256, 257, 1000, 1025, 2600][trial % 8];
         let special = [0.0f32, 1.0, -1.0, 2.0, -2.0, 0.5];
         let pick = |rng: &mut rand_chacha::ChaCha8Rng| {
             if rng.random_bool(0.3) {
