@@ -16,8 +16,9 @@
 //!   actions A and B gives `[A₀₁+A₂₃, B₀₁+B₂₃, A₄₅+A₆₇, B₄₅+B₆₇]`; with C and D the same, exchanged by
 //!   128-bit halves and added, lane `k` holds action `k`'s `((m₀+m₁)+(m₂+m₃))+((m₄+m₅)+(m₆+m₇))`, the
 //!   pairwise order of [`super::super::dot8`]. Then `Q = R + γ·future`: a multiply and an add, never
-//!   fused. (In the sectors' own order the first sums were `hadd`s too, twice as many, on the one
-//!   shuffle port that also widens the rows: 1.62 → 1.52 ms a sweep in the same minutes, README, Speed.)
+//!   fused. (In the sectors' own order the first sums were `hadd`s too, twice as many, on the
+//!   floating-point pipe that limits the kernel: 3.11–3.18 → 2.97–3.00 ms a sweep on one core, README,
+//!   Speed.)
 //! * The 45 actions are 12 groups of four (the last holds one); a not-allowed action and the three
 //!   lanes past the 45th are blended to −∞ by a lane mask from a table, indexed by four bits of a mask
 //!   of the state's not-allowed actions made once from its 45 layer bytes. The best action is the
@@ -78,7 +79,8 @@ pub(super) unsafe fn sweep_states<const FUTURES: bool, const AFFINE: bool>(mdp: 
     };
     // Two states at a time, both states' `Q` before either maximum: a state's maximum, comparisons and
     // choice are a chain of dependent instructions at its end, and with the next state's groups after
-    // it in the code the CPU overlaps the two (1.51 → 1.45 ms a sweep, README, Speed).
+    // it in the code the CPU overlaps the two (on both cores 1.63–1.71 → 1.56–1.59 ms a sweep, README,
+    // Speed).
     let mut i = 0;
     while i + 2 <= n {
         let c0 = at_column.column();
@@ -311,8 +313,8 @@ impl<const AFFINE: bool> Actions<'_, AFFINE> {
             _mm256_add_pd(_mm256_cvtps_pd(reward), _mm256_mul_pd(self.gamma_v, future))
         };
         // Lane k not allowed: its layer byte is INVALID (so are the lanes past the 45th). The lane mask
-        // from a table, a plain load: widening the four layer bytes and comparing them took a shuffle
-        // port's three cycles a group (llvm-mca, znver3), on the port the `hadd`s keep busy.
+        // from a table, a plain load: widening the four layer bytes and comparing them took three cycles
+        // of a floating-point pipe a group (llvm-mca, znver3; README, Speed).
         let lanes = LANE_MASKS.0[((self.not_allowed >> (4 * G)) & 15) as usize];
         _mm256_blendv_pd(q, self.minus_inf, _mm256_castsi256_pd(_mm256_load_si256(lanes.as_ptr().cast())))
     }
