@@ -110,8 +110,10 @@ impl Plan {
         let geometry = Geometry::new(scenario, mode);
         crate::memory::check_work(work, scenario, &geometry, crate::memory::machine_bytes())?;
         let wind = WindModel::build(scenario, &geometry)?;
+        // Read before the stages after the wind run (`Plan::on_wind` times those itself).
+        let wind_s = (Instant::now() - t0).as_secs_f64();
         let mut plan = Plan::on_wind(scenario, geometry, wind, objective, progress);
-        plan.seconds.wind = (Instant::now() - t0).as_secs_f64();
+        plan.seconds.wind = wind_s;
         Ok(plan)
     }
 
@@ -194,6 +196,19 @@ mod tests {
         edited.set_umax(2.5).unwrap();
         let direct = Plan::run(&edited, Mode::ThreeD, Objective::Time, Progress::Hidden).unwrap();
         assert_eq!(direct.solution.value, plans[1].as_ref().unwrap().solution.value);
+    }
+
+    #[test]
+    fn each_stage_s_wall_time_is_its_own() {
+        // The three stages run one after the other inside the call, so their times add up to at most
+        // its wall time (the wind stage was once read after the other two, and so counted them again).
+        let s = crate::test_support::small(9, 3, [4, 4], [0, 2]);
+        let t0 = Instant::now();
+        let plan = Plan::run(&s, Mode::ThreeD, Objective::Paper, Progress::Hidden).unwrap();
+        let total_s = t0.elapsed().as_secs_f64();
+        let Timings { wind, transitions, solve } = plan.seconds.clone();
+        assert!(wind > 0.0 && transitions > 0.0 && solve > 0.0, "{:?}", plan.seconds);
+        assert!(wind + transitions + solve <= total_s, "{:?} in {total_s} s", plan.seconds);
     }
 
     #[test]
