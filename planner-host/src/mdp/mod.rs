@@ -259,23 +259,28 @@ impl Mdp {
     /// 8 contiguous numbers (docs/architecture.md §3).
     pub fn cell_values(&self, value: &[f64], out: &mut CellValues) {
         use rayon::prelude::*;
-        out.w.par_iter_mut().enumerate().with_min_len(512).for_each(|(cell, w)| {
-            let mass = &self.observation_mass[cell];
-            let v = &value[cell * OBSERVATIONS..(cell + 1) * OBSERVATIONS];
-            *w = (0..OBSERVATIONS).map(|o| mass[o] * v[o]).sum();
-        });
+        let columns = self.geometry.columns();
+        // One task a layer: a cell's neighbours are in its own layer, so each layer's `W` and gathered
+        // rows need nothing from the others (one parallel pass, not two).
+        (out.w.par_chunks_mut(columns), out.gathered.par_chunks_mut(columns), out.interleaved.par_chunks_mut(columns))
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(layer, (w, gathered, interleaved))| {
+                let first = layer * columns;
+                for (column, w) in w.iter_mut().enumerate() {
+                    let cell = first + column;
+                    let mass = &self.observation_mass[cell];
+                    let v = &value[cell * OBSERVATIONS..(cell + 1) * OBSERVATIONS];
+                    *w = (0..OBSERVATIONS).map(|o| mass[o] * v[o]).sum();
+                }
+                let w = &*w;
+                for ((column, g), interleaved) in gathered.iter_mut().enumerate().zip(interleaved.iter_mut()) {
+                    g.0 = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[n as usize] });
+                    interleaved.0 = INTERLEAVED.map(|d| g.0[d]);
+                }
+            });
         // Bits, not `== 0.0`: a −0 in `W` can make a product −0, and `R + (−0)` keeps a reward's −0.
         out.zero = out.w.iter().all(|w| w.to_bits() == 0);
-        let columns = self.geometry.columns();
-        let w = &out.w;
-        out.gathered.par_iter_mut().zip(out.interleaved.par_iter_mut()).enumerate().with_min_len(512).for_each(
-            |(cell, (g, interleaved))| {
-                let (column, layer) = (cell % columns, cell / columns);
-                let base = layer * columns;
-                g.0 = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[base + n as usize] });
-                interleaved.0 = INTERLEAVED.map(|d| g.0[d]);
-            },
-        );
     }
 
     /// `Q(s, a)` from the cell values of [`Mdp::cell_values`], or `None` if `a` is not allowed.
