@@ -261,23 +261,28 @@ impl Mdp {
         use rayon::prelude::*;
         let columns = self.geometry.columns();
         // One task a layer: a cell's neighbours are in its own layer, so each layer's `W` and gathered
-        // rows need nothing from the others (one parallel pass, not two).
+        // rows need nothing from the others (one parallel pass, not two, on the default grid's layers
+        // of 441 cells). A layer of more than `SPLIT` cells is split again, its `W` first (a single
+        // layer of millions of cells, as in a large 2D plan, would otherwise run on one thread).
+        const SPLIT: usize = 4096;
         (out.w.par_chunks_mut(columns), out.gathered.par_chunks_mut(columns), out.interleaved.par_chunks_mut(columns))
             .into_par_iter()
             .enumerate()
             .for_each(|(layer, (w, gathered, interleaved))| {
                 let first = layer * columns;
-                for (column, w) in w.iter_mut().enumerate() {
+                w.par_iter_mut().enumerate().with_min_len(SPLIT).for_each(|(column, w)| {
                     let cell = first + column;
                     let mass = &self.observation_mass[cell];
                     let v = &value[cell * OBSERVATIONS..(cell + 1) * OBSERVATIONS];
                     *w = (0..OBSERVATIONS).map(|o| mass[o] * v[o]).sum();
-                }
+                });
                 let w = &*w;
-                for ((column, g), interleaved) in gathered.iter_mut().enumerate().zip(interleaved.iter_mut()) {
-                    g.0 = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[n as usize] });
-                    interleaved.0 = INTERLEAVED.map(|d| g.0[d]);
-                }
+                (gathered, interleaved).into_par_iter().enumerate().with_min_len(SPLIT).for_each(
+                    |(column, (g, interleaved))| {
+                        g.0 = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[n as usize] });
+                        interleaved.0 = INTERLEAVED.map(|d| g.0[d]);
+                    },
+                );
             });
         // Bits, not `== 0.0`: a −0 in `W` can make a product −0, and `R + (−0)` keeps a reward's −0.
         out.zero = out.w.iter().all(|w| w.to_bits() == 0);

@@ -281,3 +281,30 @@ fn policy_rows_give_the_same_q_as_the_full_rows() {
         assert_eq!(mdp.q_of_rows(st, &rows, &w, 0.95).to_bits(), full.to_bits(), "state {st}");
     }
 }
+
+/// `W` and both gathered copies, the plain way, on grids whose layers are smaller and larger than
+/// `cell_values`' split (a layer of 4 900 cells is split, the 3D grid's of 49 are not).
+#[test]
+fn cell_values_gather_each_cell_s_neighbours_at_its_own_layer() {
+    for (n, nz, mode) in [(70, 1, Mode::TwoD), (7, 5, Mode::ThreeD)] {
+        let s = test_support::small(n, nz, [n / 2, n / 2], [1, 1]);
+        let mdp = build(&s, mode, Objective::Time);
+        let values: Vec<f64> = (0..mdp.states()).map(|i| -(((i * 7919) % 101) as f64) / 7.0).collect();
+        let mut w = mdp.new_cell_values();
+        mdp.cell_values(&values, &mut w);
+        let (geometry, columns) = (mdp.geometry(), mdp.geometry().columns());
+        let plain_w = |cell: usize| -> f64 {
+            let mass = mdp.observation_mass(cell);
+            (0..OBSERVATIONS).map(|o| mass[o] * values[cell * OBSERVATIONS + o]).sum()
+        };
+        for cell in 0..geometry.cells() {
+            let (column, layer) = (cell % columns, cell / columns);
+            let expected: [f64; 8] =
+                std::array::from_fn(|d| geometry.neighbour(column, d).map_or(0.0, |j| plain_w(layer * columns + j)));
+            assert_eq!(w.w[cell].to_bits(), plain_w(cell).to_bits(), "W of cell {cell}");
+            assert_eq!(w.gathered[cell].0.map(f64::to_bits), expected.map(f64::to_bits), "cell {cell}");
+            let interleaved = [0, 2, 4, 6, 1, 3, 5, 7].map(|d| expected[d].to_bits());
+            assert_eq!(w.interleaved[cell].0.map(f64::to_bits), interleaved, "cell {cell}");
+        }
+    }
+}
