@@ -127,6 +127,9 @@ pub struct CellValues {
     /// Whether every `W` is +0 (the values of `V = 0`, the first sweep's): then every future is +0
     /// and the vector sweeps ([`Mdp::sweep_vector`]) read only the rewards.
     zero: bool,
+    /// Whether [`Mdp::cell_values`] writes `interleaved` (policy evaluation reads only `gathered`:
+    /// [`Mdp::new_evaluation_cell_values`]).
+    interleave: bool,
 }
 
 /// The sectors of a row of [`CellValues`]'s second copy, in its order.
@@ -162,7 +165,13 @@ pub struct PolicyRows {
     prob: Vec<[f32; 8]>,
     next_layer: Vec<u8>,
     reward: Vec<f32>,
+    /// The policy the rows are of: [`Mdp::policy_rows`] copies again only the states whose action
+    /// changed (few, once value iteration is under way).
+    policy: Vec<Option<u8>>,
 }
+
+/// Cells a task of [`Mdp::evaluate`] takes (576 states).
+const EVALUATION_CELLS: usize = 64;
 
 /// Off-grid marker in [`Mdp::neighbour`].
 pub const OFF_GRID: u32 = u32::MAX;
@@ -251,7 +260,14 @@ impl Mdp {
             gathered: vec![Neighbours::default(); self.geometry.cells()],
             interleaved: vec![Neighbours::default(); self.geometry.cells()],
             zero: true,
+            interleave: true,
         }
+    }
+
+    /// [`Mdp::new_cell_values`] for policy-evaluation sweeps ([`Mdp::evaluate`]): [`Mdp::cell_values`]
+    /// leaves its second copy, which only the Bellman sweep's AVX2 kernel reads, unwritten (all +0).
+    pub fn new_evaluation_cell_values(&self) -> CellValues {
+        CellValues { interleave: false, ..self.new_cell_values() }
     }
 
     /// `W(j) = Σ_o P(o | j)·V(j, o)` for every cell, then gathered per cell as the 8 neighbours' `W` at
@@ -265,6 +281,7 @@ impl Mdp {
         // of 441 cells). A layer of more than `SPLIT` cells is split again, its `W` first (a single
         // layer of millions of cells, as in a large 2D plan, would otherwise run on one thread).
         const SPLIT: usize = 4096;
+        let out_interleave = out.interleave;
         (out.w.par_chunks_mut(columns), out.gathered.par_chunks_mut(columns), out.interleaved.par_chunks_mut(columns))
             .into_par_iter()
             .enumerate()
@@ -280,7 +297,9 @@ impl Mdp {
                 (gathered, interleaved).into_par_iter().enumerate().with_min_len(SPLIT).for_each(
                     |(column, (g, interleaved))| {
                         g.0 = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[n as usize] });
-                        interleaved.0 = INTERLEAVED.map(|d| g.0[d]);
+                        if out_interleave {
+                            interleaved.0 = INTERLEAVED.map(|d| g.0[d]);
+                        }
                     },
                 );
             });
@@ -326,36 +345,80 @@ impl Mdp {
     /// Copies the rows of `policy` (one action per state, `None` for terminal states) into `out`.
     pub fn policy_rows(&self, policy: &[Option<u8>], out: &mut PolicyRows) {
         use rayon::prelude::*;
+        // States a task; each task reads its states' own stretch of the full rows.
+        const STATES: usize = 512;
         let states = self.states();
-        out.prob.resize(states, [0.0; 8]);
-        out.next_layer.resize(states, INVALID);
-        out.reward.resize(states, 0.0);
-        (out.prob.par_iter_mut(), out.next_layer.par_iter_mut(), out.reward.par_iter_mut(), policy.par_iter())
-            .into_par_iter()
-            .enumerate()
-            .with_min_len(512)
-            .for_each(|(s, (prob, layer, reward, a))| {
-                (*prob, *layer, *reward) = match a.map(usize::from) {
-                    Some(a) if self.is_valid(s, a) => (
-                        self.prob[s * HORIZONTAL + a / actions::VERTICAL].0,
-                        self.next_layer[s * ACTIONS + a],
-                        self.reward[s * ACTIONS + a],
-                    ),
-                    _ => ([0.0; 8], INVALID, 0.0),
-                };
-            });
+        assert_eq!(policy.len(), states);
+        if out.policy.len() != states {
+            // Rows of no policy yet: every state's is copied (`Some(u8::MAX)` is no action).
+            *out = PolicyRows {
+                prob: vec![[0.0; 8]; states],
+                next_layer: vec![INVALID; states],
+                reward: vec![0.0; states],
+                policy: vec![Some(u8::MAX); states],
+            };
+        }
+        let full = (self.prob.par_chunks(STATES * HORIZONTAL), self.next_layer.par_chunks(STATES * ACTIONS));
+        let full = (full.0, full.1, self.reward.par_chunks(STATES * ACTIONS));
+        let copies = (out.prob.par_chunks_mut(STATES), out.next_layer.par_chunks_mut(STATES));
+        let copies = (copies.0, copies.1, out.reward.par_chunks_mut(STATES));
+        let policies = (policy.par_chunks(STATES), out.policy.par_chunks_mut(STATES));
+        (policies.into_par_iter(), full.into_par_iter(), copies.into_par_iter()).into_par_iter().for_each(
+            |((policy, of), (full_prob, full_layer, full_reward), (prob, layer, reward))| {
+                for (i, (&a, of)) in policy.iter().zip(of).enumerate() {
+                    if a == *of {
+                        continue;
+                    }
+                    *of = a;
+                    let a = a.map(usize::from).filter(|&a| full_layer[i * ACTIONS + a] != INVALID);
+                    (prob[i], layer[i], reward[i]) = match a {
+                        Some(a) => (
+                            full_prob[i * HORIZONTAL + a / actions::VERTICAL].0,
+                            full_layer[i * ACTIONS + a],
+                            full_reward[i * ACTIONS + a],
+                        ),
+                        None => ([0.0; 8], INVALID, 0.0),
+                    };
+                }
+            },
+        );
     }
 
     /// `Q(s, policy(s))` from the rows of [`Mdp::policy_rows`] (0 for terminal states): the same value as
     /// [`Mdp::q`] of the policy's action.
     #[inline]
     pub fn q_of_rows(&self, s: usize, rows: &PolicyRows, w: &CellValues, gamma: f64) -> f64 {
-        let layer = rows.next_layer[s];
-        if layer == INVALID {
-            return 0.0;
-        }
         let column = (s / OBSERVATIONS) % self.geometry.columns();
-        f64::from(rows.reward[s]) + gamma * self.future(&rows.prob[s], column, layer, w)
+        let g = &w.gathered[column..];
+        q_of_row(rows.prob[s], rows.next_layer[s], rows.reward[s], |layer| &g[layer * self.geometry.columns()].0, gamma)
+    }
+
+    /// One policy-evaluation sweep: `next(s) = `[`Mdp::q_of_rows`]`(s)` for every state, in parallel.
+    /// The same arithmetic as `q_of_rows`, a cell (its nine observation states) at a time, so that the
+    /// column is found once a cell and the rows are streamed without a bound check per state (a state
+    /// at a time, through `q_of_rows`, an evaluation sweep of the default 3D MDP took 0.42 ms, a third
+    /// of a Bellman sweep; README, Speed).
+    pub fn evaluate(&self, rows: &PolicyRows, w: &CellValues, gamma: f64, next: &mut [f64]) {
+        use rayon::prelude::*;
+        let columns = self.geometry.columns();
+        let states = self.states();
+        assert!(next.len() == states && rows.prob.len() == states && rows.next_layer.len() == states);
+        assert!(rows.reward.len() == states && w.gathered.len() == self.geometry.cells());
+        next.par_chunks_mut(EVALUATION_CELLS * OBSERVATIONS).enumerate().for_each(|(chunk, next)| {
+            let first = chunk * EVALUATION_CELLS * OBSERVATIONS;
+            let range = first..first + next.len();
+            let (prob, layer, reward) =
+                (&rows.prob[range.clone()], &rows.next_layer[range.clone()], &rows.reward[range]);
+            for (k, next) in next.chunks_mut(OBSERVATIONS).enumerate() {
+                let column = (chunk * EVALUATION_CELLS + k) % columns;
+                let g = &w.gathered[column..];
+                let at = k * OBSERVATIONS..k * OBSERVATIONS + next.len();
+                let cell = prob[at.clone()].iter().zip(&layer[at.clone()]).zip(&reward[at]);
+                for (v, ((&prob, &layer), &reward)) in next.iter_mut().zip(cell) {
+                    *v = q_of_row(prob, layer, reward, |l| &g[l * columns].0, gamma);
+                }
+            }
+        });
     }
 
     /// `Σ_d P(d)·W(neighbour_d, layer)`.
@@ -435,6 +498,16 @@ pub fn most_probable<T: Copy + PartialOrd, const N: usize>(p: &[T; N]) -> usize 
         }
     }
     best
+}
+
+/// `Q` of one policy row ([`PolicyRows`]): `R + γ·Σ_d P(d)·W(j_d, layer)`, 0 for a terminal state
+/// (`layer` [`INVALID`]); `gathered(l)`: the state's column's gathered row at layer `l`.
+#[inline(always)]
+fn q_of_row<'g>(prob: [f32; 8], layer: u8, reward: f32, gathered: impl Fn(usize) -> &'g [f64; 8], gamma: f64) -> f64 {
+    if layer == INVALID {
+        return 0.0;
+    }
+    f64::from(reward) + gamma * dot8(&prob.map(f64::from), gathered(usize::from(layer)))
 }
 
 /// `Σ_d p_d·g_d` over the 8 neighbours, summed pairwise (`((0+1)+(2+3)) + ((4+5)+(6+7))`): the same

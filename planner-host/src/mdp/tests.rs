@@ -259,26 +259,43 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
 }
 
 /// The policy rows that evaluation sweeps stream give exactly `Q(s, policy(s))` of the full MDP, for a
-/// policy mixing every allowed action, and 0 for terminal states.
+/// policy mixing every allowed action, and 0 for terminal states: rows made fresh, and rows made for
+/// another policy first and then updated (only the changed states are copied again); and an evaluation
+/// sweep gives every state that `Q`, from the cell values made for evaluation.
 #[test]
 fn policy_rows_give_the_same_q_as_the_full_rows() {
     let s = test_support::small(9, 5, [4, 4], [1, 1]);
     let mdp = build(&s, Mode::ThreeD, Objective::Paper);
+    assert!(mdp.states() % (EVALUATION_CELLS * OBSERVATIONS) != 0, "the evaluation's last task has fewer cells");
     let values: Vec<f64> = (0..mdp.states()).map(|i| -(((i * 7919) % 101) as f64)).collect();
     let mut w = mdp.new_cell_values();
     mdp.cell_values(&values, &mut w);
-    let policy: Vec<Option<u8>> = (0..mdp.states())
-        .map(|st| {
-            let allowed: Vec<usize> = (0..ACTIONS).filter(|&a| mdp.is_valid(st, a)).collect();
-            (!allowed.is_empty()).then(|| allowed[st % allowed.len()] as u8)
-        })
-        .collect();
+    let mixing = |shift: usize| -> Vec<Option<u8>> {
+        (0..mdp.states())
+            .map(|st| {
+                let allowed: Vec<usize> = (0..ACTIONS).filter(|&a| mdp.is_valid(st, a)).collect();
+                (!allowed.is_empty()).then(|| allowed[(st + shift) % allowed.len()] as u8)
+            })
+            .collect()
+    };
+    let (policy, before) = (mixing(0), mixing(1));
     assert!(policy.iter().any(Option::is_none), "the goal column's states are terminal");
-    let mut rows = PolicyRows::default();
-    mdp.policy_rows(&policy, &mut rows);
+    let changed = policy.iter().zip(&before).filter(|(a, b)| a != b).count();
+    assert!(changed > 0 && changed < mdp.states(), "{changed} states change action");
+    let mut fresh = PolicyRows::default();
+    mdp.policy_rows(&policy, &mut fresh);
+    let mut updated = PolicyRows::default();
+    mdp.policy_rows(&before, &mut updated);
+    mdp.policy_rows(&policy, &mut updated);
+    let mut evaluation_w = mdp.new_evaluation_cell_values();
+    mdp.cell_values(&values, &mut evaluation_w);
+    let mut evaluated = vec![f64::NAN; mdp.states()];
+    mdp.evaluate(&updated, &evaluation_w, 0.95, &mut evaluated);
     for (st, a) in policy.iter().enumerate() {
         let full = a.and_then(|a| mdp.q(st, usize::from(a), &w, 0.95)).unwrap_or(0.0);
-        assert_eq!(mdp.q_of_rows(st, &rows, &w, 0.95).to_bits(), full.to_bits(), "state {st}");
+        assert_eq!(mdp.q_of_rows(st, &fresh, &w, 0.95).to_bits(), full.to_bits(), "state {st}");
+        assert_eq!(mdp.q_of_rows(st, &updated, &w, 0.95).to_bits(), full.to_bits(), "updated, state {st}");
+        assert_eq!(evaluated[st].to_bits(), full.to_bits(), "evaluated, state {st}");
     }
 }
 
@@ -306,5 +323,15 @@ fn cell_values_gather_each_cell_s_neighbours_at_its_own_layer() {
             let interleaved = [0, 2, 4, 6, 1, 3, 5, 7].map(|d| expected[d].to_bits());
             assert_eq!(w.interleaved[cell].0.map(f64::to_bits), interleaved, "cell {cell}");
         }
+        // For policy evaluation: the same `W` and first copy; the second is left unwritten.
+        let mut evaluation = mdp.new_evaluation_cell_values();
+        mdp.cell_values(&values, &mut evaluation);
+        assert_eq!(evaluation.w, w.w);
+        assert!(evaluation
+            .gathered
+            .iter()
+            .zip(&w.gathered)
+            .all(|(a, b)| a.0.map(f64::to_bits) == b.0.map(f64::to_bits)));
+        assert!(evaluation.interleaved.iter().all(|row| row.0.iter().all(|v| v.to_bits() == 0)));
     }
 }

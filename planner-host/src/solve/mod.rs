@@ -23,7 +23,6 @@ pub use backup::{extra_bytes as sweep_extra_bytes, Backup, COMPACT_MAX_STATES};
 
 use crate::mdp::Mdp;
 use crate::scenario::Convergence;
-use rayon::prelude::*;
 
 /// The solved MDP.
 #[derive(Clone, Debug, PartialEq)]
@@ -70,7 +69,7 @@ pub fn modified_policy_iteration(
     next.resize(states, 0.0f64);
     let mut policy: Vec<Option<u8>> = vec![None; states];
     let mut backup = Backup::new(mdp);
-    let mut w = mdp.new_cell_values();
+    let mut w = mdp.new_evaluation_cell_values();
     let mut rows = crate::mdp::PolicyRows::default();
     let mut sweeps = 0;
     let mut evaluations = 0;
@@ -95,7 +94,7 @@ pub fn modified_policy_iteration(
         }
         for _ in 0..evaluation {
             mdp.cell_values(&value, &mut w);
-            evaluate(mdp, &w, rule.gamma, &rows, &mut next);
+            mdp.evaluate(&rows, &w, rule.gamma, &mut next);
             std::mem::swap(&mut value, &mut next);
             evaluations += 1;
         }
@@ -112,9 +111,4 @@ pub fn modified_policy_iteration(
         bellman_seconds,
         evaluation_seconds,
     }
-}
-
-/// One synchronous sweep of policy evaluation: `next(s) = Q(s, policy(s))`, from the policy's rows.
-fn evaluate(mdp: &Mdp, w: &crate::mdp::CellValues, gamma: f64, rows: &crate::mdp::PolicyRows, next: &mut [f64]) {
-    next.par_iter_mut().enumerate().with_min_len(512).for_each(|(s, v)| *v = mdp.q_of_rows(s, rows, w, gamma));
 }
