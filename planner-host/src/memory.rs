@@ -41,8 +41,11 @@ const PER_STATE: usize = HORIZONTAL * (size_of::<[f32; 8]>() + size_of::<f32>())
     + ACTIONS * (size_of::<u8>() + size_of::<f32>()) // next_layer, reward
     + 2 * size_of::<f64>() // value, next
     + size_of::<Option<u8>>(); // policy
-/// Bytes per state of the policy-evaluation rows (modified policy iteration only).
-const PER_STATE_EVALUATION: usize = size_of::<[f32; 8]>() + size_of::<u8>() + size_of::<f32>();
+/// Bytes per state of the policy-evaluation rows and the policy they are of (modified policy iteration
+/// only), and one `f64` for the evaluation's two `W` per cell (`mdp::EvaluationW`: 16 bytes a cell and
+/// one a layer, less than 8 bytes for each of a cell's nine states).
+const PER_STATE_EVALUATION: usize =
+    size_of::<[f32; 8]>() + size_of::<u8>() + size_of::<f32>() + size_of::<Option<u8>>() + size_of::<f64>();
 /// Bytes per cell: the uncertain wind, the MDP's observation masses, the cell values and their
 /// gathered neighbours, twice (the AVX2 kernel's copy in its own sector order).
 const PER_CELL: usize = size_of::<crate::wind::CellWind>()
@@ -328,7 +331,8 @@ mod tests {
         assert_eq!(estimate_bytes(&scenario, &g), 43_659 * (567 + 670) + 4_851 * (PER_CELL as u64 + 8));
         let mut mpi = scenario.clone();
         mpi.solver.evaluation_sweeps = 5;
-        assert_eq!(estimate_bytes(&mpi, &g) - estimate_bytes(&scenario, &g), 43_659 * 37);
+        // The evaluation rows 32 + 1 + 4, the policy they are of 2, the evaluation's cell values 8.
+        assert_eq!(estimate_bytes(&mpi, &g) - estimate_bytes(&scenario, &g), 43_659 * 47);
         let need = estimate_bytes(&scenario, &g);
         assert_eq!(check(&scenario, &g, Some(need)), Ok(()));
         assert_eq!(check(&scenario, &g, None), Ok(()), "unknown machine: not checked");

@@ -18,6 +18,7 @@
 //! AVX-512 and AVX2 intrinsics), which index the arrays directly.
 
 pub mod actions;
+mod evaluation;
 mod movement;
 pub mod quadrature;
 pub mod reward;
@@ -37,6 +38,7 @@ use crate::scenario::{Objective, Scenario};
 use crate::wind::uncertain::OBSERVATIONS;
 use crate::wind::WindModel;
 use actions::{ACTIONS, HORIZONTAL};
+pub use evaluation::{EvaluationW, PolicyRows};
 
 /// Marks an action that is not allowed in `next_layer`.
 pub const INVALID: u8 = u8::MAX;
@@ -127,13 +129,10 @@ pub struct CellValues {
     /// Whether every `W` is +0 (the values of `V = 0`, the first sweep's): then every future is +0
     /// and the vector sweeps ([`Mdp::sweep_vector`]) read only the rewards.
     zero: bool,
-    /// Whether [`Mdp::cell_values`] writes `interleaved` (policy evaluation reads only `gathered`:
-    /// [`Mdp::new_evaluation_cell_values`]).
-    interleave: bool,
 }
 
 /// The sectors of a row of [`CellValues`]'s second copy, in its order.
-const INTERLEAVED: [usize; 8] = [0, 2, 4, 6, 1, 3, 5, 7];
+pub(crate) const INTERLEAVED: [usize; 8] = [0, 2, 4, 6, 1, 3, 5, 7];
 
 /// One cell's 8 neighbour values `W(j_d)`, aligned to a cache line: the sweep loads a row as one
 /// vector, and a row across two lines is two loads (with the rows at 16 bytes past a page, as a fresh
@@ -154,24 +153,6 @@ impl CellValues {
         self.w[cell]
     }
 }
-
-/// One policy's rows of the MDP, copied out contiguously for policy-evaluation sweeps: per state the
-/// chosen action's movement probabilities, next layer ([`INVALID`] for terminal states) and reward —
-/// 37 bytes a state, where the full rows are about 510. Evaluation sweeps are limited by memory
-/// traffic, so streaming these instead of picking one action out of each full row is several times
-/// faster; the arithmetic is the same as [`Mdp::q`], so are the values.
-#[derive(Clone, Debug, Default)]
-pub struct PolicyRows {
-    prob: Vec<[f32; 8]>,
-    next_layer: Vec<u8>,
-    reward: Vec<f32>,
-    /// The policy the rows are of: [`Mdp::policy_rows`] copies again only the states whose action
-    /// changed (few, once value iteration is under way).
-    policy: Vec<Option<u8>>,
-}
-
-/// Cells a task of [`Mdp::evaluate`] takes (576 states).
-const EVALUATION_CELLS: usize = 64;
 
 /// Off-grid marker in [`Mdp::neighbour`].
 pub const OFF_GRID: u32 = u32::MAX;
@@ -260,14 +241,7 @@ impl Mdp {
             gathered: vec![Neighbours::default(); self.geometry.cells()],
             interleaved: vec![Neighbours::default(); self.geometry.cells()],
             zero: true,
-            interleave: true,
         }
-    }
-
-    /// [`Mdp::new_cell_values`] for policy-evaluation sweeps ([`Mdp::evaluate`]): [`Mdp::cell_values`]
-    /// leaves its second copy, which only the Bellman sweep's AVX2 kernel reads, unwritten (all +0).
-    pub fn new_evaluation_cell_values(&self) -> CellValues {
-        CellValues { interleave: false, ..self.new_cell_values() }
     }
 
     /// `W(j) = Σ_o P(o | j)·V(j, o)` for every cell, then gathered per cell as the 8 neighbours' `W` at
@@ -281,7 +255,6 @@ impl Mdp {
         // of 441 cells). A layer of more than `SPLIT` cells is split again, its `W` first (a single
         // layer of millions of cells, as in a large 2D plan, would otherwise run on one thread).
         const SPLIT: usize = 4096;
-        let out_interleave = out.interleave;
         (out.w.par_chunks_mut(columns), out.gathered.par_chunks_mut(columns), out.interleaved.par_chunks_mut(columns))
             .into_par_iter()
             .enumerate()
@@ -289,22 +262,32 @@ impl Mdp {
                 let first = layer * columns;
                 w.par_iter_mut().enumerate().with_min_len(SPLIT).for_each(|(column, w)| {
                     let cell = first + column;
-                    let mass = &self.observation_mass[cell];
-                    let v = &value[cell * OBSERVATIONS..(cell + 1) * OBSERVATIONS];
-                    *w = (0..OBSERVATIONS).map(|o| mass[o] * v[o]).sum();
+                    *w = self.w_of(cell, &value[cell * OBSERVATIONS..(cell + 1) * OBSERVATIONS]);
                 });
                 let w = &*w;
                 (gathered, interleaved).into_par_iter().enumerate().with_min_len(SPLIT).for_each(
                     |(column, (g, interleaved))| {
-                        g.0 = self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w[n as usize] });
-                        if out_interleave {
-                            interleaved.0 = INTERLEAVED.map(|d| g.0[d]);
-                        }
+                        g.0 = self.gather(column, w);
+                        interleaved.0 = INTERLEAVED.map(|d| g.0[d]);
                     },
                 );
             });
         // Bits, not `== 0.0`: a −0 in `W` can make a product −0, and `R + (−0)` keeps a reward's −0.
         out.zero = out.w.iter().all(|w| w.to_bits() == 0);
+    }
+
+    /// `W(cell) = Σ_o P(o | cell)·V(cell, o)` from the cell's nine values `v`.
+    #[inline(always)]
+    fn w_of(&self, cell: usize, v: &[f64]) -> f64 {
+        let mass = &self.observation_mass[cell];
+        (0..OBSERVATIONS).map(|o| mass[o] * v[o]).sum()
+    }
+
+    /// The 8 neighbours' `W` of `column` from its layer's `W` (`w_layer`, one per column), +0 off the
+    /// grid.
+    #[inline(always)]
+    fn gather(&self, column: usize, w_layer: &[f64]) -> [f64; 8] {
+        self.neighbour[column].map(|n| if n == OFF_GRID { 0.0 } else { w_layer[n as usize] })
     }
 
     /// `Q(s, a)` from the cell values of [`Mdp::cell_values`], or `None` if `a` is not allowed.
@@ -340,85 +323,6 @@ impl Mdp {
             *q = Some(f64::from(self.reward[s * ACTIONS + a]) + gamma * future);
         }
         out
-    }
-
-    /// Copies the rows of `policy` (one action per state, `None` for terminal states) into `out`.
-    pub fn policy_rows(&self, policy: &[Option<u8>], out: &mut PolicyRows) {
-        use rayon::prelude::*;
-        // States a task; each task reads its states' own stretch of the full rows.
-        const STATES: usize = 512;
-        let states = self.states();
-        assert_eq!(policy.len(), states);
-        if out.policy.len() != states {
-            // Rows of no policy yet: every state's is copied (`Some(u8::MAX)` is no action).
-            *out = PolicyRows {
-                prob: vec![[0.0; 8]; states],
-                next_layer: vec![INVALID; states],
-                reward: vec![0.0; states],
-                policy: vec![Some(u8::MAX); states],
-            };
-        }
-        let full = (self.prob.par_chunks(STATES * HORIZONTAL), self.next_layer.par_chunks(STATES * ACTIONS));
-        let full = (full.0, full.1, self.reward.par_chunks(STATES * ACTIONS));
-        let copies = (out.prob.par_chunks_mut(STATES), out.next_layer.par_chunks_mut(STATES));
-        let copies = (copies.0, copies.1, out.reward.par_chunks_mut(STATES));
-        let policies = (policy.par_chunks(STATES), out.policy.par_chunks_mut(STATES));
-        (policies.into_par_iter(), full.into_par_iter(), copies.into_par_iter()).into_par_iter().for_each(
-            |((policy, of), (full_prob, full_layer, full_reward), (prob, layer, reward))| {
-                for (i, (&a, of)) in policy.iter().zip(of).enumerate() {
-                    if a == *of {
-                        continue;
-                    }
-                    *of = a;
-                    let a = a.map(usize::from).filter(|&a| full_layer[i * ACTIONS + a] != INVALID);
-                    (prob[i], layer[i], reward[i]) = match a {
-                        Some(a) => (
-                            full_prob[i * HORIZONTAL + a / actions::VERTICAL].0,
-                            full_layer[i * ACTIONS + a],
-                            full_reward[i * ACTIONS + a],
-                        ),
-                        None => ([0.0; 8], INVALID, 0.0),
-                    };
-                }
-            },
-        );
-    }
-
-    /// `Q(s, policy(s))` from the rows of [`Mdp::policy_rows`] (0 for terminal states): the same value as
-    /// [`Mdp::q`] of the policy's action.
-    #[inline]
-    pub fn q_of_rows(&self, s: usize, rows: &PolicyRows, w: &CellValues, gamma: f64) -> f64 {
-        let column = (s / OBSERVATIONS) % self.geometry.columns();
-        let g = &w.gathered[column..];
-        q_of_row(rows.prob[s], rows.next_layer[s], rows.reward[s], |layer| &g[layer * self.geometry.columns()].0, gamma)
-    }
-
-    /// One policy-evaluation sweep: `next(s) = `[`Mdp::q_of_rows`]`(s)` for every state, in parallel.
-    /// The same arithmetic as `q_of_rows`, a cell (its nine observation states) at a time, so that the
-    /// column is found once a cell and the rows are streamed without a bound check per state (a state
-    /// at a time, through `q_of_rows`, an evaluation sweep of the default 3D MDP took 0.42 ms, a third
-    /// of a Bellman sweep; README, Speed).
-    pub fn evaluate(&self, rows: &PolicyRows, w: &CellValues, gamma: f64, next: &mut [f64]) {
-        use rayon::prelude::*;
-        let columns = self.geometry.columns();
-        let states = self.states();
-        assert!(next.len() == states && rows.prob.len() == states && rows.next_layer.len() == states);
-        assert!(rows.reward.len() == states && w.gathered.len() == self.geometry.cells());
-        next.par_chunks_mut(EVALUATION_CELLS * OBSERVATIONS).enumerate().for_each(|(chunk, next)| {
-            let first = chunk * EVALUATION_CELLS * OBSERVATIONS;
-            let range = first..first + next.len();
-            let (prob, layer, reward) =
-                (&rows.prob[range.clone()], &rows.next_layer[range.clone()], &rows.reward[range]);
-            for (k, next) in next.chunks_mut(OBSERVATIONS).enumerate() {
-                let column = (chunk * EVALUATION_CELLS + k) % columns;
-                let g = &w.gathered[column..];
-                let at = k * OBSERVATIONS..k * OBSERVATIONS + next.len();
-                let cell = prob[at.clone()].iter().zip(&layer[at.clone()]).zip(&reward[at]);
-                for (v, ((&prob, &layer), &reward)) in next.iter_mut().zip(cell) {
-                    *v = q_of_row(prob, layer, reward, |l| &g[l * columns].0, gamma);
-                }
-            }
-        });
     }
 
     /// `Σ_d P(d)·W(neighbour_d, layer)`.
@@ -498,16 +402,6 @@ pub fn most_probable<T: Copy + PartialOrd, const N: usize>(p: &[T; N]) -> usize 
         }
     }
     best
-}
-
-/// `Q` of one policy row ([`PolicyRows`]): `R + γ·Σ_d P(d)·W(j_d, layer)`, 0 for a terminal state
-/// (`layer` [`INVALID`]); `gathered(l)`: the state's column's gathered row at layer `l`.
-#[inline(always)]
-fn q_of_row<'g>(prob: [f32; 8], layer: u8, reward: f32, gathered: impl Fn(usize) -> &'g [f64; 8], gamma: f64) -> f64 {
-    if layer == INVALID {
-        return 0.0;
-    }
-    f64::from(reward) + gamma * dot8(&prob.map(f64::from), gathered(usize::from(layer)))
 }
 
 /// `Σ_d p_d·g_d` over the 8 neighbours, summed pairwise (`((0+1)+(2+3)) + ((4+5)+(6+7))`): the same

@@ -258,15 +258,15 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
     }
 }
 
-/// The policy rows that evaluation sweeps stream give exactly `Q(s, policy(s))` of the full MDP, for a
-/// policy mixing every allowed action, and 0 for terminal states: rows made fresh, and rows made for
-/// another policy first and then updated (only the changed states are copied again); and an evaluation
-/// sweep gives every state that `Q`, from the cell values made for evaluation.
+/// An evaluation sweep gives every state exactly `Q(s, policy(s))` of the full MDP, for a policy mixing
+/// every allowed action, and 0 for terminal states; and the `W` of its result, as `cell_values` makes
+/// it. Its rows made fresh, and made for another policy first and then updated (only the changed states
+/// are copied again).
 #[test]
-fn policy_rows_give_the_same_q_as_the_full_rows() {
+fn an_evaluation_sweep_gives_q_of_the_policy_s_action() {
     let s = test_support::small(9, 5, [4, 4], [1, 1]);
     let mdp = build(&s, Mode::ThreeD, Objective::Paper);
-    assert!(mdp.states() % (EVALUATION_CELLS * OBSERVATIONS) != 0, "the evaluation's last task has fewer cells");
+    assert!(mdp.geometry().columns() % evaluation::CELLS != 0, "a layer's last evaluation task has fewer cells");
     let values: Vec<f64> = (0..mdp.states()).map(|i| -(((i * 7919) % 101) as f64)).collect();
     let mut w = mdp.new_cell_values();
     mdp.cell_values(&values, &mut w);
@@ -287,15 +287,26 @@ fn policy_rows_give_the_same_q_as_the_full_rows() {
     let mut updated = PolicyRows::default();
     mdp.policy_rows(&before, &mut updated);
     mdp.policy_rows(&policy, &mut updated);
-    let mut evaluation_w = mdp.new_evaluation_cell_values();
-    mdp.cell_values(&values, &mut evaluation_w);
-    let mut evaluated = vec![f64::NAN; mdp.states()];
-    mdp.evaluate(&updated, &evaluation_w, 0.95, &mut evaluated);
-    for (st, a) in policy.iter().enumerate() {
-        let full = a.and_then(|a| mdp.q(st, usize::from(a), &w, 0.95)).unwrap_or(0.0);
-        assert_eq!(mdp.q_of_rows(st, &fresh, &w, 0.95).to_bits(), full.to_bits(), "state {st}");
-        assert_eq!(mdp.q_of_rows(st, &updated, &w, 0.95).to_bits(), full.to_bits(), "updated, state {st}");
-        assert_eq!(evaluated[st].to_bits(), full.to_bits(), "evaluated, state {st}");
+    let w0 = mdp.evaluation_w(&values);
+    assert!((0..mdp.geometry().cells()).all(|cell| w0.of(cell).to_bits() == w.of(cell).to_bits()), "W of the values");
+    for rows in [&fresh, &updated] {
+        // Two sweeps, the second from the first's `W` (its zero slots included).
+        let (mut w1, mut w2) = (mdp.evaluation_w(&values), mdp.evaluation_w(&values));
+        let (mut v1, mut v2) = (vec![f64::NAN; mdp.states()], vec![f64::NAN; mdp.states()]);
+        mdp.evaluate(rows, &w0, 0.95, &mut v1, &mut w1);
+        mdp.evaluate(rows, &w1, 0.95, &mut v2, &mut w2);
+        for (input, output, w_output) in [(&values, &v1, &w1), (&v1, &v2, &w2)] {
+            let (mut w_input, mut expected_w) = (mdp.new_cell_values(), mdp.new_cell_values());
+            mdp.cell_values(input, &mut w_input);
+            mdp.cell_values(output, &mut expected_w);
+            for (st, a) in policy.iter().enumerate() {
+                let full = a.and_then(|a| mdp.q(st, usize::from(a), &w_input, 0.95)).unwrap_or(0.0);
+                assert_eq!(output[st].to_bits(), full.to_bits(), "state {st}");
+            }
+            for cell in 0..mdp.geometry().cells() {
+                assert_eq!(w_output.of(cell).to_bits(), expected_w.of(cell).to_bits(), "W of the result, cell {cell}");
+            }
+        }
     }
 }
 
@@ -323,15 +334,5 @@ fn cell_values_gather_each_cell_s_neighbours_at_its_own_layer() {
             let interleaved = [0, 2, 4, 6, 1, 3, 5, 7].map(|d| expected[d].to_bits());
             assert_eq!(w.interleaved[cell].0.map(f64::to_bits), interleaved, "cell {cell}");
         }
-        // For policy evaluation: the same `W` and first copy; the second is left unwritten.
-        let mut evaluation = mdp.new_evaluation_cell_values();
-        mdp.cell_values(&values, &mut evaluation);
-        assert_eq!(evaluation.w, w.w);
-        assert!(evaluation
-            .gathered
-            .iter()
-            .zip(&w.gathered)
-            .all(|(a, b)| a.0.map(f64::to_bits) == b.0.map(f64::to_bits)));
-        assert!(evaluation.interleaved.iter().all(|row| row.0.iter().all(|v| v.to_bits() == 0)));
     }
 }

@@ -69,7 +69,7 @@ pub fn modified_policy_iteration(
     next.resize(states, 0.0f64);
     let mut policy: Vec<Option<u8>> = vec![None; states];
     let mut backup = Backup::new(mdp);
-    let mut w = mdp.new_evaluation_cell_values();
+    let (mut w, mut w_next) = (mdp.evaluation_w(&value), mdp.evaluation_w(&value));
     let mut rows = crate::mdp::PolicyRows::default();
     let mut sweeps = 0;
     let mut evaluations = 0;
@@ -91,11 +91,12 @@ pub fn modified_policy_iteration(
         let started = std::time::Instant::now();
         if evaluation > 0 {
             mdp.policy_rows(&policy, &mut rows);
+            w = mdp.evaluation_w(&value);
         }
         for _ in 0..evaluation {
-            mdp.cell_values(&value, &mut w);
-            mdp.evaluate(&rows, &w, rule.gamma, &mut next);
+            mdp.evaluate(&rows, &w, rule.gamma, &mut next, &mut w_next);
             std::mem::swap(&mut value, &mut next);
+            std::mem::swap(&mut w, &mut w_next);
             evaluations += 1;
         }
         evaluation_seconds += started.elapsed().as_secs_f64();
