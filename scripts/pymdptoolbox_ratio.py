@@ -2,7 +2,7 @@
 """Solve time of pymdptoolbox's ValueIteration against ours on the default MDP. A benchmark,
 not part of CI. Needs python3 with numpy, scipy and pymdptoolbox (`pip install numpy scipy pymdptoolbox`).
 
-    cargo build --release -p planner-host && python3 scripts/pymdptoolbox_ratio.py [--mode 2d|3d] [--repeat N]
+    cargo build --release -p planner-host && python3 scripts/pymdptoolbox_ratio.py [--mode 2d|3d] [--repeat N] [--evaluation-sweeps M]
 
 Exports the MDP with `planner-host export-mdp` (which also solves it with our code and records our
 solve time from `plan --json`), converts it to pymdptoolbox's form — one sparse S×S matrix per action;
@@ -10,6 +10,11 @@ an action that is not allowed becomes a self-loop with reward −1e9 so it is ne
 state a self-loop with reward 0; rows renormalised from our f32 storage to pymdptoolbox's 1e-15 test — and times `mdp.ValueIteration(P, R, γ, ε, max_iter)`. pymdptoolbox
 stops on its own rule (the span of the update below ε·(1−γ)/γ), so the sweep counts can differ; both
 are printed. It also checks that the two value functions agree within ε·γ/(1−γ).
+
+`--evaluation-sweeps M` times our solve with M policy-evaluation sweeps after each Bellman sweep
+(`planner-host plan --evaluation-sweeps M`, modified policy iteration: the same stopping rule and
+bound, fewer Bellman sweeps); pymdptoolbox still runs its `ValueIteration`, and the values compared are
+still those of our plain value iteration (`export-mdp`).
 
 `--repeat N` (default 1) times both solvers N times, alternating (ours: N `plan --json` runs, each its
 own process; pymdptoolbox: N `ValueIteration` runs on the one converted MDP), prints every pair and the
@@ -30,9 +35,11 @@ def main():
     repeat = int(sys.argv[sys.argv.index("--repeat") + 1]) if "--repeat" in sys.argv else 1
     if repeat < 1:
         sys.exit("--repeat: at least 1")
+    evaluation = sys.argv[sys.argv.index("--evaluation-sweeps") + 1] if "--evaluation-sweeps" in sys.argv else "0"
 
     def plan():
-        out = subprocess.run([BIN, "plan", "--mode", mode, "--json"], capture_output=True, text=True, check=True)
+        args = [BIN, "plan", "--mode", mode, "--json", "--evaluation-sweeps", evaluation]
+        out = subprocess.run(args, capture_output=True, text=True, check=True)
         return json.loads(out.stdout)
 
     ours = plan()
@@ -84,7 +91,8 @@ def main():
     diff = np.max(np.abs(np.array(vi.V) - value))
     print(f"{mode}: {S} states (incl. the failure state) × {A} actions")
     print(f"pymdptoolbox ValueIteration: set-up (conversion + constructor) {setup:.2f} s, iterations {theirs:.2f} s, {vi.iter} iterations")
-    print(f"planner-host: transitions {ours['seconds']['transitions']:.2f} s, solve {ours['seconds']['solve']:.3f} s, {ours['sweeps']} sweeps")
+    print(f"planner-host: transitions {ours['seconds']['transitions']:.2f} s, solve {ours['seconds']['solve']:.3f} s, "
+          f"{ours['sweeps']} sweeps (+ {ours['evaluation_sweeps']} policy-evaluation sweeps)")
     print(f"solve-time ratio pymdptoolbox / planner-host: {theirs / ours['seconds']['solve']:.1f}")
     if repeat > 1:
         for k, (t, o) in enumerate(pairs):

@@ -85,6 +85,13 @@ fn plan_json_on_the_default_scenario_converges() {
 
 #[test]
 fn plan_text_reports_sweeps_residual_and_convergence() {
+    // `--evaluation-sweeps` runs modified policy iteration, and says so.
+    let mpi = run(&["plan", "--mode", "2d", "--evaluation-sweeps", "3", "--json"]);
+    assert!(mpi.status.success(), "{}", String::from_utf8_lossy(&mpi.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&mpi.stdout).unwrap();
+    assert_eq!(v["converged"], true);
+    assert_eq!(v["evaluation_sweeps"].as_u64().unwrap(), 3 * (v["sweeps"].as_u64().unwrap() - 1));
+
     let dir = temp_dir("plan-text");
     let path = write_scenario(&dir, &SMALL);
     let out = run(&["plan", "--scenario", path.to_str().unwrap(), "--mode", "2d", "--objective", "time"]);
@@ -102,12 +109,13 @@ fn plan_text_reports_sweeps_residual_and_convergence() {
 #[test]
 fn bad_scenarios_exit_1_naming_the_key() {
     let dir = temp_dir("bad-scenario");
-    let cases: [(&str, &str, &str); 6] = [
+    let cases: [(&str, &str, &str); 7] = [
         ("nz = 11", "nz = 10", "grid.nz"),
         ("nx = 21", "nx = 0", "grid.nx"),
         ("goal = [10, 10]", "goal = [10, 30]", "grid.goal"),
         ("kappa = 8.2", "kappa = 0.0", "wind.kappa"),
         ("gamma = 0.95", "gamma = 1.2", "solver.paper.gamma"),
+        ("evaluation_sweeps = 0 ", "evaluation_sweeps = 1001 ", "solver.evaluation_sweeps"),
         ("rho = 0.2", "rho = 0.2\ncolour = 3", "colour"),
     ];
     for (from, to, key) in cases {
@@ -348,6 +356,15 @@ fn overrides_out_of_range_exit_1_naming_the_flag() {
         (&["evaluate", "--trials", "0"][..], "--trials: must be at least 1"),
         (&["plan", "--umax=-2"][..], "--umax: must be a finite number ≥ 0 (got -2)"),
         (&["plan", "--umax", "-2"][..], "--umax: must be a finite number ≥ 0 (got -2)"),
+        (
+            &["plan", "--evaluation-sweeps", "4294967295"][..],
+            "--evaluation-sweeps: must be at most 1000 (policy-evaluation sweeps after each Bellman sweep; got 4294967295)",
+        ),
+        (
+            &["export-mdp", "--evaluation-sweeps", "3", "-o", "/tmp/never-written.npz"][..],
+            "--evaluation-sweeps: export-mdp solves by plain value iteration, the semantics the .npz documents \
+             (a scenario's solver.evaluation_sweeps is set to 0 here)",
+        ),
         // Sizes derived from input are bounded before anything is allocated (these once aborted or
         // grew without end).
         (

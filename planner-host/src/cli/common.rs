@@ -21,7 +21,7 @@ impl ScenarioArg {
     }
 }
 
-/// `--scenario`, `--mode`, `--objective`, `--umax`.
+/// `--scenario`, `--mode`, `--objective`, `--umax`, `--evaluation-sweeps`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct PlanArgs {
     #[command(flatten)]
@@ -35,6 +35,10 @@ pub struct PlanArgs {
     /// Override platform.umax_mps (m/s).
     #[arg(long, value_name = "MPS", allow_hyphen_values = true)]
     pub umax: Option<f64>,
+    /// Policy-evaluation sweeps after each Bellman sweep, 0 … 1000 (modified policy iteration; sets
+    /// solver.evaluation_sweeps; 0, plain value iteration, is the paper's method and the default).
+    #[arg(long, value_name = "M")]
+    pub evaluation_sweeps: Option<u32>,
 }
 
 /// `--bin-h`, `--horizon-h`, `--epoch`, `--hold-fraction`, `--beyond-horizon`: the `[time]` keys of a
@@ -97,6 +101,9 @@ impl PlanArgs {
         let mut scenario = self.scenario.load()?;
         if let Some(u) = self.umax {
             scenario.set_by_flag("--umax", Setting::UmaxMps(u))?;
+        }
+        if let Some(m) = self.evaluation_sweeps {
+            scenario.set_by_flag("--evaluation-sweeps", Setting::EvaluationSweeps(m))?;
         }
         let objective = self.objective.unwrap_or(scenario.solver.objective);
         Ok((scenario, self.mode, objective))

@@ -19,6 +19,11 @@ pub struct Args {
 /// Builds, solves and writes the `.npz` atomically.
 pub fn run(args: Args) -> Result<(), super::CliError> {
     let mut out = super::Out::lock();
+    if args.plan.evaluation_sweeps.is_some_and(|m| m > 0) {
+        return Err("--evaluation-sweeps: export-mdp solves by plain value iteration, the semantics the .npz \
+                    documents (a scenario's solver.evaluation_sweeps is set to 0 here)"
+            .into());
+    }
     let (mut scenario, mode, objective) = args.plan.resolve()?;
     // The exported solution follows the documented semantics: plain synchronous value iteration.
     scenario.solver.evaluation_sweeps = 0;

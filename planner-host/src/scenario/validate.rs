@@ -262,6 +262,14 @@ impl Scenario {
             &format!("at most {} layers", crate::limits::MAX_LAYERS),
         )?;
         non_negative(s.vertical_reward_scale, "solver.vertical_reward_scale")?;
+        check(
+            s.evaluation_sweeps <= MAX_EVALUATION_SWEEPS,
+            "solver.evaluation_sweeps",
+            &format!(
+                "must be at most {MAX_EVALUATION_SWEEPS} (policy-evaluation sweeps after each Bellman sweep; got {})",
+                s.evaluation_sweeps
+            ),
+        )?;
         convergence(&s.paper, "solver.paper")?;
         convergence(&s.time, "solver.time")?;
         let e = &self.evaluation;
@@ -436,6 +444,8 @@ pub enum Setting {
     HoldFraction(f64),
     /// `time.beyond_horizon` (as `TimeBinH`).
     BeyondHorizon(super::BeyondHorizon),
+    /// `solver.evaluation_sweeps`.
+    EvaluationSweeps(u32),
 }
 
 impl Setting {
@@ -453,6 +463,7 @@ impl Setting {
             Setting::TimeEpoch(_) => "time.epoch",
             Setting::HoldFraction(_) => "time.hold_fraction",
             Setting::BeyondHorizon(_) => "time.beyond_horizon",
+            Setting::EvaluationSweeps(_) => "solver.evaluation_sweeps",
         }
     }
 
@@ -472,9 +483,15 @@ impl Setting {
             }
             Setting::HoldFraction(v) => s.time.get_or_insert_with(Default::default).hold_fraction = v,
             Setting::BeyondHorizon(v) => s.time.get_or_insert_with(Default::default).beyond_horizon = v,
+            Setting::EvaluationSweeps(v) => s.solver.evaluation_sweeps = v,
         }
     }
 }
+
+/// Most policy-evaluation sweeps after each Bellman sweep (`solver.evaluation_sweeps`): a policy's
+/// values settle to ε in a few dozen (γ = 0.95: 0.95¹⁰⁰⁰ ≈ 5·10⁻²³), and a count near `u32::MAX` would
+/// run for days between two Bellman sweeps.
+pub const MAX_EVALUATION_SWEEPS: u32 = 1_000;
 
 /// Most time bins of a `[time]` section: each bin holds a value and an action per state.
 pub const MAX_TIME_BINS: usize = 10_000;

@@ -87,6 +87,12 @@ fn modified_policy_iteration_agrees_with_value_iteration() {
     let bound = rule.epsilon * rule.gamma / (1.0 - rule.gamma);
     let worst = vi.value.iter().zip(&mpi.value).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(worst <= bound, "{worst} > {bound}");
+    // With the scenario's rule and 3 evaluation sweeps (the README's `--evaluation-sweeps 3`), every
+    // state's action is plain value iteration's on this MDP, and the Bellman sweeps are under half.
+    let mpi3 = modified_policy_iteration(&mdp, &rule, 3, None);
+    assert!(mpi3.converged && 2 * mpi3.sweeps < vi.sweeps, "{} vs {} sweeps", mpi3.sweeps, vi.sweeps);
+    let differ = vi.policy.iter().zip(&mpi3.policy).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "states whose action differs with 3 evaluation sweeps");
     // Solved tightly, both give the same policy wherever the best action is not an exact tie.
     let tight = crate::scenario::Convergence { gamma: rule.gamma, epsilon: 1e-10, max_sweeps: 5000 };
     let vi = value_iteration(&mdp, &tight, None);
