@@ -66,6 +66,8 @@ impl Draws {
         let mut wide = [[u32::from(NO_KEY); BLOCK]; SIDE];
         for (east, north) in self.east.chunks(SIDE * BLOCK).zip(self.north.chunks(SIDE * BLOCK)) {
             let mut present = [0u64; SIDE];
+            // The sums run over the first `len` draws of each block: the group's longest block.
+            let len = east.len().min(BLOCK);
             for (b, (east, north)) in east.chunks(BLOCK).zip(north.chunks(BLOCK)).enumerate() {
                 let keys = &mut keys[b][..east.len()];
                 for ((key, &e), &n) in keys.iter_mut().zip(east).zip(north) {
@@ -93,7 +95,17 @@ impl Draws {
                 }
             }
             if HOPS {
-                let sums = block_sums(&wide, &inv, present);
+                // A group of one block (a state of at most `BLOCK` draws, as the quadrature's 89) sums
+                // that block alone, not `SIDE` blocks of which all but one have no keys.
+                let sums = match (wide.first_chunk::<1>(), inv.first_chunk::<1>()) {
+                    (Some(wide), Some(inv)) if east.len() <= BLOCK => {
+                        let [one] = block_sums(wide, inv, [present[0]], len);
+                        let mut sums = [[0f32; 64]; SIDE];
+                        sums[0] = one;
+                        sums
+                    }
+                    _ => block_sums(&wide, &inv, present, len),
+                };
                 // Into the `f64` totals block after block, as one block at a time would add them.
                 for (sum, &present) in sums.iter().zip(&present) {
                     let mut left = present;
@@ -127,7 +139,9 @@ const SIDE: usize = 4;
 const NO_KEY: u8 = u8::MAX;
 
 /// Per block and sector key, the `f32` sum of the block's inverse speeds `inv` of the draws with that
-/// key, in draw order; `present[b]`: the keys block `b` has (the others' sums are not written).
+/// key, in draw order, over the first `len` draws of every block (a shorter block is padded with
+/// [`NO_KEY`]; a block with no draws has no keys); `present[b]`: the keys block `b` has (the others'
+/// sums are not written).
 ///
 /// Each sum is a chain of dependent additions, one a draw, which the compiler may not reorder (that
 /// would change the bits). Up to eight keys of a block run side by side in the lanes of one vector (a
@@ -136,12 +150,17 @@ const NO_KEY: u8 = u8::MAX;
 /// `SIDE` blocks' vectors are independent chains in one loop, so the CPU overlaps their additions'
 /// latencies instead of waiting for each (README, Speed).
 #[inline(always)]
-fn block_sums(keys: &[[u32; BLOCK]; SIDE], inv: &[[f32; BLOCK]; SIDE], present: [u64; SIDE]) -> [[f32; 64]; SIDE] {
-    let mut sums = [[0f32; 64]; SIDE];
+fn block_sums<const S: usize>(
+    keys: &[[u32; BLOCK]; S],
+    inv: &[[f32; BLOCK]; S],
+    present: [u64; S],
+    len: usize,
+) -> [[f32; 64]; S] {
+    let mut sums = [[0f32; 64]; S];
     let mut left = present;
     while left.iter().any(|&p| p != 0) {
         // Up to eight keys of each block, one lane each (`u32::MAX`: no key).
-        let mut lane = [[u32::MAX; 8]; SIDE];
+        let mut lane = [[u32::MAX; 8]; S];
         for (lane, left) in lane.iter_mut().zip(&mut left) {
             for l in lane.iter_mut() {
                 if *left != 0 {
@@ -150,16 +169,16 @@ fn block_sums(keys: &[[u32; BLOCK]; SIDE], inv: &[[f32; BLOCK]; SIDE], present: 
                 }
             }
         }
-        let mut sum = [[0f32; 8]; SIDE];
-        for n in 0..BLOCK {
-            for b in 0..SIDE {
+        let mut sum = [[0f32; 8]; S];
+        for n in 0..len.min(BLOCK) {
+            for b in 0..S {
                 let (k, x) = (keys[b][n], inv[b][n]);
                 for (s, &l) in sum[b].iter_mut().zip(&lane[b]) {
                     *s += if k == l { x } else { 0.0 };
                 }
             }
         }
-        for b in 0..SIDE {
+        for b in 0..S {
             for (&key, &s) in lane[b].iter().zip(&sum[b]).filter(|(&k, _)| k != u32::MAX) {
                 sums[b][key as usize] = s;
             }
