@@ -3,7 +3,8 @@
 //! ([`Draws::movement`]), so everything downstream is unchanged. The README gives its largest
 //! difference from N = 1000 Monte Carlo on the default scenario.
 
-use super::sampling::{fallback_sector, Direction, Draws};
+use super::sampling::{fallback_sector, samplers, Direction, Draws};
+use crate::wind::uncertain::SectorSampler;
 use crate::wind::CellWind;
 use nalgebra::Vector2;
 
@@ -29,6 +30,14 @@ impl Lattice {
         let speed_v = (0..m).map(|i| (((i * g) % m) as f64 + 0.5) / m as f64).collect();
         Lattice { direction_u, speed_v }
     }
+
+    /// The speed of every node for observation `o` of `wind`: its speed quantile through the
+    /// observation's truncated Normal. The eight sectors' laws are the same (`[c, ∞)`), so a cell's
+    /// sector states share one list (the quantiles took 8 % of the large scenario's build, README, Speed).
+    pub fn speeds(&self, wind: &CellWind, o: usize, calm_mps: f64) -> Vec<f64> {
+        let speed = wind.observed_speed_law(o, calm_mps);
+        self.speed_v.iter().map(|&v| speed.quantile(v)).collect()
+    }
 }
 
 impl Draws {
@@ -36,13 +45,26 @@ impl Draws {
     /// node's direction quantile goes through the observation's inverse CDF (the same one the Monte Carlo
     /// draws use), its speed quantile through the observation's truncated Normal; equal weights.
     pub fn quadrature(wind: &CellWind, o: usize, calm_mps: f64, lattice: &Lattice) -> Draws {
-        let sampler = Direction::new(wind, o);
-        let speed = wind.observed_speed_law(o, calm_mps);
+        let speeds = lattice.speeds(wind, o, calm_mps);
+        Draws::quadrature_from(&samplers(wind), &speeds, wind, o, lattice)
+    }
+
+    /// [`Draws::quadrature`] with the cell's [`samplers`] and the observation's node speeds
+    /// ([`Lattice::speeds`]), made once for the states that share them.
+    pub fn quadrature_from(
+        samplers: &[SectorSampler<'_>],
+        speeds: &[f64],
+        wind: &CellWind,
+        o: usize,
+        lattice: &Lattice,
+    ) -> Draws {
+        let sampler = Direction::new(wind, samplers, o);
         let m = lattice.direction_u.len();
+        assert_eq!(speeds.len(), m, "one speed a node");
         let (mut east, mut north) = (Vec::with_capacity(m), Vec::with_capacity(m));
         let mut sum = Vector2::zeros();
-        for (&u, &v) in lattice.direction_u.iter().zip(&lattice.speed_v) {
-            let w = sampler.unit_at(u) * speed.quantile(v);
+        for (&u, &speed) in lattice.direction_u.iter().zip(speeds) {
+            let w = sampler.unit_at(u) * speed;
             sum += w;
             east.push(w.x as f32);
             north.push(w.y as f32);

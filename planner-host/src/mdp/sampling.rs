@@ -12,7 +12,7 @@
 //! `solver.seed` ([`stream`]), so the MDP is bit-identical whatever the number of rayon threads. The order
 //! in which [`Draws::new`] consumes a stream is part of that contract: changing it changes every table.
 
-use crate::wind::uncertain::{CALM, OBSERVATIONS};
+use crate::wind::uncertain::{SectorSampler, CALM, OBSERVATIONS};
 use crate::wind::CellWind;
 use nalgebra::Vector2;
 use rand::SeedableRng;
@@ -29,18 +29,24 @@ pub fn stream(seed: u64, cell: usize, o: usize) -> ChaCha8Rng {
 /// sectors' samplers (the unconditioned direction, [`CellWind::unit_at_any`]).
 pub(crate) enum Direction<'a> {
     /// Conditioned on one sector.
-    Sector(Box<crate::wind::uncertain::SectorSampler<'a>>),
+    Sector(&'a SectorSampler<'a>),
     /// Unconditioned (calm).
-    Any(&'a CellWind, Vec<crate::wind::uncertain::SectorSampler<'a>>),
+    Any(&'a CellWind, &'a [SectorSampler<'a>]),
+}
+
+/// The eight sector samplers of a cell's wind ([`CellWind::sampler`]): the direction laws of all nine
+/// of its states (each sector's own, and all eight for calm). Made once a cell: made per state, calm's
+/// eight doubled the work, most of it `exp` (README, Speed).
+pub fn samplers(wind: &CellWind) -> Vec<SectorSampler<'_>> {
+    (0..8).map(|k| wind.sampler(k)).collect()
 }
 
 impl<'a> Direction<'a> {
-    /// The direction law of observation `o` of `wind`.
-    pub(crate) fn new(wind: &'a CellWind, o: usize) -> Direction<'a> {
-        if o == CALM {
-            Direction::Any(wind, (0..8).map(|k| wind.sampler(k)).collect())
-        } else {
-            Direction::Sector(Box::new(wind.sampler(o)))
+    /// The direction law of observation `o` of `wind`, from its [`samplers`].
+    pub(crate) fn new(wind: &'a CellWind, samplers: &'a [SectorSampler<'a>], o: usize) -> Direction<'a> {
+        match samplers.get(o) {
+            Some(sampler) if o != CALM => Direction::Sector(sampler),
+            _ => Direction::Any(wind, samplers),
         }
     }
 
@@ -92,7 +98,19 @@ impl Draws {
     /// `n` draws of the wind of `wind` conditioned on observation `o` (a sector, or [`CALM`]) under the
     /// calm threshold `calm_mps`.
     pub fn new(wind: &CellWind, o: usize, calm_mps: f64, n: usize, rng: &mut ChaCha8Rng) -> Draws {
-        let sampler = Direction::new(wind, o);
+        Draws::new_from(&samplers(wind), wind, o, calm_mps, n, rng)
+    }
+
+    /// [`Draws::new`] with the cell's [`samplers`], made once for its nine states.
+    pub fn new_from(
+        samplers: &[SectorSampler<'_>],
+        wind: &CellWind,
+        o: usize,
+        calm_mps: f64,
+        n: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Draws {
+        let sampler = Direction::new(wind, samplers, o);
         let speed = wind.observed_speed_law(o, calm_mps);
         // The stream gives the N direction uniforms first, in one block (ChaCha fills a block far faster
         // than it answers one call at a time), then the N speeds, one Normal draw each. The directions

@@ -17,11 +17,11 @@
 use super::actions::{self, ACTIONS, HORIZONTAL, LEVEL, VERTICAL};
 use super::quadrature::Lattice;
 use super::reward::{self, Outcome};
-use super::sampling::{stream, Draws};
+use super::sampling::{samplers, stream, Draws};
 use super::{Mdp, MovementRow, INVALID, OFF_GRID};
 use crate::grid::Geometry;
 use crate::scenario::{HopTime, Mode, Objective, Scenario, TransitionMethod};
-use crate::wind::uncertain::OBSERVATIONS;
+use crate::wind::uncertain::{SectorSampler, CALM, OBSERVATIONS};
 use crate::wind::WindModel;
 use rayon::prelude::*;
 
@@ -85,6 +85,7 @@ pub fn build(
         .zip(reward.par_chunks_mut(O * ACTIONS))
         .enumerate()
         .for_each(|(cell, (((prob, hop_h), next_layer), reward))| {
+            let laws = context.laws(cell);
             for k in 0..O {
                 let row = Row {
                     prob: &mut prob[k * HORIZONTAL..(k + 1) * HORIZONTAL],
@@ -92,7 +93,7 @@ pub fn build(
                     next_layer: &mut next_layer[k * ACTIONS..(k + 1) * ACTIONS],
                     reward: &mut reward[k * ACTIONS..(k + 1) * ACTIONS],
                 };
-                context.state_row(cell, k, row);
+                context.state_row(cell, k, &laws, row);
             }
             if let Some(bar) = progress {
                 bar.inc(1);
@@ -111,28 +112,59 @@ pub fn build(
     }
 }
 
-impl RowContext<'_> {
+/// What the draws of a cell's nine states share: its eight sector samplers and, for the quadrature, the
+/// nodes' speeds of a sector observation and of calm.
+struct CellLaws<'w> {
+    samplers: Vec<SectorSampler<'w>>,
+    nodes: Nodes,
+}
+
+/// How a state's draws are made ([`TransitionMethod`]).
+enum Nodes {
+    /// N Monte Carlo draws from the state's own stream.
+    MonteCarlo,
+    /// The lattice's nodes, with these speeds for a sector observation and for calm.
+    Quadrature { sector: Vec<f64>, calm: Vec<f64> },
+}
+
+impl<'w> RowContext<'w> {
+    /// The [`CellLaws`] of `cell`.
+    fn laws(&self, cell: usize) -> CellLaws<'w> {
+        let (here, calm_mps) = (&self.wind.cells[cell], self.scenario.platform.calm_wind_mps);
+        let nodes = match self.scenario.solver.transitions {
+            TransitionMethod::MonteCarlo => Nodes::MonteCarlo,
+            TransitionMethod::Quadrature => Nodes::Quadrature {
+                sector: self.lattice.speeds(here, 0, calm_mps),
+                calm: self.lattice.speeds(here, CALM, calm_mps),
+            },
+        };
+        CellLaws { samplers: samplers(here), nodes }
+    }
+
     /// The draws of state `(cell, o)`: N Monte Carlo draws from its own stream, or the lattice's nodes.
-    fn draws(&self, cell: usize, o: usize) -> Draws {
+    fn draws(&self, cell: usize, o: usize, laws: &CellLaws<'_>) -> Draws {
         let (solver, here) = (&self.scenario.solver, &self.wind.cells[cell]);
-        let calm_mps = self.scenario.platform.calm_wind_mps;
-        match solver.transitions {
-            TransitionMethod::MonteCarlo => {
-                Draws::new(here, o, calm_mps, solver.samples as usize, &mut stream(solver.seed, cell, o))
+        match &laws.nodes {
+            Nodes::MonteCarlo => {
+                let (calm_mps, n) = (self.scenario.platform.calm_wind_mps, solver.samples as usize);
+                Draws::new_from(&laws.samplers, here, o, calm_mps, n, &mut stream(solver.seed, cell, o))
             }
-            TransitionMethod::Quadrature => Draws::quadrature(here, o, calm_mps, self.lattice),
+            Nodes::Quadrature { sector, calm } => {
+                let speeds = if o == CALM { calm } else { sector };
+                Draws::quadrature_from(&laws.samplers, speeds, here, o, self.lattice)
+            }
         }
     }
 
     /// Fills `row` for state `(cell, o)`; the goal column's rows stay "not allowed" (absorbing).
-    fn state_row(&self, cell: usize, k: usize, row: Row<'_>) {
+    fn state_row(&self, cell: usize, k: usize, laws: &CellLaws<'_>, row: Row<'_>) {
         let RowContext { scenario, geometry, wind, objective, neighbour, goal_column, .. } = *self;
         let (column, iz) = geometry.cell_parts(cell);
         if goal_column[column] {
             return; // absorbing: no action, value 0
         }
         let platform = &scenario.platform;
-        let draws = self.draws(cell, k);
+        let draws = self.draws(cell, k, laws);
 
         let (gx, gy) = (f64::from(geometry.goal.0), f64::from(geometry.goal.1));
         let (x, y) = geometry.column_xy(column);
