@@ -25,7 +25,7 @@ impl Draws {
     pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
         with_simd(
             #[inline(always)]
-            || self.count_movement::<false>(thrust, 1.0).0,
+            || self.count::<false>(thrust, 1.0).0,
         )
     }
 
@@ -36,7 +36,7 @@ impl Draws {
     pub fn movement_and_hops(&self, thrust: Vector2<f64>, floor_mps: f64) -> ([f64; 8], [f64; 8]) {
         with_simd(
             #[inline(always)]
-            || self.count_movement::<true>(thrust, floor_mps),
+            || self.count::<true>(thrust, floor_mps),
         )
     }
 
@@ -46,26 +46,43 @@ impl Draws {
         with_simd_at(
             level,
             #[inline(always)]
-            || self.count_movement::<false>(thrust, 1.0).0,
+            || self.count::<false>(thrust, 1.0).0,
         )
     }
 
-    /// The body of [`Self::movement`], inlined into each instruction-set variant.
-    /// With `HOPS`, it also sums the inverse ground speeds per key (see [`Self::movement_and_hops`]).
+    /// The body of [`Self::movement`], inlined into each instruction-set variant: `SIDE` blocks at a time,
+    /// or one where the state has at most `BLOCK` draws (the quadrature's 89 nodes: `SIDE` blocks' buffers,
+    /// made afresh in every call, and the sums of `SIDE` blocks of which all but one have no draws cost
+    /// more than the counting itself, README, Speed).
     #[inline(always)]
-    fn count_movement<const HOPS: bool>(&self, thrust: Vector2<f64>, floor_mps: f64) -> ([f64; 8], [f64; 8]) {
+    fn count<const HOPS: bool>(&self, thrust: Vector2<f64>, floor_mps: f64) -> ([f64; 8], [f64; 8]) {
+        if self.east.len() <= BLOCK {
+            self.count_movement::<HOPS, 1>(thrust, floor_mps)
+        } else {
+            self.count_movement::<HOPS, SIDE>(thrust, floor_mps)
+        }
+    }
+
+    /// [`Self::count`] `S` blocks at a time. With `HOPS`, it also sums the inverse ground speeds per key
+    /// (see [`Self::movement_and_hops`]).
+    #[inline(always)]
+    fn count_movement<const HOPS: bool, const S: usize>(
+        &self,
+        thrust: Vector2<f64>,
+        floor_mps: f64,
+    ) -> ([f64; 8], [f64; 8]) {
         let (ue, un) = (thrust.x as f32, thrust.y as f32);
         let floor = floor_mps as f32;
         let mut counts = [0u32; 64];
         let mut inverse = [0f64; 64];
-        // `SIDE` blocks of draws at a time: their keys, inverse speeds and (`HOPS`) the keys again as
+        // `S` blocks of draws at a time: their keys, inverse speeds and (`HOPS`) the keys again as
         // `u32`, for the sums' lanes (a byte widened per draw there took four instructions), `NO_KEY`
         // past a block's last draw.
-        let mut keys = [[0u8; BLOCK]; SIDE];
-        let mut inv = [[0f32; BLOCK]; SIDE];
-        let mut wide = [[u32::from(NO_KEY); BLOCK]; SIDE];
-        for (east, north) in self.east.chunks(SIDE * BLOCK).zip(self.north.chunks(SIDE * BLOCK)) {
-            let mut present = [0u64; SIDE];
+        let mut keys = [[0u8; BLOCK]; S];
+        let mut inv = [[0f32; BLOCK]; S];
+        let mut wide = [[u32::from(NO_KEY); BLOCK]; S];
+        for (east, north) in self.east.chunks(S * BLOCK).zip(self.north.chunks(S * BLOCK)) {
+            let mut present = [0u64; S];
             // The sums run over the first `len` draws of each block: the group's longest block.
             let len = east.len().min(BLOCK);
             for (b, (east, north)) in east.chunks(BLOCK).zip(north.chunks(BLOCK)).enumerate() {
@@ -95,17 +112,7 @@ impl Draws {
                 }
             }
             if HOPS {
-                // A group of one block (a state of at most `BLOCK` draws, as the quadrature's 89) sums
-                // that block alone, not `SIDE` blocks of which all but one have no keys.
-                let sums = match (wide.first_chunk::<1>(), inv.first_chunk::<1>()) {
-                    (Some(wide), Some(inv)) if east.len() <= BLOCK => {
-                        let [one] = block_sums(wide, inv, [present[0]], len);
-                        let mut sums = [[0f32; 64]; SIDE];
-                        sums[0] = one;
-                        sums
-                    }
-                    _ => block_sums(&wide, &inv, present, len),
-                };
+                let sums = block_sums(&wide, &inv, present, len);
                 // Into the `f64` totals block after block, as one block at a time would add them.
                 for (sum, &present) in sums.iter().zip(&present) {
                     let mut left = present;
