@@ -23,9 +23,14 @@ impl Draws {
     /// On x86-64 the same code is also compiled for AVX2 and AVX-512 and the widest the CPU has is chosen
     /// at run time ([`Simd::best`]); IEEE arithmetic without fused multiply-adds gives the same keys.
     pub fn movement(&self, thrust: Vector2<f64>) -> [f64; 8] {
+        self.movement_with(thrust, &mut MovementBuffers::default())
+    }
+
+    /// [`Self::movement`] in `buffers`, reused from call to call (the transition build keeps one a task).
+    pub fn movement_with(&self, thrust: Vector2<f64>, buffers: &mut MovementBuffers) -> [f64; 8] {
         with_simd(
             #[inline(always)]
-            || self.count::<false>(thrust, 1.0).0,
+            || self.count::<false>(thrust, 1.0, buffers).0,
         )
     }
 
@@ -34,9 +39,19 @@ impl Draws {
     /// mean over the draws of each one's own hop time (docs/architecture.md §3). The speeds are `f32`,
     /// like the ground velocities the sector rule classifies.
     pub fn movement_and_hops(&self, thrust: Vector2<f64>, floor_mps: f64) -> ([f64; 8], [f64; 8]) {
+        self.movement_and_hops_with(thrust, floor_mps, &mut MovementBuffers::default())
+    }
+
+    /// [`Self::movement_and_hops`] in `buffers`, reused from call to call.
+    pub fn movement_and_hops_with(
+        &self,
+        thrust: Vector2<f64>,
+        floor_mps: f64,
+        buffers: &mut MovementBuffers,
+    ) -> ([f64; 8], [f64; 8]) {
         with_simd(
             #[inline(always)]
-            || self.count::<true>(thrust, floor_mps),
+            || self.count::<true>(thrust, floor_mps, buffers),
         )
     }
 
@@ -46,21 +61,29 @@ impl Draws {
         with_simd_at(
             level,
             #[inline(always)]
-            || self.count::<false>(thrust, 1.0).0,
+            || self.count::<false>(thrust, 1.0, &mut MovementBuffers::default()).0,
         )
     }
 
     /// The body of [`Self::movement`], inlined into each instruction-set variant: `SIDE` blocks at a time,
-    /// or one where the state has at most `BLOCK` draws (the quadrature's 89 nodes: `SIDE` blocks' buffers,
-    /// made afresh in every call, and the sums of `SIDE` blocks of which all but one have no draws cost
-    /// more than the counting itself, README, Speed).
+    /// or one where the state has at most `BLOCK` draws (the quadrature's 89 nodes: the sums of `SIDE`
+    /// blocks of which all but one have no draws cost more than the counting itself, README, Speed).
     #[inline(always)]
-    fn count<const HOPS: bool>(&self, thrust: Vector2<f64>, floor_mps: f64) -> ([f64; 8], [f64; 8]) {
+    fn count<const HOPS: bool>(
+        &self,
+        thrust: Vector2<f64>,
+        floor_mps: f64,
+        buffers: &mut MovementBuffers,
+    ) -> ([f64; 8], [f64; 8]) {
+        let MovementBuffers { keys, inv, wide } = buffers;
         if self.east.len() <= BLOCK {
-            self.count_movement::<HOPS, 1>(thrust, floor_mps)
-        } else {
-            self.count_movement::<HOPS, SIDE>(thrust, floor_mps)
+            if let (Some(keys), Some(inv), Some(wide)) =
+                (keys.first_chunk_mut::<1>(), inv.first_chunk_mut::<1>(), wide.first_chunk_mut::<1>())
+            {
+                return self.count_movement::<HOPS, 1>(thrust, floor_mps, keys, inv, wide);
+            }
         }
+        self.count_movement::<HOPS, SIDE>(thrust, floor_mps, keys, inv, wide)
     }
 
     /// [`Self::count`] `S` blocks at a time. With `HOPS`, it also sums the inverse ground speeds per key
@@ -70,17 +93,14 @@ impl Draws {
         &self,
         thrust: Vector2<f64>,
         floor_mps: f64,
+        keys: &mut [[u8; BLOCK]; S],
+        inv: &mut [[f32; BLOCK]; S],
+        wide: &mut [[u32; BLOCK]; S],
     ) -> ([f64; 8], [f64; 8]) {
         let (ue, un) = (thrust.x as f32, thrust.y as f32);
         let floor = floor_mps as f32;
         let mut counts = [0u32; 64];
         let mut inverse = [0f64; 64];
-        // `S` blocks of draws at a time: their keys, inverse speeds and (`HOPS`) the keys again as
-        // `u32`, for the sums' lanes (a byte widened per draw there took four instructions), `NO_KEY`
-        // past a block's last draw.
-        let mut keys = [[0u8; BLOCK]; S];
-        let mut inv = [[0f32; BLOCK]; S];
-        let mut wide = [[u32::from(NO_KEY); BLOCK]; S];
         for (east, north) in self.east.chunks(S * BLOCK).zip(self.north.chunks(S * BLOCK)) {
             let mut present = [0u64; S];
             // The sums run over the first `len` draws of each block: the group's longest block.
@@ -112,7 +132,7 @@ impl Draws {
                 }
             }
             if HOPS {
-                let sums = block_sums(&wide, &inv, present, len);
+                let sums = block_sums(wide, inv, present, len);
                 // Into the `f64` totals block after block, as one block at a time would add them.
                 for (sum, &present) in sums.iter().zip(&present) {
                     let mut left = present;
@@ -135,6 +155,29 @@ impl Draws {
         }
         let total = self.east.len() as f64;
         (sectors.map(|c| f64::from(c) / total), hops.map(|x| x / total))
+    }
+}
+
+/// The buffers of the movement count: `SIDE` blocks of draws' keys, inverse speeds and (`HOPS`) the keys
+/// again as `u32`, for the sums' lanes (a byte widened per draw there took four instructions), `NO_KEY`
+/// past a block's last draw up to the group's longest. Made afresh in every call (10 KiB), they took 2 %
+/// of the default's transition build in `memset` (README, Speed), so the build keeps one a task. What a
+/// call does not write is left from an earlier call and never counted: the keys are read up to each
+/// block's last draw, and [`block_sums`] adds an inverse speed only where its key is one the block has
+/// (never `NO_KEY`, and none in a block without draws).
+pub struct MovementBuffers {
+    keys: [[u8; BLOCK]; SIDE],
+    inv: [[f32; BLOCK]; SIDE],
+    wide: [[u32; BLOCK]; SIDE],
+}
+
+impl Default for MovementBuffers {
+    fn default() -> MovementBuffers {
+        MovementBuffers {
+            keys: [[0; BLOCK]; SIDE],
+            inv: [[0.0; BLOCK]; SIDE],
+            wide: [[u32::from(NO_KEY); BLOCK]; SIDE],
+        }
     }
 }
 

@@ -79,6 +79,15 @@ pub(crate) fn fallback_sector(wind: &CellWind, o: usize) -> u8 {
     }
 }
 
+/// The random bits and speeds [`Draws::new_from`] draws before it makes the winds: kept from state to
+/// state (a cell's nine), where allocating and zeroing them for every state took about 1 % of the
+/// default's transition build (README, Speed). Every call overwrites what it reads.
+#[derive(Default)]
+pub struct DrawBuffers {
+    bits: Vec<u64>,
+    speeds: Vec<f64>,
+}
+
 /// The N wind draws of one state, structure-of-arrays in `f32` (the precision of the flight code's
 /// sector rule), and their mean in `f64`. Made by [`Draws::new`] (Monte Carlo) or
 /// [`Draws::quadrature`](super::quadrature) (deterministic nodes); counted by
@@ -98,12 +107,14 @@ impl Draws {
     /// `n` draws of the wind of `wind` conditioned on observation `o` (a sector, or [`CALM`]) under the
     /// calm threshold `calm_mps`.
     pub fn new(wind: &CellWind, o: usize, calm_mps: f64, n: usize, rng: &mut ChaCha8Rng) -> Draws {
-        Draws::new_from(&samplers(wind), wind, o, calm_mps, n, rng)
+        Draws::new_from(&samplers(wind), &mut DrawBuffers::default(), wind, o, calm_mps, n, rng)
     }
 
-    /// [`Draws::new`] with the cell's [`samplers`], made once for its nine states.
+    /// [`Draws::new`] with the cell's [`samplers`], made once for its nine states, and the random bits
+    /// and speeds in `buffers`, reused from state to state.
     pub fn new_from(
         samplers: &[SectorSampler<'_>],
+        buffers: &mut DrawBuffers,
         wind: &CellWind,
         o: usize,
         calm_mps: f64,
@@ -115,12 +126,14 @@ impl Draws {
         // The stream gives the N direction uniforms first, in one block (ChaCha fills a block far faster
         // than it answers one call at a time), then the N speeds, one Normal draw each. The directions
         // are turned into vectors in a second loop that touches no random state.
-        let mut bits = vec![0u64; n];
+        let DrawBuffers { bits, speeds } = buffers;
+        bits.resize(n, 0);
         rand::Rng::fill(rng, &mut bits[..]);
-        let speeds: Vec<f64> = (0..n).map(|_| speed.sample(rng)).collect();
+        speeds.clear();
+        speeds.extend((0..n).map(|_| speed.sample(rng)));
         let (mut east, mut north) = (vec![0.0f32; n], vec![0.0f32; n]);
         let (mut sum_east, mut sum_north) = (0.0f64, 0.0f64); // scalars: the sum stays in registers
-        for (((&b, &speed), e), nn) in bits.iter().zip(&speeds).zip(&mut east).zip(&mut north) {
+        for (((&b, &speed), e), nn) in bits.iter().zip(speeds.iter()).zip(&mut east).zip(&mut north) {
             let w = sampler.unit_at_bits(b >> 11) * speed; // the direction quantile u = 53 random bits / 2⁵³
             sum_east += w.x;
             sum_north += w.y;

@@ -197,6 +197,9 @@ fn quadrature_transitions_agree_with_monte_carlo() {
 fn movement_counts_equal_the_per_draw_sector_rule() {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    // One set of buffers for every trial, as the transition build keeps one a task: each trial finds
+    // what the trials before, of other sizes, left in them.
+    let mut shared = MovementBuffers::default();
     for trial in 0..200 {
         // Blocks of 256 draws, four at a time: short blocks, and more than one group of four.
         let n = [1, 3, 255, 256, 257, 1000, 1025, 2600][trial % 8];
@@ -245,6 +248,10 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
         let (prob, counted_hops) = draws.movement_and_hops(thrust, f64::from(floor));
         assert_eq!(prob, expected, "trial {trial}");
         assert_eq!(counted_hops.map(f64::to_bits), hops.map(f64::to_bits), "trial {trial}: {counted_hops:?} {hops:?}");
+        let (prob, counted_hops) = draws.movement_and_hops_with(thrust, f64::from(floor), &mut shared);
+        assert_eq!(prob, expected, "trial {trial}, reused buffers");
+        assert_eq!(counted_hops.map(f64::to_bits), hops.map(f64::to_bits), "trial {trial}, reused buffers");
+        assert_eq!(draws.movement_with(thrust, &mut shared), expected, "trial {trial}, reused buffers");
         for level in Simd::ALL {
             // `None` exactly when the CPU lacks the variant (reported once below): never the baseline again.
             assert_eq!(draws.movement_at(level, thrust).is_some(), level.available(), "{level:?}");
@@ -266,7 +273,10 @@ fn movement_counts_equal_the_per_draw_sector_rule() {
 fn an_evaluation_sweep_gives_q_of_the_policy_s_action() {
     let s = test_support::small(9, 5, [4, 4], [1, 1]);
     let mdp = build(&s, Mode::ThreeD, Objective::Paper);
-    assert!(mdp.geometry().columns() % evaluation::CELLS != 0, "a layer's last evaluation task has fewer cells");
+    assert!(
+        !mdp.geometry().columns().is_multiple_of(evaluation::CELLS),
+        "a layer's last evaluation task has fewer cells"
+    );
     let values: Vec<f64> = (0..mdp.states()).map(|i| -(((i * 7919) % 101) as f64)).collect();
     let mut w = mdp.new_cell_values();
     mdp.cell_values(&values, &mut w);

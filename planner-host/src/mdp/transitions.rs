@@ -17,8 +17,8 @@
 use super::actions::{self, ACTIONS, HORIZONTAL, LEVEL, VERTICAL};
 use super::quadrature::Lattice;
 use super::reward::{self, Outcome};
-use super::sampling::{samplers, stream, Draws};
-use super::{Mdp, MovementRow, INVALID, OFF_GRID};
+use super::sampling::{samplers, stream, DrawBuffers, Draws};
+use super::{Mdp, MovementBuffers, MovementRow, INVALID, OFF_GRID};
 use crate::grid::Geometry;
 use crate::scenario::{HopTime, Mode, Objective, Scenario, TransitionMethod};
 use crate::wind::uncertain::{SectorSampler, CALM, OBSERVATIONS};
@@ -86,6 +86,7 @@ pub fn build(
         .enumerate()
         .for_each(|(cell, (((prob, hop_h), next_layer), reward))| {
             let laws = context.laws(cell);
+            let mut buffers = (MovementBuffers::default(), DrawBuffers::default());
             for k in 0..O {
                 let row = Row {
                     prob: &mut prob[k * HORIZONTAL..(k + 1) * HORIZONTAL],
@@ -93,7 +94,7 @@ pub fn build(
                     next_layer: &mut next_layer[k * ACTIONS..(k + 1) * ACTIONS],
                     reward: &mut reward[k * ACTIONS..(k + 1) * ACTIONS],
                 };
-                context.state_row(cell, k, &laws, row);
+                context.state_row(cell, k, &laws, &mut buffers, row);
             }
             if let Some(bar) = progress {
                 bar.inc(1);
@@ -142,12 +143,12 @@ impl<'w> RowContext<'w> {
     }
 
     /// The draws of state `(cell, o)`: N Monte Carlo draws from its own stream, or the lattice's nodes.
-    fn draws(&self, cell: usize, o: usize, laws: &CellLaws<'_>) -> Draws {
+    fn draws(&self, cell: usize, o: usize, laws: &CellLaws<'_>, buffers: &mut DrawBuffers) -> Draws {
         let (solver, here) = (&self.scenario.solver, &self.wind.cells[cell]);
         match &laws.nodes {
             Nodes::MonteCarlo => {
                 let (calm_mps, n) = (self.scenario.platform.calm_wind_mps, solver.samples as usize);
-                Draws::new_from(&laws.samplers, here, o, calm_mps, n, &mut stream(solver.seed, cell, o))
+                Draws::new_from(&laws.samplers, buffers, here, o, calm_mps, n, &mut stream(solver.seed, cell, o))
             }
             Nodes::Quadrature { sector, calm } => {
                 let speeds = if o == CALM { calm } else { sector };
@@ -157,14 +158,21 @@ impl<'w> RowContext<'w> {
     }
 
     /// Fills `row` for state `(cell, o)`; the goal column's rows stay "not allowed" (absorbing).
-    fn state_row(&self, cell: usize, k: usize, laws: &CellLaws<'_>, row: Row<'_>) {
+    fn state_row(
+        &self,
+        cell: usize,
+        k: usize,
+        laws: &CellLaws<'_>,
+        (buffers, draw_buffers): &mut (MovementBuffers, DrawBuffers),
+        row: Row<'_>,
+    ) {
         let RowContext { scenario, geometry, wind, objective, neighbour, goal_column, .. } = *self;
         let (column, iz) = geometry.cell_parts(cell);
         if goal_column[column] {
             return; // absorbing: no action, value 0
         }
         let platform = &scenario.platform;
-        let draws = self.draws(cell, k, laws);
+        let draws = self.draws(cell, k, laws, draw_buffers);
 
         let (gx, gy) = (f64::from(geometry.goal.0), f64::from(geometry.goal.1));
         let (x, y) = geometry.column_xy(column);
@@ -193,11 +201,11 @@ impl<'w> RowContext<'w> {
             let floor = platform.min_ground_speed_mps;
             let (prob, hop_s) = match scenario.solver.hop_time {
                 HopTime::MeanOfDraws => {
-                    let (prob, inverse) = draws.movement_and_hops(thrust, floor);
+                    let (prob, inverse) = draws.movement_and_hops_with(thrust, floor, buffers);
                     (prob, (0..8).map(|d| geometry.hop_m(d) * inverse[d]).sum::<f64>())
                 }
                 HopTime::Paper => {
-                    let prob = draws.movement(thrust);
+                    let prob = draws.movement_with(thrust, buffers);
                     let speed = (draws.mean_mps + thrust).norm().max(floor);
                     (prob, (0..8).map(|d| prob[d] * geometry.hop_m(d) / speed).sum::<f64>())
                 }
