@@ -3,7 +3,7 @@
 //! ([`Mdp::evaluate`]).
 //!
 //! An evaluation sweep is one pass over the states. It reads the cell values `W` of its input per cell
-//! ([`EvaluationW`]: 4 840 numbers on the default 3D grid, which stay in the cache) rather than gathered
+//! ([`EvaluationW`]: 4 851 numbers on the default 3D grid, which stay in the cache) rather than gathered
 //! per cell as the Bellman sweep reads them, and it writes the `W` of its output as it goes, a cell's
 //! nine states together, so the next evaluation sweep needs no pass of its own to make them. The rows
 //! and the neighbours are read with their sectors in the order 0, 2, 4, 6, 1, 3, 5, 7, so that the
