@@ -10,7 +10,7 @@
 //! products pair up lane by lane (as in the AVX2 Bellman kernel, `mdp/sweep/avx2.rs`), and the loop is
 //! compiled for the widest vector unit ([`with_simd`]). The arithmetic is [`Mdp::q`]'s for the
 //! policy's action, so are the values, bit for bit (README, Speed: 0.42 ms an evaluation sweep of the
-//! default 3D MDP a state at a time with a gather pass of its own, now 0.15 ms).
+//! default 3D MDP a state at a time with a gather pass of its own, now 0.16 ms: `examples/evaluation_timing.rs`).
 
 use super::actions::{self, ACTIONS, HORIZONTAL};
 use super::simd::with_simd;

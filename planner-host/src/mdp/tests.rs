@@ -190,6 +190,52 @@ fn quadrature_transitions_agree_with_monte_carlo() {
     assert!(sum / (n as f64) < 0.005, "mean |ΔP| = {}", sum / n as f64);
 }
 
+/// The build shares a cell's samplers, node speeds and buffers among its nine states: every state's
+/// movement rows are still, bit for bit, those of its own draws made alone (`Draws::new` from its own
+/// stream, `Draws::quadrature`), for both transition methods.
+#[test]
+fn each_state_s_rows_are_those_of_its_own_draws_made_alone() {
+    use super::quadrature::Lattice;
+    use crate::wind::uncertain::OBSERVATIONS;
+    for method in [crate::scenario::TransitionMethod::MonteCarlo, crate::scenario::TransitionMethod::Quadrature] {
+        let mut s = test_support::small(5, 3, [2, 2], [0, 0]);
+        s.solver.samples = 300;
+        s.solver.transitions = method;
+        let geometry = Geometry::new(&s, Mode::ThreeD);
+        let wind = WindModel::build(&s, &geometry).unwrap();
+        let mdp = Mdp::build(&s, &geometry, &wind, Objective::Paper, None);
+        let (platform, calm) = (&s.platform, s.platform.calm_wind_mps);
+        let lattice = Lattice::new(s.solver.quadrature_points as usize);
+        let mut compared = 0;
+        for cell in 0..geometry.cells() {
+            if geometry.is_goal(geometry.cell_parts(cell).0) {
+                continue;
+            }
+            for o in 0..OBSERVATIONS {
+                let here = &wind.cells[cell];
+                let draws = match method {
+                    crate::scenario::TransitionMethod::MonteCarlo => {
+                        let n = s.solver.samples as usize;
+                        sampling::Draws::new(here, o, calm, n, &mut sampling::stream(s.solver.seed, cell, o))
+                    }
+                    crate::scenario::TransitionMethod::Quadrature => {
+                        sampling::Draws::quadrature(here, o, calm, &lattice)
+                    }
+                };
+                let st = cell * OBSERVATIONS + o;
+                for h in (0..HORIZONTAL).filter(|&h| actions::horizontal_allowed(platform, h)) {
+                    let thrust = actions::thrust_mps(platform, h);
+                    let (prob, _) = draws.movement_and_hops(thrust, platform.min_ground_speed_mps);
+                    let alone = prob.map(|p| (p as f32).to_bits());
+                    assert_eq!(mdp.prob[st * HORIZONTAL + h].0.map(f32::to_bits), alone, "{method:?} state {st} h {h}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 1000, "{compared} rows");
+    }
+}
+
 /// The key count (as built, and in every vector variant the CPU has) equals the plain per-draw count
 /// with the flight code's `sector_of`, on random winds and on the boundary cases: exact zeros, exact
 /// diagonals and ground speed exactly zero.
