@@ -1,5 +1,5 @@
 //! Wall time of the policy-evaluation sweeps of modified policy iteration on the default 3D MDP, for the
-//! README's "Third session" (Speed): the policy's rows made fresh and made again for the same policy,
+//! README's Speed and "Third session" in docs/speed.md: the policy's rows made fresh and made again for the same policy,
 //! the cell values of a solution, one evaluation sweep (100 in a row, three rounds), and whole solves
 //! with 0 … 8 evaluation sweeps after each Bellman sweep (three each, in one process). A benchmark, not
 //! a test: the numbers move with the machine's load.

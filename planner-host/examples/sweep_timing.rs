@@ -1,5 +1,5 @@
-//! Wall time of the Bellman sweep as the solver meets it, for the README's "What the kernel was waiting
-//! for" (Speed): per state on the default 2D MDP (its rows fit the caches) and on the 3D one, on the
+//! Wall time of the Bellman sweep as the solver meets it, for "What the kernel was waiting for" in
+//! docs/speed.md: per state on the default 2D MDP (its rows fit the caches) and on the 3D one, on the
 //! threads rayon has (run under `taskset -c 0` for one core); and the time of each of the 23 sweeps of a
 //! solve from `V₀ = 0`, in two rounds of one process — the first on freshly allocated buffers, as in
 //! `planner-host plan`, the second on reused ones. A benchmark, not a test: the numbers move with the

@@ -9,7 +9,7 @@
 //! and the neighbours are read with their sectors in the order 0, 2, 4, 6, 1, 3, 5, 7, so that the
 //! products pair up lane by lane (as in the AVX2 Bellman kernel, `mdp/sweep/avx2.rs`), and the loop is
 //! compiled for the widest vector unit ([`with_simd`]). The arithmetic is [`Mdp::q`]'s for the
-//! policy's action, so are the values, bit for bit (README, Speed: 0.42 ms an evaluation sweep of the
+//! policy's action, so are the values, bit for bit (docs/speed.md: 0.42 ms an evaluation sweep of the
 //! default 3D MDP a state at a time with a gather pass of its own, now 0.16 ms: `examples/evaluation_timing.rs`).
 
 use super::actions::{self, ACTIONS, HORIZONTAL};

@@ -137,7 +137,7 @@ pub(crate) const INTERLEAVED: [usize; 8] = [0, 2, 4, 6, 1, 3, 5, 7];
 
 /// One cell's 8 neighbour values `W(j_d)`, aligned to a cache line: the sweep loads a row as one
 /// vector, and a row across two lines is two loads (with the rows at 16 bytes past a page, as a fresh
-/// allocation puts them, every row was: a sweep took 1.2 times as long, README, Speed).
+/// allocation puts them, every row was: a sweep took 1.2 times as long, docs/speed.md).
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(64))]
 pub(crate) struct Neighbours(pub(crate) [f64; 8]);

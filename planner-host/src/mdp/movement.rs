@@ -67,7 +67,7 @@ impl Draws {
 
     /// The body of [`Self::movement`], inlined into each instruction-set variant: `SIDE` blocks at a time,
     /// or one where the state has at most `BLOCK` draws (the quadrature's 89 nodes: the sums of `SIDE`
-    /// blocks of which all but one have no draws cost more than the counting itself, README, Speed).
+    /// blocks of which all but one have no draws cost more than the counting itself, docs/speed.md).
     #[inline(always)]
     fn count<const HOPS: bool>(
         &self,
@@ -161,7 +161,7 @@ impl Draws {
 /// The buffers of the movement count: `SIDE` blocks of draws' keys, inverse speeds and (`HOPS`) the keys
 /// again as `u32`, for the sums' lanes (a byte widened per draw there took four instructions), `NO_KEY`
 /// past a block's last draw up to the group's longest. Made afresh in every call (10 KiB), they took 2 %
-/// of the default's transition build in `memset` (README, Speed), so the build keeps one a task. What a
+/// of the default's transition build in `memset` (docs/speed.md), so the build keeps one a task. What a
 /// call does not write is left from an earlier call and never counted: the keys are read up to each
 /// block's last draw, and [`block_sums`] adds an inverse speed only where its key is one the block has
 /// (never `NO_KEY`, and none in a block without draws).
@@ -198,7 +198,7 @@ const NO_KEY: u8 = u8::MAX;
 /// lane adds its key's draws and exact zeros for the others: the partial sums are positive, so a zero
 /// changes no bit, nor does the padding past a block's last draw, whose key is [`NO_KEY`]); and the
 /// `SIDE` blocks' vectors are independent chains in one loop, so the CPU overlaps their additions'
-/// latencies instead of waiting for each (README, Speed).
+/// latencies instead of waiting for each (docs/speed.md).
 #[inline(always)]
 fn block_sums<const S: usize>(
     keys: &[[u32; BLOCK]; S],

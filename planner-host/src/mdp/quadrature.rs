@@ -33,7 +33,7 @@ impl Lattice {
 
     /// The speed of every node for observation `o` of `wind`: its speed quantile through the
     /// observation's truncated Normal. The eight sectors' laws are the same (`[c, ∞)`), so a cell's
-    /// sector states share one list (the quantiles took 8 % of the large scenario's build, README, Speed).
+    /// sector states share one list (the quantiles took 8 % of the large scenario's build, docs/speed.md).
     pub fn speeds(&self, wind: &CellWind, o: usize, calm_mps: f64) -> Vec<f64> {
         let speed = wind.observed_speed_law(o, calm_mps);
         self.speed_v.iter().map(|&v| speed.quantile(v)).collect()

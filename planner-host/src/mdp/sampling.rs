@@ -36,7 +36,7 @@ pub(crate) enum Direction<'a> {
 
 /// The eight sector samplers of a cell's wind ([`CellWind::sampler`]): the direction laws of all nine
 /// of its states (each sector's own, and all eight for calm). Made once a cell: made per state, calm's
-/// eight doubled the work, most of it `exp` (README, Speed).
+/// eight doubled the work, most of it `exp` (docs/speed.md).
 pub fn samplers(wind: &CellWind) -> Vec<SectorSampler<'_>> {
     (0..8).map(|k| wind.sampler(k)).collect()
 }
@@ -81,7 +81,7 @@ pub(crate) fn fallback_sector(wind: &CellWind, o: usize) -> u8 {
 
 /// The random bits and speeds [`Draws::new_from`] draws before it makes the winds: kept from state to
 /// state (a cell's nine), where allocating and zeroing them for every state took about 1 % of the
-/// default's transition build (README, Speed). Every call overwrites what it reads.
+/// default's transition build (docs/speed.md). Every call overwrites what it reads.
 #[derive(Default)]
 pub struct DrawBuffers {
     bits: Vec<u64>,

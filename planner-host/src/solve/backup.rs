@@ -10,7 +10,7 @@
 //! 1. **AVX-512** ([`Mdp::sweep_vector`], `mdp/sweep/avx512.rs`) on a CPU with AVX-512 F, BW and VL: all
 //!    45 futures of a state, eight at a time, on the MDP's own rows, with no branch per action and no
 //!    copy (so at any size, the large scenario's included). It takes 0.43–0.52 of the compact copy's CPU
-//!    time a sweep on the machine it was written on (README, Speed).
+//!    time a sweep on the machine it was written on (docs/speed.md).
 //! 2. **AVX2** (`mdp/sweep/avx2.rs`): the same kernel four actions at a time, on a
 //!    CPU with AVX2 but not AVX-512 (most laptops), also without a copy.
 //! 3. **The compact copy** (this file) for MDPs of at most [`COMPACT_MAX_STATES`] states, on a CPU

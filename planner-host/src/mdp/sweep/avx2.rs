@@ -314,7 +314,7 @@ impl<const AFFINE: bool> Actions<'_, AFFINE> {
         };
         // Lane k not allowed: its layer byte is INVALID (so are the lanes past the 45th). The lane mask
         // from a table, a plain load: widening the four layer bytes and comparing them took three cycles
-        // of a floating-point pipe a group (llvm-mca, znver3; README, Speed).
+        // of a floating-point pipe a group (llvm-mca, znver3; docs/speed.md).
         let lanes = LANE_MASKS.0[((self.not_allowed >> (4 * G)) & 15) as usize];
         _mm256_blendv_pd(q, self.minus_inf, _mm256_castsi256_pd(_mm256_load_si256(lanes.as_ptr().cast())))
     }

@@ -6,7 +6,7 @@
 //! its `Q` beats the best so far), branches a predictor cannot learn, and do one horizontal sum per
 //! action; the compiler does not vectorise across actions. This kernel has no data-dependent branch
 //! per action: every state computes all 45 futures, eight at a time, and keeps the allowed ones by a
-//! mask. It takes 0.43–0.52 of the compact copy's CPU time a sweep (README, Speed; the virtual machine
+//! mask. It takes 0.43–0.52 of the compact copy's CPU time a sweep (docs/speed.md; the virtual machine
 //! shows no performance counters, so where exactly the old loops lost their time is inferred, not
 //! counted).
 //!
@@ -29,7 +29,7 @@
 //!   found from its layer byte through a small table, and the maximum is spread to every lane by
 //!   shuffles. A load that must wait for a wider store to reach it stalls the loads after it; with
 //!   the addresses and the value stored and read back so, a sweep took 1.4 times as long on one core
-//!   (README, Speed).
+//!   (docs/speed.md).
 //!
 //! A not-allowed action reads its state's top layer (any in-bounds row would do) and is masked to −∞;
 //! a state without allowed actions (the goal column) gives `None`, value 0, as [`Mdp::best`]. The test
