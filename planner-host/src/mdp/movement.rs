@@ -107,18 +107,19 @@ impl Draws {
             let len = east.len().min(BLOCK);
             for (b, (east, north)) in east.chunks(BLOCK).zip(north.chunks(BLOCK)).enumerate() {
                 let keys = &mut keys[b][..east.len()];
-                for ((key, &e), &n) in keys.iter_mut().zip(east).zip(north) {
-                    *key = policy_runtime::sector_key(e + ue, n + un);
-                }
                 if HOPS {
-                    for ((x, &e), &n) in inv[b].iter_mut().zip(east).zip(north) {
+                    let draws = keys.iter_mut().zip(inv[b].iter_mut()).zip(wide[b].iter_mut());
+                    for (((key, x), w), (&e, &n)) in draws.zip(east.iter().zip(north)) {
                         let (ve, vn) = (e + ue, n + un);
+                        let k = policy_runtime::sector_key(ve, vn);
+                        (*key, *w) = (k, u32::from(k));
                         *x = 1.0 / (ve * ve + vn * vn).sqrt().max(floor);
                     }
-                    for (w, &k) in wide[b].iter_mut().zip(keys.iter()) {
-                        *w = u32::from(k);
-                    }
                     wide[b][keys.len()..].fill(u32::from(NO_KEY));
+                } else {
+                    for ((key, &e), &n) in keys.iter_mut().zip(east).zip(north) {
+                        *key = policy_runtime::sector_key(e + ue, n + un);
+                    }
                 }
                 // The draws of one state point into a few sectors, so a block holds few distinct keys:
                 // find them (an OR of one-hot words), then count each with a vectorised compare.
