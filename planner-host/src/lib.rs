@@ -11,7 +11,8 @@
 //! the way the air moves.
 //!
 //! `unsafe` is denied except in [`mdp::simd`], the run-time choice of vector instructions, and
-//! `mdp::sweep`, the Bellman sweep's AVX-512 and AVX2 kernels.
+//! `mdp::sweep`, the Bellman sweep's AVX-512 and AVX2 kernels, and `mdp::draws_avx2`, the Monte Carlo
+//! winds of a sector state four draws at a time.
 
 #![deny(unsafe_code)]
 

@@ -18,6 +18,8 @@
 //! AVX-512 and AVX2 intrinsics), which index the arrays directly.
 
 pub mod actions;
+#[allow(unsafe_code)]
+mod draws_avx2;
 mod evaluation;
 mod movement;
 pub mod quadrature;

@@ -392,3 +392,68 @@ fn cell_values_gather_each_cell_s_neighbours_at_its_own_layer() {
         }
     }
 }
+
+/// The AVX2 winds of a sector state's draws (`draws_avx2.rs`) against the scalar loop
+/// (`sampling::winds_one_at_a_time`), bit for bit: every sector of winds from calm to strong and from
+/// concentrated to spread out, random bits and speeds, lengths with a remainder of 0 to 3 draws past
+/// the last group of four, and edge bits (all zeros, all ones, the first and last fraction of several
+/// knots); "skipped" on a CPU without AVX2, where the scalar loop runs.
+#[test]
+fn the_avx2_winds_of_a_sector_state_are_the_scalar_loop_s_bit_for_bit() {
+    use crate::wind::CellWind;
+    use nalgebra::Vector2;
+    use rand::{Rng, SeedableRng};
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        eprintln!("skipped: the CPU lacks AVX2");
+        return;
+    }
+    let winds = [
+        CellWind::new(Vector2::new(5.0, -3.0), 8.2, 0.2),
+        CellWind::new(Vector2::new(0.0, 0.0), 8.2, 0.2),
+        CellWind::new(Vector2::new(-20.0, 1.0), 60.0, 0.05),
+        CellWind::new(Vector2::new(0.3, 0.2), 0.4, 1.5),
+    ];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut compared = 0;
+    for wind in &winds {
+        for k in 0..8 {
+            let sampler = wind.sampler(k);
+            for n in [0usize, 1, 2, 3, 4, 5, 7, 1000, 1003] {
+                let mut bits: Vec<u64> = (0..n).map(|_| rng.random()).collect();
+                let mut speeds: Vec<f64> = (0..n).map(|_| rng.random::<f64>() * 40.0).collect();
+                if n == 1003 {
+                    let mut edge = vec![0, u64::MAX];
+                    for j in [0u64, 1, 63, 126, 127] {
+                        edge.extend([j << 57, (j << 57) | ((1 << 57) - 1), (j << 57) | (1 << 11)]);
+                    }
+                    bits[..edge.len()].copy_from_slice(&edge);
+                    speeds[..3].copy_from_slice(&[0.0, 1e300, 5e-324]);
+                }
+                let (mut east, mut north) = (vec![0f32; n], vec![0f32; n]);
+                let vector = super::draws_avx2::sector_winds(&sampler, &bits, &speeds, &mut east, &mut north)
+                    .expect("the CPU has AVX2");
+                let (mut east_1, mut north_1) = (vec![0f32; n], vec![0f32; n]);
+                let direction = sampling::Direction::Sector(&sampler);
+                let scalar = sampling::winds_one_at_a_time(&direction, &bits, &speeds, &mut east_1, &mut north_1);
+                let what = format!("wind {:?} sector {k} n {n}", wind.mean_mps);
+                assert_eq!(
+                    (vector.0.to_bits(), vector.1.to_bits()),
+                    (scalar.0.to_bits(), scalar.1.to_bits()),
+                    "{what}"
+                );
+                assert_eq!(
+                    east.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    east_1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    "{what}"
+                );
+                assert_eq!(
+                    north.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    north_1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    "{what}"
+                );
+                compared += n;
+            }
+        }
+    }
+    assert_eq!(compared, 4 * 8 * 2025);
+}

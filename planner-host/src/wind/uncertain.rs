@@ -179,8 +179,8 @@ pub struct SectorSampler<'a> {
     /// start (radians, 0 … π/4); draws interpolate linearly between these knots, so a draw costs no
     /// search and no division.
     knots: [f64; SAMPLER_BINS + 1],
-    /// `(sin, cos)` of the lower edge of each of the sector's bins (shared, built once).
-    edges: &'static [(f64, f64); SAMPLER_BINS],
+    /// `[sin, cos]` of the lower edge of each of the sector's bins (shared, built once).
+    edges: &'static [[f64; 2]; SAMPLER_BINS],
 }
 
 impl CellWind {
@@ -392,6 +392,12 @@ impl SectorSampler<'_> {
         self.rotate(b, delta)
     }
 
+    /// The inverse CDF's knots and the bins' lower edges ([`Self::unit_at_bits`]'s tables), for the
+    /// vector kernel that computes it four draws at a time (`mdp/draws_avx2.rs`).
+    pub(crate) fn tables(&self) -> (&[f64; SAMPLER_BINS + 1], &[[f64; 2]; SAMPLER_BINS]) {
+        (&self.knots, self.edges)
+    }
+
     #[inline]
     fn unit(&self, b: usize, delta: f64) -> (Vector2<f64>, f64) {
         (self.rotate(b, delta), wrap(sector_start_rad(self.sector) + b as f64 * BIN_WIDTH_RAD + delta))
@@ -400,7 +406,7 @@ impl SectorSampler<'_> {
     /// The unit vector of bin `b`'s lower edge rotated clockwise by `delta` radians.
     #[inline]
     fn rotate(&self, b: usize, delta: f64) -> Vector2<f64> {
-        let (sin_a, cos_a) = self.edges[b];
+        let [sin_a, cos_a] = self.edges[b];
         let d2 = delta * delta;
         let (sin_d, cos_d) = (delta * (1.0 - d2 * (1.0 / 6.0)), 1.0 - d2 * 0.5 + d2 * d2 * (1.0 / 24.0));
         Vector2::new(sin_a * cos_d + cos_a * sin_d, cos_a * cos_d - sin_a * sin_d)
@@ -418,11 +424,12 @@ fn wrap(theta: f64) -> f64 {
 }
 
 /// Width of one sampler bin, radians.
-const BIN_WIDTH_RAD: f64 = FRAC_PI_4 / SAMPLER_BINS as f64;
+pub(crate) const BIN_WIDTH_RAD: f64 = FRAC_PI_4 / SAMPLER_BINS as f64;
 
-/// Fixed bearings shared by all cells: `(sin, cos)` of every sampler bin's lower edge and midpoint.
+/// Fixed bearings shared by all cells: `[sin, cos]` of every sampler bin's lower edge (an array, whose
+/// layout the vector kernel of `mdp/draws_avx2.rs` relies on) and `(sin, cos)` of its midpoint.
 struct BinTables {
-    edges: [[(f64, f64); SAMPLER_BINS]; 8],
+    edges: [[[f64; 2]; SAMPLER_BINS]; 8],
     mids: [[(f64, f64); SAMPLER_BINS]; 8],
 }
 
@@ -431,7 +438,7 @@ fn bin_tables() -> &'static BinTables {
     TABLES.get_or_init(|| {
         let at = |k: usize, b: f64| (sector_start_rad(k) + b * BIN_WIDTH_RAD).sin_cos();
         Box::new(BinTables {
-            edges: std::array::from_fn(|k| std::array::from_fn(|b| at(k, b as f64))),
+            edges: std::array::from_fn(|k| std::array::from_fn(|b| at(k, b as f64).into())),
             mids: std::array::from_fn(|k| std::array::from_fn(|b| at(k, b as f64 + 0.5))),
         })
     })
