@@ -2,7 +2,7 @@
 //! and on the same seeded winds, schedules that mix the two tables by bin — the time-aware tables before
 //! hour k and the static table after ("time-aware < k h"), and the reverse ("static < k h") — in the grid
 //! and the continuous simulator, and prints each schedule's mean cost and its paired difference from the
-//! static policy (hours). Quoted in the README ("Why SP1 loses in continuous flight").
+//! static policy (hours). Quoted in docs/never-worse-check.md ("Why SP1 loses in continuous flight").
 //!
 //! `cargo run --release -p planner-host --example split_schedules -- SCENARIO.toml [START] [TRIALS]`
 //! (a scenario with a `[time]` section; default start SP1, 1000 flights).
