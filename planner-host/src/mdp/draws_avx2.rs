@@ -23,7 +23,22 @@
 //! stores through raw pointers: the draws' four arrays have one length (asserted), the knots are read
 //! at `j`, `j + 1 ≤ 128` and the edges at `2·bin + 1 ≤ 255`, inside their tables.
 
-use crate::wind::uncertain::{SectorSampler, BIN_WIDTH_RAD, SAMPLER_BINS};
+use crate::wind::uncertain::SectorSampler;
+#[cfg(target_arch = "x86_64")]
+use crate::wind::uncertain::{BIN_WIDTH_RAD, SAMPLER_BINS};
+
+/// Whether this CPU runs [`sector_winds`] (AVX2 on x86-64; never elsewhere).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+pub(super) fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
 
 /// The winds of the draws `bits` (random bits) and `speeds` (m/s) of `sampler`'s sector, as `f32` into
 /// `east` and `north` (m/s), and the `f64` sums of their east and north components in draw order:
@@ -40,7 +55,7 @@ pub(super) fn sector_winds(
     assert!(speeds.len() == n && east.len() == n && north.len() == n, "one speed and wind a draw");
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if available() {
             let (knots, edges) = sampler.tables();
             let whole = n / 4 * 4;
             // SAFETY: the CPU has AVX2, and the kernel reads and writes `..whole` of arrays of length `n`.

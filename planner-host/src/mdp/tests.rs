@@ -403,7 +403,7 @@ fn the_avx2_winds_of_a_sector_state_are_the_scalar_loop_s_bit_for_bit() {
     use crate::wind::CellWind;
     use nalgebra::Vector2;
     use rand::{Rng, SeedableRng};
-    if !std::arch::is_x86_feature_detected!("avx2") {
+    if !super::draws_avx2::available() {
         eprintln!("skipped: the CPU lacks AVX2");
         return;
     }

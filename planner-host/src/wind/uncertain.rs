@@ -394,6 +394,7 @@ impl SectorSampler<'_> {
 
     /// The inverse CDF's knots and the bins' lower edges ([`Self::unit_at_bits`]'s tables), for the
     /// vector kernel that computes it four draws at a time (`mdp/draws_avx2.rs`).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     pub(crate) fn tables(&self) -> (&[f64; SAMPLER_BINS + 1], &[[f64; 2]; SAMPLER_BINS]) {
         (&self.knots, self.edges)
     }

@@ -17,6 +17,9 @@
 //! calling a `#[target_feature]` function, guarded by [`Isa::available`], and the kernels' loads
 //! through raw pointers, whose bounds [`Mdp::sweep_vector`] asserts once per run of states.
 
+// Elsewhere than x86-64 no kernel runs (`Mdp::sweep_vector` gives `None`), so what they share is unused.
+#![cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+
 mod avx2;
 mod avx512;
 
