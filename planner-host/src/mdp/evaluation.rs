@@ -45,38 +45,42 @@ impl Mdp {
         let states = self.states();
         assert_eq!(policy.len(), states);
         if out.policy.len() != states {
-            // Rows of no policy yet: every state's is copied (`Some(u8::MAX)` is no action).
-            *out = PolicyRows {
-                prob: vec![[0.0; 8]; states],
-                next_layer: vec![INVALID; states],
-                reward: vec![0.0; states],
-                policy: vec![Some(u8::MAX); states],
-            };
+            // Rows of no policy yet: every state's, made in parallel straight into fresh memory (a
+            // zeroed copy first was a one-thread pass over 1.6 MB of new pages on the default 3D MDP).
+            let (prob, (next_layer, reward)) =
+                policy.par_iter().enumerate().with_min_len(STATES).map(|(s, &a)| self.policy_row(s, a)).unzip();
+            *out = PolicyRows { prob, next_layer, reward, policy: policy.to_vec() };
+            return;
         }
-        let full = (self.prob.par_chunks(STATES * HORIZONTAL), self.next_layer.par_chunks(STATES * ACTIONS));
-        let full = (full.0, full.1, self.reward.par_chunks(STATES * ACTIONS));
         let copies = (out.prob.par_chunks_mut(STATES), out.next_layer.par_chunks_mut(STATES));
         let copies = (copies.0, copies.1, out.reward.par_chunks_mut(STATES));
         let policies = (policy.par_chunks(STATES), out.policy.par_chunks_mut(STATES));
-        (policies.into_par_iter(), full.into_par_iter(), copies.into_par_iter()).into_par_iter().for_each(
-            |((policy, of), (full_prob, full_layer, full_reward), (prob, layer, reward))| {
+        (policies.into_par_iter(), copies.into_par_iter()).into_par_iter().enumerate().for_each(
+            |(chunk, ((policy, of), (prob, layer, reward)))| {
                 for (i, (&a, of)) in policy.iter().zip(of).enumerate() {
                     if a == *of {
                         continue;
                     }
                     *of = a;
-                    let a = a.map(usize::from).filter(|&a| full_layer[i * ACTIONS + a] != INVALID);
-                    (prob[i], layer[i], reward[i]) = match a {
-                        Some(a) => (
-                            INTERLEAVED.map(|d| full_prob[i * HORIZONTAL + a / actions::VERTICAL].0[d]),
-                            full_layer[i * ACTIONS + a],
-                            full_reward[i * ACTIONS + a],
-                        ),
-                        None => ([0.0; 8], INVALID, 0.0),
-                    };
+                    let (p, (l, r)) = self.policy_row(chunk * STATES + i, a);
+                    (prob[i], layer[i], reward[i]) = (p, l, r);
                 }
             },
         );
+    }
+
+    /// State `s`'s row under action `a` (none for `None` or a not-allowed action): its movement
+    /// probabilities in the order [`INTERLEAVED`], next layer ([`INVALID`] for none) and reward.
+    #[inline]
+    fn policy_row(&self, s: usize, a: Option<u8>) -> ([f32; 8], (u8, f32)) {
+        let a = a.map(usize::from).filter(|&a| a < ACTIONS && self.next_layer[s * ACTIONS + a] != INVALID);
+        match a {
+            Some(a) => (
+                INTERLEAVED.map(|d| self.prob[s * HORIZONTAL + a / actions::VERTICAL].0[d]),
+                (self.next_layer[s * ACTIONS + a], self.reward[s * ACTIONS + a]),
+            ),
+            None => ([0.0; 8], (INVALID, 0.0)),
+        }
     }
 
     /// The `W` of `value` (the numbers [`Mdp::cell_values`] makes first), as an evaluation sweep reads
