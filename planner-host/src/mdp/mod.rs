@@ -41,7 +41,7 @@ use crate::wind::uncertain::OBSERVATIONS;
 use crate::wind::WindModel;
 use actions::{ACTIONS, HORIZONTAL};
 pub use evaluation::{EvaluationW, PolicyRows};
-pub use movement::MovementBuffers;
+pub(crate) use movement::MovementBuffers;
 
 /// Marks an action that is not allowed in `next_layer`.
 pub const INVALID: u8 = u8::MAX;

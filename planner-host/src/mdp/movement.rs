@@ -27,7 +27,7 @@ impl Draws {
     }
 
     /// [`Self::movement`] in `buffers`, reused from call to call (the transition build keeps one a task).
-    pub fn movement_with(&self, thrust: Vector2<f64>, buffers: &mut MovementBuffers) -> [f64; 8] {
+    pub(crate) fn movement_with(&self, thrust: Vector2<f64>, buffers: &mut MovementBuffers) -> [f64; 8] {
         with_simd(
             #[inline(always)]
             || self.count::<false>(thrust, 1.0, buffers).0,
@@ -43,7 +43,7 @@ impl Draws {
     }
 
     /// [`Self::movement_and_hops`] in `buffers`, reused from call to call.
-    pub fn movement_and_hops_with(
+    pub(crate) fn movement_and_hops_with(
         &self,
         thrust: Vector2<f64>,
         floor_mps: f64,
@@ -166,7 +166,7 @@ impl Draws {
 /// call does not write is left from an earlier call and never counted: the keys are read up to each
 /// block's last draw, and [`block_sums`] adds an inverse speed only where its key is one the block has
 /// (never `NO_KEY`, and none in a block without draws).
-pub struct MovementBuffers {
+pub(crate) struct MovementBuffers {
     keys: [[u8; BLOCK]; SIDE],
     inv: [[f32; BLOCK]; SIDE],
     wide: [[u32; BLOCK]; SIDE],

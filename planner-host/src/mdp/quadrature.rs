@@ -51,7 +51,7 @@ impl Draws {
 
     /// [`Draws::quadrature`] with the cell's [`samplers`] and the observation's node speeds
     /// ([`Lattice::speeds`]), made once for the states that share them.
-    pub fn quadrature_from(
+    pub(crate) fn quadrature_from(
         samplers: &[SectorSampler<'_>],
         speeds: &[f64],
         wind: &CellWind,

@@ -37,7 +37,7 @@ pub(crate) enum Direction<'a> {
 /// The eight sector samplers of a cell's wind ([`CellWind::sampler`]): the direction laws of all nine
 /// of its states (each sector's own, and all eight for calm). Made once a cell: made per state, calm's
 /// eight doubled the work, most of it `exp` (docs/speed.md).
-pub fn samplers(wind: &CellWind) -> Vec<SectorSampler<'_>> {
+pub(crate) fn samplers(wind: &CellWind) -> Vec<SectorSampler<'_>> {
     (0..8).map(|k| wind.sampler(k)).collect()
 }
 
@@ -83,7 +83,7 @@ pub(crate) fn fallback_sector(wind: &CellWind, o: usize) -> u8 {
 /// state (a cell's nine), where allocating and zeroing them for every state took about 1 % of the
 /// default's transition build (docs/speed.md). Every call overwrites what it reads.
 #[derive(Default)]
-pub struct DrawBuffers {
+pub(crate) struct DrawBuffers {
     bits: Vec<u64>,
     speeds: Vec<f64>,
 }
@@ -112,7 +112,7 @@ impl Draws {
 
     /// [`Draws::new`] with the cell's [`samplers`], made once for its nine states, and the random bits
     /// and speeds in `buffers`, reused from state to state.
-    pub fn new_from(
+    pub(crate) fn new_from(
         samplers: &[SectorSampler<'_>],
         buffers: &mut DrawBuffers,
         wind: &CellWind,
