@@ -59,13 +59,18 @@ pub(super) fn sector_winds(
             let (knots, edges) = sampler.tables();
             let whole = n / 4 * 4;
             // SAFETY: the CPU has AVX2, and the kernel reads and writes `..whole` of arrays of length `n`.
-            let mut sums = unsafe { four_at_a_time(knots, edges, bits, speeds, east, north, whole) };
-            for i in whole..n {
-                let w = sampler.unit_at_bits(bits[i] >> 11) * speeds[i];
-                sums = (sums.0 + w.x, sums.1 + w.y);
-                (east[i], north[i]) = (w.x as f32, w.y as f32);
-            }
-            return Some(sums);
+            let sums = unsafe { four_at_a_time(knots, edges, bits, speeds, east, north, whole) };
+            // The last 0–3 draws one at a time, their sums going on from the vector's.
+            let direction = super::sampling::Direction::Sector(sampler);
+            let (east, north) = (&mut east[whole..], &mut north[whole..]);
+            return Some(super::sampling::winds_one_at_a_time(
+                &direction,
+                &bits[whole..],
+                &speeds[whole..],
+                east,
+                north,
+                sums,
+            ));
         }
     }
     let _ = (sampler, east, north);

@@ -138,23 +138,24 @@ impl Draws {
             Direction::Any(..) => None,
         };
         let (sum_east, sum_north) =
-            vector.unwrap_or_else(|| winds_one_at_a_time(&sampler, bits, speeds, &mut east, &mut north));
+            vector.unwrap_or_else(|| winds_one_at_a_time(&sampler, bits, speeds, &mut east, &mut north, (0.0, 0.0)));
         let sector = fallback_sector(wind, o);
         Draws { east, north, mean_mps: Vector2::new(sum_east, sum_north) / n as f64, sector }
     }
 }
 
 /// The winds (east, north, m/s, as `f32`) of the draws `bits` (random bits) and `speeds` (m/s), and the
-/// `f64` sums of their components in draw order, one draw after the other: what `draws_avx2.rs` does
-/// four at a time.
+/// `f64` sums of their components in draw order from `sums`, one draw after the other: what
+/// `draws_avx2.rs` does four at a time (and this for its last 0–3 draws).
 pub(crate) fn winds_one_at_a_time(
     sampler: &Direction<'_>,
     bits: &[u64],
     speeds: &[f64],
     east: &mut [f32],
     north: &mut [f32],
+    sums: (f64, f64),
 ) -> (f64, f64) {
-    let (mut sum_east, mut sum_north) = (0.0f64, 0.0f64); // scalars: the sum stays in registers
+    let (mut sum_east, mut sum_north) = sums; // scalars: the sum stays in registers
     for (((&b, &speed), e), nn) in bits.iter().zip(speeds).zip(east).zip(north) {
         let w = sampler.unit_at_bits(b >> 11) * speed; // the direction quantile u = 53 random bits / 2⁵³
         sum_east += w.x;

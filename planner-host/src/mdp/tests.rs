@@ -434,7 +434,8 @@ fn the_avx2_winds_of_a_sector_state_are_the_scalar_loop_s_bit_for_bit() {
                     .expect("the CPU has AVX2");
                 let (mut east_1, mut north_1) = (vec![0f32; n], vec![0f32; n]);
                 let direction = sampling::Direction::Sector(&sampler);
-                let scalar = sampling::winds_one_at_a_time(&direction, &bits, &speeds, &mut east_1, &mut north_1);
+                let scalar =
+                    sampling::winds_one_at_a_time(&direction, &bits, &speeds, &mut east_1, &mut north_1, (0.0, 0.0));
                 let what = format!("wind {:?} sector {k} n {n}", wind.mean_mps);
                 assert_eq!(
                     (vector.0.to_bits(), vector.1.to_bits()),
