@@ -2,7 +2,7 @@
 //! Utqiagvik of 2010-06-01 00 and 12 UTC (`scenarios/igra2-utqiagvik-2010-06-01.toml`, 12 bins of 1 h):
 //! the static, time-aware and re-planned policies on the same seeded winds.
 
-use serde_json::Value;
+use serde_json::{json, Value};
 use std::process::{Command, Output};
 
 const BIN: &str = env!("CARGO_BIN_EXE_planner-host");
@@ -23,9 +23,9 @@ fn f(v: &Value) -> f64 {
 }
 
 /// The time-aware policy is never worse than the static one on mean cost beyond the standard error, in
-/// a world whose wind changes (the requirement, tested on simulated means: it can fail); the uplinks go
-/// through the firmware slots with sequence numbers 0 (factory), 1, 2; the same inputs give the same
-/// numbers.
+/// a world whose wind changes (the requirement, tested on simulated means: it can fail); the re-plans go
+/// through the firmware slots, where the factory table has sequence 0 and a re-plan equal to the active
+/// table is not sent; the same inputs give the same numbers.
 #[test]
 fn time_aware_is_never_worse_than_static_and_replans_go_through_the_firmware_slots() {
     let args = ["--json", "--replan-every", "4", "--trials", "200"];
@@ -35,16 +35,14 @@ fn time_aware_is_never_worse_than_static_and_replans_go_through_the_firmware_slo
     assert_eq!(a["static_planned_at"], "2010-06-01T00:00:00Z");
     // Re-plans at 0, 4 and 8 h (k·4 < 12); the newest sounding launched by then is always 00 UTC.
     let uplinks = a["uplinks"].as_array().unwrap();
-    let seqs: Vec<u64> = uplinks.iter().map(|u| u["accepted_seq"].as_u64().unwrap()).collect();
-    assert_eq!(seqs, [0, 1, 2], "factory table at boot, then the firmware's next sequence numbers");
     let at: Vec<f64> = uplinks.iter().map(|u| f(&u["at_h"])).collect();
     assert_eq!(at, [0.0, 4.0, 8.0]);
+    // All three plan on the 00 UTC sounding, so the two re-plans are the factory table byte for byte:
+    // neither is sent, and the firmware flies the factory table (sequence 0) throughout.
     for u in uplinks {
         assert_eq!(u["forecast"], "2010-06-01T00:00:00Z", "{u}");
-        let bytes = u["bytes"].as_u64().unwrap();
-        let packets = u["packets"].as_u64().unwrap();
-        // 64-byte packets (the firmware replay's), none for the factory table.
-        assert_eq!(packets, if u["accepted_seq"] == 0 { 0 } else { bytes.div_ceil(64) }, "{u}");
+        assert_eq!((&u["sent"], &u["packets"], &u["accepted_seq"]), (&json!(false), &json!(0), &json!(0)), "{u}");
+        assert_eq!(u["crc32"], uplinks[0]["crc32"], "{u}");
     }
     let rows = a["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 15, "5 start points × static, time-aware, replan");
@@ -236,9 +234,14 @@ fn under_fly_in_the_replan_starts_from_the_forecast_then_uses_the_truth_and_pays
     let planned_on: Vec<PlannedOn> = uplinks.iter().map(|u| u.planned_on).collect();
     assert_eq!(planned_on[0], PlannedOn::Forecast);
     assert!(planned_on[1..].iter().all(|p| *p == PlannedOn::World), "{planned_on:?}");
+    // The truth has one valid time: the re-plan at 3 h sends its plan (sequence 1), and the later ones,
+    // the same table, are not sent.
     let seqs: Vec<u32> = uplinks.iter().map(|u| u.accepted_seq).collect();
-    assert_eq!(seqs, (0..10).collect::<Vec<u32>>());
+    assert_eq!(seqs, [0, 1, 1, 1, 1, 1, 1, 1, 1, 1]);
+    let sent: Vec<bool> = uplinks.iter().map(|u| u.sent).collect();
+    assert_eq!(sent, [false, true, false, false, false, false, false, false, false, false]);
     assert_eq!(uplinks[1].packets, truth_plan.len().div_ceil(64));
+    assert!(uplinks[2..].iter().all(|u| u.packets == 0 && u.crc32 == uplinks[1].crc32), "{uplinks:?}");
 
     let trials = 200;
     let rows = evaluate_timed(&setup, trials, &SimSettings::from_scenario(&truth, SimMode::Grid)).unwrap();

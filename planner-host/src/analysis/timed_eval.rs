@@ -15,8 +15,12 @@
 //!   up through the firmware's own uplink path ([`uplink_chain`]): the first is the factory table
 //!   installed at boot (`Slots::boot` over `SimFlash`, sequence 0); each later one is cut into
 //!   [`PACKET_LEN`]-byte packets written with `slots.receive()` / `rx.write(packet)` and committed by
-//!   `rx.finish(slots.next_sequence())`, so the accepted sequence numbers are 1, 2, …. The pilot flies
-//!   the bytes read back from the active slot after each acceptance, decoded by policy-runtime.
+//!   `rx.finish(slots.next_sequence())`, so the accepted sequence numbers are 1, 2, …. A re-plan whose
+//!   table is byte for byte the one the firmware flies (the same newest forecast, or a new forecast
+//!   that plans the same) is not sent: the ground knows the table it last uplinked (and the firmware
+//!   reports the active table's CRC-32), and an identical uplink would only cost link time and the
+//!   other slot's erase cycles; the report lists it with `sent: false`. The pilot flies the bytes read back from the
+//!   active slot after each acceptance, decoded by policy-runtime.
 //!   With `--fly-in` the world is the truth and `--scenario` the forecast, and the schedule is the
 //!   flight team's: at launch (`k = 0`) it has only the forecast, so the factory table is the
 //!   forecast's plan, byte for byte the `forecast` policy's table; every later re-plan (`k ≥ 1`) is on
@@ -85,11 +89,15 @@ pub struct Uplink {
     pub forecast: String,
     /// Table bytes.
     pub bytes: usize,
-    /// Packets sent (0 for the factory table installed at boot).
+    /// Whether it went up: `false` for the factory table installed at boot and for a re-plan whose
+    /// table is byte for byte the active one (module doc).
+    pub sent: bool,
+    /// Packets sent (0 where not sent).
     pub packets: usize,
-    /// The sequence number the firmware accepted it with (0: the factory table).
+    /// The sequence number of the table the firmware flies after this re-plan: the one it accepted
+    /// this table with (0: the factory table), or, where not sent, the active table's.
     pub accepted_seq: u32,
-    /// The accepted table's CRC-32, hex.
+    /// That table's CRC-32, hex.
     pub crc32: String,
 }
 
@@ -252,7 +260,7 @@ fn replan_schedule(
     let uplinks = made
         .iter()
         .zip(&accepted)
-        .map(|((at_h, source, table), &(seq, crc))| {
+        .map(|((at_h, source, table), &Accepted { seq, crc, sent })| {
             let (planned_on, forecast) = match source {
                 None => (PlannedOn::Forecast, launch.as_ref().map_or(UNDATED.to_string(), |l| l.forecast.clone())),
                 Some(i) => (
@@ -265,7 +273,8 @@ fn replan_schedule(
                 planned_on,
                 forecast,
                 bytes: table.len(),
-                packets: if seq == 0 { 0 } else { table.len().div_ceil(PACKET_LEN) },
+                sent,
+                packets: if sent { table.len().div_ceil(PACKET_LEN) } else { 0 },
                 accepted_seq: seq,
                 crc32: format!("{crc:#010x}"),
             }
@@ -274,12 +283,24 @@ fn replan_schedule(
     Ok((uplinks, flown))
 }
 
-/// Per table, the accepted (sequence, CRC-32), and the bytes read back from the active slot.
-pub type Chain = (Vec<(u32, u32)>, Vec<Vec<u8>>);
+/// What the firmware flies after one table of [`uplink_chain`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Accepted {
+    /// The active table's sequence number.
+    pub seq: u32,
+    /// The active table's CRC-32 (of its bytes before the CRC, as the firmware reports it).
+    pub crc: u32,
+    /// Whether this table was sent (never the first, the factory table; not one equal to the active).
+    pub sent: bool,
+}
+
+/// Per table, what the firmware flies after it, and the bytes read back from the active slot.
+pub type Chain = (Vec<Accepted>, Vec<Vec<u8>>);
 
 /// The firmware's uplink path on the host flash simulator: `tables[0]` is installed as the factory table
-/// at boot, every later one is sent in packets and committed with the next sequence number. Returns per
-/// table the accepted (sequence, CRC-32) and the bytes read back from the active slot.
+/// at boot; every later one that differs from the active table is sent in packets and committed with
+/// the next sequence number, and one byte for byte the active table is not sent (module doc). Returns
+/// per table what the firmware flies after it and the bytes read back from the active slot.
 pub fn uplink_chain(tables: &[Vec<u8>]) -> Result<Chain, AnalysisError> {
     let uplink_error = |k: usize, why: String| AnalysisError::Uplink { k, why };
     let Some(factory) = tables.first() else { return Ok((Vec::new(), Vec::new())) };
@@ -287,16 +308,23 @@ pub fn uplink_chain(tables: &[Vec<u8>]) -> Result<Chain, AnalysisError> {
     let read_active = |slots: &Slots<SimFlash>, len: usize| -> Result<Vec<u8>, String> {
         slots.flash().read(SLOTS[slots.active()].offset, len).map(<[u8]>::to_vec).map_err(|e| format!("{e:?}"))
     };
-    let mut accepted = vec![(slots.sequence(), slots.policy().crc32())];
+    let mut accepted = vec![Accepted { seq: slots.sequence(), crc: slots.policy().crc32(), sent: false }];
     let mut flown = vec![read_active(&slots, factory.len()).map_err(|e| uplink_error(0, e))?];
     for (k, table) in tables.iter().enumerate().skip(1) {
+        let active = flown.last().expect("the factory table's");
+        if table == active {
+            let same = Accepted { sent: false, ..*accepted.last().expect("the factory table's") };
+            accepted.push(same);
+            flown.push(active.clone());
+            continue;
+        }
         let sequence = slots.next_sequence();
         let mut rx = slots.receive();
         for packet in table.chunks(PACKET_LEN) {
             rx.write(packet);
         }
         let ok = rx.finish(sequence).map_err(|r| uplink_error(k, r.to_string()))?;
-        accepted.push((ok.seq, ok.crc));
+        accepted.push(Accepted { seq: ok.seq, crc: ok.crc, sent: true });
         flown.push(read_active(&slots, table.len()).map_err(|e| uplink_error(k, e))?);
     }
     Ok((accepted, flown))
@@ -452,4 +480,33 @@ pub fn markdown_timed(rows: &[TimedRow]) -> String {
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The firmware flies every table of the schedule in turn, and one equal to the active table, byte
+    /// for byte, is not sent: its sequence and CRC stay the active table's.
+    #[test]
+    fn a_re_plan_equal_to_the_active_table_is_not_sent() {
+        let scenario = crate::test_support::small(5, 3, [2, 2], [0, 2]);
+        let mut plan = Plan::run(&scenario, Mode::ThreeD, Objective::Time, Progress::Hidden).unwrap();
+        let a = compile_table(&plan, Method::Mdp3dTime).unwrap();
+        let mut policy = plan.solution.policy.clone();
+        let s = policy.iter().position(|p| matches!(p, Some(a) if *a != 0)).unwrap();
+        policy[s] = Some(0);
+        let b = compile_policy(&mut plan, policy).unwrap();
+        assert_ne!(a, b);
+        let tables = [a.clone(), a.clone(), b.clone(), b.clone(), a.clone()];
+        let (accepted, flown) = uplink_chain(&tables).unwrap();
+        assert_eq!(flown, tables, "the bytes in the active slot after each");
+        let sent: Vec<bool> = accepted.iter().map(|x| x.sent).collect();
+        assert_eq!(sent, [false, false, true, false, true]);
+        let seq: Vec<u32> = accepted.iter().map(|x| x.seq).collect();
+        assert_eq!(seq, [0, 0, 1, 1, 2]);
+        let crc = |t: &[u8]| policy_runtime::crc32(&t[..t.len() - 4]);
+        let crcs: Vec<u32> = accepted.iter().map(|x| x.crc).collect();
+        assert_eq!(crcs, [crc(&a), crc(&a), crc(&b), crc(&b), crc(&a)]);
+    }
 }

@@ -71,20 +71,26 @@ pub fn run(
     write!(out, "{}", markdown_timed(&rows))?;
     writeln!(out)?;
     if let Some(uplinks) = &uplinks {
-        writeln!(out, "Re-planning every {} h; tables accepted by the firmware slots:", replan_every_h.unwrap_or(0.0))?;
-        for u in uplinks {
+        writeln!(
+            out,
+            "Re-planning every {} h; the re-plans and the tables the firmware slots accepted:",
+            replan_every_h.unwrap_or(0.0)
+        )?;
+        for (k, u) in uplinks.iter().enumerate() {
+            let sent = match (k, u.sent) {
+                (0, _) => format!("{} bytes, the factory table at boot, sequence 0", u.bytes),
+                (_, true) => format!("{} bytes in {} packets, sequence {}", u.bytes, u.packets, u.accepted_seq),
+                (_, false) => format!("{} bytes, the active table (sequence {}): not sent", u.bytes, u.accepted_seq),
+            };
             writeln!(
                 out,
-                "  at {} h: planned on the {} wind ({}), {} bytes in {} packets, sequence {}, crc {}",
+                "  at {} h: planned on the {} wind ({}), {sent}, crc {}",
                 u.at_h,
                 match u.planned_on {
                     PlannedOn::World => "world's",
                     PlannedOn::Forecast => "forecast's",
                 },
                 u.forecast,
-                u.bytes,
-                u.packets,
-                u.accepted_seq,
                 u.crc32
             )?;
         }
