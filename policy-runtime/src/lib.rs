@@ -79,6 +79,7 @@ mod command;
 pub mod envelope;
 mod error;
 mod grid;
+mod header;
 mod limits;
 mod pack;
 mod policy;

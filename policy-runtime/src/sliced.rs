@@ -19,16 +19,17 @@ use serde::{Deserialize, Serialize};
 use crate::command::Command;
 use crate::error::{Rule, TableError};
 use crate::grid::Grid;
-use crate::limits::{BLOCK_RECORD_BYTES, MAGIC, MAX_ALPHABET, MAX_IMAGE_BYTES, OBSERVATIONS, SLICED_FORMAT_VERSION};
+use crate::header::{header_of, Header};
+use crate::limits::{BLOCK_RECORD_BYTES, MAX_ALPHABET, OBSERVATIONS, SLICED_FORMAT_VERSION};
 use crate::pack::{bits_for, packed_bits_len, packed_len, padding_is_zero, unpack_bits, unpack_entry};
-use crate::table::{check_goal_wind_alphabet, varint_len, CRC32, CRC_LEN};
+use crate::table::{varint_len, CRC32, CRC_LEN};
 
 /// The wire format of a time-sliced table: postcard-encoded in this field order, followed by the
 /// CRC-32 of all preceding bytes, little-endian (as in version 2). The header up to `alphabet` is
 /// that of [`Table`](crate::Table), field for field.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SlicedTable<'a> {
-    /// Must be [`MAGIC`].
+    /// Must be [`MAGIC`](crate::MAGIC).
     pub magic: [u8; 4],
     /// Must be [`SLICED_FORMAT_VERSION`].
     pub version: u16,
@@ -169,6 +170,12 @@ fn check_packed(packed: &[u8], count: usize, bits: u8) -> Result<(), TableError>
 }
 
 impl<'a> SlicedTable<'a> {
+    /// The header fields, lent to the rules and the byte count they share with
+    /// [`Table`](crate::Table) (`header.rs`).
+    fn header(&self) -> Header<'_> {
+        header_of!(self)
+    }
+
     /// Number of blocks, `ceil(states / block_states)`; `None` for a zero block size or an
     /// unusable grid.
     pub fn blocks(&self) -> Option<usize> {
@@ -230,20 +237,9 @@ impl<'a> SlicedTable<'a> {
     ///
     /// One pass over the bases and the timeline, O(table size); run once at load.
     pub fn check(&self) -> Result<(), TableError> {
-        if self.magic != MAGIC {
-            return Err(TableError::BadMagic);
-        }
-        if self.version != SLICED_FORMAT_VERSION {
-            return Err(TableError::BadVersion(self.version));
-        }
-        self.grid.check()?;
-        let states = self.grid.checked_state_count().ok_or(TableError::BadGeometry)?;
         let stored =
             [self.blocks, self.data, self.keys, self.values].iter().map(|a| a.len()).fold(0, usize::saturating_add);
-        if stored > MAX_IMAGE_BYTES {
-            return Err(TableError::TooLarge);
-        }
-        check_goal_wind_alphabet(&self.grid, self.goal, self.min_wind_mps, &self.alphabet)?;
+        let states = self.header().check(SLICED_FORMAT_VERSION, stored)?;
         if self.slices == 0 || self.bin_s == 0 || self.horizon_end_unix_s().is_none() {
             return Err(TableError::Invalid(Rule::Horizon));
         }
@@ -370,30 +366,17 @@ impl<'a> SlicedTable<'a> {
     /// [`Table::encoded_len`](crate::Table::encoded_len) does; the loader requires an image to have
     /// exactly this length ([`Rule::NonCanonical`]).
     pub fn encoded_len(&self) -> usize {
-        /// magic, fingerprint; grid (two f64, three f32, sectors); min_wind_mps; epoch (8 bytes).
-        const FIXED: usize = 4 + 32 + (2 * 8 + 3 * 4 + 1) + 4 + 8;
-        /// action, four f32 throttles, ballonet discriminant (one byte).
-        const COMMAND: usize = 1 + 4 * 4 + 1;
-        let g = &self.grid;
+        /// The epoch (8 bytes).
+        const EPOCH: usize = 8;
         let arrays = [self.blocks, self.data, self.keys, self.values];
-        let varints = [
-            u64::from(self.version),
-            u64::from(g.nx),
-            u64::from(g.ny),
-            u64::from(g.nz),
-            u64::from(self.goal.0),
-            u64::from(self.goal.1),
-            self.alphabet.len() as u64,
-            u64::from(self.bin_s),
-            u64::from(self.slices),
-            u64::from(self.block_states),
-        ];
+        let varints = [u64::from(self.bin_s), u64::from(self.slices), u64::from(self.block_states)];
         let lengths = arrays.map(|a| a.len() as u64);
         let varint_bytes: usize =
             varints.iter().chain(lengths.iter()).map(|v| varint_len(*v)).fold(0, usize::saturating_add);
-        (FIXED + CRC_LEN)
+        self.header()
+            .encoded_len()
+            .saturating_add(EPOCH + CRC_LEN)
             .saturating_add(varint_bytes)
-            .saturating_add(self.alphabet.len().saturating_mul(COMMAND))
             .saturating_add(arrays.iter().map(|a| a.len()).fold(0, usize::saturating_add))
     }
 

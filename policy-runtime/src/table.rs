@@ -13,7 +13,8 @@ use serde::{Deserialize, Serialize};
 use crate::command::Command;
 use crate::error::{Rule, TableError};
 use crate::grid::Grid;
-use crate::limits::{FORMAT_VERSION, MAGIC, MAX_ALPHABET, MAX_IMAGE_BYTES, MDP_ACTIONS, NO_ACTION, OBSERVATIONS};
+use crate::header::{header_of, Header};
+use crate::limits::{FORMAT_VERSION, MAX_ALPHABET, OBSERVATIONS};
 use crate::pack::{bits_for, packed_len, padding_is_zero, unpack_entry};
 
 /// CRC-32 used for table images: CRC-32/ISO-HDLC (the zlib / Ethernet / PNG CRC-32: reflected
@@ -38,7 +39,7 @@ pub fn crc32(data: &[u8]) -> u32 {
 /// postcard is not self-describing), followed by the CRC-32 of all preceding bytes, little-endian.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Table<'a> {
-    /// Must be [`MAGIC`].
+    /// Must be [`MAGIC`](crate::MAGIC).
     pub magic: [u8; 4],
     /// Must be [`FORMAT_VERSION`].
     pub version: u16,
@@ -80,43 +81,13 @@ pub fn check_min_wind(min_wind_mps: f32) -> Result<(), TableError> {
     }
 }
 
-/// The header rules shared by every format version, after the grid: the goal inside the grid
-/// ([`TableError::BadGoal`]), `min_wind_mps` ([`check_min_wind`]), an alphabet of 1..=46 commands
-/// ([`TableError::BadAlphabet`]), each valid and canonical for its action ([`Command::check`]), no
-/// action twice ([`Rule::DuplicateCommand`]) and entry 0 station keeping
-/// ([`Rule::StationKeepingFirst`]). Commands are canonical for their action, so "the same action"
-/// and "the same command" coincide; one bit per action (bit 45 for `NO_ACTION`) finds a repeat in
-/// one pass.
-pub(crate) fn check_goal_wind_alphabet(
-    grid: &Grid,
-    goal: (u16, u16),
-    min_wind_mps: f32,
-    alphabet: &[Command],
-) -> Result<(), TableError> {
-    if goal.0 >= grid.nx || goal.1 >= grid.ny {
-        return Err(TableError::BadGoal);
-    }
-    check_min_wind(min_wind_mps)?;
-    if alphabet.is_empty() || alphabet.len() > MAX_ALPHABET {
-        return Err(TableError::BadAlphabet);
-    }
-    let mut seen: u64 = 0;
-    for command in alphabet {
-        command.check()?;
-        let bit = if command.action == NO_ACTION { MDP_ACTIONS } else { command.action };
-        let mask = 1u64.checked_shl(u32::from(bit)).unwrap_or(0);
-        if seen & mask != 0 {
-            return Err(TableError::Invalid(Rule::DuplicateCommand));
-        }
-        seen |= mask;
-    }
-    match alphabet.first() {
-        Some(first) if first.action == NO_ACTION => Ok(()),
-        _ => Err(TableError::Invalid(Rule::StationKeepingFirst)),
-    }
-}
-
 impl<'a> Table<'a> {
+    /// The header fields, lent to the rules and the byte count they share with
+    /// [`SlicedTable`](crate::SlicedTable) (`header.rs`).
+    fn header(&self) -> Header<'_> {
+        header_of!(self)
+    }
+
     /// Full validation (`table-format.md`, "Valid tables"); after `Ok`, every index
     /// [`Policy`](crate::Policy) can form is in bounds and the table means what it says.
     ///
@@ -135,18 +106,7 @@ impl<'a> Table<'a> {
     /// canonical-encoding rule ([`Rule::NonCanonical`]) is about an image, not a `Table`, so
     /// [`Policy::from_bytes`](crate::Policy::from_bytes) checks it.
     pub fn check(&self) -> Result<(), TableError> {
-        if self.magic != MAGIC {
-            return Err(TableError::BadMagic);
-        }
-        if self.version != FORMAT_VERSION {
-            return Err(TableError::BadVersion(self.version));
-        }
-        self.grid.check()?;
-        let states = self.grid.checked_state_count().ok_or(TableError::BadGeometry)?;
-        if self.entries.len() > MAX_IMAGE_BYTES {
-            return Err(TableError::TooLarge);
-        }
-        check_goal_wind_alphabet(&self.grid, self.goal, self.min_wind_mps, &self.alphabet)?;
+        let states = self.header().check(FORMAT_VERSION, self.entries.len())?;
         let bits = self.bits_per_entry;
         if bits != bits_for(self.alphabet.len()) {
             return Err(TableError::BadBits);
@@ -191,35 +151,15 @@ impl<'a> Table<'a> {
     /// length ([`Rule::NonCanonical`]): every other field is fixed width, so an image is canonical
     /// exactly when it is not longer than this.
     ///
-    /// Counted field by field, not by running postcard's serializer, because the serializer's
-    /// varint writer keeps a bounds-check panic path the flight image must not link. The count
-    /// follows the declaration order of [`Table`], [`Grid`] and [`Command`] (`table-format.md`,
-    /// "Layout"); the tests compare it with the encoder's output on every table they build.
+    /// Counted field by field (the header by `Header::encoded_len`, which says why); the tests
+    /// compare the count with the encoder's output on every table they build.
     pub fn encoded_len(&self) -> usize {
-        /// magic and fingerprint.
-        const FIXED_HEADER: usize = 4 + 32;
-        /// Centre (two f64), cell, lowest layer, spacing (three f32), sectors (u8).
-        const FIXED_GRID: usize = 2 * 8 + 3 * 4 + 1;
-        /// `min_wind_mps` and `bits_per_entry`.
-        const FIXED_TAIL: usize = 4 + 1;
-        /// action (u8), four f32 throttles, and the ballonet discriminant: a varint of a value
-        /// below 5, always one byte.
-        const COMMAND: usize = 1 + 4 * 4 + 1;
-        let g = &self.grid;
-        let varints = [
-            u64::from(self.version),
-            u64::from(g.nx),
-            u64::from(g.ny),
-            u64::from(g.nz),
-            u64::from(self.goal.0),
-            u64::from(self.goal.1),
-            self.alphabet.len() as u64,
-            self.entries.len() as u64,
-        ];
-        let varint_bytes: usize = varints.iter().map(|v| varint_len(*v)).fold(0, usize::saturating_add);
-        (FIXED_HEADER + FIXED_GRID + FIXED_TAIL + CRC_LEN)
-            .saturating_add(varint_bytes)
-            .saturating_add(self.alphabet.len().saturating_mul(COMMAND))
+        /// `bits_per_entry`.
+        const BITS: usize = 1;
+        self.header()
+            .encoded_len()
+            .saturating_add(BITS + CRC_LEN)
+            .saturating_add(varint_len(self.entries.len() as u64))
             .saturating_add(self.entries.len())
     }
 
