@@ -130,8 +130,9 @@ impl<'a> Table<'a> {
     }
 
     /// The goal is absorbing: at the goal cell, at every layer and for every observation (the eight
-    /// sectors and calm), the entry must be 0 (station keeping). Called after the sizes are checked, so every state index
-    /// formed here is in range; a missing entry would still be an error, not a panic.
+    /// sectors and calm), the entry must be 0 (station keeping). Called after the sizes are checked,
+    /// so every state index formed here is in range; a missing entry would still be an error, not a
+    /// panic.
     fn check_goal_entries(&self) -> Result<(), TableError> {
         let (ix, iy) = self.goal;
         for iz in 0..self.grid.nz {

@@ -19,8 +19,8 @@
 //!   table is byte for byte the one the firmware flies (the same newest forecast, or a new forecast
 //!   that plans the same) is not sent: the ground knows the table it last uplinked (and the firmware
 //!   reports the active table's CRC-32), and an identical uplink would only cost link time and the
-//!   other slot's erase cycles; the report lists it with `sent: false`. The pilot flies the bytes read back from the
-//!   active slot after each acceptance, decoded by policy-runtime.
+//!   other slot's erase cycles; the report lists it with `sent: false`. The pilot flies the bytes read
+//!   back from the active slot after each acceptance, decoded by policy-runtime.
 //!   With `--fly-in` the world is the truth and `--scenario` the forecast, and the schedule is the
 //!   flight team's: at launch (`k = 0`) it has only the forecast, so the factory table is the
 //!   forecast's plan, byte for byte the `forecast` policy's table; every later re-plan (`k ≥ 1`) is on
