@@ -29,8 +29,9 @@ pub struct Args {
     #[arg(long, value_enum, value_delimiter = ',')]
     methods: Option<Vec<Method>>,
     /// [time] scenario: re-plan every H hours of mission time on the newest forecast available then,
-    /// each table uplinked through the firmware's slots. With --fly-in: the forecast's plan at launch,
-    /// then at each re-plan the truth's newest valid time (the soundings launched by then).
+    /// each table uplinked through the firmware's slots (one equal to the table the firmware flies is
+    /// not sent). With --fly-in: the forecast's plan at launch, then at each re-plan the truth's
+    /// newest valid time (the soundings launched by then).
     #[arg(long, value_name = "H", allow_hyphen_values = true)]
     replan_every: Option<f64>,
     /// [time] scenario (or --fly-in): the objective every policy is planned for, paper (Eq. 16–22) or
