@@ -23,7 +23,9 @@ use core::fmt;
 
 use crate::flash::{Flash, FlashError};
 use crate::signature::KeyPolicy;
-use crate::slots::{check_committed, commit, detach, erase_slot, read_record, Rejection, Slots, Trust, Writer, SLOTS};
+use crate::slots::{
+    check_committed, commit, detach, erase_slot, read_record, reopen_verified, Rejection, Slots, Trust, Writer, SLOTS,
+};
 use crate::trailer::State;
 
 /// One slot as the boot found it.
@@ -165,7 +167,8 @@ impl<F: Flash> Slots<F> {
             Ok((record, _)) => record,
             Err(e) => return Err((flash, BootError::Flash(e))),
         };
-        let policy = match check_committed(&flash, active, &record, trust) {
+        // `inspect` has checked this slot under the key policy, and nothing was written since.
+        let policy = match reopen_verified(&flash, active, &record) {
             // SAFETY: `active` is never written while active (slots module doc, "Soundness").
             Ok(policy) => unsafe { detach(policy) },
             Err(r) => return Err((flash, BootError::NoValidTable(report.slots).or_flash(r))),

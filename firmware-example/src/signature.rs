@@ -153,6 +153,8 @@ impl From<EnvelopeError> for SignatureError {
 /// Verifies an envelope against the trusted `keys` (see the module doc). The key is chosen by the
 /// envelope's key id; if several configured keys share that id, each is tried.
 pub fn verify<'a>(image: &'a [u8], keys: &[PublicKey]) -> Result<Verified<'a>, SignatureError> {
+    #[cfg(test)]
+    tests::VERIFICATIONS.with(|n| n.set(n.get() + 1));
     let envelope = Envelope::parse(image)?;
     let signature = Signature::from_bytes(envelope.signature);
     let mut result = Err(SignatureError::UnknownKey(envelope.key_id));

@@ -294,6 +294,13 @@ pub fn check_committed<'f, F: Flash>(
     record: &Record,
     trust: Trust<'_>,
 ) -> Result<AnyPolicy<'f>, Rejection> {
+    let (image, capacity) = recorded_image(flash, slot, record)?;
+    validate(trusted_table(image, record, trust)?, capacity)
+}
+
+/// Slot `slot`'s image as its record gives it, after the record's length and CRC checks, and the
+/// slot's capacity.
+fn recorded_image<'f, F: Flash>(flash: &'f F, slot: usize, record: &Record) -> Result<(&'f [u8], usize), Rejection> {
     let region = SLOTS.get(slot).ok_or(FlashError::NoSector(slot))?;
     let len = record.len as usize;
     if len > region.capacity() {
@@ -304,7 +311,28 @@ pub fn check_committed<'f, F: Flash>(
     if computed != record.crc {
         return Err(Rejection::Crc { stored: record.crc, computed });
     }
-    validate(trusted_table(image, record, trust)?, region.capacity())
+    Ok((image, region.capacity()))
+}
+
+/// [`check_committed`] without the key policy, for a slot it has just accepted (in [`commit`] before
+/// the commit point, at boot in the slot selection): the record's length and CRC, then every stage
+/// up to [`Validation::Check`] on the table the image holds (an envelope's inner table, its signature
+/// not verified again). Sound because the CRC is that of the very bytes `check_committed` accepted
+/// under the key policy, and since then only the trailer's words were programmed (in `commit`) or
+/// nothing was (at boot). An Ed25519 verification costs about 5 million instructions for the default
+/// 3D table (README, "Signed tables"); an uplink and a boot now pay it once per slot, not twice.
+pub(crate) fn reopen_verified<'f, F: Flash>(
+    flash: &'f F,
+    slot: usize,
+    record: &Record,
+) -> Result<AnyPolicy<'f>, Rejection> {
+    let (image, capacity) = recorded_image(flash, slot, record)?;
+    let table = if is_envelope(image) {
+        Envelope::parse(image).map_err(|e| Rejection::Signature(SignatureError::Envelope(e)))?.table
+    } else {
+        image
+    };
+    validate(table, capacity)
 }
 
 /// Erases slot `slot`, the sector holding its trailer first (so its record is gone before its
@@ -405,8 +433,10 @@ fn program_field<F: Flash>(flash: &mut F, slot: usize, at: usize, value: u32) ->
 }
 
 /// Writes the record of a flushed image, runs `stages` on the image in flash, and commits:
-/// `len`, `crc`, `seq`, `written`; the stages; `validated`; `confirmed`. Returns the committed
-/// policy, borrowed from the flash.
+/// `len`, `crc`, `seq`, `written`; every stage of [`check_committed`] (the signature under `trust`
+/// included) and `stages`; `validated`; `confirmed`. Returns the committed policy, borrowed from the
+/// flash, read again after the commit point ([`reopen_verified`]: the signature is not verified a
+/// second time).
 pub fn commit<'f, F: Flash>(
     flash: &'f mut F,
     slot: usize,
@@ -430,7 +460,7 @@ pub fn commit<'f, F: Flash>(
     // The commit point: one word program.
     program_field(flash, slot, trailer::CONFIRMED_AT, trailer::CONFIRMED)?;
     let record = Record { len: len_word, crc, seq, state: State::Confirmed };
-    check_committed(&*flash, slot, &record, trust)
+    reopen_verified(&*flash, slot, &record)
 }
 
 /// Extends a policy's borrow of the flash to `'static`.

@@ -7,6 +7,12 @@ use ed25519_dalek::{Signer, SigningKey, Verifier};
 use policy_runtime::envelope::{header, ENVELOPE_HEADER_LEN};
 use policy_runtime::{crc32, Policy, CRC_LEN};
 
+thread_local! {
+    /// Signature verifications run on this thread ([`verify`] counts them in test builds), so that a
+    /// test can tell how many an uplink or a boot pays; per thread, as the tests run in parallel.
+    pub(crate) static VERIFICATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
 /// The envelope: header, the 2×1×1 example table of `table-format.md`, signature (207 bytes).
 /// Made by `python3 make_vector.py` (Python `cryptography` 48.0.0) and checked in that folder with
 /// `openssl pkeyutl -verify -pubin -inkey public.pem -rawin -in message.bin -sigfile signature.bin`

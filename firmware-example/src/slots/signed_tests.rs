@@ -40,6 +40,26 @@ fn the_test_key_file_is_the_rfc_8032_test_1_key() {
     );
 }
 
+/// A signed uplink verifies its signature once, before the commit point: the policy read back after
+/// it is the same bytes under the same CRC (`slots::reopen_verified`). A boot verifies the active
+/// slot's signature again.
+#[test]
+fn a_signed_uplink_verifies_its_signature_once_and_a_boot_once_more() {
+    use crate::signature::tests::VERIFICATIONS;
+    let mut slots = boot_signed(SimFlash::new());
+    let count = || VERIFICATIONS.with(|n| n.get());
+    let before = count();
+    let table = table_bytes(2, (1, 0), 12);
+    let accepted = uplink(&mut slots, &signed(&table, 5), 64).unwrap();
+    assert_eq!((accepted.seq, accepted.crc), (5, crc32_of(&table[..table.len() - 4])));
+    assert_eq!(count() - before, 1, "verifications of one signed uplink");
+    assert_eq!(action_now(&slots), 12);
+    let before = count();
+    let slots = boot_signed(slots.into_flash());
+    assert_eq!((slots.active_slot(), slots.sequence(), action_now(&slots)), ('B', 5, 12));
+    assert_eq!(count() - before, 1, "verifications of a boot on a signed slot");
+}
+
 /// A time-sliced table in an envelope: verified, its inner version 3 table decoded in place, and
 /// verified again at boot.
 #[test]
